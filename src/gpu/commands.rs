@@ -1,0 +1,269 @@
+//! Recording a one-off command buffer, submitting it and waiting on its fence.
+
+use super::pipeline::descriptor_type;
+use super::sync::{lower, Barrier};
+use super::{
+    vk_check, Binding, Buffer, ComputePipeline, Context, GpuError, StorageImage, TimestampQueries,
+};
+use ash::vk;
+
+/// A command buffer being recorded. Only `Context::submit_and_wait` makes one.
+pub struct Recorder<'a> {
+    ctx: &'a Context,
+    cmd: vk::CommandBuffer,
+}
+
+impl Context {
+    /// Records `record` into a fresh command buffer, submits it and waits on
+    /// a fence. One call is one submission: the method's CPU sort sits
+    /// between two of them, so a frame is (at least) two.
+    pub fn submit_and_wait<R>(
+        &self,
+        record: impl FnOnce(&mut Recorder<'_>) -> Result<R, GpuError>,
+    ) -> Result<R, GpuError> {
+        let device = &self.device;
+        let pool = self.command_pool();
+        let alloc_info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(*pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        let cmd = vk_check("vkAllocateCommandBuffers", unsafe {
+            device.allocate_command_buffers(&alloc_info)
+        })?[0];
+        // Free the command buffer (and fence) on every path out.
+        struct Cleanup<'c> {
+            device: &'c ash::Device,
+            pool: vk::CommandPool,
+            cmd: vk::CommandBuffer,
+            fence: vk::Fence,
+        }
+        impl Drop for Cleanup<'_> {
+            fn drop(&mut self) {
+                unsafe {
+                    if self.fence != vk::Fence::null() {
+                        self.device.destroy_fence(self.fence, None);
+                    }
+                    self.device.free_command_buffers(self.pool, &[self.cmd]);
+                }
+            }
+        }
+        let mut cleanup = Cleanup {
+            device,
+            pool: *pool,
+            cmd,
+            fence: vk::Fence::null(),
+        };
+        vk_check("vkBeginCommandBuffer", unsafe {
+            device.begin_command_buffer(
+                cmd,
+                &vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            )
+        })?;
+        let mut recorder = Recorder { ctx: self, cmd };
+        let result = record(&mut recorder);
+        let ended = vk_check("vkEndCommandBuffer", unsafe {
+            device.end_command_buffer(cmd)
+        });
+        let result = result?;
+        ended?;
+        cleanup.fence = vk_check("vkCreateFence", unsafe {
+            device.create_fence(&vk::FenceCreateInfo::default(), None)
+        })?;
+        let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
+        vk_check("vkQueueSubmit2", unsafe {
+            device.queue_submit2(self.queue, &submit, cleanup.fence)
+        })?;
+        vk_check("vkWaitForFences", unsafe {
+            device.wait_for_fences(&[cleanup.fence], true, u64::MAX)
+        })?;
+        drop(cleanup);
+        drop(pool);
+        Ok(result)
+    }
+}
+
+impl Recorder<'_> {
+    pub fn barrier(&mut self, barriers: &[Barrier<'_>]) {
+        let lowered = lower(barriers, self.ctx.queue_family());
+        let info = vk::DependencyInfo::default()
+            .memory_barriers(&lowered.memory)
+            .buffer_memory_barriers(&lowered.buffers)
+            .image_memory_barriers(&lowered.images);
+        unsafe { self.ctx.device.cmd_pipeline_barrier2(self.cmd, &info) };
+    }
+
+    /// Binds `pipeline`, pushes its descriptors and push constants.
+    pub fn bind(
+        &mut self,
+        pipeline: &ComputePipeline,
+        bindings: &[Binding<'_>],
+        push_constants: &[u8],
+    ) {
+        assert_eq!(
+            bindings.len(),
+            pipeline.bindings().len(),
+            "{}: binding count",
+            pipeline.name()
+        );
+        assert_eq!(
+            push_constants.len() as u32,
+            pipeline.push_constant_bytes(),
+            "{}: push constant size",
+            pipeline.name()
+        );
+        let buffer_infos: Vec<[vk::DescriptorBufferInfo; 1]> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::Buffer(buffer) => [vk::DescriptorBufferInfo {
+                    buffer: buffer.raw(),
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }],
+                Binding::Image(_) => [vk::DescriptorBufferInfo::default()],
+            })
+            .collect();
+        let image_infos: Vec<[vk::DescriptorImageInfo; 1]> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::Image(image) => [vk::DescriptorImageInfo {
+                    sampler: vk::Sampler::null(),
+                    image_view: image.view(),
+                    image_layout: vk::ImageLayout::GENERAL,
+                }],
+                Binding::Buffer(_) => [vk::DescriptorImageInfo::default()],
+            })
+            .collect();
+        let writes: Vec<vk::WriteDescriptorSet<'_>> = bindings
+            .iter()
+            .zip(pipeline.bindings())
+            .enumerate()
+            .map(|(i, (binding, kind))| {
+                let write = vk::WriteDescriptorSet::default()
+                    .dst_binding(i as u32)
+                    .descriptor_type(descriptor_type(*kind));
+                match binding {
+                    Binding::Buffer(_) => write.buffer_info(&buffer_infos[i]),
+                    Binding::Image(_) => write.image_info(&image_infos[i]),
+                }
+            })
+            .collect();
+        let device = &self.ctx.device;
+        unsafe {
+            device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
+            self.ctx.push_descriptor.cmd_push_descriptor_set(
+                self.cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                pipeline.layout(),
+                0,
+                &writes,
+            );
+            if !push_constants.is_empty() {
+                device.cmd_push_constants(
+                    self.cmd,
+                    pipeline.layout(),
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    push_constants,
+                );
+            }
+        }
+    }
+
+    pub fn dispatch(&mut self, groups_x: u32, groups_y: u32, groups_z: u32) {
+        unsafe {
+            self.ctx
+                .device
+                .cmd_dispatch(self.cmd, groups_x, groups_y, groups_z)
+        };
+    }
+
+    /// Copies the first `bytes` of `src` to the start of `dst`.
+    pub fn copy_buffer(&mut self, src: &Buffer, dst: &Buffer, bytes: u64) {
+        assert!(
+            bytes <= src.size() && bytes <= dst.size(),
+            "copy of {bytes} bytes out of range"
+        );
+        if bytes == 0 {
+            return;
+        }
+        let region = [vk::BufferCopy {
+            src_offset: 0,
+            dst_offset: 0,
+            size: bytes,
+        }];
+        unsafe {
+            self.ctx
+                .device
+                .cmd_copy_buffer(self.cmd, src.raw(), dst.raw(), &region)
+        };
+    }
+
+    /// Fills a whole buffer with a repeated u32.
+    pub fn fill_buffer(&mut self, buffer: &Buffer, value: u32) {
+        let size = buffer.size() & !3;
+        unsafe {
+            self.ctx
+                .device
+                .cmd_fill_buffer(self.cmd, buffer.raw(), 0, size, value)
+        };
+    }
+
+    /// Copies the image (in TRANSFER_SRC_OPTIMAL) tightly into `dst`.
+    pub fn copy_image_to_buffer(&mut self, image: &StorageImage, dst: &Buffer) {
+        assert!(
+            image.byte_size() <= dst.size(),
+            "image does not fit the buffer"
+        );
+        let region = [vk::BufferImageCopy {
+            buffer_offset: 0,
+            buffer_row_length: 0,
+            buffer_image_height: 0,
+            image_subresource: vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            },
+            image_offset: vk::Offset3D::default(),
+            image_extent: vk::Extent3D {
+                width: image.width(),
+                height: image.height(),
+                depth: 1,
+            },
+        }];
+        unsafe {
+            self.ctx.device.cmd_copy_image_to_buffer(
+                self.cmd,
+                image.raw(),
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst.raw(),
+                &region,
+            )
+        };
+    }
+
+    /// Resets every query of `queries`; do this before writing any of them.
+    pub fn reset_queries(&mut self, queries: &TimestampQueries) {
+        unsafe {
+            self.ctx
+                .device
+                .cmd_reset_query_pool(self.cmd, queries.raw(), 0, queries.capacity())
+        };
+    }
+
+    /// Writes timestamp `index` once all earlier commands have finished
+    /// (ALL_COMMANDS: the stamp closes whatever came before it).
+    pub fn timestamp(&mut self, queries: &TimestampQueries, index: u32) {
+        assert!(index < queries.capacity(), "timestamp index out of range");
+        unsafe {
+            self.ctx.device.cmd_write_timestamp2(
+                self.cmd,
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                queries.raw(),
+                index,
+            )
+        };
+    }
+}

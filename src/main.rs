@@ -1,0 +1,81 @@
+//! The `caustics` command line: parse, call the library, map errors to exit codes.
+
+use caustics::gpu::{Context, GpuError};
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "caustics",
+    version,
+    about = "Caustics by hybrid CPU/GPU photon mapping on Vulkan"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the Vulkan devices found, their type and the limits that matter here.
+    Devices,
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Devices => devices(),
+    }
+}
+
+fn devices() -> ExitCode {
+    let list = match Context::list_devices() {
+        Ok(list) if !list.is_empty() => list,
+        Ok(_) => return fail(&GpuError::NoDevice, 1),
+        Err(e) => return fail(&e, 1),
+    };
+    for (i, d) in list.iter().enumerate() {
+        println!("device {i}: {} ({})", d.name, d.device_type);
+        println!("  driver: {}", d.driver);
+        println!("  Vulkan: {}", d.api_version);
+        println!(
+            "  max storage buffer range: {} MiB",
+            d.max_storage_buffer_range >> 20
+        );
+        println!(
+            "  max memory allocation: {} MiB",
+            d.max_memory_allocation_size >> 20
+        );
+        println!(
+            "  max workgroup invocations: {}, max workgroup count: {:?}",
+            d.max_workgroup_invocations, d.max_workgroup_count
+        );
+        println!("  subgroup size: {}", d.subgroup_size);
+        println!("  max push constants: {} bytes", d.max_push_constants_size);
+        println!("  timestamp period: {} ns", d.timestamp_period_ns);
+        println!(
+            "  non-coherent atom size: {} bytes",
+            d.non_coherent_atom_size
+        );
+        println!("  memory types:");
+        for t in &d.memory_types {
+            println!("    {t}");
+        }
+        match &d.unsupported {
+            None => println!("  usable by caustics: yes"),
+            Some(why) => println!("  usable by caustics: no ({why})"),
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+fn fail(error: &dyn std::fmt::Display, code: u8) -> ExitCode {
+    eprintln!("error: {error}");
+    ExitCode::from(code)
+}

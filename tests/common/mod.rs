@@ -1,0 +1,47 @@
+//! The validation harness every Vulkan test goes through: the Khronos layer
+//! with synchronization validation, a debug-utils callback recording every
+//! warning and error, and an assertion once the device is destroyed (so leak
+//! reports from vkDestroyDevice count too).
+#![allow(dead_code)]
+
+use caustics::gpu::{Context, ContextOptions, ValidationMessage};
+use std::sync::Arc;
+
+/// Runs `body` on a validated context, destroys the context, and returns what
+/// `body` returned with every message recorded from creation to destruction.
+pub fn run_validated<R>(body: impl FnOnce(&Arc<Context>) -> R) -> (R, Vec<ValidationMessage>) {
+    let ctx = Context::new(&ContextOptions {
+        validation: true,
+        device_name: None,
+    })
+    .expect(
+        "a Vulkan device with validation (install mesa-vulkan-drivers and vulkan-validationlayers)",
+    );
+    let log = ctx.validation_log();
+    let result = body(&ctx);
+    assert_eq!(
+        Arc::strong_count(&ctx),
+        1,
+        "something still holds the context: it would not be destroyed here"
+    );
+    drop(ctx);
+    (result, log.messages())
+}
+
+/// `run_validated`, failing the test on any validation message.
+pub fn validated<R>(body: impl FnOnce(&Arc<Context>) -> R) -> R {
+    let (result, messages) = run_validated(body);
+    assert_clean(&messages);
+    result
+}
+
+pub fn assert_clean(messages: &[ValidationMessage]) {
+    if !messages.is_empty() {
+        let listed: Vec<String> = messages.iter().map(|m| m.to_string()).collect();
+        panic!(
+            "{} validation message(s):\n{}",
+            messages.len(),
+            listed.join("\n")
+        );
+    }
+}
