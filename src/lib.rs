@@ -1,4 +1,18 @@
 //! caustics: caustics by hybrid CPU/GPU photon mapping on raw Vulkan.
+//!
+//! The pipeline, one module per stage: [`scene`] (what is rendered),
+//! [`render`] (one frame: photon pass → download → [`photon`] sort → upload →
+//! gather → readback), [`output`] (tone mapping, files). [`gpu`] is the only
+//! module that calls Vulkan.
 
+pub mod error;
 pub mod gpu;
+pub mod output;
+pub mod photon;
+pub mod render;
+pub mod scene;
 pub mod shaders;
+
+pub use error::{Error, Result};
+pub use render::{Frame, GatherMode, Renderer, Settings, Stats};
+pub use scene::{LightChoice, Scene};

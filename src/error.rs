@@ -1,0 +1,54 @@
+//! The library's errors. `is_usage_error` tells the binary which ones are the
+//! user's input (exit code 2) rather than the machine (exit code 1).
+
+use crate::gpu::GpuError;
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error("{0}")]
+    InvalidSettings(String),
+    #[error(
+        "a photon map of {side}×{side} photons needs {bytes} bytes, more than {device} can hold in one \
+         storage buffer ({limit} bytes); use --photons {max_side} or less"
+    )]
+    PhotonMapTooLarge {
+        side: u32,
+        bytes: u64,
+        device: String,
+        limit: u64,
+        max_side: u32,
+    },
+    #[error("cannot write {}: {source}; check that the folder exists and is writable", path.display())]
+    Output {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot write {}: unsupported format; the output file must end in .png", path.display())]
+    OutputFormat { path: PathBuf },
+    #[error("encoding {}: {source}", path.display())]
+    Encode {
+        path: PathBuf,
+        #[source]
+        source: image::ImageError,
+    },
+}
+
+impl Error {
+    /// Whether the error is in what the user asked for (bad settings, bad
+    /// output path), as opposed to the device or the system.
+    pub fn is_usage_error(&self) -> bool {
+        matches!(
+            self,
+            Error::InvalidSettings(_)
+                | Error::PhotonMapTooLarge { .. }
+                | Error::Output { .. }
+                | Error::OutputFormat { .. }
+        )
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

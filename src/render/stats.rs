@@ -1,0 +1,109 @@
+//! What a frame reports: photon fates, gather work, bytes moved, and the time
+//! of each stage.
+
+use serde::Serialize;
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Stats {
+    pub device: String,
+    pub driver: String,
+    pub settings: SettingsStats,
+    pub photons: PhotonStats,
+    pub gather: GatherStats,
+    pub transfer: TransferStats,
+    pub timings_ms: Timings,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SettingsStats {
+    pub photon_map_side: u32,
+    pub width: u32,
+    pub height: u32,
+    pub trace_depth: u32,
+    pub gather: String,
+    pub gather_radius: f32,
+    pub gather_radius_fraction: f32,
+    pub sort_axis: u32,
+    pub seed: u32,
+    pub time: f32,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct PhotonStats {
+    pub emitted: u64,
+    pub stored: u64,
+    pub escaped: u64,
+    /// Landed on a diffuse surface straight from the light (direct light,
+    /// computed in pass 2 instead).
+    pub direct: u64,
+    /// Ran out of bounces.
+    pub exhausted: u64,
+    /// W per photon.
+    pub photon_power: f32,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct GatherStats {
+    pub mode: String,
+    /// Gather queries (diffuse hits of camera paths), counted on the GPU.
+    pub queries: u64,
+    /// Photons tested, counted on the GPU.
+    pub visited: u64,
+    pub visited_per_query_mean: f64,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct TransferStats {
+    pub download_bytes: u64,
+    pub upload_bytes: u64,
+    pub readback_bytes: u64,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Timings {
+    /// GPU timestamps.
+    pub photon_pass: f64,
+    /// GPU timestamps: device-local photon map → host-visible staging.
+    pub download: f64,
+    /// CPU clock: the sort alone.
+    pub sort: f64,
+    /// CPU clock: memcpy out of the mapped download buffer and into the
+    /// mapped upload buffer.
+    pub host_copy: f64,
+    /// GPU timestamps: upload staging → device-local sorted map.
+    pub upload: f64,
+    pub gather: f64,
+    /// GPU timestamps: image (and gather counts) → readback staging.
+    pub readback: f64,
+    /// CPU clock: the whole frame, submits and waits included.
+    pub total: f64,
+}
+
+impl std::fmt::Display for Stats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let p = &self.photons;
+        let t = &self.timings_ms;
+        writeln!(f, "device: {} ({})", self.device, self.driver)?;
+        writeln!(
+            f,
+            "photons: {} emitted, {} stored ({:.1} %), {} escaped, {} direct, {} out of bounces",
+            p.emitted,
+            p.stored,
+            100.0 * p.stored as f64 / p.emitted.max(1) as f64,
+            p.escaped,
+            p.direct,
+            p.exhausted
+        )?;
+        writeln!(
+            f,
+            "gather ({}): {} queries, {:.1} photons visited per query",
+            self.gather.mode, self.gather.queries, self.gather.visited_per_query_mean
+        )?;
+        write!(
+            f,
+            "ms: photon pass {:.2}, download {:.2}, sort {:.2} (+ host copy {:.2}), upload {:.2}, \
+             gather {:.2}, readback {:.2}, total {:.2}",
+            t.photon_pass, t.download, t.sort, t.host_copy, t.upload, t.gather, t.readback, t.total
+        )
+    }
+}
