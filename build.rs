@@ -34,7 +34,7 @@ fn main() {
             shaderc::EnvVersion::Vulkan1_3 as u32,
         );
         options.set_target_spirv(shaderc::SpirvVersion::V1_6);
-        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        options.set_optimization_level(shaderc::OptimizationLevel::Zero);
         options.set_warnings_as_errors();
         let include_dir = glsl_dir.clone();
         options.set_include_callback(move |requested, _kind, requester, _depth| {

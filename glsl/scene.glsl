@@ -6,6 +6,8 @@
 
 #include "common.glsl"
 
+#extension GL_EXT_control_flow_attributes : require
+
 layout(std430, binding = 0) readonly buffer SceneBuffer { Scene scene; };
 
 #define MAT_NONE 0u
@@ -28,7 +30,7 @@ struct Hit {
 
 float water_height(vec2 p) {
     float h = scene.water_rest_height;
-    for (uint i = 0u; i < scene.wave_count; ++i) {
+    [[dont_unroll]] for (uint i = 0u; i < scene.wave_count; ++i) {
         Wave w = scene.waves[i];
         h += w.amplitude * sin(w.kx * p.x + w.ky * p.y + w.phase);
     }
@@ -37,7 +39,7 @@ float water_height(vec2 p) {
 
 vec2 water_gradient(vec2 p) {
     vec2 g = vec2(0.0);
-    for (uint i = 0u; i < scene.wave_count; ++i) {
+    [[dont_unroll]] for (uint i = 0u; i < scene.wave_count; ++i) {
         Wave w = scene.waves[i];
         g += w.amplitude * cos(w.kx * p.x + w.ky * p.y + w.phase) * vec2(w.kx, w.ky);
     }
@@ -79,11 +81,11 @@ bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
     }
     float lipschitz = abs(d.z) + scene.water_slope_bound * length(d.xy);
     float f0 = phi(o + t0 * d);
-    for (int i = 0; i < MARCH_STEPS; ++i) {
+    [[dont_unroll]] for (int i = 0; i < MARCH_STEPS; ++i) {
         float t1 = min(t0 + max(abs(f0) / lipschitz, MARCH_MIN_STEP), t_end);
         float f1 = phi(o + t1 * d);
         if ((f0 > 0.0) != (f1 > 0.0)) {
-            for (int j = 0; j < BISECTION_STEPS; ++j) {
+            [[dont_unroll]] for (int j = 0; j < BISECTION_STEPS; ++j) {
                 float tm = 0.5 * (t0 + t1);
                 float fm = phi(o + tm * d);
                 if ((fm > 0.0) == (f0 > 0.0)) {

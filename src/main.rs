@@ -42,7 +42,7 @@ struct RenderArgs {
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=4))]
     depth: u32,
     /// Gather radius ε as a fraction of the scene size (> 0).
-    #[arg(long, default_value_t = 0.015, value_parser = parse_epsilon)]
+    #[arg(long, default_value_t = 0.015, allow_negative_numbers = true, value_parser = parse_epsilon)]
     epsilon: f32,
     /// naive: scan every photon; sorted: binary-search the CPU-sorted map.
     #[arg(long, value_enum, default_value_t = GatherArg::Sorted)]

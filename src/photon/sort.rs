@@ -83,7 +83,8 @@ mod tests {
         let (key, radius) = (2.0, 0.1);
         let range = sorted_range(sorted, 0, key, radius);
         for (i, p) in sorted.iter().enumerate() {
-            let inside = (p.position[0] - key).abs() <= radius;
+            let x = p.position[0];
+            let inside = x >= key - radius && x <= key + radius;
             assert_eq!(
                 range.contains(&i),
                 inside,

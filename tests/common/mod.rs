@@ -45,3 +45,23 @@ pub fn assert_clean(messages: &[ValidationMessage]) {
         );
     }
 }
+
+/// Small settings for tests: a tiny map and image, everything else default.
+pub fn small_settings() -> caustics::Settings {
+    caustics::Settings {
+        photon_map_side: 48,
+        width: 40,
+        height: 40,
+        // A larger radius keeps enough photons per query at this map size.
+        gather_radius_fraction: 0.05,
+        ..Default::default()
+    }
+}
+
+/// Renders one frame of the built-in pool under the validation harness.
+pub fn render_validated(scene: &caustics::Scene, settings: &caustics::Settings) -> caustics::Frame {
+    validated(|ctx| {
+        let mut renderer = caustics::Renderer::new(ctx, scene, settings).expect("renderer");
+        renderer.render().expect("frame")
+    })
+}

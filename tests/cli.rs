@@ -1,0 +1,175 @@
+//! The `caustics` binary: bad input gets one clear line and exit code 2 (and
+//! no output file); `--validate` renders every mode with zero messages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn caustics(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_caustics"))
+        .args(args)
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("run caustics")
+}
+
+fn scratch_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("caustics-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn assert_rejected(args: &[&str], mentions: &str) {
+    let out = caustics(args);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    let first = err.lines().next().unwrap_or_default();
+    assert!(first.starts_with("error:"), "{args:?}: {err}");
+    assert!(
+        first.contains(mentions),
+        "{args:?}: expected {mentions:?} in {first:?}"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+}
+
+fn files_in(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect()
+}
+
+#[test]
+fn bad_input_is_rejected_with_exit_code_2() {
+    let dir = scratch_dir("bad");
+    let out = dir.join("x.png");
+    let out = out.to_str().unwrap();
+    let small = ["--size", "8", "--photons", "8"];
+    let with = |extra: &[&'static str]| -> Vec<&str> {
+        let mut v = vec!["render", "--out", out];
+        v.extend_from_slice(&small);
+        v.extend_from_slice(extra);
+        v
+    };
+    assert_rejected(&with(&["--depth", "0"]), "--depth");
+    assert_rejected(&with(&["--depth", "5"]), "--depth");
+    assert_rejected(&with(&["--epsilon", "0"]), "gather radius");
+    assert_rejected(&with(&["--epsilon", "-0.1"]), "gather radius");
+    assert_rejected(&with(&["--epsilon", "abc"]), "gather radius");
+    assert_rejected(&with(&["--epsilon", "NaN"]), "gather radius");
+    assert_rejected(&with(&["--photons", "0"]), "--photons");
+    assert_rejected(&with(&["--size", "0x4"]), "size");
+    assert_rejected(&with(&["--gather", "fast"]), "fast");
+    // More photons than any device's storage buffer holds (65535² × 32 bytes).
+    assert_rejected(
+        &["render", "--out", out, "--size", "8", "--photons", "65535"],
+        "photon map",
+    );
+    // Unwritable and unsupported outputs fail before rendering.
+    assert_rejected(
+        &["render", "--out", "/nonexistent-dir/x.png", "--size", "8"],
+        "/nonexistent-dir/x.png",
+    );
+    let txt = dir.join("x.txt");
+    assert_rejected(
+        &["render", "--out", txt.to_str().unwrap(), "--size", "8"],
+        ".png",
+    );
+    assert!(
+        files_in(&dir).is_empty(),
+        "no output, not even a temporary: {:?}",
+        files_in(&dir)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn validate_reports_zero_messages_for_every_mode() {
+    let dir = scratch_dir("validate");
+    for gather in ["naive", "sorted"] {
+        for light in ["point", "rect"] {
+            for depth in ["1", "2", "3", "4"] {
+                let out = dir.join(format!("{gather}-{light}-{depth}.png"));
+                let stats = dir.join(format!("{gather}-{light}-{depth}.json"));
+                let args = [
+                    "render",
+                    "--out",
+                    out.to_str().unwrap(),
+                    "--stats",
+                    stats.to_str().unwrap(),
+                    "--size",
+                    "24x16",
+                    "--photons",
+                    "24",
+                    "--gather",
+                    gather,
+                    "--light",
+                    light,
+                    "--depth",
+                    depth,
+                    "--validate",
+                ];
+                let run = caustics(&args);
+                let err = stderr(&run);
+                assert_eq!(run.status.code(), Some(0), "{args:?}: {err}");
+                assert!(err.contains("validation: 0 message(s)"), "{args:?}: {err}");
+                let png = image::open(&out).expect("a PNG");
+                assert_eq!((png.width(), png.height()), (24, 16));
+                check_stats(&stats, gather);
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn check_stats(path: &Path, gather: &str) {
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    for key in ["emitted", "stored", "escaped"] {
+        assert!(json["photons"][key].is_u64(), "photons.{key} in {json}");
+    }
+    assert_eq!(json["photons"]["emitted"], 24 * 24);
+    assert!(json["gather"]["visited_per_query_mean"].as_f64().unwrap() > 0.0);
+    for key in [
+        "photon_pass",
+        "download",
+        "sort",
+        "upload",
+        "gather",
+        "readback",
+        "total",
+    ] {
+        let ms = json["timings_ms"][key].as_f64().unwrap_or(-1.0);
+        assert!(ms >= 0.0, "timings_ms.{key} in {json}");
+    }
+    if gather == "sorted" {
+        assert!(json["transfer"]["download_bytes"].as_u64().unwrap() == 24 * 24 * 32);
+    }
+}
+
+#[test]
+fn devices_lists_lavapipe_or_another_device() {
+    let out = caustics(&["devices"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("max storage buffer range"), "{text}");
+}
+
+#[test]
+fn no_vulkan_driver_is_a_clear_error() {
+    let out = Command::new(env!("CARGO_BIN_EXE_caustics"))
+        .arg("devices")
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("mesa-vulkan-drivers"),
+        "{}",
+        stderr(&out)
+    );
+}

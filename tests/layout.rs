@@ -1,0 +1,286 @@
+//! Structs shared with GLSL agree with the shaders' std430 layout: every
+//! member's offset and every struct's size, read from the compiled SPIR-V's
+//! Offset / ArrayStride decorations and compared with the Rust definition.
+
+use caustics::photon::Photon;
+use caustics::render::params::{GatherParams, PhotonPassParams};
+use caustics::scene::{GpuCamera, GpuLight, GpuScene, GpuWave};
+use caustics::shaders;
+use std::collections::HashMap;
+use std::mem::{offset_of, size_of};
+
+const OP_NAME: u32 = 5;
+const OP_MEMBER_NAME: u32 = 6;
+const OP_TYPE_INT: u32 = 21;
+const OP_TYPE_FLOAT: u32 = 22;
+const OP_TYPE_VECTOR: u32 = 23;
+const OP_TYPE_ARRAY: u32 = 28;
+const OP_TYPE_RUNTIME_ARRAY: u32 = 29;
+const OP_TYPE_STRUCT: u32 = 30;
+const OP_CONSTANT: u32 = 43;
+const OP_DECORATE: u32 = 71;
+const OP_MEMBER_DECORATE: u32 = 72;
+const DECORATION_ARRAY_STRIDE: u32 = 6;
+const DECORATION_OFFSET: u32 = 35;
+
+/// Just enough of a SPIR-V reader to recover struct layouts.
+#[derive(Default)]
+struct Module {
+    names: HashMap<u32, String>,
+    member_names: HashMap<(u32, u32), String>,
+    member_offsets: HashMap<(u32, u32), u32>,
+    array_strides: HashMap<u32, u32>,
+    types: HashMap<u32, Vec<u32>>, // id -> (opcode, operands after the result id)
+    constants: HashMap<u32, u32>,
+}
+
+fn literal_string(words: &[u32]) -> String {
+    let bytes: Vec<u8> = words
+        .iter()
+        .flat_map(|w| w.to_le_bytes())
+        .take_while(|b| *b != 0)
+        .collect();
+    String::from_utf8(bytes).unwrap()
+}
+
+impl Module {
+    fn parse(bytes: &[u8]) -> Self {
+        let words: Vec<u32> = bytes
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        assert_eq!(words[0], 0x0723_0203, "SPIR-V magic");
+        let mut m = Module::default();
+        let mut i = 5;
+        while i < words.len() {
+            let count = (words[i] >> 16) as usize;
+            let op = words[i] & 0xffff;
+            let args = &words[i + 1..i + count];
+            match op {
+                OP_NAME => {
+                    m.names.insert(args[0], literal_string(&args[1..]));
+                }
+                OP_MEMBER_NAME => {
+                    m.member_names
+                        .insert((args[0], args[1]), literal_string(&args[2..]));
+                }
+                OP_MEMBER_DECORATE if args[2] == DECORATION_OFFSET => {
+                    m.member_offsets.insert((args[0], args[1]), args[3]);
+                }
+                OP_DECORATE if args[1] == DECORATION_ARRAY_STRIDE => {
+                    m.array_strides.insert(args[0], args[2]);
+                }
+                OP_TYPE_INT
+                | OP_TYPE_FLOAT
+                | OP_TYPE_VECTOR
+                | OP_TYPE_ARRAY
+                | OP_TYPE_RUNTIME_ARRAY
+                | OP_TYPE_STRUCT => {
+                    let mut t = vec![op];
+                    t.extend_from_slice(&args[1..]);
+                    m.types.insert(args[0], t);
+                }
+                OP_CONSTANT => {
+                    m.constants.insert(args[1], args[2]);
+                }
+                _ => {}
+            }
+            i += count;
+        }
+        m
+    }
+
+    /// The explicitly laid-out struct (the one with Offset decorations) named `name`.
+    fn struct_id(&self, name: &str) -> u32 {
+        *self
+            .types
+            .iter()
+            .filter(|(id, t)| {
+                t[0] == OP_TYPE_STRUCT && self.names.get(id).is_some_and(|n| n == name)
+            })
+            .map(|(id, _)| id)
+            .find(|id| self.member_offsets.contains_key(&(**id, 0)))
+            .unwrap_or_else(|| panic!("no laid-out struct {name} in the shader"))
+    }
+
+    fn size_of(&self, id: u32) -> u32 {
+        let t = &self.types[&id];
+        match t[0] {
+            OP_TYPE_INT | OP_TYPE_FLOAT => t[1] / 8,
+            OP_TYPE_VECTOR => t[2] * self.size_of(t[1]),
+            OP_TYPE_ARRAY => self.array_strides[&id] * self.constants[&t[2]],
+            OP_TYPE_STRUCT => {
+                let members = &t[1..];
+                let end = members
+                    .iter()
+                    .enumerate()
+                    .map(|(i, member)| self.member_offsets[&(id, i as u32)] + self.size_of(*member))
+                    .max()
+                    .unwrap_or(0);
+                end.div_ceil(16) * 16
+            }
+            op => panic!("size of type op {op}"),
+        }
+    }
+
+    /// (member name, offset) in declaration order, and the struct's size.
+    fn layout(&self, name: &str) -> (Vec<(String, u32)>, u32) {
+        let id = self.struct_id(name);
+        let members = self.types[&id].len() - 1;
+        let fields = (0..members as u32)
+            .map(|i| {
+                (
+                    self.member_names[&(id, i)].clone(),
+                    self.member_offsets[&(id, i)],
+                )
+            })
+            .collect();
+        (fields, self.size_of(id))
+    }
+}
+
+macro_rules! rust_layout {
+    ($t:ty { $($field:ident),* $(,)? }) => {
+        (
+            vec![$((stringify!($field).to_string(), offset_of!($t, $field) as u32)),*],
+            size_of::<$t>() as u32,
+        )
+    };
+}
+
+fn check(module: &Module, name: &str, rust: (Vec<(String, u32)>, u32)) {
+    let glsl = module.layout(name);
+    assert_eq!(
+        glsl.0, rust.0,
+        "{name}: member names and offsets (GLSL vs Rust)"
+    );
+    assert_eq!(glsl.1, rust.1, "{name}: size (GLSL vs Rust)");
+}
+
+#[test]
+fn photon_matches_glsl() {
+    let module = Module::parse(shaders::PHOTON_TRACE);
+    check(
+        &module,
+        "Photon",
+        rust_layout!(Photon {
+            position,
+            flags,
+            direction,
+            power
+        }),
+    );
+    // The stride of the photon array is the struct's size.
+    let id = module.struct_id("Photon");
+    let stride = module
+        .types
+        .iter()
+        .find(|(_, t)| t[0] == OP_TYPE_RUNTIME_ARRAY && t[1] == id)
+        .map(|(array, _)| module.array_strides[array])
+        .expect("runtime array of Photon");
+    assert_eq!(stride as usize, size_of::<Photon>());
+}
+
+#[test]
+fn scene_camera_light_wave_match_glsl() {
+    for module in [
+        Module::parse(shaders::PHOTON_TRACE),
+        Module::parse(shaders::GATHER_TRACE),
+    ] {
+        check(
+            &module,
+            "Camera",
+            rust_layout!(GpuCamera {
+                origin,
+                tan_half_fov_y,
+                forward,
+                aspect,
+                right,
+                _pad0,
+                up,
+                _pad1
+            }),
+        );
+        check(
+            &module,
+            "Light",
+            rust_layout!(GpuLight {
+                position,
+                kind,
+                edge_u,
+                power,
+                edge_v,
+                _pad0,
+                normal,
+                _pad1,
+                color,
+                _pad2
+            }),
+        );
+        check(
+            &module,
+            "Wave",
+            rust_layout!(GpuWave {
+                amplitude,
+                kx,
+                ky,
+                phase
+            }),
+        );
+        check(
+            &module,
+            "Scene",
+            rust_layout!(GpuScene {
+                camera,
+                light,
+                tile_albedo_a,
+                tile_size,
+                tile_albedo_b,
+                grout_width,
+                grout_albedo,
+                ambient_irradiance,
+                wall_albedo,
+                pool_half_size,
+                sky_radiance,
+                wall_height,
+                bounds_min,
+                water_rest_height,
+                bounds_max,
+                water_ior,
+                water_amplitude_sum,
+                water_slope_bound,
+                wave_count,
+                _pad0,
+                waves,
+            }),
+        );
+    }
+}
+
+#[test]
+fn push_constants_match_glsl() {
+    check(
+        &Module::parse(shaders::PHOTON_TRACE),
+        "PhotonPassParams",
+        rust_layout!(PhotonPassParams {
+            map_side,
+            seed,
+            max_bounces,
+            photon_power
+        }),
+    );
+    check(
+        &Module::parse(shaders::GATHER_TRACE),
+        "GatherParams",
+        rust_layout!(GatherParams {
+            width,
+            height,
+            trace_depth,
+            gather_mode,
+            photon_count,
+            sort_axis,
+            gather_radius,
+            photon_power,
+        }),
+    );
+}
