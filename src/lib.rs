@@ -9,6 +9,7 @@ pub mod error;
 pub mod gpu;
 pub mod output;
 pub mod photon;
+pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod shaders;

@@ -92,3 +92,19 @@ fn every_depth_renders() {
         previous_queries = frame.stats.gather.queries;
     }
 }
+
+#[test]
+fn consecutive_frames_are_identical_and_hazard_free() {
+    // Two frames on one renderer reuse every buffer: the second must not race
+    // the first (checked across submissions too, see .cargo/config.toml) and
+    // must reproduce it exactly.
+    let scene = Scene::pool(LightChoice::Point);
+    for gather in [GatherMode::Naive, GatherMode::Sorted] {
+        let (first, second) = common::validated(|ctx| {
+            let mut renderer = caustics::Renderer::new(ctx, &scene, &settings(gather, 2)).unwrap();
+            (renderer.render().unwrap(), renderer.render().unwrap())
+        });
+        assert_eq!(first.radiance, second.radiance, "{gather:?}");
+        assert_eq!(first.stats.photons.stored, second.stats.photons.stored);
+    }
+}

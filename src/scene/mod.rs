@@ -2,7 +2,7 @@
 //! from a sum of physical water waves), a light and a camera. Uploaded to the
 //! GPU as one `GpuScene`.
 
-mod layout;
+pub mod layout;
 mod waves;
 
 pub use layout::{GpuCamera, GpuLight, GpuScene, GpuWave, MAX_WAVES};

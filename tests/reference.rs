@@ -1,0 +1,136 @@
+//! The GPU photon pass against the CPU reference (src/reference): same scene
+//! data, same random numbers, so the same photons in the same slots.
+
+mod common;
+
+use caustics::reference::trace_photon_map;
+use caustics::render::params::PhotonPassParams;
+use caustics::scene::GpuScene;
+use caustics::{LightChoice, Renderer, Scene, Settings};
+use common::{small_settings, validated};
+
+#[test]
+fn gpu_photon_map_matches_the_cpu_reference_on_wavy_water() {
+    for light in [LightChoice::Point, LightChoice::Rect] {
+        let scene = Scene::pool(light);
+        let settings = Settings {
+            photon_map_side: 128,
+            time: 0.37,
+            seed: 5,
+            ..small_settings()
+        };
+        let (gpu, stats) = validated(|ctx| {
+            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+            let frame = renderer.render().unwrap();
+            (renderer.photon_map().unwrap(), frame.stats.photons)
+        });
+        let gpu_scene = GpuScene::new(
+            &scene,
+            settings.time,
+            settings.width as f32 / settings.height as f32,
+        );
+        let params = PhotonPassParams {
+            map_side: settings.photon_map_side,
+            seed: settings.seed,
+            max_bounces: settings.max_bounces,
+            photon_power: stats.photon_power,
+        };
+        let cpu = trace_photon_map(&gpu_scene, &params);
+        assert_eq!(cpu.len(), gpu.len());
+
+        let total = gpu.len();
+        let same_fate = gpu
+            .iter()
+            .zip(&cpu)
+            .filter(|(g, c)| g.flags == c.flags)
+            .count();
+        let close = gpu
+            .iter()
+            .zip(&cpu)
+            .filter(|(g, c)| {
+                g.flags == c.flags
+                    && (!g.is_stored()
+                        || (0..3).all(|i| (g.position[i] - c.position[i]).abs() < 1e-4))
+            })
+            .count();
+        let stored_cpu = cpu.iter().filter(|p| p.is_stored()).count();
+        eprintln!("{light:?}: {close} of {total} agree within 1e-4, {same_fate} share their fate, {stored_cpu} stored");
+        assert!(
+            stored_cpu > total / 20,
+            "{light:?}: too few stored photons to compare ({stored_cpu})"
+        );
+        assert!(
+            close as f64 >= 0.999 * total as f64,
+            "{light:?}: {close} of {total} photons agree within 1e-4 ({same_fate} share their fate)"
+        );
+        // Counts of fates agree to the same 0.1 %.
+        let fate_count = |map: &[caustics::photon::Photon], flags: u32| {
+            map.iter().filter(|p| p.flags == flags).count()
+        };
+        for flags in 0..4 {
+            let (g, c) = (fate_count(&gpu, flags), fate_count(&cpu, flags));
+            assert!(
+                g.abs_diff(c) as f64 <= 0.001 * total as f64,
+                "{light:?}: fate {flags}: GPU {g}, CPU {c}"
+            );
+        }
+    }
+}
+
+#[test]
+fn gpu_image_matches_the_cpu_reference_gather() {
+    use caustics::reference::render_image;
+    use caustics::render::params::{GatherParams, GATHER_NAIVE};
+    for (light, depth) in [(LightChoice::Point, 2), (LightChoice::Rect, 3)] {
+        let scene = Scene::pool(light);
+        let settings = Settings {
+            photon_map_side: 64,
+            width: 32,
+            height: 24,
+            trace_depth: depth,
+            ..small_settings()
+        };
+        let (frame, map, radius, axis) = validated(|ctx| {
+            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+            let frame = renderer.render().unwrap();
+            let map = renderer.photon_map().unwrap();
+            (frame, map, renderer.gather_radius(), renderer.sort_axis())
+        });
+        let gpu_scene = GpuScene::new(
+            &scene,
+            settings.time,
+            settings.width as f32 / settings.height as f32,
+        );
+        let params = GatherParams {
+            width: settings.width,
+            height: settings.height,
+            trace_depth: depth,
+            gather_mode: GATHER_NAIVE,
+            photon_count: map.len() as u32,
+            sort_axis: axis,
+            gather_radius: radius,
+            photon_power: frame.stats.photons.photon_power,
+        };
+        let cpu = render_image(&gpu_scene, &params, &map);
+        let mut worst = 0.0f32;
+        let mut within = 0;
+        for (g, c) in frame.radiance.iter().zip(&cpu) {
+            let err = (0..3)
+                .map(|i| (g[i] - c[i]).abs() / c[i].abs().max(1e-3))
+                .fold(0.0f32, f32::max);
+            worst = worst.max(err);
+            within += usize::from(err <= 1e-4);
+        }
+        eprintln!(
+            "{light:?}: {within} of {} pixels within 1e-4, worst {worst:e}",
+            cpu.len()
+        );
+        // A photon exactly at distance ε, or a march that ends a rounding
+        // apart, can flip one pixel; everything else agrees to 1e-4.
+        assert!(
+            within as f64 >= 0.99 * cpu.len() as f64,
+            "{light:?}: {within} of {} pixels, worst {worst}",
+            cpu.len()
+        );
+    }
+}
