@@ -122,9 +122,7 @@ void intersect_plane(vec3 o, vec3 d, int axis, float value, vec2 lo, vec2 hi, ui
     int a = (axis + 1) % 3;
     int b = (axis + 2) % 3;
     vec2 q = vec2(p[a], p[b]);
-    vec2 lo2 = vec2(lo[0], lo[1]);
-    vec2 hi2 = vec2(hi[0], hi[1]);
-    if (any(lessThan(q, lo2)) || any(greaterThan(q, hi2))) {
+    if (any(lessThan(q, lo)) || any(greaterThan(q, hi))) {
         return;
     }
     vec3 n = vec3(0.0);
