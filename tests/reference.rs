@@ -4,8 +4,6 @@
 mod common;
 
 use caustics::reference::trace_photon_map;
-use caustics::render::params::PhotonPassParams;
-use caustics::scene::GpuScene;
 use caustics::{LightChoice, Renderer, Scene, Settings};
 use common::{small_settings, validated};
 
@@ -19,22 +17,12 @@ fn gpu_photon_map_matches_the_cpu_reference_on_wavy_water() {
             seed: 5,
             ..small_settings()
         };
-        let (gpu, stats) = validated(|ctx| {
+        let (gpu, gpu_scene, params) = validated(|ctx| {
             let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
-            let frame = renderer.render().unwrap();
-            (renderer.photon_map().unwrap(), frame.stats.photons)
+            renderer.render().unwrap();
+            let map = renderer.photon_map().unwrap();
+            (map, *renderer.gpu_scene(), renderer.photon_pass_params())
         });
-        let gpu_scene = GpuScene::new(
-            &scene,
-            settings.time,
-            settings.width as f32 / settings.height as f32,
-        );
-        let params = PhotonPassParams {
-            map_side: settings.photon_map_side,
-            seed: settings.seed,
-            max_bounces: settings.max_bounces,
-            photon_power: stats.photon_power,
-        };
         let cpu = trace_photon_map(&gpu_scene, &params);
         assert_eq!(cpu.len(), gpu.len());
 
@@ -80,7 +68,7 @@ fn gpu_photon_map_matches_the_cpu_reference_on_wavy_water() {
 #[test]
 fn gpu_image_matches_the_cpu_reference_gather() {
     use caustics::reference::render_image;
-    use caustics::render::params::{GatherParams, GATHER_NAIVE};
+    use caustics::render::params::GATHER_NAIVE;
     for (light, depth) in [(LightChoice::Point, 2), (LightChoice::Rect, 3)] {
         let scene = Scene::pool(light);
         let settings = Settings {
@@ -90,27 +78,13 @@ fn gpu_image_matches_the_cpu_reference_gather() {
             trace_depth: depth,
             ..small_settings()
         };
-        let (frame, map, radius, axis) = validated(|ctx| {
+        let (frame, map, gpu_scene, params) = validated(|ctx| {
             let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
             let frame = renderer.render().unwrap();
             let map = renderer.photon_map().unwrap();
-            (frame, map, renderer.gather_radius(), renderer.sort_axis())
+            let params = renderer.gather_params(GATHER_NAIVE, map.len() as u32);
+            (frame, map, *renderer.gpu_scene(), params)
         });
-        let gpu_scene = GpuScene::new(
-            &scene,
-            settings.time,
-            settings.width as f32 / settings.height as f32,
-        );
-        let params = GatherParams {
-            width: settings.width,
-            height: settings.height,
-            trace_depth: depth,
-            gather_mode: GATHER_NAIVE,
-            photon_count: map.len() as u32,
-            sort_axis: axis,
-            gather_radius: radius,
-            photon_power: frame.stats.photons.photon_power,
-        };
         let cpu = render_image(&gpu_scene, &params, &map);
         let mut worst = 0.0f32;
         let mut within = 0;

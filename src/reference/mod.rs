@@ -211,6 +211,28 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
     0.5 * (rs * rs + rp * rp)
 }
 
+/// The water interface as a ray along `d` meets it (`water_interface` in
+/// glsl/scene.glsl); `up_normal` points into the air.
+struct Interface {
+    /// Facing the incoming ray.
+    normal: Vec3,
+    /// n_incident / n_transmitted.
+    eta: f32,
+    reflectance: f32,
+}
+
+fn water_interface(d: Vec3, up_normal: Vec3, ior: f32) -> Interface {
+    let from_air = d.dot(up_normal) < 0.0;
+    let normal = if from_air { up_normal } else { -up_normal };
+    let eta = if from_air { 1.0 / ior } else { ior };
+    let cos_i = (-d.dot(normal)).clamp(0.0, 1.0);
+    Interface {
+        normal,
+        eta,
+        reflectance: fresnel_dielectric(cos_i, eta),
+    }
+}
+
 fn reflect(d: Vec3, n: Vec3) -> Vec3 {
     d - 2.0 * n.dot(d) * n
 }
@@ -280,15 +302,12 @@ pub fn trace_photon(scene: &GpuScene, params: &PhotonPassParams, index: u32) -> 
             return finish(PhotonFate::Escaped, origin, dir);
         };
         if hit.material == Material::Water {
-            let from_air = dir.dot(hit.normal) < 0.0;
-            let normal = if from_air { hit.normal } else { -hit.normal };
-            let eta = if from_air {
-                1.0 / scene.water_ior
-            } else {
-                scene.water_ior
-            };
-            let cos_i = (-dir.dot(normal)).clamp(0.0, 1.0);
-            if rng.next_f32() < fresnel_dielectric(cos_i, eta) {
+            let Interface {
+                normal,
+                eta,
+                reflectance,
+            } = water_interface(dir, hit.normal, scene.water_ior);
+            if rng.next_f32() < reflectance {
                 dir = reflect(dir, normal);
                 origin = hit.position + SURFACE_EPSILON * normal;
             } else {
@@ -403,14 +422,11 @@ pub fn render_image(scene: &GpuScene, params: &GatherParams, photons: &[Photon])
                 if level >= params.trace_depth {
                     continue;
                 }
-                let from_air = d.dot(hit.normal) < 0.0;
-                let normal = if from_air { hit.normal } else { -hit.normal };
-                let eta = if from_air {
-                    1.0 / scene.water_ior
-                } else {
-                    scene.water_ior
-                };
-                let reflected = fresnel_dielectric((-d.dot(normal)).clamp(0.0, 1.0), eta);
+                let Interface {
+                    normal,
+                    eta,
+                    reflectance: reflected,
+                } = water_interface(d, hit.normal, scene.water_ior);
                 let rw = weight * reflected;
                 // Same stack discipline as the shader: reflection pushed first.
                 if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < STACK_SIZE {

@@ -404,6 +404,36 @@ impl Renderer {
         Ok(self.photon_download.read_vec()?)
     }
 
+    /// The scene as uploaded to the GPU.
+    pub fn gpu_scene(&self) -> &GpuScene {
+        &self.gpu_scene
+    }
+
+    /// Pass 1's push constants.
+    pub fn photon_pass_params(&self) -> PhotonPassParams {
+        PhotonPassParams {
+            map_side: self.settings.photon_map_side,
+            seed: self.settings.seed,
+            max_bounces: self.settings.max_bounces,
+            photon_power: self.photon_power(),
+        }
+    }
+
+    /// Pass 2's push constants for a gather `mode` over `photon_count` slots.
+    pub fn gather_params(&self, mode: u32, photon_count: u32) -> GatherParams {
+        let s = &self.settings;
+        GatherParams {
+            width: s.width,
+            height: s.height,
+            trace_depth: s.trace_depth,
+            gather_mode: mode,
+            photon_count,
+            sort_axis: self.sort_axis,
+            gather_radius: self.gather_radius,
+            photon_power: self.photon_power(),
+        }
+    }
+
     fn photon_power(&self) -> f32 {
         (self.gpu_scene.light.power as f64 / self.settings.photon_count() as f64) as f32
     }
@@ -434,12 +464,7 @@ impl Renderer {
     /// host-visible staging. One submission.
     fn trace_photons(&self, download: bool) -> Result<Traced> {
         let side = self.settings.photon_map_side;
-        let params = PhotonPassParams {
-            map_side: side,
-            seed: self.settings.seed,
-            max_bounces: self.settings.max_bounces,
-            photon_power: self.photon_power(),
-        };
+        let params = self.photon_pass_params();
         let map_bytes = self.photons.size();
         let q = &self.timestamps;
         self.ctx.submit_and_wait(|rec| {
@@ -521,16 +546,7 @@ impl Renderer {
             None => (&self.photons, s.photon_count() as u32, GATHER_NAIVE),
         };
         let upload_bytes = sorted_count.map_or(0, |c| c as u64 * PHOTON_BYTES);
-        let params = GatherParams {
-            width: s.width,
-            height: s.height,
-            trace_depth: s.trace_depth,
-            gather_mode: mode,
-            photon_count,
-            sort_axis: self.sort_axis,
-            gather_radius: self.gather_radius,
-            photon_power: self.photon_power(),
-        };
+        let params = self.gather_params(mode, photon_count);
         let q = &self.timestamps;
         self.ctx.submit_and_wait(|rec| {
             rec.reset_queries(q);
