@@ -21,31 +21,81 @@
 #define LIGHT_POINT 0u
 #define LIGHT_RECT 1u
 
+#define CAMERA_PINHOLE 0u
+#define CAMERA_ORTHOGRAPHIC 1u
+
+#define MATERIAL_DIFFUSE 0u
+#define MATERIAL_MIRROR 1u
+#define MATERIAL_DIELECTRIC 2u
+
+#define SHAPE_RECT 0u
+#define SHAPE_PLANE 1u
+#define SHAPE_BOX 2u
+#define SHAPE_SPHERE 3u
+
+#define MAX_LIGHTS 8
+#define MAX_MATERIALS 16
+#define MAX_PRIMITIVES 64
+
 #define GATHER_NAIVE 0u
 #define GATHER_SORTED 1u
 
+#define KERNEL_BOX 0u
+#define KERNEL_CONE 1u
+
+#define OUTPUT_RADIANCE 0u
+#define OUTPUT_IRRADIANCE 1u
+
+// Rays start at origin + (right, up) * ndc * half extent; a pinhole camera's
+// half extents are tan(fov / 2) (times the aspect ratio) at unit distance.
 struct Camera {
     vec3 origin;
-    float tan_half_fov_y;
+    uint kind;
     vec3 forward;
-    float aspect;
+    float half_width;
     vec3 right;
-    float _pad0;
+    float half_height;
     vec3 up;
-    float _pad1;
+    float _pad0;
 };
 
 struct Light {
-    vec3 position;  // point: position; rect: centre
+    vec3 position;     // point: position; rect: centre
     uint kind;
-    vec3 edge_u;    // rect: full edge vectors; the rect is centre +- edge/2
-    float power;    // total emitted power, W
+    vec3 edge_u;       // rect: full edge vectors; the rect is centre +- edge / 2
+    uint photon_begin; // this light emits photons [begin, end) of the map
     vec3 edge_v;
+    uint photon_end;
+    vec3 normal;       // rect: the side it emits into
+    float area;
+    vec3 emission;     // point: intensity W/sr; rect: radiance W/(m^2 sr); per channel
     float _pad0;
-    vec3 normal;    // rect: the side it emits into
+    vec3 photon_power; // W per photon per channel: the light's power / photons emitted
     float _pad1;
-    vec3 color;     // relative spectrum, multiplies power per channel
-    float _pad2;
+};
+
+struct Material {
+    vec3 color;        // diffuse: albedo; mirror: reflectance
+    uint kind;
+    vec3 tile_color;   // diffuse tiles: the second albedo of the checker
+    float tile_size;   // 0: no tiles
+    vec3 grout_color;
+    float grout_width;
+    float ior;         // dielectric
+    uint _pad0;
+    uint _pad1;
+    uint _pad2;
+};
+
+// One surface: rect (a = centre, b, c = full edges), plane (a = point,
+// b = normal), box (a = min, b = max), sphere (a = centre, radius).
+struct Primitive {
+    vec3 a;
+    uint shape;
+    vec3 b;
+    uint material;
+    vec3 c;
+    float radius;
 };
 
 struct Wave {
@@ -57,40 +107,40 @@ struct Wave {
 
 struct Scene {
     Camera camera;
-    Light light;
-    vec3 tile_albedo_a;
-    float tile_size;
-    vec3 tile_albedo_b;
-    float grout_width;
-    vec3 grout_albedo;
-    float ambient_irradiance;
-    vec3 wall_albedo;
-    float pool_half_size;
-    vec3 sky_radiance;
-    float wall_height;
-    vec3 bounds_min;
-    float water_rest_height;
+    vec3 bounds_min;            // where photons can land
+    uint light_count;
     vec3 bounds_max;
+    uint primitive_count;
+    vec3 sky_radiance;
+    float ambient_irradiance;
+    vec2 water_min;             // the water's extent in x, y
+    vec2 water_max;
+    float water_rest_height;
     float water_ior;
     float water_amplitude_sum;  // sum |A|: the surface stays within rest +- this
     float water_slope_bound;    // sum |A| |k|: bound on |grad h|
     uint wave_count;
+    uint has_water;
     uint _pad0;
+    uint _pad1;
+    Light lights[MAX_LIGHTS];
+    Material materials[MAX_MATERIALS];
+    Primitive primitives[MAX_PRIMITIVES];
     Wave waves[MAX_WAVES];
 };
 
 struct Photon {
     vec3 position;
     uint flags;
-    vec3 direction;  // incident direction of travel, unit
-    float power;     // W
+    vec3 power;      // W per channel
+    uint direction;  // incident direction of travel, octahedral, packSnorm2x16
 };
 
 struct PhotonPassParams {
     uint map_side;
     uint seed;
     uint max_bounces;
-    float photon_power;
+    uint store_direct;   // 1: direct hits are stored photons too (no shadow rays)
 };
 
 struct GatherParams {
@@ -101,8 +151,34 @@ struct GatherParams {
     uint photon_count;   // naive: every slot; sorted: the valid (stored) count
     uint sort_axis;
     float gather_radius;
-    float photon_power;
+    uint kernel;
+    uint output_kind;
+    uint direct_from_photons;  // 1: no shadow rays; direct light is in the map
+    uint _pad0;
+    uint _pad1;
 };
+
+// Octahedral encoding of a unit vector into two snorm16.
+vec2 sign_not_zero(vec2 v) {
+    return vec2(v.x >= 0.0 ? 1.0 : -1.0, v.y >= 0.0 ? 1.0 : -1.0);
+}
+
+uint encode_direction(vec3 d) {
+    vec2 p = d.xy / (abs(d.x) + abs(d.y) + abs(d.z));
+    if (d.z < 0.0) {
+        p = (1.0 - abs(p.yx)) * sign_not_zero(p);
+    }
+    return packSnorm2x16(p);
+}
+
+vec3 decode_direction(uint bits) {
+    vec2 p = unpackSnorm2x16(bits);
+    vec3 d = vec3(p, 1.0 - abs(p.x) - abs(p.y));
+    if (d.z < 0.0) {
+        d.xy = (1.0 - abs(d.yx)) * sign_not_zero(d.xy);
+    }
+    return normalize(d);
+}
 
 // ---- Random numbers: a PCG stream keyed by (seed, photon index) ----------
 

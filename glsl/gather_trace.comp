@@ -1,8 +1,8 @@
 #version 460
-// Pass 2: Whitted ray tracing from the camera to trace depth D. At the water
-// both the reflected and the refracted ray are followed, weighted by Fresnel;
-// at a diffuse hit, direct light (shadow ray) plus the caustic photons within
-// the gather radius, found by a full scan or in the sorted range.
+// Pass 2: Whitted ray tracing from the camera to trace depth D; at a diffuse
+// hit, direct light (shadow rays) plus the photons within the gather radius,
+// found by a full scan or in the sorted range. Writes radiance, or the
+// irradiance AOV.
 
 #include "scene.glsl"
 
@@ -21,13 +21,6 @@ layout(push_constant) uniform Push { GatherParams params; };
 
 uint visited_total = 0u;
 uint query_total = 0u;
-
-bool photon_contributes(Photon ph, vec3 p, vec3 n, float r2) {
-    vec3 d = ph.position - p;
-    // Only photons that arrived at the side the normal faces: keeps a wall's
-    // photons out of the floor next to it.
-    return dot(d, d) < r2 && dot(ph.direction, n) < 0.0;
-}
 
 // First index in [0, count) whose sort coordinate is >= key.
 uint lower_bound(float key, uint count) {
@@ -59,9 +52,11 @@ uint upper_bound(float key, uint count) {
     return lo;
 }
 
-// Irradiance from caustic photons at p (W/m^2): the box-kernel density
-// estimate photon_power * #{|p - p_i| < r} / (pi r^2), the paper's count.
-float gather_photons(vec3 p, vec3 n) {
+// Irradiance from the photons near p (W/m^2 per channel): the density
+// estimate sum Phi_i K(|p - p_i| / r) / (pi r^2), with the box kernel (the
+// paper's count, K = 1) or Jensen's cone filter (K = 1 - d / r, normalised
+// by 1 / (1 - 2/3)).
+vec3 gather_photons(vec3 p, vec3 n) {
     float r = params.gather_radius;
     float r2 = r * r;
     uint begin = 0u;
@@ -71,59 +66,70 @@ float gather_photons(vec3 p, vec3 n) {
         begin = lower_bound(key - r, params.photon_count);
         end = upper_bound(key + r, params.photon_count);
     }
-    uint found = 0u;
+    vec3 sum = vec3(0.0);
     for (uint i = begin; i < end; ++i) {
         Photon ph = photons[i];
-        if (ph.flags == PHOTON_STORED && photon_contributes(ph, p, n, r2)) {
-            found += 1u;
+        vec3 d = ph.position - p;
+        float d2 = dot(d, d);
+        // Only photons that arrived at the side the normal faces: keeps a
+        // wall's photons out of the floor next to it.
+        if (ph.flags == PHOTON_STORED && d2 < r2 && dot(decode_direction(ph.direction), n) < 0.0) {
+            sum += params.kernel == KERNEL_CONE ? ph.power * (1.0 - sqrt(d2) / r) : ph.power;
         }
     }
     visited_total += end - begin;
     query_total += 1u;
-    return params.photon_power * float(found) / (PI * r2);
+    float norm = params.kernel == KERNEL_CONE ? 3.0 : 1.0;
+    return sum * (norm / (PI * r2));
 }
 
 bool visible(vec3 from, vec3 to) {
     vec3 d = to - from;
     float dist = length(d);
     Hit h = intersect_scene(from, d / dist, dist * (1.0 - 1.0e-4));
-    return h.material == MAT_NONE;
+    return h.material == HIT_NONE;
 }
 
-// Direct irradiance from the light (W/m^2 per unit of light colour). The
-// water blocks shadow rays: light through it arrives as photons.
-float direct_irradiance(vec3 p, vec3 n) {
-    Light light = scene.light;
-    vec3 from = p + SURFACE_EPSILON * n;
-    if (light.kind == LIGHT_POINT) {
-        vec3 to_light = light.position - p;
-        float r2 = dot(to_light, to_light);
-        float cos_theta = dot(n, to_light) * inversesqrt(r2);
-        if (cos_theta <= 0.0 || !visible(from, light.position)) {
-            return 0.0;
-        }
-        float intensity = light.power / (4.0 * PI);  // W/sr
-        return intensity * cos_theta / r2;
+// Direct irradiance from the lights (W/m^2 per channel). Anything specular
+// blocks shadow rays: light through the water or off a mirror arrives as
+// photons.
+vec3 direct_irradiance(vec3 p, vec3 n) {
+    vec3 e = vec3(0.0);
+    if (params.direct_from_photons != 0u) {
+        return e;
     }
-    // Lambertian one-sided rectangle of radiance power / (pi * area).
-    float area = length(cross(light.edge_u, light.edge_v));
-    float radiance = light.power / (PI * area);
-    float e = 0.0;
-    for (int i = 0; i < RECT_LIGHT_SAMPLES; ++i) {
-        for (int j = 0; j < RECT_LIGHT_SAMPLES; ++j) {
-            vec2 s = (vec2(i, j) + 0.5) / float(RECT_LIGHT_SAMPLES) - 0.5;
-            vec3 q = light.position + s.x * light.edge_u + s.y * light.edge_v;
-            vec3 w = q - p;
-            float r2 = dot(w, w);
-            w *= inversesqrt(r2);
-            float cos_p = dot(n, w);
-            float cos_l = -dot(light.normal, w);
-            if (cos_p > 0.0 && cos_l > 0.0 && visible(from, q)) {
-                e += radiance * cos_p * cos_l / r2;
+    vec3 from = p + SURFACE_EPSILON * n;
+    [[dont_unroll]] for (uint l = 0u; l < scene.light_count; ++l) {
+        Light light = scene.lights[l];
+        if (light.kind == LIGHT_POINT) {
+            vec3 to_light = light.position - p;
+            float r2 = dot(to_light, to_light);
+            float cos_theta = dot(n, to_light) * inversesqrt(r2);
+            if (cos_theta > 0.0 && visible(from, light.position)) {
+                e += light.emission * (cos_theta / r2);
+            }
+            continue;
+        }
+        // A one-sided Lambertian rectangle, on a fixed grid of samples so
+        // images are noise-free.
+        float sum = 0.0;
+        [[dont_unroll]] for (int i = 0; i < RECT_LIGHT_SAMPLES; ++i) {
+            [[dont_unroll]] for (int j = 0; j < RECT_LIGHT_SAMPLES; ++j) {
+                vec2 s = (vec2(i, j) + 0.5) / float(RECT_LIGHT_SAMPLES) - 0.5;
+                vec3 q = light.position + s.x * light.edge_u + s.y * light.edge_v;
+                vec3 w = q - p;
+                float r2 = dot(w, w);
+                w *= inversesqrt(r2);
+                float cos_p = dot(n, w);
+                float cos_l = -dot(light.normal, w);
+                if (cos_p > 0.0 && cos_l > 0.0 && visible(from, q)) {
+                    sum += cos_p * cos_l / r2;
+                }
             }
         }
+        e += light.emission * (sum * light.area / float(RECT_LIGHT_SAMPLES * RECT_LIGHT_SAMPLES));
     }
-    return e * area / float(RECT_LIGHT_SAMPLES * RECT_LIGHT_SAMPLES);
+    return e;
 }
 
 struct PathNode {
@@ -133,7 +139,14 @@ struct PathNode {
     vec3 weight;
 };
 
-vec3 trace(vec3 origin, vec3 dir) {
+bool worth_tracing(vec3 w) {
+    return max(w.x, max(w.y, w.z)) > MIN_PATH_WEIGHT;
+}
+
+// Radiance along a camera ray: Whitted tracing to trace depth D. At a
+// dielectric both the reflected and the refracted ray are followed, weighted
+// by Fresnel; at a diffuse hit, direct light plus the gathered photons.
+vec3 trace_radiance(vec3 origin, vec3 dir) {
     PathNode stack[STACK_SIZE];
     int top = 0;
     stack[0] = PathNode(origin, 0u, dir, vec3(1.0));
@@ -141,18 +154,28 @@ vec3 trace(vec3 origin, vec3 dir) {
     while (top >= 0) {
         PathNode node = stack[top--];
         Hit hit = intersect_scene(node.origin, node.dir, INF);
-        if (hit.material == MAT_NONE) {
+        if (hit.material == HIT_NONE) {
             radiance += node.weight * scene.sky_radiance;
             continue;
         }
-        if (hit.material == MAT_WATER) {
-            if (node.level >= params.trace_depth) {
-                continue;  // trace depth exhausted
+        uint kind = material_kind(hit.material);
+        if (kind != MATERIAL_DIFFUSE && node.level >= params.trace_depth) {
+            continue;  // trace depth exhausted
+        }
+        if (kind == MATERIAL_MIRROR) {
+            vec3 n = facing_normal(node.dir, hit.normal);
+            vec3 rw = node.weight * scene.materials[hit.material].color;
+            if (worth_tracing(rw) && top + 1 < STACK_SIZE) {
+                stack[++top] = PathNode(hit.position + SURFACE_EPSILON * n, node.level + 1u,
+                                        reflect(node.dir, n), rw);
             }
-            Interface f = water_interface(node.dir, hit.normal);
+            continue;
+        }
+        if (kind == MATERIAL_DIELECTRIC) {
+            Interface f = dielectric_interface(node.dir, hit);
             float reflected = f.reflectance;
             vec3 rw = node.weight * reflected;
-            if (max(rw.x, max(rw.y, rw.z)) > MIN_PATH_WEIGHT && top + 1 < STACK_SIZE) {
+            if (worth_tracing(rw) && top + 1 < STACK_SIZE) {
                 stack[++top] = PathNode(hit.position + SURFACE_EPSILON * f.normal, node.level + 1u,
                                         reflect(node.dir, f.normal), rw);
             }
@@ -160,20 +183,50 @@ vec3 trace(vec3 origin, vec3 dir) {
                 // Radiance crossing into the camera's medium scales by
                 // (n_camera / n_other)^2 = eta^2.
                 vec3 tw = node.weight * (1.0 - reflected) * f.eta * f.eta;
-                if (max(tw.x, max(tw.y, tw.z)) > MIN_PATH_WEIGHT && top + 1 < STACK_SIZE) {
+                if (worth_tracing(tw) && top + 1 < STACK_SIZE) {
                     stack[++top] = PathNode(hit.position - SURFACE_EPSILON * f.normal, node.level + 1u,
                                             normalize(refract(node.dir, f.normal, f.eta)), tw);
                 }
             }
             continue;
         }
-        vec3 albedo = diffuse_albedo(hit);
-        float irradiance = direct_irradiance(hit.position, hit.normal) +
-                           gather_photons(hit.position, hit.normal);
-        radiance += node.weight * albedo / PI *
-                    (irradiance * scene.light.color + scene.ambient_irradiance);
+        vec3 n = facing_normal(node.dir, hit.normal);
+        vec3 irradiance = direct_irradiance(hit.position, n) + gather_photons(hit.position, n);
+        radiance += node.weight * diffuse_albedo(hit) / PI * (irradiance + scene.ambient_irradiance);
     }
     return radiance;
+}
+
+// The irradiance AOV: E (W/m^2) at the first diffuse surface along the ray,
+// following refraction through dielectrics (reflection where it is total)
+// and mirrors, up to the trace depth; 0 if none is reached.
+vec3 trace_irradiance(vec3 origin, vec3 dir) {
+    for (uint level = 0u; level <= params.trace_depth; ++level) {
+        Hit hit = intersect_scene(origin, dir, INF);
+        if (hit.material == HIT_NONE) {
+            return vec3(0.0);
+        }
+        uint kind = material_kind(hit.material);
+        if (kind == MATERIAL_DIFFUSE) {
+            vec3 n = facing_normal(dir, hit.normal);
+            return direct_irradiance(hit.position, n) + gather_photons(hit.position, n);
+        }
+        if (kind == MATERIAL_MIRROR) {
+            vec3 n = facing_normal(dir, hit.normal);
+            dir = reflect(dir, n);
+            origin = hit.position + SURFACE_EPSILON * n;
+            continue;
+        }
+        Interface f = dielectric_interface(dir, hit);
+        if (f.reflectance >= 1.0) {
+            dir = reflect(dir, f.normal);
+            origin = hit.position + SURFACE_EPSILON * f.normal;
+        } else {
+            dir = normalize(refract(dir, f.normal, f.eta));
+            origin = hit.position - SURFACE_EPSILON * f.normal;
+        }
+    }
+    return vec3(0.0);
 }
 
 void main() {
@@ -183,9 +236,16 @@ void main() {
     }
     Camera cam = scene.camera;
     vec2 ndc = (vec2(pixel) + 0.5) / vec2(params.width, params.height) * 2.0 - 1.0;
-    vec3 dir = normalize(cam.forward + ndc.x * cam.tan_half_fov_y * cam.aspect * cam.right -
-                         ndc.y * cam.tan_half_fov_y * cam.up);
-    vec3 radiance = trace(cam.origin, dir);
-    imageStore(radiance_image, ivec2(pixel), vec4(radiance, 1.0));
+    vec3 offset = ndc.x * cam.half_width * cam.right - ndc.y * cam.half_height * cam.up;
+    vec3 origin = cam.origin;
+    vec3 dir = cam.forward;
+    if (cam.kind == CAMERA_ORTHOGRAPHIC) {
+        origin += offset;
+    } else {
+        dir = normalize(dir + offset);
+    }
+    vec3 value = params.output_kind == OUTPUT_IRRADIANCE ? trace_irradiance(origin, dir)
+                                                         : trace_radiance(origin, dir);
+    imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
     gather_counts[pixel.y * params.width + pixel.x] = uvec2(visited_total, query_total);
 }

@@ -1,7 +1,8 @@
 #version 460
-// Pass 1: one photon per invocation, traced from the light through the water
-// until its first diffuse hit. Caustic photons (at least one specular event
-// before the diffuse hit) are stored; everything else leaves a sentinel.
+// Pass 1: one photon per invocation, traced from a light through mirrors and
+// dielectrics (the water, glass) to its first diffuse hit. Caustic photons
+// (at least one specular event before the diffuse hit) are stored;
+// everything else leaves a sentinel.
 
 #include "scene.glsl"
 
@@ -29,14 +30,25 @@ vec3 cosine_hemisphere(vec3 n, float u, float v) {
     return normalize(r * cos(a) * t + r * sin(a) * b + sqrt(max(0.0, 1.0 - u)) * n);
 }
 
-void finish(uint index, uint flags, vec3 position, vec3 direction) {
+void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {
+    bool stored = flags == PHOTON_STORED;
     Photon p;
-    p.position = flags == PHOTON_STORED ? position : vec3(SENTINEL_COORD);
+    p.position = stored ? position : vec3(SENTINEL_COORD);
     p.flags = flags;
-    p.direction = direction;
-    p.power = flags == PHOTON_STORED ? params.photon_power : 0.0;
+    p.power = stored ? power : vec3(0.0);
+    p.direction = encode_direction(direction);
     photons[index] = p;
     atomicAdd(counters[flags], 1u);
+}
+
+// The light that emits photon `index`: each owns a contiguous range of the
+// map, sized by its share of the total power.
+uint light_of(uint index) {
+    uint j = 0u;
+    [[dont_unroll]] while (j + 1u < scene.light_count && index >= scene.lights[j].photon_end) {
+        ++j;
+    }
+    return j;
 }
 
 void main() {
@@ -48,7 +60,7 @@ void main() {
     uint index = id.y * side + id.x;
     uint rng = rng_init(params.seed, index);
 
-    Light light = scene.light;
+    Light light = scene.lights[light_of(index)];
     vec3 origin;
     vec3 dir;
     float u0 = rng_next(rng);
@@ -62,18 +74,20 @@ void main() {
         origin = light.position;
         dir = uniform_sphere(u0, u1);
     }
+    vec3 power = light.photon_power;
 
     bool specular = false;
     for (uint bounce = 0u; bounce < params.max_bounces; ++bounce) {
         Hit hit = intersect_scene(origin, dir, INF);
-        if (hit.material == MAT_NONE) {
-            finish(index, PHOTON_ESCAPED, origin, dir);
+        if (hit.material == HIT_NONE) {
+            finish(index, PHOTON_ESCAPED, origin, dir, power);
             return;
         }
-        if (hit.material == MAT_WATER) {
-            Interface f = water_interface(dir, hit.normal);
-            // Russian roulette on the Fresnel reflectance keeps every photon
-            // at the same power.
+        uint kind = material_kind(hit.material);
+        if (kind == MATERIAL_DIELECTRIC) {
+            Interface f = dielectric_interface(dir, hit);
+            // Russian roulette on the Fresnel reflectance keeps the photon's
+            // power: the expected flux splits as R : 1 - R.
             if (rng_next(rng) < f.reflectance) {
                 dir = reflect(dir, f.normal);
                 origin = hit.position + SURFACE_EPSILON * f.normal;
@@ -84,9 +98,19 @@ void main() {
             specular = true;
             continue;
         }
-        // Diffuse: a caustic photon is stored; direct light is pass 2's job.
-        finish(index, specular ? PHOTON_STORED : PHOTON_DIRECT, hit.position, dir);
+        if (kind == MATERIAL_MIRROR) {
+            vec3 n = facing_normal(dir, hit.normal);
+            power *= scene.materials[hit.material].color;
+            dir = reflect(dir, n);
+            origin = hit.position + SURFACE_EPSILON * n;
+            specular = true;
+            continue;
+        }
+        // Diffuse: a caustic photon is stored; direct light is pass 2's job
+        // unless the map is asked to hold it too.
+        bool store = specular || params.store_direct != 0u;
+        finish(index, store ? PHOTON_STORED : PHOTON_DIRECT, hit.position, dir, power);
         return;
     }
-    finish(index, PHOTON_EXHAUSTED, origin, dir);
+    finish(index, PHOTON_EXHAUSTED, origin, dir, power);
 }

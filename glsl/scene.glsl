@@ -1,5 +1,6 @@
-// Scene intersection and materials: the pool (floor, four walls) and the
-// water surface, the zero level of phi(x, y, z) = z - h(x, y).
+// Scene intersection and materials: the scene's primitives (rects, planes,
+// boxes, spheres) and the water surface, the zero level of
+// phi(x, y, z) = z - h(x, y) over the water's extent.
 
 #ifndef CAUSTICS_SCENE_GLSL
 #define CAUSTICS_SCENE_GLSL
@@ -10,10 +11,9 @@
 
 layout(std430, binding = 0) readonly buffer SceneBuffer { Scene scene; };
 
-#define MAT_NONE 0u
-#define MAT_FLOOR 1u
-#define MAT_WALL 2u
-#define MAT_WATER 3u
+// Hit.material: an index into scene.materials, or one of these.
+#define HIT_NONE 0xffffffffu
+#define HIT_WATER 0xfffffffeu
 
 // Offset along the normal when a ray leaves a surface, in scene units.
 #define SURFACE_EPSILON 1.0e-4
@@ -24,7 +24,7 @@ layout(std430, binding = 0) readonly buffer SceneBuffer { Scene scene; };
 struct Hit {
     float t;
     vec3 position;
-    vec3 normal;    // diffuse: facing the incoming ray; water: up (into the air)
+    vec3 normal;    // geometric: outward for boxes and spheres, up for water
     uint material;
 };
 
@@ -69,10 +69,13 @@ vec2 box_interval(vec3 o, vec3 d, vec3 lo, vec3 hi) {
 // never jumps over a root because phi is L-Lipschitz along the ray with
 // L = |d.z| + slope_bound * |d.xy|; a sign change is refined by bisection.
 bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
-    float half_size = scene.pool_half_size;
+    t_hit = t_max;
+    if (scene.has_water == 0u) {
+        return false;
+    }
     float reach = scene.water_amplitude_sum + 1.0e-4;
-    vec3 lo = vec3(-half_size, -half_size, scene.water_rest_height - reach);
-    vec3 hi = vec3(half_size, half_size, scene.water_rest_height + reach);
+    vec3 lo = vec3(scene.water_min, scene.water_rest_height - reach);
+    vec3 hi = vec3(scene.water_max, scene.water_rest_height + reach);
     vec2 span = box_interval(o, d, lo, hi);
     float t0 = max(span.x, 0.0);
     float t_end = min(span.y, t_max);
@@ -107,54 +110,104 @@ bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
     return false;
 }
 
-// Axis-aligned rectangle in the plane coord[axis] = value, bounded on the
-// other two axes; double-sided.
-void intersect_plane(vec3 o, vec3 d, int axis, float value, vec2 lo, vec2 hi, uint material,
-                     inout Hit hit) {
-    if (abs(d[axis]) < 1.0e-12) {
-        return;
+// The nearest t in (0, t_best) where the ray meets the primitive, with the
+// geometric normal there; false if none.
+bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float t, out vec3 n) {
+    t = t_best;
+    n = vec3(0.0, 0.0, 1.0);
+    if (prim.shape == SHAPE_RECT || prim.shape == SHAPE_PLANE) {
+        vec3 normal = prim.shape == SHAPE_RECT ? cross(prim.b, prim.c) : prim.b;
+        float denom = dot(d, normal);
+        if (abs(denom) < 1.0e-12) {
+            return false;
+        }
+        float th = dot(prim.a - o, normal) / denom;
+        if (th <= 0.0 || th >= t_best) {
+            return false;
+        }
+        if (prim.shape == SHAPE_RECT) {
+            vec3 q = o + th * d - prim.a;
+            float u = dot(q, prim.b) / dot(prim.b, prim.b);
+            float v = dot(q, prim.c) / dot(prim.c, prim.c);
+            if (abs(u) > 0.5 || abs(v) > 0.5) {
+                return false;
+            }
+        }
+        t = th;
+        n = normalize(normal);
+        return true;
     }
-    float t = (value - o[axis]) / d[axis];
-    if (t <= 0.0 || t >= hit.t) {
-        return;
+    if (prim.shape == SHAPE_BOX) {
+        vec2 span = box_interval(o, d, prim.a, prim.b);
+        if (span.x > span.y) {
+            return false;
+        }
+        float th = span.x > 0.0 ? span.x : span.y;
+        if (th <= 0.0 || th >= t_best) {
+            return false;
+        }
+        // The face hit: the axis where the point sits on the box's boundary.
+        vec3 p = o + th * d;
+        vec3 centre = 0.5 * (prim.a + prim.b);
+        vec3 half_size = 0.5 * (prim.b - prim.a);
+        vec3 rel = (p - centre) / half_size;
+        vec3 a = abs(rel);
+        int axis = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+        t = th;
+        n = vec3(0.0);
+        n[axis] = rel[axis] >= 0.0 ? 1.0 : -1.0;
+        return true;
     }
-    vec3 p = o + t * d;
-    int a = (axis + 1) % 3;
-    int b = (axis + 2) % 3;
-    vec2 q = vec2(p[a], p[b]);
-    if (any(lessThan(q, lo)) || any(greaterThan(q, hi))) {
-        return;
+    // Sphere.
+    vec3 oc = o - prim.a;
+    float b = dot(oc, d);
+    float c = dot(oc, oc) - prim.radius * prim.radius;
+    float disc = b * b - c;
+    if (disc < 0.0) {
+        return false;
     }
-    vec3 n = vec3(0.0);
-    n[axis] = d[axis] > 0.0 ? -1.0 : 1.0;
-    hit.t = t;
-    hit.position = p;
-    hit.normal = n;
-    hit.material = material;
+    float s = sqrt(disc);
+    float th = -b - s > 0.0 ? -b - s : -b + s;
+    if (th <= 0.0 || th >= t_best) {
+        return false;
+    }
+    t = th;
+    n = (o + th * d - prim.a) / prim.radius;
+    return true;
 }
 
 Hit intersect_scene(vec3 o, vec3 d, float t_max) {
     Hit hit;
     hit.t = t_max;
-    hit.material = MAT_NONE;
+    hit.material = HIT_NONE;
     hit.position = vec3(0.0);
     hit.normal = vec3(0.0, 0.0, 1.0);
-    float s = scene.pool_half_size;
-    float top = scene.wall_height;
-    // Floor z = 0 (bounded on x, y), walls x = +-s (y, z), y = +-s (z, x).
-    intersect_plane(o, d, 2, 0.0, vec2(-s, -s), vec2(s, s), MAT_FLOOR, hit);
-    intersect_plane(o, d, 0, -s, vec2(-s, 0.0), vec2(s, top), MAT_WALL, hit);
-    intersect_plane(o, d, 0, s, vec2(-s, 0.0), vec2(s, top), MAT_WALL, hit);
-    intersect_plane(o, d, 1, -s, vec2(0.0, -s), vec2(top, s), MAT_WALL, hit);
-    intersect_plane(o, d, 1, s, vec2(0.0, -s), vec2(top, s), MAT_WALL, hit);
+    [[dont_unroll]] for (uint i = 0u; i < scene.primitive_count; ++i) {
+        Primitive prim = scene.primitives[i];
+        float t;
+        vec3 n;
+        if (intersect_primitive(prim, o, d, hit.t, t, n)) {
+            hit.t = t;
+            hit.normal = n;
+            hit.material = prim.material;
+        }
+    }
     float t_water;
     if (intersect_water(o, d, hit.t, t_water)) {
         hit.t = t_water;
-        hit.position = o + t_water * d;
-        hit.normal = water_normal(hit.position.xy);
-        hit.material = MAT_WATER;
+        hit.material = HIT_WATER;
+    }
+    if (hit.material != HIT_NONE) {
+        hit.position = o + hit.t * d;
+        if (hit.material == HIT_WATER) {
+            hit.normal = water_normal(hit.position.xy);
+        }
     }
     return hit;
+}
+
+uint material_kind(uint material) {
+    return material == HIT_WATER ? MATERIAL_DIELECTRIC : scene.materials[material].kind;
 }
 
 // Unpolarised Fresnel reflectance of a dielectric interface.
@@ -170,7 +223,8 @@ float fresnel_dielectric(float cos_i, float eta) {
     return 0.5 * (rs * rs + rp * rp);
 }
 
-// The water interface as seen by a ray travelling along d.
+// A dielectric interface (the water, or a glass surface in air) as seen by a
+// ray travelling along d.
 struct Interface {
     vec3 normal;     // facing the incoming ray
     float eta;       // n_incident / n_transmitted
@@ -178,29 +232,40 @@ struct Interface {
     float reflectance;
 };
 
-Interface water_interface(vec3 d, vec3 up_normal) {
+Interface dielectric_interface(vec3 d, Hit hit) {
+    float ior = hit.material == HIT_WATER ? scene.water_ior : scene.materials[hit.material].ior;
     Interface f;
-    bool from_air = dot(d, up_normal) < 0.0;
-    f.normal = from_air ? up_normal : -up_normal;
-    f.eta = from_air ? 1.0 / scene.water_ior : scene.water_ior;
+    bool entering = dot(d, hit.normal) < 0.0;
+    f.normal = entering ? hit.normal : -hit.normal;
+    f.eta = entering ? 1.0 / ior : ior;
     f.cos_i = clamp(-dot(d, f.normal), 0.0, 1.0);
     f.reflectance = fresnel_dielectric(f.cos_i, f.eta);
     return f;
 }
 
+// The normal on the side the ray came from.
+vec3 facing_normal(vec3 d, vec3 n) {
+    return dot(d, n) < 0.0 ? n : -n;
+}
+
 vec3 diffuse_albedo(Hit hit) {
-    if (hit.material == MAT_WALL) {
-        return scene.wall_albedo;
+    Material m = scene.materials[hit.material];
+    if (m.tile_size <= 0.0) {
+        return m.color;
     }
-    // Floor tiles with grout lines, so refraction shows as bent lines.
-    vec2 cell = hit.position.xy / scene.tile_size;
+    // Tiles with grout lines on the two axes across the normal, so
+    // refraction shows as bent lines.
+    vec3 a = abs(hit.normal);
+    vec2 q = a.z >= a.x && a.z >= a.y ? hit.position.xy
+                                      : (a.x >= a.y ? hit.position.yz : hit.position.xz);
+    vec2 cell = q / m.tile_size;
     vec2 f = fract(cell);
-    float edge = scene.grout_width / scene.tile_size;
+    float edge = m.grout_width / m.tile_size;
     if (any(lessThan(f, vec2(edge * 0.5))) || any(greaterThan(f, vec2(1.0 - edge * 0.5)))) {
-        return scene.grout_albedo;
+        return m.grout_color;
     }
     ivec2 c = ivec2(floor(cell));
-    return ((c.x + c.y) & 1) == 0 ? scene.tile_albedo_a : scene.tile_albedo_b;
+    return ((c.x + c.y) & 1) == 0 ? m.color : m.tile_color;
 }
 
 #endif

@@ -10,6 +10,10 @@ pub enum Error {
     Gpu(#[from] GpuError),
     #[error("{0}")]
     InvalidSettings(String),
+    #[error(transparent)]
+    Scene(#[from] crate::scene::file::SceneError),
+    #[error("{0}; simplify the scene")]
+    SceneTooLarge(#[from] crate::scene::layout::TooMany),
     #[error(
         "a photon map of {side}×{side} photons needs {bytes} bytes, more than {device} can hold in one \
          storage buffer ({limit} bytes); use --photons {max_side} or less"
@@ -27,7 +31,7 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    #[error("cannot write {}: unsupported format; the output file must end in .png", path.display())]
+    #[error("cannot write {}: unsupported format; the output file must end in .png (tone-mapped) or .exr (linear float)", path.display())]
     OutputFormat { path: PathBuf },
     #[error("encoding {}: {source}", path.display())]
     Encode {
@@ -44,6 +48,8 @@ impl Error {
         matches!(
             self,
             Error::InvalidSettings(_)
+                | Error::Scene(_)
+                | Error::SceneTooLarge(_)
                 | Error::PhotonMapTooLarge { .. }
                 | Error::Output { .. }
                 | Error::OutputFormat { .. }

@@ -15,5 +15,5 @@ pub mod scene;
 pub mod shaders;
 
 pub use error::{Error, Result};
-pub use render::{Frame, GatherMode, Renderer, Settings, Stats};
+pub use render::{DirectLight, Frame, GatherMode, Kernel, Output, Renderer, Settings, Stats};
 pub use scene::{LightChoice, Scene};

@@ -2,8 +2,8 @@
 //! codes (2: bad input, 1: the machine or the device).
 
 use caustics::gpu::{Context, ContextOptions, GpuError};
-use caustics::output::{tone_map, PendingOutput};
-use caustics::{GatherMode, LightChoice, Renderer, Scene, Settings};
+use caustics::output::PendingOutput;
+use caustics::{DirectLight, GatherMode, Kernel, LightChoice, Output, Renderer, Scene, Settings};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,39 +23,53 @@ struct Cli {
 enum Command {
     /// List the Vulkan devices found, their type and the limits that matter here.
     Devices,
-    /// Render the water pool to a PNG.
+    /// Render a scene (the built-in water pool, or a scene file) to PNG or EXR.
     Render(RenderArgs),
 }
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Output image (.png).
+    /// Output image: .png (tone-mapped sRGB) or .exr (linear float).
     #[arg(long)]
     out: PathBuf,
-    /// Photon-map side N: N×N photons are emitted.
-    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
-    photons: u32,
-    /// Image size, W (square) or WxH.
-    #[arg(long, default_value = "512", value_parser = parse_size)]
-    size: (u32, u32),
-    /// Trace depth: specular bounces followed along a camera path (1 to 4).
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=4))]
-    depth: u32,
-    /// Gather radius ε as a fraction of the scene size (> 0).
-    #[arg(long, default_value_t = 0.015, allow_negative_numbers = true, value_parser = parse_epsilon)]
-    epsilon: f32,
+    /// Scene file (TOML, see scenes/README.md); without it, the built-in pool.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Photon-map side N: N×N photons are emitted [default: 256].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    photons: Option<u32>,
+    /// Image size, W (square) or WxH [default: 512].
+    #[arg(long, value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Trace depth: specular bounces followed along a camera path, 1 to 4 [default: 2].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4))]
+    depth: Option<u32>,
+    /// Gather radius ε as a fraction of the scene size, > 0 [default: 0.015].
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_epsilon)]
+    epsilon: Option<f32>,
     /// naive: scan every photon; sorted: binary-search the CPU-sorted map.
     #[arg(long, value_enum, default_value_t = GatherArg::Sorted)]
     gather: GatherArg,
-    #[arg(long, value_enum, default_value_t = LightArg::Point)]
-    light: LightArg,
-    /// Seed of every random number.
-    #[arg(long, default_value_t = 1)]
-    seed: u32,
-    /// Time of the water simulation, s.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = parse_time)]
-    time: f32,
-    /// Exposure applied before tone mapping.
+    /// Density-estimation kernel [default: box].
+    #[arg(long, value_enum)]
+    kernel: Option<KernelArg>,
+    /// What to write: radiance, or the irradiance E (W/m²) at the first
+    /// diffuse surface each camera ray reaches.
+    #[arg(long, value_enum, default_value_t = AovArg::Radiance)]
+    aov: AovArg,
+    /// Direct light by shadow rays, or by photons stored at direct hits.
+    #[arg(long, value_enum, default_value_t = DirectArg::Rays)]
+    direct: DirectArg,
+    /// The built-in pool's light (not with --scene).
+    #[arg(long, value_enum, conflicts_with = "scene")]
+    light: Option<LightArg>,
+    /// Seed of every random number [default: 1].
+    #[arg(long)]
+    seed: Option<u32>,
+    /// Time of the water simulation, s [default: 0].
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_time)]
+    time: Option<f32>,
+    /// Exposure applied before tone mapping (PNG only).
     #[arg(long, default_value_t = 1.0)]
     exposure: f32,
     /// Run with the validation layer and synchronization validation; print
@@ -71,6 +85,24 @@ struct RenderArgs {
 enum GatherArg {
     Naive,
     Sorted,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum KernelArg {
+    Box,
+    Cone,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum AovArg {
+    Radiance,
+    Irradiance,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DirectArg {
+    Rays,
+    Photons,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -153,29 +185,71 @@ fn main() -> ExitCode {
     }
 }
 
-fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
+/// The scene and the settings: flags over the scene file's `[render]`
+/// section over the defaults.
+fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
+    let (scene, file) = match &args.scene {
+        Some(path) => {
+            let loaded = caustics::scene::file::load(path).map_err(caustics::Error::from)?;
+            (loaded.scene, loaded.render)
+        }
+        None => (
+            Scene::pool(match args.light {
+                Some(LightArg::Rect) => LightChoice::Rect,
+                _ => LightChoice::Point,
+            }),
+            Default::default(),
+        ),
+    };
+    let defaults = Settings::default();
+    let (width, height) = args
+        .size
+        .or(file.size)
+        .unwrap_or((defaults.width, defaults.height));
+    let kernel = match args.kernel {
+        Some(KernelArg::Box) => Kernel::Box,
+        Some(KernelArg::Cone) => Kernel::Cone,
+        None if file.kernel.as_deref() == Some("cone") => Kernel::Cone,
+        None => Kernel::Box,
+    };
     let settings = Settings {
-        photon_map_side: args.photons,
-        width: args.size.0,
-        height: args.size.1,
-        trace_depth: args.depth,
-        gather_radius_fraction: args.epsilon,
+        photon_map_side: args
+            .photons
+            .or(file.photons)
+            .unwrap_or(defaults.photon_map_side),
+        width,
+        height,
+        trace_depth: args.depth.or(file.depth).unwrap_or(defaults.trace_depth),
+        gather_radius_fraction: args
+            .epsilon
+            .or(file.epsilon)
+            .unwrap_or(defaults.gather_radius_fraction),
         gather: match args.gather {
             GatherArg::Naive => GatherMode::Naive,
             GatherArg::Sorted => GatherMode::Sorted,
         },
-        seed: args.seed,
-        time: args.time,
-        ..Settings::default()
+        kernel,
+        output: match args.aov {
+            AovArg::Radiance => Output::Radiance,
+            AovArg::Irradiance => Output::Irradiance,
+        },
+        direct: match args.direct {
+            DirectArg::Rays => DirectLight::ShadowRays,
+            DirectArg::Photons => DirectLight::Photons,
+        },
+        seed: args.seed.or(file.seed).unwrap_or(defaults.seed),
+        time: args.time.or(file.time).unwrap_or(defaults.time),
+        ..defaults
     };
     settings.validate()?;
+    Ok((scene, settings))
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
+    let (scene, settings) = scene_and_settings(args)?;
     // Claim the outputs first: an unwritable path fails now, not after the render.
-    let image_out = PendingOutput::png(&args.out)?;
+    let (image_out, format) = PendingOutput::image(&args.out)?;
     let stats_out = args.stats.as_deref().map(PendingOutput::new).transpose()?;
-    let scene = Scene::pool(match args.light {
-        LightArg::Point => LightChoice::Point,
-        LightArg::Rect => LightChoice::Rect,
-    });
 
     let ctx = Context::new(&ContextOptions {
         validation: args.validate,
@@ -188,8 +262,13 @@ fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     };
     drop(ctx); // Destroy the device now, so leak reports are counted below.
 
-    let rgb = tone_map(&frame.radiance, args.exposure);
-    image_out.commit_png(frame.width, frame.height, &rgb)?;
+    image_out.commit_image(
+        format,
+        frame.width,
+        frame.height,
+        &frame.radiance,
+        args.exposure,
+    )?;
     if let Some(stats_out) = stats_out {
         let json = serde_json::to_vec_pretty(&frame.stats)?;
         stats_out.commit(&json)?;

@@ -30,6 +30,31 @@ fn srgb_encode(linear: f32) -> f32 {
     }
 }
 
+/// The image formats written, chosen by the output's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// Tone-mapped 8-bit sRGB.
+    Png,
+    /// Linear 32-bit float RGB: radiance or irradiance as computed.
+    Exr,
+}
+
+impl ImageFormat {
+    pub fn from_path(path: &Path) -> Result<Self> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("png") => Ok(ImageFormat::Png),
+            Some("exr") => Ok(ImageFormat::Exr),
+            _ => Err(Error::OutputFormat {
+                path: path.to_path_buf(),
+            }),
+        }
+    }
+}
+
 /// An output file claimed before the work that produces it: the temporary
 /// file is created up front (so an unwritable path fails before minutes of
 /// rendering) and removed again unless `commit` renames it into place.
@@ -40,17 +65,19 @@ pub struct PendingOutput {
 }
 
 impl PendingOutput {
+    /// Claims an image output; its format follows the extension.
+    pub fn image(target: &Path) -> Result<(Self, ImageFormat)> {
+        let format = ImageFormat::from_path(target)?;
+        Ok((Self::new(target)?, format))
+    }
+
     pub fn png(target: &Path) -> Result<Self> {
-        let is_png = target
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-        if !is_png {
-            return Err(Error::OutputFormat {
+        match Self::image(target)? {
+            (pending, ImageFormat::Png) => Ok(pending),
+            _ => Err(Error::OutputFormat {
                 path: target.to_path_buf(),
-            });
+            }),
         }
-        Self::new(target)
     }
 
     pub fn new(target: &Path) -> Result<Self> {
@@ -93,14 +120,59 @@ impl PendingOutput {
 
     /// Encodes an 8-bit RGB image as PNG and commits it.
     pub fn commit_png(self, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
+        self.encode_and_commit(
+            width,
+            height,
+            rgb,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+    }
+
+    /// Writes linear float RGB (the alpha channel dropped) as OpenEXR.
+    pub fn commit_exr(self, width: u32, height: u32, rgba: &[[f32; 4]]) -> Result<()> {
+        let rgb: Vec<f32> = rgba.iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+        self.encode_and_commit(
+            width,
+            height,
+            bytemuck::cast_slice(&rgb),
+            image::ExtendedColorType::Rgb32F,
+            image::ImageFormat::OpenExr,
+        )
+    }
+
+    /// Writes `values` in `format`: PNG tone-mapped with `exposure`, EXR as
+    /// linear floats.
+    pub fn commit_image(
+        self,
+        format: ImageFormat,
+        width: u32,
+        height: u32,
+        values: &[[f32; 4]],
+        exposure: f32,
+    ) -> Result<()> {
+        match format {
+            ImageFormat::Png => self.commit_png(width, height, &tone_map(values, exposure)),
+            ImageFormat::Exr => self.commit_exr(width, height, values),
+        }
+    }
+
+    fn encode_and_commit(
+        self,
+        width: u32,
+        height: u32,
+        bytes: &[u8],
+        color: image::ExtendedColorType,
+        format: image::ImageFormat,
+    ) -> Result<()> {
         let mut encoded = Vec::new();
         image::write_buffer_with_format(
             &mut std::io::Cursor::new(&mut encoded),
-            rgb,
+            bytes,
             width,
             height,
-            image::ExtendedColorType::Rgb8,
-            image::ImageFormat::Png,
+            color,
+            format,
         )
         .map_err(|source| Error::Encode {
             path: self.target.clone(),
@@ -146,6 +218,13 @@ mod tests {
         let pending = PendingOutput::png(&target).unwrap();
         pending.commit_png(2, 1, &[255, 0, 0, 0, 255, 0]).unwrap();
         assert!(target.exists());
+        let exr = dir.join("linear.exr");
+        let (pending, format) = PendingOutput::image(&exr).unwrap();
+        assert_eq!(format, ImageFormat::Exr);
+        let values = [[0.25, 2.0, 1.0e3, 1.0], [0.0, 0.5, 7.0, 1.0]];
+        pending.commit_image(format, 2, 1, &values, 1.0).unwrap();
+        let back = image::open(&exr).unwrap().into_rgb32f();
+        assert_eq!(back.as_raw().as_slice(), &[0.25, 2.0, 1.0e3, 0.0, 0.5, 7.0]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

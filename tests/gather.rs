@@ -43,8 +43,8 @@ fn caustic_photons_brighten_the_floor() {
     let scene = Scene::pool(LightChoice::Point);
     let lit = render_validated(&scene, &settings(GatherMode::Sorted, 1));
     let mut dark_scene = scene.clone();
-    if let caustics::scene::Light::Point { power, .. } = &mut dark_scene.light {
-        *power = 0.0;
+    if let caustics::scene::Light::Point { intensity, .. } = &mut dark_scene.lights[0] {
+        *intensity = 0.0;
     }
     let dark = render_validated(&dark_scene, &settings(GatherMode::Sorted, 1));
     let brighter = lit

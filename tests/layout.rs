@@ -4,7 +4,7 @@
 
 use caustics::photon::Photon;
 use caustics::render::params::{GatherParams, PhotonPassParams};
-use caustics::scene::{GpuCamera, GpuLight, GpuScene, GpuWave};
+use caustics::scene::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
 use caustics::shaders;
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
@@ -166,8 +166,8 @@ fn photon_matches_glsl() {
         rust_layout!(Photon {
             position,
             flags,
-            direction,
-            power
+            power,
+            direction
         }),
     );
     // The stride of the photon array is the struct's size.
@@ -182,7 +182,7 @@ fn photon_matches_glsl() {
 }
 
 #[test]
-fn scene_camera_light_wave_match_glsl() {
+fn scene_structs_match_glsl() {
     for module in [
         Module::parse(shaders::PHOTON_TRACE),
         Module::parse(shaders::GATHER_TRACE),
@@ -192,13 +192,13 @@ fn scene_camera_light_wave_match_glsl() {
             "Camera",
             rust_layout!(GpuCamera {
                 origin,
-                tan_half_fov_y,
+                kind,
                 forward,
-                aspect,
+                half_width,
                 right,
-                _pad0,
+                half_height,
                 up,
-                _pad1
+                _pad0
             }),
         );
         check(
@@ -208,13 +208,43 @@ fn scene_camera_light_wave_match_glsl() {
                 position,
                 kind,
                 edge_u,
-                power,
+                photon_begin,
                 edge_v,
-                _pad0,
+                photon_end,
                 normal,
-                _pad1,
+                area,
+                emission,
+                _pad0,
+                photon_power,
+                _pad1
+            }),
+        );
+        check(
+            &module,
+            "Material",
+            rust_layout!(GpuMaterial {
                 color,
+                kind,
+                tile_color,
+                tile_size,
+                grout_color,
+                grout_width,
+                ior,
+                _pad0,
+                _pad1,
                 _pad2
+            }),
+        );
+        check(
+            &module,
+            "Primitive",
+            rust_layout!(GpuPrimitive {
+                a,
+                shape,
+                b,
+                material,
+                c,
+                radius
             }),
         );
         check(
@@ -232,25 +262,25 @@ fn scene_camera_light_wave_match_glsl() {
             "Scene",
             rust_layout!(GpuScene {
                 camera,
-                light,
-                tile_albedo_a,
-                tile_size,
-                tile_albedo_b,
-                grout_width,
-                grout_albedo,
-                ambient_irradiance,
-                wall_albedo,
-                pool_half_size,
-                sky_radiance,
-                wall_height,
                 bounds_min,
-                water_rest_height,
+                light_count,
                 bounds_max,
+                primitive_count,
+                sky_radiance,
+                ambient_irradiance,
+                water_min,
+                water_max,
+                water_rest_height,
                 water_ior,
                 water_amplitude_sum,
                 water_slope_bound,
                 wave_count,
+                has_water,
                 _pad0,
+                _pad1,
+                lights,
+                materials,
+                primitives,
                 waves,
             }),
         );
@@ -266,7 +296,7 @@ fn push_constants_match_glsl() {
             map_side,
             seed,
             max_bounces,
-            photon_power
+            store_direct
         }),
     );
     check(
@@ -280,7 +310,11 @@ fn push_constants_match_glsl() {
             photon_count,
             sort_axis,
             gather_radius,
-            photon_power,
+            kernel,
+            output_kind,
+            direct_from_photons,
+            _pad0,
+            _pad1,
         }),
     );
 }

@@ -30,7 +30,9 @@ fn stored_photons_lie_on_diffuse_surfaces_and_the_rest_are_sentinels() {
         assert_eq!(p.stored + p.escaped + p.direct + p.exhausted, p.emitted);
         assert!(p.stored > 0 && p.escaped > 0, "{p:?}");
 
-        let s = scene.pool.half_size;
+        // The pool: floor [-1, 1]² at z = 0, walls 0.8 m tall.
+        let (s, wall_height) = (1.0f32, 0.8f32);
+        let photon_power = renderer_photon_power(&scene, &settings);
         let tolerance = 1e-3;
         for photon in &map {
             let [x, y, z] = photon.position;
@@ -38,22 +40,41 @@ fn stored_photons_lie_on_diffuse_surfaces_and_the_rest_are_sentinels() {
                 let on_floor =
                     z.abs() < tolerance && x.abs() <= s + tolerance && y.abs() <= s + tolerance;
                 let on_wall = (x.abs() - s).abs() < tolerance || (y.abs() - s).abs() < tolerance;
-                let below_top = (-tolerance..=scene.pool.wall_height + tolerance).contains(&z);
+                let below_top = (-tolerance..=wall_height + tolerance).contains(&z);
                 assert!(
                     on_floor || (on_wall && below_top),
                     "stored photon off the diffuse surfaces: {photon:?}"
                 );
-                assert!((photon.power - p.photon_power).abs() <= 1e-6 * p.photon_power);
-                let d = photon.direction;
-                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                // No mirrors: every photon keeps its light's Φ / N.
+                assert_eq!(photon.power, photon_power);
+                // Travelling into the surface it landed on.
+                let d = photon.direction();
+                let into = if on_floor {
+                    d.z
+                } else {
+                    d.x * x.signum() + d.y * y.signum()
+                };
                 assert!(
-                    (len - 1.0).abs() < 1e-4,
-                    "incident direction is unit: {photon:?}"
+                    on_floor && into < 0.0 || !on_floor && into > 0.0,
+                    "{photon:?}"
                 );
             } else {
                 assert_eq!(photon.position, [SENTINEL_COORD; 3], "sentinel: {photon:?}");
-                assert_eq!(photon.power, 0.0);
+                assert_eq!(photon.power, [0.0; 3]);
             }
         }
     }
+}
+
+/// Φ / N of the pool's one light, as the scene upload computes it.
+fn renderer_photon_power(scene: &Scene, settings: &Settings) -> [f32; 3] {
+    let gpu =
+        caustics::scene::GpuScene::new(scene, settings.time, 1.0, settings.photon_count() as u32)
+            .unwrap();
+    let expected = scene.lights[0].power() / settings.photon_count() as f32;
+    let actual = gpu.lights()[0].photon_power;
+    assert!(
+        (glam::Vec3::from(actual) - expected).abs().max_element() < 1e-6 * expected.max_element()
+    );
+    actual
 }

@@ -14,10 +14,12 @@ pub struct Photon {
     pub position: [f32; 3],
     /// A [`PhotonFate`] as u32.
     pub flags: u32,
-    /// Direction of travel when it landed (unit).
-    pub direction: [f32; 3],
-    /// W
-    pub power: f32,
+    /// W per channel: the emitting light's power over the photons it
+    /// emitted, times any mirror reflectance on the way.
+    pub power: [f32; 3],
+    /// Direction of travel when it landed, octahedral-encoded
+    /// ([`encode_direction`]); the gather only needs its side.
+    pub direction: u32,
 }
 
 /// The coordinate every sentinel slot holds: beyond any scene, so it sorts
@@ -43,11 +45,74 @@ impl PhotonFate {
 }
 
 impl Photon {
+    pub fn direction(&self) -> glam::Vec3 {
+        decode_direction(self.direction)
+    }
+
     pub fn fate(&self) -> Option<PhotonFate> {
         PhotonFate::ALL.get(self.flags as usize).copied()
     }
 
     pub fn is_stored(&self) -> bool {
         self.flags == PhotonFate::Stored as u32
+    }
+}
+
+/// GLSL's packSnorm2x16.
+fn pack_snorm2x16(v: glam::Vec2) -> u32 {
+    let q = |c: f32| ((c.clamp(-1.0, 1.0) * 32767.0).round() as i16) as u16 as u32;
+    q(v.x) | (q(v.y) << 16)
+}
+
+/// GLSL's unpackSnorm2x16.
+fn unpack_snorm2x16(bits: u32) -> glam::Vec2 {
+    let f = |b: u32| ((b as u16 as i16) as f32 / 32767.0).clamp(-1.0, 1.0);
+    glam::Vec2::new(f(bits & 0xffff), f(bits >> 16))
+}
+
+fn sign_not_zero(v: glam::Vec2) -> glam::Vec2 {
+    glam::Vec2::new(
+        if v.x >= 0.0 { 1.0 } else { -1.0 },
+        if v.y >= 0.0 { 1.0 } else { -1.0 },
+    )
+}
+
+/// Octahedral encoding of a unit vector in 32 bits (`encode_direction` in
+/// glsl/common.glsl): two snorm16, about 1e-4 rad of error.
+pub fn encode_direction(d: glam::Vec3) -> u32 {
+    let mut p = glam::Vec2::new(d.x, d.y) / (d.x.abs() + d.y.abs() + d.z.abs());
+    if d.z < 0.0 {
+        p = (1.0 - glam::Vec2::new(p.y, p.x).abs()) * sign_not_zero(p);
+    }
+    pack_snorm2x16(p)
+}
+
+pub fn decode_direction(bits: u32) -> glam::Vec3 {
+    let p = unpack_snorm2x16(bits);
+    let mut d = glam::Vec3::new(p.x, p.y, 1.0 - p.x.abs() - p.y.abs());
+    if d.z < 0.0 {
+        let xy = (1.0 - glam::Vec2::new(d.y, d.x).abs()) * sign_not_zero(glam::Vec2::new(d.x, d.y));
+        d.x = xy.x;
+        d.y = xy.y;
+    }
+    d.normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn direction_round_trips() {
+        for d in [
+            Vec3::X,
+            -Vec3::Z,
+            Vec3::new(0.3, -0.8, 0.1).normalize(),
+            Vec3::new(-0.2, 0.1, -0.97).normalize(),
+        ] {
+            let back = decode_direction(encode_direction(d));
+            assert!(back.angle_between(d) < 2e-4, "{d} -> {back}");
+        }
     }
 }

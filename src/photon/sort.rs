@@ -49,8 +49,8 @@ mod tests {
         Photon {
             position: [coord, -x, 0.5 * x],
             flags: fate as u32,
-            direction: [0.0, 0.0, -1.0],
-            power: 1.0,
+            power: [1.0; 3],
+            direction: crate::photon::encode_direction(-glam::Vec3::Z),
         }
     }
 

@@ -1,11 +1,11 @@
-//! A CPU reference of pass 1, line for line the GLSL of `glsl/scene.glsl`
-//! and `glsl/photon_trace.comp`, on the same `GpuScene` data and the same
-//! random numbers. Slow and simple; tests hold the GPU to it.
+//! A CPU reference of both passes, line for line the GLSL of
+//! `glsl/scene.glsl`, `glsl/photon_trace.comp` and `glsl/gather_trace.comp`,
+//! on the same `GpuScene` data and the same random numbers. Slow and simple;
+//! tests hold the GPU to it.
 
-use crate::photon::{Photon, PhotonFate, SENTINEL_COORD};
-use crate::render::params::{GatherParams, PhotonPassParams};
-use crate::scene::layout::LIGHT_RECT;
-use crate::scene::GpuScene;
+use crate::photon::{encode_direction, Photon, PhotonFate, SENTINEL_COORD};
+use crate::render::params::{GatherParams, PhotonPassParams, KERNEL_CONE, OUTPUT_IRRADIANCE};
+use crate::scene::layout::*;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -38,10 +38,10 @@ impl Rng {
     }
 }
 
+/// What a ray hit: a material of the scene, or the water.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Material {
-    Floor,
-    Wall,
+pub enum HitMaterial {
+    Index(u32),
     Water,
 }
 
@@ -49,8 +49,9 @@ pub enum Material {
 pub struct Hit {
     pub t: f32,
     pub position: Vec3,
+    /// Geometric: outward for boxes and spheres, up for water.
     pub normal: Vec3,
-    pub material: Material,
+    pub material: HitMaterial,
 }
 
 /// Ray queries against the scene, as the shaders do them.
@@ -58,18 +59,25 @@ pub struct SceneTracer<'a> {
     scene: &'a GpuScene,
 }
 
+fn v3(a: [f32; 3]) -> Vec3 {
+    Vec3::from(a)
+}
+
+/// Slab test against the box [lo, hi]: the ray's (t_enter, t_exit).
+fn box_interval(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> (f32, f32) {
+    let inv = d.recip();
+    let (t0, t1) = ((lo - o) * inv, (hi - o) * inv);
+    (t0.min(t1).max_element(), t0.max(t1).min_element())
+}
+
 impl<'a> SceneTracer<'a> {
     pub fn new(scene: &'a GpuScene) -> Self {
         Self { scene }
     }
 
-    fn waves(&self) -> &[crate::scene::GpuWave] {
-        &self.scene.waves[..self.scene.wave_count as usize]
-    }
-
     pub fn water_height(&self, p: Vec2) -> f32 {
         let mut h = self.scene.water_rest_height;
-        for w in self.waves() {
+        for w in self.scene.waves() {
             h += w.amplitude * (w.kx * p.x + w.ky * p.y + w.phase).sin();
         }
         h
@@ -77,7 +85,7 @@ impl<'a> SceneTracer<'a> {
 
     pub fn water_normal(&self, p: Vec2) -> Vec3 {
         let mut g = Vec2::ZERO;
-        for w in self.waves() {
+        for w in self.scene.waves() {
             g += w.amplitude * (w.kx * p.x + w.ky * p.y + w.phase).cos() * Vec2::new(w.kx, w.ky);
         }
         Vec3::new(-g.x, -g.y, 1.0).normalize()
@@ -89,22 +97,15 @@ impl<'a> SceneTracer<'a> {
 
     fn intersect_water(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
         let s = self.scene;
+        if s.has_water == 0 {
+            return None;
+        }
         let reach = s.water_amplitude_sum + 1.0e-4;
-        let lo = Vec3::new(
-            -s.pool_half_size,
-            -s.pool_half_size,
-            s.water_rest_height - reach,
-        );
-        let hi = Vec3::new(
-            s.pool_half_size,
-            s.pool_half_size,
-            s.water_rest_height + reach,
-        );
-        let inv = d.recip();
-        let (t0v, t1v) = ((lo - o) * inv, (hi - o) * inv);
-        let (tmin, tmax) = (t0v.min(t1v), t0v.max(t1v));
-        let mut t0 = tmin.max_element().max(0.0);
-        let t_end = tmax.min_element().min(t_max);
+        let lo = Vec2::from(s.water_min).extend(s.water_rest_height - reach);
+        let hi = Vec2::from(s.water_max).extend(s.water_rest_height + reach);
+        let (enter, exit) = box_interval(o, d, lo, hi);
+        let mut t0 = enter.max(0.0);
+        let t_end = exit.min(t_max);
         if t0 >= t_end {
             return None;
         }
@@ -136,66 +137,156 @@ impl<'a> SceneTracer<'a> {
         None
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn intersect_plane(
+    /// `intersect_primitive` in glsl/scene.glsl: (t, geometric normal).
+    fn intersect_primitive(
+        prim: &GpuPrimitive,
         o: Vec3,
         d: Vec3,
-        axis: usize,
-        value: f32,
-        lo: Vec2,
-        hi: Vec2,
-        material: Material,
-        hit: &mut Option<Hit>,
-        t_best: &mut f32,
-    ) {
-        if d[axis].abs() < 1.0e-12 {
-            return;
+        t_best: f32,
+    ) -> Option<(f32, Vec3)> {
+        let (a, b, c) = (v3(prim.a), v3(prim.b), v3(prim.c));
+        match prim.shape {
+            SHAPE_RECT | SHAPE_PLANE => {
+                let normal = if prim.shape == SHAPE_RECT {
+                    b.cross(c)
+                } else {
+                    b
+                };
+                let denom = d.dot(normal);
+                if denom.abs() < 1.0e-12 {
+                    return None;
+                }
+                let th = (a - o).dot(normal) / denom;
+                if th <= 0.0 || th >= t_best {
+                    return None;
+                }
+                if prim.shape == SHAPE_RECT {
+                    let q = o + th * d - a;
+                    let (u, v) = (q.dot(b) / b.dot(b), q.dot(c) / c.dot(c));
+                    if u.abs() > 0.5 || v.abs() > 0.5 {
+                        return None;
+                    }
+                }
+                Some((th, normal.normalize()))
+            }
+            SHAPE_BOX => {
+                let (enter, exit) = box_interval(o, d, a, b);
+                if enter > exit {
+                    return None;
+                }
+                let th = if enter > 0.0 { enter } else { exit };
+                if th <= 0.0 || th >= t_best {
+                    return None;
+                }
+                let p = o + th * d;
+                let rel = (p - 0.5 * (a + b)) / (0.5 * (b - a));
+                let r = rel.abs();
+                let axis = if r.x >= r.y && r.x >= r.z {
+                    0
+                } else if r.y >= r.z {
+                    1
+                } else {
+                    2
+                };
+                let mut n = Vec3::ZERO;
+                n[axis] = if rel[axis] >= 0.0 { 1.0 } else { -1.0 };
+                Some((th, n))
+            }
+            _ => {
+                let oc = o - a;
+                let bb = oc.dot(d);
+                let cc = oc.dot(oc) - prim.radius * prim.radius;
+                let disc = bb * bb - cc;
+                if disc < 0.0 {
+                    return None;
+                }
+                let s = disc.sqrt();
+                let th = if -bb - s > 0.0 { -bb - s } else { -bb + s };
+                if th <= 0.0 || th >= t_best {
+                    return None;
+                }
+                Some((th, (o + th * d - a) / prim.radius))
+            }
         }
-        let t = (value - o[axis]) / d[axis];
-        if t <= 0.0 || t >= *t_best {
-            return;
-        }
-        let p = o + t * d;
-        let q = Vec2::new(p[(axis + 1) % 3], p[(axis + 2) % 3]);
-        if q.x < lo.x || q.y < lo.y || q.x > hi.x || q.y > hi.y {
-            return;
-        }
-        let mut n = Vec3::ZERO;
-        n[axis] = if d[axis] > 0.0 { -1.0 } else { 1.0 };
-        *t_best = t;
-        *hit = Some(Hit {
-            t,
-            position: p,
-            normal: n,
-            material,
-        });
     }
 
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
-        let s = self.scene.pool_half_size;
-        let top = self.scene.wall_height;
-        let mut hit = None;
         let mut t = t_max;
-        let planes = [
-            (2, 0.0, Vec2::new(-s, -s), Vec2::new(s, s), Material::Floor),
-            (0, -s, Vec2::new(-s, 0.0), Vec2::new(s, top), Material::Wall),
-            (0, s, Vec2::new(-s, 0.0), Vec2::new(s, top), Material::Wall),
-            (1, -s, Vec2::new(0.0, -s), Vec2::new(top, s), Material::Wall),
-            (1, s, Vec2::new(0.0, -s), Vec2::new(top, s), Material::Wall),
-        ];
-        for (axis, value, lo, hi, material) in planes {
-            Self::intersect_plane(o, d, axis, value, lo, hi, material, &mut hit, &mut t);
+        let mut found: Option<(Vec3, HitMaterial)> = None;
+        for prim in self.scene.primitives() {
+            if let Some((th, n)) = Self::intersect_primitive(prim, o, d, t) {
+                t = th;
+                found = Some((n, HitMaterial::Index(prim.material)));
+            }
         }
         if let Some(tw) = self.intersect_water(o, d, t) {
-            let p = o + tw * d;
-            hit = Some(Hit {
-                t: tw,
-                position: p,
-                normal: self.water_normal(Vec2::new(p.x, p.y)),
-                material: Material::Water,
-            });
+            t = tw;
+            found = Some((Vec3::Z, HitMaterial::Water));
         }
-        hit
+        let (mut normal, material) = found?;
+        let position = o + t * d;
+        if material == HitMaterial::Water {
+            normal = self.water_normal(Vec2::new(position.x, position.y));
+        }
+        Some(Hit {
+            t,
+            position,
+            normal,
+            material,
+        })
+    }
+
+    fn material(&self, hit: &Hit) -> Option<&GpuMaterial> {
+        match hit.material {
+            HitMaterial::Index(i) => Some(&self.scene.materials[i as usize]),
+            HitMaterial::Water => None,
+        }
+    }
+
+    fn material_kind(&self, hit: &Hit) -> u32 {
+        self.material(hit).map_or(MATERIAL_DIELECTRIC, |m| m.kind)
+    }
+
+    /// `dielectric_interface` in glsl/scene.glsl.
+    fn dielectric_interface(&self, d: Vec3, hit: &Hit) -> Interface {
+        let ior = self.material(hit).map_or(self.scene.water_ior, |m| m.ior);
+        let entering = d.dot(hit.normal) < 0.0;
+        let normal = if entering { hit.normal } else { -hit.normal };
+        let eta = if entering { 1.0 / ior } else { ior };
+        let cos_i = (-d.dot(normal)).clamp(0.0, 1.0);
+        Interface {
+            normal,
+            eta,
+            reflectance: fresnel_dielectric(cos_i, eta),
+        }
+    }
+
+    fn diffuse_albedo(&self, hit: &Hit) -> Vec3 {
+        let m = self.material(hit).expect("a diffuse hit has a material");
+        if m.tile_size <= 0.0 {
+            return v3(m.color);
+        }
+        let (p, a) = (hit.position, hit.normal.abs());
+        let q = if a.z >= a.x && a.z >= a.y {
+            Vec2::new(p.x, p.y)
+        } else if a.x >= a.y {
+            Vec2::new(p.y, p.z)
+        } else {
+            Vec2::new(p.x, p.z)
+        };
+        let cell = q / m.tile_size;
+        let f = cell - cell.floor();
+        let edge = m.grout_width / m.tile_size;
+        if f.x < edge * 0.5 || f.y < edge * 0.5 || f.x > 1.0 - edge * 0.5 || f.y > 1.0 - edge * 0.5
+        {
+            return v3(m.grout_color);
+        }
+        let c = cell.floor();
+        if ((c.x as i32 + c.y as i32) & 1) == 0 {
+            v3(m.color)
+        } else {
+            v3(m.tile_color)
+        }
     }
 }
 
@@ -211,8 +302,7 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
     0.5 * (rs * rs + rp * rp)
 }
 
-/// The water interface as a ray along `d` meets it (`water_interface` in
-/// glsl/scene.glsl); `up_normal` points into the air.
+/// A dielectric interface as a ray meets it.
 struct Interface {
     /// Facing the incoming ray.
     normal: Vec3,
@@ -221,15 +311,11 @@ struct Interface {
     reflectance: f32,
 }
 
-fn water_interface(d: Vec3, up_normal: Vec3, ior: f32) -> Interface {
-    let from_air = d.dot(up_normal) < 0.0;
-    let normal = if from_air { up_normal } else { -up_normal };
-    let eta = if from_air { 1.0 / ior } else { ior };
-    let cos_i = (-d.dot(normal)).clamp(0.0, 1.0);
-    Interface {
-        normal,
-        eta,
-        reflectance: fresnel_dielectric(cos_i, eta),
+fn facing_normal(d: Vec3, n: Vec3) -> Vec3 {
+    if d.dot(n) < 0.0 {
+        n
+    } else {
+        -n
     }
 }
 
@@ -272,18 +358,22 @@ fn uniform_sphere(u: f32, v: f32) -> Vec3 {
 pub fn trace_photon(scene: &GpuScene, params: &PhotonPassParams, index: u32) -> Photon {
     let tracer = SceneTracer::new(scene);
     let mut rng = Rng::new(params.seed, index);
-    let light = &scene.light;
+    let lights = scene.lights();
+    let light = lights
+        .iter()
+        .position(|l| index < l.photon_end)
+        .map_or(&lights[lights.len() - 1], |j| &lights[j]);
     let (u0, u1) = (rng.next_f32(), rng.next_f32());
     let (mut origin, mut dir) = if light.kind == LIGHT_RECT {
         let (u2, u3) = (rng.next_f32(), rng.next_f32());
-        let origin = Vec3::from(light.position)
-            + (u0 - 0.5) * Vec3::from(light.edge_u)
-            + (u1 - 0.5) * Vec3::from(light.edge_v);
-        (origin, cosine_hemisphere(Vec3::from(light.normal), u2, u3))
+        let origin =
+            v3(light.position) + (u0 - 0.5) * v3(light.edge_u) + (u1 - 0.5) * v3(light.edge_v);
+        (origin, cosine_hemisphere(v3(light.normal), u2, u3))
     } else {
-        (Vec3::from(light.position), uniform_sphere(u0, u1))
+        (v3(light.position), uniform_sphere(u0, u1))
     };
-    let finish = |fate: PhotonFate, position: Vec3, direction: Vec3| {
+    let mut power = v3(light.photon_power);
+    let finish = |fate: PhotonFate, position: Vec3, direction: Vec3, power: Vec3| {
         let stored = fate == PhotonFate::Stored;
         Photon {
             position: if stored {
@@ -292,39 +382,45 @@ pub fn trace_photon(scene: &GpuScene, params: &PhotonPassParams, index: u32) -> 
                 [SENTINEL_COORD; 3]
             },
             flags: fate as u32,
-            direction: direction.into(),
-            power: if stored { params.photon_power } else { 0.0 },
+            power: if stored { power.into() } else { [0.0; 3] },
+            direction: encode_direction(direction),
         }
     };
     let mut specular = false;
     for _ in 0..params.max_bounces {
         let Some(hit) = tracer.intersect(origin, dir, 1.0e30) else {
-            return finish(PhotonFate::Escaped, origin, dir);
+            return finish(PhotonFate::Escaped, origin, dir, power);
         };
-        if hit.material == Material::Water {
-            let Interface {
-                normal,
-                eta,
-                reflectance,
-            } = water_interface(dir, hit.normal, scene.water_ior);
-            if rng.next_f32() < reflectance {
-                dir = reflect(dir, normal);
-                origin = hit.position + SURFACE_EPSILON * normal;
-            } else {
-                dir = refract(dir, normal, eta).normalize();
-                origin = hit.position - SURFACE_EPSILON * normal;
+        match tracer.material_kind(&hit) {
+            MATERIAL_DIELECTRIC => {
+                let f = tracer.dielectric_interface(dir, &hit);
+                if rng.next_f32() < f.reflectance {
+                    dir = reflect(dir, f.normal);
+                    origin = hit.position + SURFACE_EPSILON * f.normal;
+                } else {
+                    dir = refract(dir, f.normal, f.eta).normalize();
+                    origin = hit.position - SURFACE_EPSILON * f.normal;
+                }
+                specular = true;
             }
-            specular = true;
-            continue;
+            MATERIAL_MIRROR => {
+                let n = facing_normal(dir, hit.normal);
+                power *= v3(tracer.material(&hit).unwrap().color);
+                dir = reflect(dir, n);
+                origin = hit.position + SURFACE_EPSILON * n;
+                specular = true;
+            }
+            _ => {
+                let fate = if specular || params.store_direct != 0 {
+                    PhotonFate::Stored
+                } else {
+                    PhotonFate::Direct
+                };
+                return finish(fate, hit.position, dir, power);
+            }
         }
-        let fate = if specular {
-            PhotonFate::Stored
-        } else {
-            PhotonFate::Direct
-        };
-        return finish(fate, hit.position, dir);
     }
-    finish(PhotonFate::Exhausted, origin, dir)
+    finish(PhotonFate::Exhausted, origin, dir, power)
 }
 
 /// The whole map, slot `i` = photon `i`.
@@ -333,22 +429,25 @@ pub fn trace_photon_map(scene: &GpuScene, params: &PhotonPassParams) -> Vec<Phot
     (0..count).map(|i| trace_photon(scene, params, i)).collect()
 }
 
-fn diffuse_albedo(scene: &GpuScene, hit: &Hit) -> Vec3 {
-    if hit.material == Material::Wall {
-        return scene.wall_albedo.into();
+/// The density estimate of `gather_photons` in glsl/gather_trace.comp over
+/// `photons` (a full scan), W/m² per channel.
+pub fn gather(photons: &[Photon], p: Vec3, n: Vec3, radius: f32, kernel: u32) -> Vec3 {
+    let r2 = radius * radius;
+    let mut sum = Vec3::ZERO;
+    for ph in photons {
+        let d = v3(ph.position) - p;
+        let d2 = d.dot(d);
+        if ph.is_stored() && d2 < r2 && ph.direction().dot(n) < 0.0 {
+            let w = if kernel == KERNEL_CONE {
+                1.0 - d2.sqrt() / radius
+            } else {
+                1.0
+            };
+            sum += v3(ph.power) * w;
+        }
     }
-    let cell = Vec2::new(hit.position.x, hit.position.y) / scene.tile_size;
-    let f = cell - cell.floor();
-    let edge = scene.grout_width / scene.tile_size;
-    if f.x < edge * 0.5 || f.y < edge * 0.5 || f.x > 1.0 - edge * 0.5 || f.y > 1.0 - edge * 0.5 {
-        return scene.grout_albedo.into();
-    }
-    let c = cell.floor();
-    if ((c.x as i32 + c.y as i32) & 1) == 0 {
-        scene.tile_albedo_a.into()
-    } else {
-        scene.tile_albedo_b.into()
-    }
+    let norm = if kernel == KERNEL_CONE { 3.0 } else { 1.0 };
+    sum * (norm / (PI * r2))
 }
 
 /// Pass 2 on the CPU: the image `glsl/gather_trace.comp` computes from the
@@ -357,19 +456,7 @@ fn diffuse_albedo(scene: &GpuScene, hit: &Hit) -> Vec3 {
 pub fn render_image(scene: &GpuScene, params: &GatherParams, photons: &[Photon]) -> Vec<[f32; 4]> {
     let tracer = SceneTracer::new(scene);
     let photons = &photons[..params.photon_count as usize];
-    let radius = params.gather_radius;
-    let gather = |p: Vec3, n: Vec3| -> f32 {
-        let found = photons
-            .iter()
-            .filter(|ph| {
-                let d = Vec3::from(ph.position) - p;
-                ph.is_stored()
-                    && d.dot(d) < radius * radius
-                    && Vec3::from(ph.direction).dot(n) < 0.0
-            })
-            .count();
-        params.photon_power * found as f32 / (PI * radius * radius)
-    };
+    let gathered = |p: Vec3, n: Vec3| gather(photons, p, n, params.gather_radius, params.kernel);
     let visible = |from: Vec3, to: Vec3| {
         let d = to - from;
         let dist = d.length();
@@ -377,100 +464,154 @@ pub fn render_image(scene: &GpuScene, params: &GatherParams, photons: &[Photon])
             .intersect(from, d / dist, dist * (1.0 - 1.0e-4))
             .is_none()
     };
-    let light = &scene.light;
-    let direct = |p: Vec3, n: Vec3| -> f32 {
-        let from = p + SURFACE_EPSILON * n;
-        let light_pos = Vec3::from(light.position);
-        if light.kind != LIGHT_RECT {
-            let to_light = light_pos - p;
-            let r2 = to_light.dot(to_light);
-            let cos_theta = n.dot(to_light) / r2.sqrt();
-            if cos_theta <= 0.0 || !visible(from, light_pos) {
-                return 0.0;
-            }
-            return light.power / (4.0 * PI) * cos_theta / r2;
+    let direct = |p: Vec3, n: Vec3| -> Vec3 {
+        let mut e = Vec3::ZERO;
+        if params.direct_from_photons != 0 {
+            return e;
         }
-        let (eu, ev) = (Vec3::from(light.edge_u), Vec3::from(light.edge_v));
-        let area = eu.cross(ev).length();
-        let radiance = light.power / (PI * area);
-        let samples = RECT_LIGHT_SAMPLES;
-        let mut e = 0.0;
-        for i in 0..samples {
-            for j in 0..samples {
-                let s = (Vec2::new(i as f32, j as f32) + 0.5) / samples as f32 - 0.5;
-                let q = light_pos + s.x * eu + s.y * ev;
-                let w = q - p;
-                let r2 = w.dot(w);
-                let w = w / r2.sqrt();
-                let (cos_p, cos_l) = (n.dot(w), -Vec3::from(light.normal).dot(w));
-                if cos_p > 0.0 && cos_l > 0.0 && visible(from, q) {
-                    e += radiance * cos_p * cos_l / r2;
+        let from = p + SURFACE_EPSILON * n;
+        for light in scene.lights() {
+            let light_pos = v3(light.position);
+            if light.kind != LIGHT_RECT {
+                let to_light = light_pos - p;
+                let r2 = to_light.dot(to_light);
+                let cos_theta = n.dot(to_light) / r2.sqrt();
+                if cos_theta > 0.0 && visible(from, light_pos) {
+                    e += v3(light.emission) * (cos_theta / r2);
+                }
+                continue;
+            }
+            let (eu, ev) = (v3(light.edge_u), v3(light.edge_v));
+            let samples = RECT_LIGHT_SAMPLES;
+            let mut sum = 0.0;
+            for i in 0..samples {
+                for j in 0..samples {
+                    let s = (Vec2::new(i as f32, j as f32) + 0.5) / samples as f32 - 0.5;
+                    let q = light_pos + s.x * eu + s.y * ev;
+                    let w = q - p;
+                    let r2 = w.dot(w);
+                    let w = w / r2.sqrt();
+                    let (cos_p, cos_l) = (n.dot(w), -v3(light.normal).dot(w));
+                    if cos_p > 0.0 && cos_l > 0.0 && visible(from, q) {
+                        sum += cos_p * cos_l / r2;
+                    }
                 }
             }
+            e += v3(light.emission) * (sum * light.area / (samples * samples) as f32);
         }
-        e * area / (samples * samples) as f32
+        e
     };
-    let trace = |origin: Vec3, dir: Vec3| -> Vec3 {
+    let trace_radiance = |origin: Vec3, dir: Vec3| -> Vec3 {
         let mut stack = vec![(origin, dir, Vec3::ONE, 0u32)];
         let mut radiance = Vec3::ZERO;
         while let Some((o, d, weight, level)) = stack.pop() {
             let Some(hit) = tracer.intersect(o, d, 1.0e30) else {
-                radiance += weight * Vec3::from(scene.sky_radiance);
+                radiance += weight * v3(scene.sky_radiance);
                 continue;
             };
-            if hit.material == Material::Water {
-                if level >= params.trace_depth {
-                    continue;
+            let kind = tracer.material_kind(&hit);
+            if kind != MATERIAL_DIFFUSE && level >= params.trace_depth {
+                continue;
+            }
+            if kind == MATERIAL_MIRROR {
+                let n = facing_normal(d, hit.normal);
+                let rw = weight * v3(tracer.material(&hit).unwrap().color);
+                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < STACK_SIZE {
+                    stack.push((
+                        hit.position + SURFACE_EPSILON * n,
+                        reflect(d, n),
+                        rw,
+                        level + 1,
+                    ));
                 }
-                let Interface {
-                    normal,
-                    eta,
-                    reflectance: reflected,
-                } = water_interface(d, hit.normal, scene.water_ior);
+                continue;
+            }
+            if kind == MATERIAL_DIELECTRIC {
+                let f = tracer.dielectric_interface(d, &hit);
+                let reflected = f.reflectance;
                 let rw = weight * reflected;
                 // Same stack discipline as the shader: reflection pushed first.
                 if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < STACK_SIZE {
                     stack.push((
-                        hit.position + SURFACE_EPSILON * normal,
-                        reflect(d, normal),
+                        hit.position + SURFACE_EPSILON * f.normal,
+                        reflect(d, f.normal),
                         rw,
                         level + 1,
                     ));
                 }
                 if reflected < 1.0 {
-                    let tw = weight * (1.0 - reflected) * eta * eta;
+                    let tw = weight * (1.0 - reflected) * f.eta * f.eta;
                     if tw.max_element() > MIN_PATH_WEIGHT && stack.len() < STACK_SIZE {
-                        let t = refract(d, normal, eta).normalize();
-                        stack.push((hit.position - SURFACE_EPSILON * normal, t, tw, level + 1));
+                        let t = refract(d, f.normal, f.eta).normalize();
+                        stack.push((hit.position - SURFACE_EPSILON * f.normal, t, tw, level + 1));
                     }
                 }
                 continue;
             }
-            let albedo = diffuse_albedo(scene, &hit);
-            let irradiance = direct(hit.position, hit.normal) + gather(hit.position, hit.normal);
-            radiance += weight * albedo / PI
-                * (irradiance * Vec3::from(light.color) + scene.ambient_irradiance);
+            let n = facing_normal(d, hit.normal);
+            let irradiance = direct(hit.position, n) + gathered(hit.position, n);
+            radiance +=
+                weight * tracer.diffuse_albedo(&hit) / PI * (irradiance + scene.ambient_irradiance);
         }
         radiance
     };
-    let cam = &scene.camera;
+    let trace_irradiance = |mut origin: Vec3, mut dir: Vec3| -> Vec3 {
+        for _ in 0..=params.trace_depth {
+            let Some(hit) = tracer.intersect(origin, dir, 1.0e30) else {
+                return Vec3::ZERO;
+            };
+            match tracer.material_kind(&hit) {
+                MATERIAL_DIFFUSE => {
+                    let n = facing_normal(dir, hit.normal);
+                    return direct(hit.position, n) + gathered(hit.position, n);
+                }
+                MATERIAL_MIRROR => {
+                    let n = facing_normal(dir, hit.normal);
+                    dir = reflect(dir, n);
+                    origin = hit.position + SURFACE_EPSILON * n;
+                }
+                _ => {
+                    let f = tracer.dielectric_interface(dir, &hit);
+                    if f.reflectance >= 1.0 {
+                        dir = reflect(dir, f.normal);
+                        origin = hit.position + SURFACE_EPSILON * f.normal;
+                    } else {
+                        dir = refract(dir, f.normal, f.eta).normalize();
+                        origin = hit.position - SURFACE_EPSILON * f.normal;
+                    }
+                }
+            }
+        }
+        Vec3::ZERO
+    };
     let (width, height) = (params.width, params.height);
     let mut image = Vec::with_capacity((width * height) as usize);
     for y in 0..height {
         for x in 0..width {
-            let ndc = (Vec2::new(x as f32, y as f32) + 0.5)
-                / Vec2::new(width as f32, height as f32)
-                * 2.0
-                - 1.0;
-            let dir = (Vec3::from(cam.forward)
-                + ndc.x * cam.tan_half_fov_y * cam.aspect * Vec3::from(cam.right)
-                - ndc.y * cam.tan_half_fov_y * Vec3::from(cam.up))
-            .normalize();
-            let l = trace(cam.origin.into(), dir);
-            image.push([l.x, l.y, l.z, 1.0]);
+            let (origin, dir) = camera_ray(scene, x, y, width, height);
+            let value = if params.output_kind == OUTPUT_IRRADIANCE {
+                trace_irradiance(origin, dir)
+            } else {
+                trace_radiance(origin, dir)
+            };
+            image.push([value.x, value.y, value.z, 1.0]);
         }
     }
     image
+}
+
+/// The ray through the centre of pixel (x, y), as `main` in
+/// glsl/gather_trace.comp makes it.
+pub fn camera_ray(scene: &GpuScene, x: u32, y: u32, width: u32, height: u32) -> (Vec3, Vec3) {
+    let cam = &scene.camera;
+    let ndc =
+        (Vec2::new(x as f32, y as f32) + 0.5) / Vec2::new(width as f32, height as f32) * 2.0 - 1.0;
+    let offset = ndc.x * cam.half_width * v3(cam.right) - ndc.y * cam.half_height * v3(cam.up);
+    if cam.kind == CAMERA_ORTHOGRAPHIC {
+        (v3(cam.origin) + offset, v3(cam.forward))
+    } else {
+        (v3(cam.origin), (v3(cam.forward) + offset).normalize())
+    }
 }
 
 const RECT_LIGHT_SAMPLES: u32 = 4;

@@ -14,7 +14,10 @@ use crate::gpu::{
 use crate::photon::{sort_photon_map, Photon};
 use crate::scene::{GpuScene, Scene};
 use crate::shaders;
-use params::{GatherParams, PhotonPassParams, GATHER_NAIVE, GATHER_SORTED};
+use params::{
+    GatherParams, PhotonPassParams, GATHER_NAIVE, GATHER_SORTED, KERNEL_BOX, KERNEL_CONE,
+    OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
+};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -38,6 +41,66 @@ impl GatherMode {
     }
 }
 
+/// The density-estimation kernel of the gather.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Kernel {
+    /// The paper's count: every photon within ε weighs the same.
+    #[default]
+    Box,
+    /// Jensen's cone filter, weight 1 − d/ε, normalised.
+    Cone,
+}
+
+impl Kernel {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Box => "box",
+            Kernel::Cone => "cone",
+        }
+    }
+}
+
+/// What pass 2 writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Output {
+    /// Radiance toward the camera, W/(m²·sr).
+    #[default]
+    Radiance,
+    /// Irradiance E, W/m², at the first diffuse surface each camera ray
+    /// reaches (through dielectrics and mirrors).
+    Irradiance,
+}
+
+impl Output {
+    pub fn name(self) -> &'static str {
+        match self {
+            Output::Radiance => "radiance",
+            Output::Irradiance => "irradiance",
+        }
+    }
+}
+
+/// Where direct light comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DirectLight {
+    /// Shadow rays to the lights in pass 2; the photon map holds only
+    /// caustic photons (the paper's split).
+    #[default]
+    ShadowRays,
+    /// Photons stored at direct hits too: the map holds all light that
+    /// reaches a diffuse surface (and pass 2 casts no shadow rays).
+    Photons,
+}
+
+impl DirectLight {
+    pub fn name(self) -> &'static str {
+        match self {
+            DirectLight::ShadowRays => "rays",
+            DirectLight::Photons => "photons",
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// The map is side × side photons (the paper's N×N texture).
@@ -49,6 +112,9 @@ pub struct Settings {
     /// The gather radius ε as a fraction of the scene size.
     pub gather_radius_fraction: f32,
     pub gather: GatherMode,
+    pub kernel: Kernel,
+    pub output: Output,
+    pub direct: DirectLight,
     pub seed: u32,
     /// Time of the water simulation, s.
     pub time: f32,
@@ -65,6 +131,9 @@ impl Default for Settings {
             trace_depth: 2,
             gather_radius_fraction: 0.015,
             gather: GatherMode::Sorted,
+            kernel: Kernel::Box,
+            output: Output::Radiance,
+            direct: DirectLight::ShadowRays,
             seed: 1,
             time: 0.0,
             max_bounces: 8,
@@ -170,6 +239,7 @@ pub struct Frame {
 pub struct Renderer {
     settings: Settings,
     gpu_scene: GpuScene,
+    emitted_power: [f32; 3],
     gather_radius: f32,
     sort_axis: u32,
     photon_pass: ComputePipeline,
@@ -228,10 +298,12 @@ impl Renderer {
             scene,
             settings.time,
             settings.width as f32 / settings.height as f32,
-        );
+            settings.photon_count() as u32,
+        )?;
         let renderer = Self {
             settings: settings.clone(),
             gpu_scene,
+            emitted_power: scene.emitted_power().into(),
             gather_radius: settings.gather_radius_fraction * scene.size(),
             sort_axis: scene.sort_axis(),
             photon_pass: ComputePipeline::new(
@@ -343,6 +415,9 @@ impl Renderer {
                 height: s.height,
                 trace_depth: s.trace_depth,
                 gather: s.gather.name().into(),
+                kernel: s.kernel.name().into(),
+                output: s.output.name().into(),
+                direct: s.direct.name().into(),
                 gather_radius: self.gather_radius,
                 gather_radius_fraction: s.gather_radius_fraction,
                 sort_axis: self.sort_axis,
@@ -355,7 +430,8 @@ impl Renderer {
                 escaped: traced.counts[1] as u64,
                 direct: traced.counts[2] as u64,
                 exhausted: traced.counts[3] as u64,
-                photon_power: self.photon_power(),
+                emitted_power: self.emitted_power,
+                stored_fraction: traced.counts[0] as f64 / s.photon_count() as f64,
             },
             gather: GatherStats {
                 mode: s.gather.name().into(),
@@ -415,7 +491,7 @@ impl Renderer {
             map_side: self.settings.photon_map_side,
             seed: self.settings.seed,
             max_bounces: self.settings.max_bounces,
-            photon_power: self.photon_power(),
+            store_direct: (self.settings.direct == DirectLight::Photons) as u32,
         }
     }
 
@@ -430,12 +506,18 @@ impl Renderer {
             photon_count,
             sort_axis: self.sort_axis,
             gather_radius: self.gather_radius,
-            photon_power: self.photon_power(),
+            kernel: match s.kernel {
+                Kernel::Box => KERNEL_BOX,
+                Kernel::Cone => KERNEL_CONE,
+            },
+            output_kind: match s.output {
+                Output::Radiance => OUTPUT_RADIANCE,
+                Output::Irradiance => OUTPUT_IRRADIANCE,
+            },
+            direct_from_photons: (s.direct == DirectLight::Photons) as u32,
+            _pad0: 0,
+            _pad1: 0,
         }
-    }
-
-    fn photon_power(&self) -> f32 {
-        (self.gpu_scene.light.power as f64 / self.settings.photon_count() as f64) as f32
     }
 
     fn upload_scene(&self) -> Result<()> {

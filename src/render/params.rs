@@ -9,8 +9,8 @@ pub struct PhotonPassParams {
     pub map_side: u32,
     pub seed: u32,
     pub max_bounces: u32,
-    /// W per photon: the light's power over the photons emitted.
-    pub photon_power: f32,
+    /// 1: photons are stored at direct hits too (the map holds all light).
+    pub store_direct: u32,
 }
 
 #[repr(C)]
@@ -25,8 +25,17 @@ pub struct GatherParams {
     pub sort_axis: u32,
     /// Scene units.
     pub gather_radius: f32,
-    pub photon_power: f32,
+    pub kernel: u32,
+    pub output_kind: u32,
+    /// 1: no shadow rays; the direct light is in the photon map.
+    pub direct_from_photons: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 pub const GATHER_NAIVE: u32 = 0;
 pub const GATHER_SORTED: u32 = 1;
+pub const KERNEL_BOX: u32 = 0;
+pub const KERNEL_CONE: u32 = 1;
+pub const OUTPUT_RADIANCE: u32 = 0;
+pub const OUTPUT_IRRADIANCE: u32 = 1;

@@ -21,6 +21,9 @@ pub struct SettingsStats {
     pub height: u32,
     pub trace_depth: u32,
     pub gather: String,
+    pub kernel: String,
+    pub output: String,
+    pub direct: String,
     pub gather_radius: f32,
     pub gather_radius_fraction: f32,
     pub sort_axis: u32,
@@ -38,8 +41,11 @@ pub struct PhotonStats {
     pub direct: u64,
     /// Ran out of bounces.
     pub exhausted: u64,
-    /// W per photon.
-    pub photon_power: f32,
+    /// Total power of the lights, W per channel (Φ; each photon carries its
+    /// light's Φ over the photons that light emitted).
+    pub emitted_power: [f32; 3],
+    /// stored / emitted.
+    pub stored_fraction: f64,
 }
 
 #[derive(Clone, Debug, Default, Serialize)]

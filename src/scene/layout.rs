@@ -2,22 +2,38 @@
 //! and padding mirror the GLSL exactly; tests/layout.rs checks the offsets
 //! against the compiled SPIR-V.
 
-use super::{Light, Scene};
+use super::{Camera, Light, Material, Scene, Shape};
 use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
 
 pub const MAX_WAVES: usize = 16;
+pub const MAX_LIGHTS: usize = 8;
+pub const MAX_MATERIALS: usize = 16;
+pub const MAX_PRIMITIVES: usize = 64;
+
+pub const LIGHT_POINT: u32 = 0;
+pub const LIGHT_RECT: u32 = 1;
+pub const CAMERA_PINHOLE: u32 = 0;
+pub const CAMERA_ORTHOGRAPHIC: u32 = 1;
+pub const MATERIAL_DIFFUSE: u32 = 0;
+pub const MATERIAL_MIRROR: u32 = 1;
+pub const MATERIAL_DIELECTRIC: u32 = 2;
+pub const SHAPE_RECT: u32 = 0;
+pub const SHAPE_PLANE: u32 = 1;
+pub const SHAPE_BOX: u32 = 2;
+pub const SHAPE_SPHERE: u32 = 3;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuCamera {
     pub origin: [f32; 3],
-    pub tan_half_fov_y: f32,
+    pub kind: u32,
     pub forward: [f32; 3],
-    pub aspect: f32,
+    pub half_width: f32,
     pub right: [f32; 3],
-    pub _pad0: f32,
+    pub half_height: f32,
     pub up: [f32; 3],
-    pub _pad1: f32,
+    pub _pad0: f32,
 }
 
 #[repr(C)]
@@ -26,13 +42,41 @@ pub struct GpuLight {
     pub position: [f32; 3],
     pub kind: u32,
     pub edge_u: [f32; 3],
-    pub power: f32,
+    pub photon_begin: u32,
     pub edge_v: [f32; 3],
-    pub _pad0: f32,
+    pub photon_end: u32,
     pub normal: [f32; 3],
+    pub area: f32,
+    pub emission: [f32; 3],
+    pub _pad0: f32,
+    pub photon_power: [f32; 3],
     pub _pad1: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuMaterial {
     pub color: [f32; 3],
-    pub _pad2: f32,
+    pub kind: u32,
+    pub tile_color: [f32; 3],
+    pub tile_size: f32,
+    pub grout_color: [f32; 3],
+    pub grout_width: f32,
+    pub ior: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuPrimitive {
+    pub a: [f32; 3],
+    pub shape: u32,
+    pub b: [f32; 3],
+    pub material: u32,
+    pub c: [f32; 3],
+    pub radius: f32,
 }
 
 #[repr(C)]
@@ -48,111 +92,274 @@ pub struct GpuWave {
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct GpuScene {
     pub camera: GpuCamera,
-    pub light: GpuLight,
-    pub tile_albedo_a: [f32; 3],
-    pub tile_size: f32,
-    pub tile_albedo_b: [f32; 3],
-    pub grout_width: f32,
-    pub grout_albedo: [f32; 3],
-    pub ambient_irradiance: f32,
-    pub wall_albedo: [f32; 3],
-    pub pool_half_size: f32,
-    pub sky_radiance: [f32; 3],
-    pub wall_height: f32,
     pub bounds_min: [f32; 3],
-    pub water_rest_height: f32,
+    pub light_count: u32,
     pub bounds_max: [f32; 3],
+    pub primitive_count: u32,
+    pub sky_radiance: [f32; 3],
+    pub ambient_irradiance: f32,
+    pub water_min: [f32; 2],
+    pub water_max: [f32; 2],
+    pub water_rest_height: f32,
     pub water_ior: f32,
     pub water_amplitude_sum: f32,
     pub water_slope_bound: f32,
     pub wave_count: u32,
+    pub has_water: u32,
     pub _pad0: u32,
+    pub _pad1: u32,
+    pub lights: [GpuLight; MAX_LIGHTS],
+    pub materials: [GpuMaterial; MAX_MATERIALS],
+    pub primitives: [GpuPrimitive; MAX_PRIMITIVES],
     pub waves: [GpuWave; MAX_WAVES],
 }
 
-pub const LIGHT_POINT: u32 = 0;
-pub const LIGHT_RECT: u32 = 1;
+/// A scene beyond what `GpuScene` holds.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the scene has {count} {what}; at most {max} are supported")]
+pub struct TooMany {
+    pub what: &'static str,
+    pub count: usize,
+    pub max: usize,
+}
+
+/// Splits `photon_count` photons among lights in proportion to their power
+/// (summed over channels): light j emits photons `[ranges[j], ranges[j+1])`.
+pub fn photon_ranges(lights: &[Light], photon_count: u32) -> Vec<u32> {
+    let weights: Vec<f64> = lights
+        .iter()
+        .map(|l| l.power().to_array().iter().map(|&c| c as f64).sum())
+        .collect();
+    let total: f64 = weights.iter().sum();
+    let mut ranges = vec![0u32];
+    let mut cumulative = 0.0;
+    for (j, w) in weights.iter().enumerate() {
+        cumulative += w;
+        let end = if j + 1 == weights.len() || total <= 0.0 {
+            photon_count
+        } else {
+            (photon_count as f64 * cumulative / total).round() as u32
+        };
+        ranges.push(end);
+    }
+    ranges
+}
 
 impl GpuScene {
-    /// The scene at `time` (s), seen by a camera of the given aspect ratio.
-    pub fn new(scene: &Scene, time: f32, aspect: f32) -> Self {
-        let cam = &scene.camera;
-        let forward = (cam.target - cam.origin).normalize();
-        let right = forward.cross(cam.up).normalize();
-        let up = right.cross(forward);
-        let camera = GpuCamera {
-            origin: cam.origin.into(),
-            tan_half_fov_y: (cam.fov_y_degrees.to_radians() * 0.5).tan(),
-            forward: forward.into(),
-            aspect,
-            right: right.into(),
-            up: up.into(),
-            ..Default::default()
+    /// The scene at `time` (s), seen by a camera of the given aspect ratio,
+    /// with `photon_count` photons shared among its lights.
+    pub fn new(scene: &Scene, time: f32, aspect: f32, photon_count: u32) -> Result<Self, TooMany> {
+        let check = |what, count, max| {
+            if count > max {
+                Err(TooMany { what, count, max })
+            } else {
+                Ok(())
+            }
         };
-        let light = match &scene.light {
-            Light::Point {
-                position,
-                power,
-                color,
-            } => GpuLight {
-                position: (*position).into(),
-                kind: LIGHT_POINT,
-                power: *power,
-                color: (*color).into(),
-                normal: [0.0, 0.0, -1.0],
-                ..Default::default()
-            },
-            Light::Rect {
-                centre,
-                edge_u,
-                edge_v,
-                power,
-                color,
-            } => GpuLight {
-                position: (*centre).into(),
-                kind: LIGHT_RECT,
-                edge_u: (*edge_u).into(),
-                power: *power,
-                edge_v: (*edge_v).into(),
-                normal: edge_u.cross(*edge_v).normalize().into(),
-                color: (*color).into(),
-                ..Default::default()
-            },
-        };
-        let water = &scene.water;
-        let mut waves = [GpuWave::default(); MAX_WAVES];
-        for (gpu, wave) in waves.iter_mut().zip(&water.waves) {
-            *gpu = GpuWave {
-                amplitude: wave.amplitude,
-                kx: wave.k.x,
-                ky: wave.k.y,
-                phase: wave.phase_at(time, water.rest_height),
+        check("lights", scene.lights.len(), MAX_LIGHTS)?;
+        check("materials", scene.materials.len(), MAX_MATERIALS)?;
+        check("surfaces", scene.surfaces.len(), MAX_PRIMITIVES)?;
+        let waves_in = scene.water.as_ref().map_or(&[][..], |w| &w.waves[..]);
+        check("waves", waves_in.len(), MAX_WAVES)?;
+
+        let mut gpu = GpuScene::zeroed();
+        gpu.camera = camera(&scene.camera, aspect);
+        let (lo, hi) = scene.bounds();
+        gpu.bounds_min = lo.into();
+        gpu.bounds_max = hi.into();
+        gpu.sky_radiance = scene.sky_radiance.into();
+        gpu.ambient_irradiance = scene.ambient_irradiance;
+
+        let ranges = photon_ranges(&scene.lights, photon_count);
+        gpu.light_count = scene.lights.len() as u32;
+        for (j, light) in scene.lights.iter().enumerate() {
+            let (begin, end) = (ranges[j], ranges[j + 1]);
+            let per_photon = if end > begin {
+                light.power() / (end - begin) as f32
+            } else {
+                Vec3::ZERO
             };
+            let mut g = GpuLight {
+                photon_begin: begin,
+                photon_end: end,
+                photon_power: per_photon.into(),
+                area: light.area(),
+                ..Default::default()
+            };
+            match light {
+                Light::Point {
+                    position,
+                    intensity,
+                    color,
+                } => {
+                    g.kind = LIGHT_POINT;
+                    g.position = (*position).into();
+                    g.emission = (*intensity * *color).into();
+                    g.normal = [0.0, 0.0, -1.0];
+                }
+                Light::Rect {
+                    centre,
+                    edge_u,
+                    edge_v,
+                    radiance,
+                    color,
+                } => {
+                    g.kind = LIGHT_RECT;
+                    g.position = (*centre).into();
+                    g.edge_u = (*edge_u).into();
+                    g.edge_v = (*edge_v).into();
+                    g.normal = edge_u.cross(*edge_v).normalize().into();
+                    g.emission = (*radiance * *color).into();
+                }
+            }
+            gpu.lights[j] = g;
         }
-        let (bounds_min, bounds_max) = scene.bounds();
-        let pool = &scene.pool;
-        GpuScene {
-            camera,
-            light,
-            tile_albedo_a: pool.tile_albedo_a.into(),
-            tile_size: pool.tile_size,
-            tile_albedo_b: pool.tile_albedo_b.into(),
-            grout_width: pool.grout_width,
-            grout_albedo: pool.grout_albedo.into(),
-            ambient_irradiance: scene.ambient_irradiance,
-            wall_albedo: pool.wall_albedo.into(),
-            pool_half_size: pool.half_size,
-            sky_radiance: scene.sky_radiance.into(),
-            wall_height: pool.wall_height,
-            bounds_min: bounds_min.into(),
-            water_rest_height: water.rest_height,
-            bounds_max: bounds_max.into(),
-            water_ior: water.ior,
-            water_amplitude_sum: water.amplitude_sum(),
-            water_slope_bound: water.slope_bound(),
-            wave_count: water.waves.len().min(MAX_WAVES) as u32,
-            _pad0: 0,
-            waves,
+
+        for (g, m) in gpu.materials.iter_mut().zip(&scene.materials) {
+            *g = material(m);
         }
+        gpu.primitive_count = scene.surfaces.len() as u32;
+        for (g, s) in gpu.primitives.iter_mut().zip(&scene.surfaces) {
+            *g = primitive(&s.shape);
+            g.material = s.material as u32;
+        }
+
+        if let Some(water) = &scene.water {
+            gpu.has_water = 1;
+            gpu.water_min = water.min.into();
+            gpu.water_max = water.max.into();
+            gpu.water_rest_height = water.rest_height;
+            gpu.water_ior = water.ior;
+            gpu.water_amplitude_sum = water.amplitude_sum();
+            gpu.water_slope_bound = water.slope_bound();
+            gpu.wave_count = water.waves.len() as u32;
+            for (g, wave) in gpu.waves.iter_mut().zip(&water.waves) {
+                *g = GpuWave {
+                    amplitude: wave.amplitude,
+                    kx: wave.k.x,
+                    ky: wave.k.y,
+                    phase: wave.phase_at(time, water.rest_height),
+                };
+            }
+        }
+        Ok(gpu)
+    }
+
+    pub fn lights(&self) -> &[GpuLight] {
+        &self.lights[..self.light_count as usize]
+    }
+
+    pub fn primitives(&self) -> &[GpuPrimitive] {
+        &self.primitives[..self.primitive_count as usize]
+    }
+
+    pub fn waves(&self) -> &[GpuWave] {
+        &self.waves[..self.wave_count as usize]
+    }
+}
+
+/// An orthonormal frame looking along `forward` with `up` as near vertical
+/// as it can be.
+fn frame(forward: Vec3, up: Vec3) -> (Vec3, Vec3, Vec3) {
+    let forward = forward.normalize();
+    let right = forward.cross(up).normalize();
+    (forward, right, right.cross(forward))
+}
+
+fn camera(camera: &Camera, aspect: f32) -> GpuCamera {
+    let (kind, origin, (forward, right, up), half_width, half_height) = match camera {
+        Camera::Pinhole {
+            origin,
+            target,
+            up,
+            fov_y_degrees,
+        } => {
+            let half_height = (fov_y_degrees.to_radians() * 0.5).tan();
+            (
+                CAMERA_PINHOLE,
+                *origin,
+                frame(*target - *origin, *up),
+                half_height * aspect,
+                half_height,
+            )
+        }
+        Camera::Orthographic {
+            origin,
+            direction,
+            up,
+            width,
+            height,
+        } => (
+            CAMERA_ORTHOGRAPHIC,
+            *origin,
+            frame(*direction, *up),
+            0.5 * width,
+            0.5 * height,
+        ),
+    };
+    GpuCamera {
+        origin: origin.into(),
+        kind,
+        forward: forward.into(),
+        half_width,
+        right: right.into(),
+        half_height,
+        up: up.into(),
+        _pad0: 0.0,
+    }
+}
+
+fn material(m: &Material) -> GpuMaterial {
+    match m {
+        Material::Diffuse { albedo, tiles } => {
+            let mut g = GpuMaterial {
+                kind: MATERIAL_DIFFUSE,
+                color: (*albedo).into(),
+                ..Default::default()
+            };
+            if let Some(t) = tiles {
+                g.tile_color = t.albedo_b.into();
+                g.tile_size = t.size;
+                g.grout_color = t.grout_albedo.into();
+                g.grout_width = t.grout_width;
+            }
+            g
+        }
+        Material::Mirror { reflectance } => GpuMaterial {
+            kind: MATERIAL_MIRROR,
+            color: (*reflectance).into(),
+            ..Default::default()
+        },
+        Material::Dielectric { ior } => GpuMaterial {
+            kind: MATERIAL_DIELECTRIC,
+            color: [1.0; 3],
+            ior: *ior,
+            ..Default::default()
+        },
+    }
+}
+
+fn primitive(shape: &Shape) -> GpuPrimitive {
+    let (shape, a, b, c, radius) = match shape {
+        Shape::Rect {
+            centre,
+            edge_u,
+            edge_v,
+        } => (SHAPE_RECT, *centre, *edge_u, *edge_v, 0.0),
+        Shape::Plane { point, normal } => {
+            (SHAPE_PLANE, *point, normal.normalize(), Vec3::ZERO, 0.0)
+        }
+        Shape::Box { min, max } => (SHAPE_BOX, *min, *max, Vec3::ZERO, 0.0),
+        Shape::Sphere { centre, radius } => {
+            (SHAPE_SPHERE, *centre, Vec3::ZERO, Vec3::ZERO, *radius)
+        }
+    };
+    GpuPrimitive {
+        a: a.into(),
+        shape,
+        b: b.into(),
+        material: 0,
+        c: c.into(),
+        radius,
     }
 }

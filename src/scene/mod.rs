@@ -1,23 +1,37 @@
-//! The scene as data: the paper's water pool (floor, walls, a water surface
-//! from a sum of physical water waves), a light and a camera. Uploaded to the
-//! GPU as one `GpuScene`.
+//! The scene as data: a camera, lights, materials, surfaces and the water
+//! surface of a wave simulation, in SI units (metres, watts). Built in
+//! ([`Scene::pool`], the paper's water pool) or read from a TOML file
+//! ([`file`]); uploaded to the GPU as one [`GpuScene`].
 
+pub mod file;
 pub mod layout;
 mod waves;
 
-pub use layout::{GpuCamera, GpuLight, GpuScene, GpuWave, MAX_WAVES};
+pub use layout::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
+pub use layout::{MAX_LIGHTS, MAX_MATERIALS, MAX_PRIMITIVES, MAX_WAVES};
 pub use waves::{angular_frequency, Wave, GRAVITY};
 
 use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
 
-/// A pinhole camera.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Camera {
-    pub origin: Vec3,
-    pub target: Vec3,
-    pub up: Vec3,
-    /// Vertical field of view, degrees.
-    pub fov_y_degrees: f32,
+pub enum Camera {
+    Pinhole {
+        origin: Vec3,
+        target: Vec3,
+        up: Vec3,
+        /// Vertical field of view, degrees.
+        fov_y_degrees: f32,
+    },
+    /// Parallel rays along `direction` from a `width` × `height` (m) window
+    /// centred on `origin`.
+    Orthographic {
+        origin: Vec3,
+        direction: Vec3,
+        up: Vec3,
+        width: f32,
+        height: f32,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -25,8 +39,8 @@ pub enum Light {
     /// Emits uniformly in all directions.
     Point {
         position: Vec3,
-        /// Total emitted power, W (radiant intensity is power / 4π W/sr).
-        power: f32,
+        /// Radiant intensity, W/sr (per channel, times `color`).
+        intensity: f32,
         color: Vec3,
     },
     /// One-sided Lambertian rectangle `centre ± edge_u/2 ± edge_v/2`,
@@ -35,15 +49,30 @@ pub enum Light {
         centre: Vec3,
         edge_u: Vec3,
         edge_v: Vec3,
-        power: f32,
+        /// W/(m²·sr) (per channel, times `color`).
+        radiance: f32,
         color: Vec3,
     },
 }
 
 impl Light {
-    pub fn power(&self) -> f32 {
+    /// Total emitted power per channel, W: 4πI for a point light, πLA for a
+    /// Lambertian rectangle.
+    pub fn power(&self) -> Vec3 {
         match self {
-            Light::Point { power, .. } | Light::Rect { power, .. } => *power,
+            Light::Point {
+                intensity, color, ..
+            } => 4.0 * PI * intensity * *color,
+            Light::Rect {
+                radiance, color, ..
+            } => PI * radiance * self.area() * *color,
+        }
+    }
+
+    pub fn area(&self) -> f32 {
+        match self {
+            Light::Point { .. } => 0.0,
+            Light::Rect { edge_u, edge_v, .. } => edge_u.cross(*edge_v).length(),
         }
     }
 }
@@ -56,24 +85,89 @@ pub enum LightChoice {
     Rect,
 }
 
-/// The pool: a floor of tiles at z = 0 over [-half_size, half_size]² and four
-/// diffuse walls up to `wall_height`.
+/// A checker of two albedos with grout lines, on the two axes across the
+/// surface's normal.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Pool {
-    pub half_size: f32,
-    pub wall_height: f32,
-    pub tile_size: f32,
+pub struct Tiles {
+    /// Side of a tile, m.
+    pub size: f32,
+    /// Width of the grout lines, m.
     pub grout_width: f32,
-    pub tile_albedo_a: Vec3,
-    pub tile_albedo_b: Vec3,
+    /// The albedo of every other tile (the first is the material's albedo).
+    pub albedo_b: Vec3,
     pub grout_albedo: Vec3,
-    pub wall_albedo: Vec3,
 }
 
-/// Water filling the pool up to `rest_height`; its surface is the zero level
-/// of φ(x, y, z) = z − h(x, y, t), h = rest + Σ A·sin(k·(x, y) + phase − ω(k)·t).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Material {
+    /// Lambertian: reflected radiance albedo/π · E.
+    Diffuse { albedo: Vec3, tiles: Option<Tiles> },
+    /// A perfect mirror.
+    Mirror { reflectance: Vec3 },
+    /// A smooth dielectric in air (glass), Fresnel-weighted.
+    Dielectric { ior: f32 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// `centre ± edge_u/2 ± edge_v/2`, double-sided.
+    Rect {
+        centre: Vec3,
+        edge_u: Vec3,
+        edge_v: Vec3,
+    },
+    /// Infinite, double-sided.
+    Plane {
+        point: Vec3,
+        normal: Vec3,
+    },
+    /// Axis-aligned.
+    Box {
+        min: Vec3,
+        max: Vec3,
+    },
+    Sphere {
+        centre: Vec3,
+        radius: f32,
+    },
+}
+
+impl Shape {
+    /// The axis-aligned bounds; `None` for an infinite plane.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        match self {
+            Shape::Rect {
+                centre,
+                edge_u,
+                edge_v,
+            } => {
+                let half = 0.5 * (edge_u.abs() + edge_v.abs());
+                Some((*centre - half, *centre + half))
+            }
+            Shape::Plane { .. } => None,
+            Shape::Box { min, max } => Some((*min, *max)),
+            Shape::Sphere { centre, radius } => Some((
+                *centre - Vec3::splat(*radius),
+                *centre + Vec3::splat(*radius),
+            )),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    pub shape: Shape,
+    /// Index into `Scene::materials`.
+    pub material: usize,
+}
+
+/// A water surface over `[min, max]` in x, y: the zero level of
+/// φ(x, y, z) = z − h(x, y, t), h = rest + Σ A·sin(k·(x, y) + phase − ω(k)·t).
+/// Air above, water below.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Water {
+    pub min: Vec2,
+    pub max: Vec2,
     pub rest_height: f32,
     pub ior: f32,
     pub waves: Vec<Wave>,
@@ -107,23 +201,62 @@ impl Water {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     pub camera: Camera,
-    pub light: Light,
-    pub pool: Pool,
-    pub water: Water,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub surfaces: Vec<Surface>,
+    pub water: Option<Water>,
     /// Uniform ambient irradiance on diffuse surfaces, W/m² (a small fill).
     pub ambient_irradiance: f32,
     /// Radiance of rays that leave the scene, W/(m²·sr).
     pub sky_radiance: Vec3,
 }
 
+/// The pool's parts, shared by [`Scene::pool`] and the `[floor]` and
+/// `[walls]` sections of scene files.
+pub mod pool {
+    use super::Shape;
+    use glam::{Vec2, Vec3};
+
+    /// A floor rectangle over `[min, max]` at height `z`.
+    pub fn floor(min: Vec2, max: Vec2, z: f32) -> Shape {
+        let centre = 0.5 * (min + max);
+        Shape::Rect {
+            centre: Vec3::new(centre.x, centre.y, z),
+            edge_u: Vec3::new(max.x - min.x, 0.0, 0.0),
+            edge_v: Vec3::new(0.0, max.y - min.y, 0.0),
+        }
+    }
+
+    /// Four walls standing on the floor's edges, `height` tall.
+    pub fn walls(min: Vec2, max: Vec2, z: f32, height: f32) -> [Shape; 4] {
+        let centre = 0.5 * (min + max);
+        let size = max - min;
+        let mid_z = z + 0.5 * height;
+        let up = Vec3::new(0.0, 0.0, height);
+        let wall = |x: f32, y: f32, along: Vec3| Shape::Rect {
+            centre: Vec3::new(x, y, mid_z),
+            edge_u: along,
+            edge_v: up,
+        };
+        [
+            wall(min.x, centre.y, Vec3::new(0.0, size.y, 0.0)),
+            wall(max.x, centre.y, Vec3::new(0.0, size.y, 0.0)),
+            wall(centre.x, min.y, Vec3::new(size.x, 0.0, 0.0)),
+            wall(centre.x, max.y, Vec3::new(size.x, 0.0, 0.0)),
+        ]
+    }
+}
+
 impl Scene {
-    /// The paper's evaluation scene: a 2×2 pool with water up to z = 0.5.
+    /// The paper's evaluation scene: a 2×2 m pool of tiles, water up to
+    /// z = 0.5 m, lit by a point light (or a small rectangle) above it.
+    /// `scenes/pool.toml` and `scenes/pool-rect.toml` are the same scenes.
     pub fn pool(light: LightChoice) -> Self {
         let light_color = Vec3::new(1.0, 0.97, 0.9);
         let light = match light {
             LightChoice::Point => Light::Point {
                 position: Vec3::new(0.35, -0.25, 1.6),
-                power: 120.0,
+                intensity: 9.5,
                 color: light_color,
             },
             LightChoice::Rect => Light::Rect {
@@ -131,7 +264,7 @@ impl Scene {
                 centre: Vec3::new(0.35, -0.25, 1.6),
                 edge_u: Vec3::new(0.0, 0.3, 0.0),
                 edge_v: Vec3::new(0.3, 0.0, 0.0),
-                power: 60.0,
+                radiance: 210.0,
                 color: light_color,
             },
         };
@@ -152,41 +285,76 @@ impl Scene {
             phase,
         })
         .collect();
+        let (min, max) = (Vec2::splat(-1.0), Vec2::splat(1.0));
+        let tiles = Material::Diffuse {
+            albedo: Vec3::new(0.55, 0.78, 0.85),
+            tiles: Some(Tiles {
+                size: 0.2,
+                grout_width: 0.012,
+                albedo_b: Vec3::new(0.72, 0.88, 0.92),
+                grout_albedo: Vec3::new(0.12, 0.2, 0.26),
+            }),
+        };
+        let wall = Material::Diffuse {
+            albedo: Vec3::new(0.8, 0.82, 0.8),
+            tiles: None,
+        };
+        let mut surfaces = vec![Surface {
+            shape: pool::floor(min, max, 0.0),
+            material: 0,
+        }];
+        surfaces.extend(
+            pool::walls(min, max, 0.0, 0.8)
+                .into_iter()
+                .map(|shape| Surface { shape, material: 1 }),
+        );
         Scene {
-            camera: Camera {
+            camera: Camera::Pinhole {
                 origin: Vec3::new(0.0, -1.45, 2.9),
                 target: Vec3::new(0.0, -0.12, 0.0),
                 up: Vec3::Z,
                 fov_y_degrees: 48.0,
             },
-            light,
-            pool: Pool {
-                half_size: 1.0,
-                wall_height: 0.8,
-                tile_size: 0.2,
-                grout_width: 0.012,
-                tile_albedo_a: Vec3::new(0.55, 0.78, 0.85),
-                tile_albedo_b: Vec3::new(0.72, 0.88, 0.92),
-                grout_albedo: Vec3::new(0.12, 0.2, 0.26),
-                wall_albedo: Vec3::new(0.8, 0.82, 0.8),
-            },
-            water: Water {
+            lights: vec![light],
+            materials: vec![tiles, wall],
+            surfaces,
+            water: Some(Water {
+                min,
+                max,
                 rest_height: 0.5,
                 ior: 1.33,
                 waves,
-            },
+            }),
             ambient_irradiance: 0.25,
             sky_radiance: Vec3::new(0.35, 0.45, 0.6),
         }
     }
 
-    /// Where photons can land: the pool's box.
+    /// Where photons can land: the bounds of every finite surface and the
+    /// water (infinite planes are left out).
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        let s = self.pool.half_size;
-        (
-            Vec3::new(-s, -s, 0.0),
-            Vec3::new(s, s, self.pool.wall_height),
-        )
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        let mut grow = |(a, b): (Vec3, Vec3)| {
+            lo = lo.min(a);
+            hi = hi.max(b);
+        };
+        self.surfaces
+            .iter()
+            .filter_map(|s| s.shape.bounds())
+            .for_each(&mut grow);
+        if let Some(w) = &self.water {
+            let reach = w.amplitude_sum();
+            grow((
+                w.min.extend(w.rest_height - reach),
+                w.max.extend(w.rest_height + reach),
+            ));
+        }
+        if lo.x > hi.x {
+            // Only planes: a unit box around the origin keeps sizes finite.
+            return (Vec3::splat(-0.5), Vec3::splat(0.5));
+        }
+        (lo, hi)
     }
 
     /// The scene size that the gather radius is a fraction of: the largest
@@ -208,5 +376,10 @@ impl Scene {
         } else {
             2
         }
+    }
+
+    /// Total emitted power of all lights per channel, W.
+    pub fn emitted_power(&self) -> Vec3 {
+        self.lights.iter().map(Light::power).sum()
     }
 }
