@@ -64,6 +64,8 @@ fn bad_input_is_rejected_with_exit_code_2() {
     assert_rejected(&with(&["--photons", "0"]), "--photons");
     assert_rejected(&with(&["--size", "0x4"]), "size");
     assert_rejected(&with(&["--gather", "fast"]), "fast");
+    assert_rejected(&with(&["--kernel", "gauss"]), "gauss");
+    assert_rejected(&with(&["--aov", "depth"]), "depth");
     // More photons than any device's storage buffer holds (65535² × 32 bytes).
     assert_rejected(
         &["render", "--out", out, "--size", "8", "--photons", "65535"],
@@ -77,7 +79,7 @@ fn bad_input_is_rejected_with_exit_code_2() {
     let txt = dir.join("x.txt");
     assert_rejected(
         &["render", "--out", txt.to_str().unwrap(), "--size", "8"],
-        ".png",
+        ".exr",
     );
     assert!(
         files_in(&dir).is_empty(),
@@ -123,6 +125,57 @@ fn validate_reports_zero_messages_for_every_mode() {
             }
         }
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn scene_file_to_linear_exr_with_the_irradiance_aov() {
+    let dir = scratch_dir("exr");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/glass.toml");
+    let exr = dir.join("e.exr");
+    let png = dir.join("e.png");
+    let run = |out: &Path, aov: &str| {
+        caustics(&[
+            "render",
+            "--scene",
+            scene,
+            "--out",
+            out.to_str().unwrap(),
+            "--size",
+            "20x12",
+            "--photons",
+            "32",
+            "--epsilon",
+            "0.05",
+            "--kernel",
+            "cone",
+            "--aov",
+            aov,
+            "--validate",
+        ])
+    };
+    let out = run(&exr, "irradiance");
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(stderr(&out).contains("validation: 0 message(s)"));
+    let image = image::open(&exr).expect("an EXR").into_rgb32f();
+    assert_eq!(image.dimensions(), (20, 12));
+    // Linear W/m², not tone-mapped: the floor under a 6 W/sr light at 1.8 m
+    // gets more than 1 W/m² somewhere, and nothing is negative.
+    assert!(image.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert!(image.as_raw().iter().any(|v| *v > 1.0));
+    let out = run(&png, "radiance");
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    // --light belongs to the built-in scene.
+    let clash = caustics(&[
+        "render",
+        "--scene",
+        scene,
+        "--light",
+        "rect",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(clash.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

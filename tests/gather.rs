@@ -3,7 +3,7 @@
 
 mod common;
 
-use caustics::{GatherMode, LightChoice, Scene, Settings};
+use caustics::{GatherMode, Kernel, LightChoice, Scene, Settings};
 use common::{render_validated, small_settings};
 
 fn settings(gather: GatherMode, depth: u32) -> Settings {
@@ -20,8 +20,9 @@ fn naive_and_sorted_give_the_same_image() {
         let scene = Scene::pool(light);
         let naive = render_validated(&scene, &settings(GatherMode::Naive, 2));
         let sorted = render_validated(&scene, &settings(GatherMode::Sorted, 2));
-        // The box kernel sums an integer count times one constant, so the
-        // two gathers agree exactly, not just up to summation order.
+        // One light, no mirrors: every photon carries the same power, and a
+        // sum of equal terms is the same in any order, so the two gathers
+        // agree bit for bit, not just up to summation order.
         assert_eq!(naive.radiance, sorted.radiance, "{light:?}");
         assert_eq!(naive.stats.gather.queries, sorted.stats.gather.queries);
         assert!(
@@ -33,6 +34,41 @@ fn naive_and_sorted_give_the_same_image() {
         let s = sorted.stats.gather.visited_per_query_mean;
         assert_eq!(n, (48 * 48) as f64, "naive scans every slot");
         assert!(s < n / 4.0, "sorted visits {s}, naive {n}");
+    }
+}
+
+#[test]
+fn naive_and_sorted_agree_up_to_summation_order() {
+    // Cone weights, and the mirror scene's tinted photons, make the sum
+    // depend on its order; the two gathers still agree to float rounding.
+    let scene_file = |name: &str| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(name);
+        caustics::scene::file::load(&path).unwrap().scene
+    };
+    let cases = [
+        (Scene::pool(LightChoice::Point), Kernel::Cone, 2),
+        (scene_file("mirror.toml"), Kernel::Box, 3),
+        (scene_file("glass.toml"), Kernel::Cone, 4),
+    ];
+    for (scene, kernel, depth) in cases {
+        let with = |gather| Settings {
+            kernel,
+            photon_map_side: 96,
+            ..settings(gather, depth)
+        };
+        let naive = render_validated(&scene, &with(GatherMode::Naive));
+        let sorted = render_validated(&scene, &with(GatherMode::Sorted));
+        assert!(naive.stats.photons.stored > 0);
+        for (n, s) in naive.radiance.iter().zip(&sorted.radiance) {
+            for c in 0..3 {
+                assert!(
+                    (n[c] - s[c]).abs() <= 1e-5 * n[c].abs().max(1e-3),
+                    "{kernel:?}: naive {n:?}, sorted {s:?}"
+                );
+            }
+        }
     }
 }
 

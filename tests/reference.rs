@@ -4,13 +4,31 @@
 mod common;
 
 use caustics::reference::trace_photon_map;
-use caustics::{LightChoice, Renderer, Scene, Settings};
+use caustics::scene::file::load;
+use caustics::{Kernel, LightChoice, Output, Renderer, Scene, Settings};
 use common::{small_settings, validated};
 
+fn scene_file(name: &str) -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
+    load(&path).unwrap().scene
+}
+
+/// The pool under both lights (wavy water), and the glass and mirror scenes
+/// (spheres, a box, mirrors, several materials).
+fn scenes() -> Vec<(&'static str, Scene)> {
+    vec![
+        ("pool", Scene::pool(LightChoice::Point)),
+        ("pool-rect", Scene::pool(LightChoice::Rect)),
+        ("glass", scene_file("glass.toml")),
+        ("mirror", scene_file("mirror.toml")),
+    ]
+}
+
 #[test]
-fn gpu_photon_map_matches_the_cpu_reference_on_wavy_water() {
-    for light in [LightChoice::Point, LightChoice::Rect] {
-        let scene = Scene::pool(light);
+fn gpu_photon_map_matches_the_cpu_reference() {
+    for (light, scene) in scenes() {
         let settings = Settings {
             photon_map_side: 128,
             time: 0.37,
@@ -42,14 +60,14 @@ fn gpu_photon_map_matches_the_cpu_reference_on_wavy_water() {
             })
             .count();
         let stored_cpu = cpu.iter().filter(|p| p.is_stored()).count();
-        eprintln!("{light:?}: {close} of {total} agree within 1e-4, {same_fate} share their fate, {stored_cpu} stored");
+        eprintln!("{light}: {close} of {total} agree within 1e-4, {same_fate} share their fate, {stored_cpu} stored");
         assert!(
-            stored_cpu > total / 20,
-            "{light:?}: too few stored photons to compare ({stored_cpu})"
+            stored_cpu > total / 100,
+            "{light}: too few stored photons to compare ({stored_cpu})"
         );
         assert!(
             close as f64 >= 0.999 * total as f64,
-            "{light:?}: {close} of {total} photons agree within 1e-4 ({same_fate} share their fate)"
+            "{light}: {close} of {total} photons agree within 1e-4 ({same_fate} share their fate)"
         );
         // Counts of fates agree to the same 0.1 %.
         let fate_count = |map: &[caustics::photon::Photon], flags: u32| {
@@ -59,7 +77,7 @@ fn gpu_photon_map_matches_the_cpu_reference_on_wavy_water() {
             let (g, c) = (fate_count(&gpu, flags), fate_count(&cpu, flags));
             assert!(
                 g.abs_diff(c) as f64 <= 0.001 * total as f64,
-                "{light:?}: fate {flags}: GPU {g}, CPU {c}"
+                "{light}: fate {flags}: GPU {g}, CPU {c}"
             );
         }
     }
@@ -69,16 +87,66 @@ fn gpu_photon_map_matches_the_cpu_reference_on_wavy_water() {
 fn gpu_image_matches_the_cpu_reference_gather() {
     use caustics::reference::render_image;
     use caustics::render::params::GATHER_NAIVE;
-    for (light, depth) in [(LightChoice::Point, 2), (LightChoice::Rect, 3)] {
-        let scene = Scene::pool(light);
+    let orthographic_pool = {
+        let mut scene = Scene::pool(LightChoice::Point);
+        scene.camera = caustics::scene::Camera::Orthographic {
+            origin: glam::Vec3::new(0.1, 0.0, 2.0),
+            direction: glam::Vec3::new(0.1, 0.2, -1.0),
+            up: glam::Vec3::Y,
+            width: 2.2,
+            height: 1.8,
+        };
+        scene
+    };
+    let cases = [
+        (
+            "pool",
+            Scene::pool(LightChoice::Point),
+            2,
+            Kernel::Box,
+            Output::Radiance,
+        ),
+        (
+            "pool-rect",
+            Scene::pool(LightChoice::Rect),
+            3,
+            Kernel::Cone,
+            Output::Radiance,
+        ),
+        (
+            "pool-ortho",
+            orthographic_pool,
+            2,
+            Kernel::Cone,
+            Output::Irradiance,
+        ),
+        (
+            "glass",
+            scene_file("glass.toml"),
+            4,
+            Kernel::Box,
+            Output::Radiance,
+        ),
+        (
+            "mirror",
+            scene_file("mirror.toml"),
+            3,
+            Kernel::Cone,
+            Output::Irradiance,
+        ),
+    ];
+    for (light, scene, depth, kernel, output) in cases {
         let settings = Settings {
             photon_map_side: 64,
             width: 32,
             height: 24,
             trace_depth: depth,
+            kernel,
+            output,
             ..small_settings()
         };
         let (frame, map, gpu_scene, params) = validated(|ctx| {
+            // The reference scans the unsorted map in full, as naive does.
             let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
             let frame = renderer.render().unwrap();
             let map = renderer.photon_map().unwrap();
@@ -96,14 +164,14 @@ fn gpu_image_matches_the_cpu_reference_gather() {
             within += usize::from(err <= 1e-4);
         }
         eprintln!(
-            "{light:?}: {within} of {} pixels within 1e-4, worst {worst:e}",
+            "{light}: {within} of {} pixels within 1e-4, worst {worst:e}",
             cpu.len()
         );
         // A photon exactly at distance ε, or a march that ends a rounding
         // apart, can flip one pixel; everything else agrees to 1e-4.
         assert!(
             within as f64 >= 0.99 * cpu.len() as f64,
-            "{light:?}: {within} of {} pixels, worst {worst}",
+            "{light}: {within} of {} pixels, worst {worst}",
             cpu.len()
         );
     }

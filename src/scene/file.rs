@@ -80,7 +80,14 @@ pub fn parse(text: &str, file: &Path) -> Result<SceneFile, SceneError> {
         serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| {
             let field = field_path(e.path());
             let inner = e.into_inner();
-            located(inner.span(), field, inner.message().trim().to_string())
+            // One line: toml's syntax messages span several.
+            let message = inner
+                .message()
+                .trim()
+                .lines()
+                .collect::<Vec<_>>()
+                .join("; ");
+            located(inner.span(), field, message)
         })?;
     build(spec).map_err(|e| located(Some(e.span), e.field, e.message))
 }
@@ -116,13 +123,33 @@ fn field_path(path: &serde_path_to_error::Path) -> String {
 
 // ---- Checked values: each rejects what makes no sense where it is read ----
 
+/// Accepts integers and floats alike (TOML's `1` is an integer), so that a
+/// type error reads "expected a number".
+struct NumberVisitor;
+
+impl de::Visitor<'_> for NumberVisitor {
+    type Value = f64;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a number")
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<f64, E> {
+        Ok(v)
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+}
+
 macro_rules! checked_number {
     ($name:ident, $what:literal, $ok:expr) => {
         #[derive(Clone, Copy, Debug, PartialEq)]
         struct $name(f32);
         impl<'de> Deserialize<'de> for $name {
             fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-                let v = f64::deserialize(d)? as f32;
+                let v = d.deserialize_any(NumberVisitor)? as f32;
                 let ok: fn(f32) -> bool = $ok;
                 if v.is_finite() && ok(v) {
                     Ok($name(v))

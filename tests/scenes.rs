@@ -1,0 +1,175 @@
+//! Scene files: the shipped scenes load (the pool files are the built-in
+//! scenes) and render validation-clean; malformed files are rejected by the
+//! binary with exit code 2, naming the file, the line and the field.
+
+mod common;
+
+use caustics::scene::file::load;
+use caustics::{LightChoice, Renderer, Scene, Settings};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scenes() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> =
+        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+    files.sort();
+    files
+}
+
+fn scene_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+#[test]
+fn pool_files_are_the_built_in_scenes() {
+    for (file, light) in [
+        ("pool.toml", LightChoice::Point),
+        ("pool-rect.toml", LightChoice::Rect),
+    ] {
+        let loaded = load(&scene_path(file)).unwrap();
+        assert_eq!(loaded.scene, Scene::pool(light), "{file}");
+        let d = Settings::default();
+        assert_eq!(loaded.render.size, Some((d.width, d.height)));
+        assert_eq!(loaded.render.photons, Some(d.photon_map_side));
+        assert_eq!(loaded.render.epsilon, Some(d.gather_radius_fraction));
+        assert_eq!(loaded.render.depth, Some(d.trace_depth));
+    }
+}
+
+#[test]
+fn every_shipped_scene_renders_validation_clean() {
+    let files = scenes();
+    assert!(files.len() >= 4, "{files:?}");
+    for path in files {
+        let loaded = load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let settings = Settings {
+            photon_map_side: 32,
+            width: 24,
+            height: 20,
+            trace_depth: loaded.render.depth.unwrap_or(2),
+            gather_radius_fraction: 0.05,
+            ..Settings::default()
+        };
+        let frame = common::validated(|ctx| {
+            Renderer::new(ctx, &loaded.scene, &settings)
+                .unwrap()
+                .render()
+                .unwrap()
+        });
+        assert!(
+            frame
+                .radiance
+                .iter()
+                .all(|p| p.iter().all(|v| v.is_finite() && *v >= 0.0)),
+            "{}",
+            path.display()
+        );
+        assert!(
+            frame.radiance.iter().any(|p| p[0] > 0.0),
+            "{}: all black",
+            path.display()
+        );
+    }
+}
+
+/// Writes `text` as a scene file, renders it, and checks the rejection.
+fn assert_scene_rejected(dir: &Path, name: &str, text: &str, mentions: &[&str]) {
+    let scene = dir.join(format!("{name}.toml"));
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join(format!("{name}.png"));
+    let result = Command::new(env!("CARGO_BIN_EXE_caustics"))
+        .args(["render", "--size", "8", "--photons", "8", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(2), "{name}: {err}");
+    let first = err.lines().next().unwrap_or_default();
+    assert!(first.starts_with("error: "), "{name}: {err}");
+    assert!(
+        first.contains(&format!("{name}.toml:")),
+        "{name}: names the file: {first}"
+    );
+    for m in mentions {
+        assert!(first.contains(m), "{name}: expected {m:?} in {first:?}");
+    }
+    assert!(!err.contains("panicked"), "{name}: {err}");
+    assert!(!out.exists(), "{name}: no output file");
+}
+
+#[test]
+fn malformed_scene_files_are_clear_errors_with_exit_code_2() {
+    let dir = std::env::temp_dir().join(format!("caustics-scenes-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let pool = std::fs::read_to_string(scene_path("pool.toml")).unwrap();
+    let line_of = |needle: &str| {
+        let at = pool.find(needle).unwrap();
+        format!(":{}:", pool[..at].matches('\n').count() + 1)
+    };
+
+    let syntax = pool.replace("ior = 1.33", "ior = = 1.33");
+    assert_scene_rejected(&dir, "syntax", &syntax, &[&line_of("ior = 1.33")]);
+
+    let unknown = pool.replace("ior = 1.33", "ior = 1.33\nviscosity = 1.0");
+    assert_scene_rejected(
+        &dir,
+        "unknown",
+        &unknown,
+        &["water.viscosity", "unknown field"],
+    );
+
+    let wrong_type = pool.replace("rest_height = 0.5", "rest_height = \"half\"");
+    assert_scene_rejected(
+        &dir,
+        "wrong_type",
+        &wrong_type,
+        &[&line_of("rest_height = 0.5"), "water.rest_height"],
+    );
+
+    let negative_ior = pool.replace("ior = 1.33", "ior = -1.33");
+    assert_scene_rejected(
+        &dir,
+        "negative_ior",
+        &negative_ior,
+        &[&line_of("ior = 1.33"), "water.ior", "index of refraction"],
+    );
+
+    let rect = std::fs::read_to_string(scene_path("pool-rect.toml")).unwrap();
+    let zero_light = rect.replace("edge_v = [0.3, 0.0, 0.0]", "edge_v = [0.0, 0.6, 0.0]");
+    assert_scene_rejected(&dir, "zero_light", &zero_light, &["light[0]", "zero size"]);
+
+    let bad_kind = pool.replace("kind = \"point\"", "kind = \"spot\"");
+    assert_scene_rejected(
+        &dir,
+        "bad_kind",
+        &bad_kind,
+        &["light[0].kind", "expected one of point, rect"],
+    );
+
+    let no_material = pool.replace("material = \"wall\"", "material = \"marble\"");
+    assert_scene_rejected(
+        &dir,
+        "no_material",
+        &no_material,
+        &["walls.material", "no material named `marble`"],
+    );
+
+    // A missing file is a usage error too.
+    let result = Command::new(env!("CARGO_BIN_EXE_caustics"))
+        .args(["render", "--scene", "/nonexistent/scene.toml", "--out"])
+        .arg(dir.join("x.png"))
+        .output()
+        .unwrap();
+    assert_eq!(result.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&result.stderr).contains("/nonexistent/scene.toml"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
