@@ -173,3 +173,38 @@ fn malformed_scene_files_are_clear_errors_with_exit_code_2() {
     assert!(String::from_utf8_lossy(&result.stderr).contains("/nonexistent/scene.toml"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn render_section_sets_defaults_that_flags_override() {
+    let dir = std::env::temp_dir().join(format!("caustics-render-section-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let pool = std::fs::read_to_string(scene_path("pool.toml")).unwrap();
+    let small = pool
+        .replace("size = 512", "size = [10, 6]")
+        .replace("photons = 256", "photons = 8");
+    let scene = dir.join("small.toml");
+    std::fs::write(&scene, small).unwrap();
+    let render = |extra: &[&str], out: &str| {
+        let out = dir.join(out);
+        let result = Command::new(env!("CARGO_BIN_EXE_caustics"))
+            .arg("render")
+            .arg("--scene")
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            result.status.success(),
+            "{}",
+            String::from_utf8_lossy(&result.stderr)
+        );
+        let image = image::open(&out).unwrap();
+        (image.width(), image.height())
+    };
+    assert_eq!(render(&[], "file.png"), (10, 6));
+    assert_eq!(render(&["--size", "7"], "flag.png"), (7, 7));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
