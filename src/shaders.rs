@@ -8,6 +8,7 @@ macro_rules! spirv {
 
 pub const PHOTON_TRACE: &[u8] = spirv!("photon_trace.comp");
 pub const GATHER_TRACE: &[u8] = spirv!("gather_trace.comp");
-/// Test kernels: an SSBO pattern and a storage-image pattern.
+/// An SSBO pattern (tests, and the transfer study's zero-copy write) and a
+/// storage-image pattern (tests).
 pub const TEST_FILL: &[u8] = spirv!("test_fill.comp");
 pub const TEST_IMAGE: &[u8] = spirv!("test_image.comp");

@@ -130,6 +130,19 @@ impl Buffer {
             .contains(vk::MemoryPropertyFlags::HOST_COHERENT)
     }
 
+    /// The memory type's properties the allocator chose, e.g.
+    /// "DEVICE_LOCAL | HOST_VISIBLE | HOST_COHERENT | HOST_CACHED".
+    pub fn memory_properties(&self) -> String {
+        format!("{:?}", self.allocation().memory_properties())
+    }
+
+    /// Whether CPU reads of the mapping are cached (not write-combined).
+    pub fn is_host_cached(&self) -> bool {
+        self.allocation()
+            .memory_properties()
+            .contains(vk::MemoryPropertyFlags::HOST_CACHED)
+    }
+
     /// Copies `data` to the start of a host-visible buffer and flushes it, so
     /// a transfer submitted afterwards sees it.
     pub fn write<T: bytemuck::Pod>(&mut self, data: &[T]) -> Result<(), GpuError> {

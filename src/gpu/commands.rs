@@ -200,6 +200,33 @@ impl Recorder<'_> {
         };
     }
 
+    /// Copies the first `bytes` of `src` to the start of `dst` as `chunks`
+    /// separate copy commands of (nearly) equal size, the way a streaming
+    /// uploader would.
+    pub fn copy_buffer_chunked(&mut self, src: &Buffer, dst: &Buffer, bytes: u64, chunks: u64) {
+        assert!(
+            bytes <= src.size() && bytes <= dst.size(),
+            "copy of {bytes} bytes out of range"
+        );
+        let chunks = chunks.clamp(1, bytes.max(1));
+        let step = bytes.div_ceil(chunks);
+        let mut offset = 0;
+        while offset < bytes {
+            let size = step.min(bytes - offset);
+            let region = [vk::BufferCopy {
+                src_offset: offset,
+                dst_offset: offset,
+                size,
+            }];
+            unsafe {
+                self.ctx
+                    .device
+                    .cmd_copy_buffer(self.cmd, src.raw(), dst.raw(), &region)
+            };
+            offset += size;
+        }
+    }
+
     /// Fills a whole buffer with a repeated u32.
     pub fn fill_buffer(&mut self, buffer: &Buffer, value: u32) {
         let size = buffer.size() & !3;

@@ -3,7 +3,7 @@
 
 mod sort;
 
-pub use sort::{sort_photon_map, sorted_range};
+pub use sort::{qsort_photon_map, sort_photon_map, sorted_range};
 
 use bytemuck::{Pod, Zeroable};
 

@@ -22,6 +22,36 @@ pub fn sort_photon_map(photons: &mut [Photon], axis: usize) -> usize {
     stored
 }
 
+/// The paper's CPU sort: C `qsort` (through libc) over the whole map by
+/// `position[axis]`. Sentinels sort last because their coordinate is 1e30.
+/// Kept beside [`sort_photon_map`] so that `caustics bench` compares the two
+/// on the same data.
+pub fn qsort_photon_map(photons: &mut [Photon], axis: usize) -> usize {
+    // qsort's comparator takes no context, so one function per axis.
+    extern "C" fn by<const AXIS: usize>(a: *const libc::c_void, b: *const libc::c_void) -> i32 {
+        // SAFETY: qsort passes pointers to two elements of the slice below.
+        let (a, b) = unsafe { (&*(a as *const Photon), &*(b as *const Photon)) };
+        a.position[AXIS].total_cmp(&b.position[AXIS]) as i32
+    }
+    let compare = match axis {
+        0 => by::<0>,
+        1 => by::<1>,
+        2 => by::<2>,
+        _ => panic!("sort axis {axis}"),
+    };
+    // SAFETY: the pointer and length describe a valid, exclusively borrowed
+    // slice of Pod elements of the given size, and `compare` reads only them.
+    unsafe {
+        libc::qsort(
+            photons.as_mut_ptr().cast(),
+            photons.len(),
+            std::mem::size_of::<Photon>(),
+            Some(compare),
+        );
+    }
+    photons.partition_point(|p| p.is_stored())
+}
+
 /// The range `[begin, end)` of a sorted map whose `position[axis]` lies in
 /// `[key − radius, key + radius]` — the same bounds the gather shader finds.
 pub fn sorted_range(
@@ -52,6 +82,30 @@ mod tests {
             power: [1.0; 3],
             direction: crate::photon::encode_direction(-glam::Vec3::Z),
         }
+    }
+
+    #[test]
+    fn qsort_orders_like_our_sort() {
+        let mut ours: Vec<Photon> = (0..500)
+            .map(|i| {
+                let fate = if i % 5 == 0 {
+                    PhotonFate::Stored
+                } else {
+                    PhotonFate::Escaped
+                };
+                photon(((i * 7919) % 501) as f32 * 0.01 - 2.0, fate)
+            })
+            .collect();
+        let mut theirs = ours.clone();
+        let stored = sort_photon_map(&mut ours, 0);
+        assert_eq!(qsort_photon_map(&mut theirs, 0), stored);
+        let keys = |m: &[Photon]| {
+            m[..stored]
+                .iter()
+                .map(|p| p.position[0])
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(keys(&ours), keys(&theirs));
     }
 
     #[test]

@@ -22,7 +22,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// How pass 2 finds the photons near a point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum GatherMode {
     /// The paper's simple approach: every slot of the unsorted map, no round trip.
     Naive,
@@ -477,6 +478,12 @@ impl Renderer {
             rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
             Ok(())
         })?;
+        Ok(self.photon_download.read_vec()?)
+    }
+
+    /// The map as the last sorted frame downloaded it, unsorted (what the CPU
+    /// sort received); for measuring other sorts on the same data.
+    pub fn downloaded_map(&self) -> Result<Vec<Photon>> {
         Ok(self.photon_download.read_vec()?)
     }
 

@@ -1,0 +1,116 @@
+//! `--plot`: frames per second against photon-map size, one line per gather
+//! and depth, both axes logarithmic.
+
+use super::{CellStatus, Report};
+use crate::error::{Error, Result};
+use crate::render::GatherMode;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Draws the sweep into an 8-bit RGB image (width × height × 3 bytes).
+pub fn write_plot(report: &Report, width: u32, height: u32) -> Result<Vec<u8>> {
+    let mut pixels = vec![255u8; width as usize * height as usize * 3];
+    draw(report, &mut pixels, width, height).map_err(|e| {
+        Error::InvalidSettings(format!(
+            "cannot draw the plot ({e}); it needs a TrueType font through fontconfig: \
+             install fonts-dejavu-core"
+        ))
+    })?;
+    Ok(pixels)
+}
+
+fn draw(
+    report: &Report,
+    pixels: &mut [u8],
+    width: u32,
+    height: u32,
+) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    let root = BitMapBackend::with_buffer(pixels, (width, height)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let measured = || {
+        report
+            .cells
+            .iter()
+            .filter(|c| c.status != CellStatus::Skipped && c.fps > 0.0)
+    };
+    // x: log2 of the map side, so every measured size sits on a labelled tick.
+    let photons = |size: u32| (size as f64).log2();
+    let (x_min, x_max) = measured().fold((f64::MAX, f64::MIN), |(lo, hi), c| {
+        (lo.min(photons(c.size)), hi.max(photons(c.size)))
+    });
+    let (y_min, y_max) = measured().fold((f64::MAX, 0.0f64), |(lo, hi), c| {
+        (lo.min(c.fps), hi.max(c.fps))
+    });
+    if x_max < x_min {
+        return Err("no measured cells".into());
+    }
+    let x_range = (x_min - 0.4)..(x_max + 0.4);
+    let y_range = (y_min / 2.0)..(y_max * 2.0);
+    let title = format!("fps against photon-map size: {}", report.machine.device);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x_range, y_range.log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("photon map (N×N photons), log scale")
+        .y_desc("frames per second, log scale")
+        .x_labels(((x_max - x_min) as usize + 1) * 2 + 1)
+        .x_label_formatter(&|x| {
+            if (x - x.round()).abs() < 1e-6 {
+                let side = 2f64.powf(x.round()) as u32;
+                format!("{side}²")
+            } else {
+                String::new()
+            }
+        })
+        .draw()?;
+    let palette = [&BLUE, &RED, &GREEN, &MAGENTA];
+    for (gi, &gather) in report.config.gathers.iter().enumerate() {
+        for (di, &depth) in report.config.depths.iter().enumerate() {
+            let points: Vec<(f64, f64)> = measured()
+                .filter(|c| c.gather == gather.name() && c.depth == depth)
+                .map(|c| (photons(c.size), c.fps))
+                .collect();
+            if points.is_empty() {
+                continue;
+            }
+            let color = palette[di % palette.len()];
+            let style = if gather == GatherMode::Sorted {
+                color.stroke_width(2)
+            } else {
+                color.mix(0.5).stroke_width(1)
+            };
+            chart
+                .draw_series(LineSeries::new(points.clone(), style))?
+                .label(format!("{} depth {depth}", gather.name()))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+            let marker = if gi == 0 { 3 } else { 4 };
+            chart.draw_series(
+                points
+                    .iter()
+                    .map(|&p| Circle::new(p, marker, color.filled())),
+            )?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// A plot is written as PNG only.
+pub fn check_plot_path(path: &Path) -> Result<()> {
+    match crate::output::ImageFormat::from_path(path)? {
+        crate::output::ImageFormat::Png => Ok(()),
+        _ => Err(Error::OutputFormat {
+            path: path.to_path_buf(),
+        }),
+    }
+}

@@ -1,0 +1,214 @@
+//! The sweep's outputs: Markdown tables that read like the paper's, CSV with
+//! one row per cell, JSON with everything.
+
+use super::{Cell, CellStatus, Report};
+use crate::render::GatherMode;
+use std::fmt::Write;
+
+/// The paper's figures (AMD Radeon 4850, Phenom II X3 710; 512×512, ε ≈ 1.5 %).
+pub const PAPER_TABLE_1A: [(u32, f64, f64); 3] =
+    [(64, 1.0, 1.0), (128, 3.0, 5.0), (256, 7.0, 22.0)];
+pub const PAPER_TABLE_1B: [(u32, [u32; 4], [u32; 4]); 3] = [
+    (64, [9, 6, 5, 4], [52, 40, 32, 26]),
+    (128, [2, 1, 0, 0], [24, 18, 15, 12]),
+    (256, [0, 0, 0, 0], [15, 11, 8, 4]),
+];
+
+impl Report {
+    fn machine_line(&self) -> String {
+        let m = &self.machine;
+        format!(
+            "device: {} ({}, {}); CPU: {} ({} cores); image {}×{}, {} timed frame(s) per cell after {} warm-up",
+            m.device,
+            m.device_type,
+            m.driver,
+            m.cpu,
+            m.cpu_cores,
+            self.config.width,
+            self.config.height,
+            self.config.frames,
+            self.config.warmup
+        )
+    }
+
+    fn cell(&self, size: u32, depth: u32, gather: GatherMode) -> Option<&Cell> {
+        self.cells
+            .iter()
+            .find(|c| c.size == size && c.depth == depth && c.gather == gather.name())
+    }
+
+    /// Table 1a, Table 1b, and every stage of every cell.
+    pub fn markdown(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "{}\n", self.machine_line());
+
+        let _ = writeln!(out, "Table 1a — transfer and sort (ms)\n");
+        let _ = writeln!(
+            out,
+            "| photon map | download + upload | bytes moved | GB/s | sort (ours) | sort (qsort) | paper: transfer / qsort |"
+        );
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+        for r in &self.transfer {
+            let paper = PAPER_TABLE_1A
+                .iter()
+                .find(|p| p.0 == r.size)
+                .map_or("—".to_string(), |p| format!("{} / {}", p.1, p.2));
+            let _ = writeln!(
+                out,
+                "| {0}×{0} | {1:.2} ({2:.2} + {3:.2}) | {4} | {5:.2} | {6:.2} | {7:.2} | {8} |",
+                r.size,
+                r.download_ms + r.upload_ms,
+                r.download_ms,
+                r.upload_ms,
+                r.bytes_moved,
+                r.gb_per_s,
+                r.sort_ms,
+                r.qsort_ms,
+                paper
+            );
+        }
+
+        let depths = &self.config.depths;
+        let depth_list = depths
+            .iter()
+            .map(|d| d.to_string())
+            .collect::<Vec<_>>()
+            .join("/");
+        let _ = writeln!(
+            out,
+            "\nTable 1b — frames per second for trace depth {depth_list} (\"—\": not run, below 1/{} fps; \"*\": one frame, over the budget)\n",
+            self.config.budget_s
+        );
+        let mut header = String::from("| photon map |");
+        let mut rule = String::from("|---|");
+        for g in &self.config.gathers {
+            let _ = write!(header, " {} |", gather_title(*g));
+            rule.push_str("---|");
+        }
+        header.push_str(" paper: simple / improved |");
+        rule.push_str("---|");
+        let _ = writeln!(out, "{header}\n{rule}");
+        let mut sizes: Vec<u32> = self.cells.iter().map(|c| c.size).collect();
+        sizes.sort_unstable();
+        sizes.dedup();
+        for &size in &sizes {
+            let _ = write!(out, "| {size}×{size} |");
+            for &g in &self.config.gathers {
+                let values: Vec<String> = depths
+                    .iter()
+                    .map(|&d| self.cell(size, d, g).map_or("—".into(), fps_text))
+                    .collect();
+                let _ = write!(out, " {} |", values.join(" / "));
+            }
+            let paper = PAPER_TABLE_1B.iter().find(|p| p.0 == size).map_or(
+                "—".to_string(),
+                |(_, simple, improved)| {
+                    let join = |v: &[u32; 4]| {
+                        v.iter()
+                            .map(|x| x.to_string())
+                            .collect::<Vec<_>>()
+                            .join("/")
+                    };
+                    format!("{} / {}", join(simple), join(improved))
+                },
+            );
+            let _ = writeln!(out, " {paper} |");
+        }
+
+        let _ = writeln!(out, "\nEvery cell (medians, ms)\n");
+        let _ = writeln!(
+            out,
+            "| size | depth | gather | photon pass | download | sort | qsort | upload | gather | readback | frame | fps | visited/query |"
+        );
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        for c in &self.cells {
+            if c.status == CellStatus::Skipped {
+                let _ = writeln!(
+                    out,
+                    "| {0}×{0} | {1} | {2} | — | — | — | — | — | — | — | — | — | — |",
+                    c.size, c.depth, c.gather
+                );
+                continue;
+            }
+            let _ = writeln!(
+                out,
+                "| {0}×{0} | {1} | {2} | {3:.2} | {4:.2} | {5:.2} | {6:.2} | {7:.2} | {8:.1} | {9:.2} | {10:.1} | {11} | {12:.1} |",
+                c.size,
+                c.depth,
+                c.gather,
+                c.photon_pass_ms,
+                c.download_ms,
+                c.sort_ms,
+                c.qsort_ms,
+                c.upload_ms,
+                c.gather_ms,
+                c.readback_ms,
+                c.frame_ms,
+                fps_text(c),
+                c.visited_per_query
+            );
+        }
+        out
+    }
+
+    /// One row per cell; the machine in a leading comment line.
+    pub fn csv(&self) -> String {
+        let mut out = format!("# {}\n", self.machine_line().replace(',', ";"));
+        out.push_str(
+            "size,depth,gather,status,frames,photon_pass_ms,download_ms,sort_ms,qsort_ms,upload_ms,\
+             gather_ms,readback_ms,frame_ms,fps,visited_per_query,stored,download_bytes,upload_bytes,\
+             device,driver,cpu\n",
+        );
+        let m = &self.machine;
+        let quote = |s: &str| format!("\"{}\"", s.replace('"', "'"));
+        for c in &self.cells {
+            let status = match c.status {
+                CellStatus::Measured => "measured",
+                CellStatus::OverBudget => "over_budget",
+                CellStatus::Skipped => "skipped",
+            };
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2},{},{},{},{},{},{}",
+                c.size,
+                c.depth,
+                c.gather,
+                status,
+                c.frames,
+                c.photon_pass_ms,
+                c.download_ms,
+                c.sort_ms,
+                c.qsort_ms,
+                c.upload_ms,
+                c.gather_ms,
+                c.readback_ms,
+                c.frame_ms,
+                c.fps,
+                c.visited_per_query,
+                c.stored,
+                c.download_bytes,
+                c.upload_bytes,
+                quote(&m.device),
+                quote(&m.driver),
+                quote(&m.cpu)
+            );
+        }
+        out
+    }
+}
+
+fn gather_title(g: GatherMode) -> &'static str {
+    match g {
+        GatherMode::Naive => "simple (full scan)",
+        GatherMode::Sorted => "improved (sorted range)",
+    }
+}
+
+fn fps_text(c: &Cell) -> String {
+    match c.status {
+        CellStatus::Skipped => "—".into(),
+        CellStatus::OverBudget => format!("{:.2}*", c.fps),
+        CellStatus::Measured if c.fps >= 10.0 => format!("{:.0}", c.fps),
+        CellStatus::Measured => format!("{:.2}", c.fps),
+    }
+}

@@ -1,0 +1,230 @@
+//! `caustics bench`: the sweep behind the paper's tables 1a and 1b, or with
+//! `--transfer` the bus round trip in isolation. Markdown to stdout; JSON,
+//! CSV and a plot on request; a progress bar on stderr.
+
+use super::render::{load_scene, parse_epsilon, LightArg};
+use caustics::bench::transfer::{run_transfer, TransferConfig};
+use caustics::bench::{check_plot_path, run_sweep, write_plot, SweepConfig};
+use caustics::gpu::{Context, ContextOptions};
+use caustics::output::PendingOutput;
+use caustics::{GatherMode, Settings};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Photon-map sides N to sweep (N×N photons), comma-separated
+    /// [default: 64,128,256,512; with --transfer 64,128,256,512,1024].
+    #[arg(long, value_parser = parse_sizes)]
+    sizes: Option<List<u32>>,
+    /// Trace depths to sweep, 1 to 4, comma-separated.
+    #[arg(long, default_value = "1,2,3,4", value_parser = parse_depths)]
+    depths: List<u32>,
+    /// Gathers to sweep, comma-separated: naive, sorted.
+    #[arg(long, default_value = "naive,sorted", value_parser = parse_gathers)]
+    gathers: List<GatherMode>,
+    /// Image size, W (square) or WxH.
+    #[arg(long, default_value = "512", value_parser = super::render::parse_size)]
+    size: (u32, u32),
+    /// Scene file (TOML); without it, the built-in pool.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    #[arg(long, value_enum, conflicts_with = "scene")]
+    light: Option<LightArg>,
+    /// Gather radius ε as a fraction of the scene size [default: 0.015].
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_epsilon)]
+    epsilon: Option<f32>,
+    /// Timed frames per cell, after the warm-up frames.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    frames: u32,
+    /// Warm-up frames per cell (the first one compiles the shaders).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    warmup: u32,
+    /// A cell whose first frame takes longer than this is not repeated, and
+    /// larger maps of its gather and depth are skipped ("—").
+    #[arg(long = "budget-s", default_value_t = 20.0, value_parser = parse_budget)]
+    budget_s: f64,
+    /// Repeats of each standalone sort, and of each transfer (--transfer).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
+    repeats: u32,
+    /// The bus round trip in isolation instead of the sweep.
+    #[arg(long)]
+    transfer: bool,
+    /// Write every figure as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write one row per cell as CSV (the sweep).
+    #[arg(long, conflicts_with = "transfer")]
+    csv: Option<PathBuf>,
+    /// Plot fps against photon-map size, log scale, to a PNG (the sweep).
+    #[arg(long, conflicts_with = "transfer")]
+    plot: Option<PathBuf>,
+    /// Run under the validation layer (slower; for checking, not timing).
+    #[arg(long)]
+    validate: bool,
+}
+
+/// A comma-separated list (a newtype, so clap takes it as one value).
+#[derive(Clone, Debug)]
+pub struct List<T>(Vec<T>);
+
+fn parse_list<T>(
+    s: &str,
+    what: &str,
+    example: &str,
+    item: impl Fn(&str) -> Option<T>,
+) -> Result<List<T>, String> {
+    let parts: Vec<&str> = s
+        .split(',')
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .collect();
+    if parts.is_empty() {
+        return Err(format!("the {what} list is empty; give e.g. {example}"));
+    }
+    parts
+        .iter()
+        .map(|p| item(p).ok_or_else(|| format!("{p:?} is not a valid {what}; give e.g. {example}")))
+        .collect::<Result<Vec<T>, String>>()
+        .map(List)
+}
+
+fn parse_sizes(s: &str) -> Result<List<u32>, String> {
+    parse_list(s, "size", "64,128,256", |p| {
+        p.parse::<u32>().ok().filter(|&n| n > 0)
+    })
+}
+
+fn parse_depths(s: &str) -> Result<List<u32>, String> {
+    parse_list(s, "depth (1 to 4)", "1,2", |p| {
+        p.parse::<u32>().ok().filter(|d| (1..=4).contains(d))
+    })
+}
+
+fn parse_gathers(s: &str) -> Result<List<GatherMode>, String> {
+    parse_list(s, "gather", "naive,sorted", |p| match p {
+        "naive" => Some(GatherMode::Naive),
+        "sorted" => Some(GatherMode::Sorted),
+        _ => None,
+    })
+}
+
+fn parse_budget(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(b) if b.is_finite() && b > 0.0 => Ok(b),
+        _ => Err(format!(
+            "{s:?} is not a time budget; use a positive number of seconds"
+        )),
+    }
+}
+
+fn progress_bar(total: usize) -> ProgressBar {
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
+    let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
+    let defaults = Settings::default();
+    let base = Settings {
+        gather_radius_fraction: args
+            .epsilon
+            .or(file.epsilon)
+            .unwrap_or(defaults.gather_radius_fraction),
+        seed: file.seed.unwrap_or(defaults.seed),
+        time: file.time.unwrap_or(defaults.time),
+        ..defaults
+    };
+    // Claim the outputs first: an unwritable path fails before minutes of work.
+    let json_out = args.json.as_deref().map(PendingOutput::new).transpose()?;
+    let csv_out = args.csv.as_deref().map(PendingOutput::new).transpose()?;
+    let plot_out = match &args.plot {
+        Some(path) => {
+            check_plot_path(path)?;
+            Some(PendingOutput::new(path)?)
+        }
+        None => None,
+    };
+
+    let ctx = Context::new(&ContextOptions {
+        validation: args.validate,
+        device_name: None,
+    })?;
+    let log = ctx.validation_log();
+    let mut bar: Option<ProgressBar> = None;
+    let mut progress = |done: usize, total: usize, label: &str| {
+        let b = bar.get_or_insert_with(|| progress_bar(total));
+        b.set_position(done as u64);
+        b.set_message(label.to_string());
+    };
+
+    if args.transfer {
+        let config = TransferConfig {
+            sizes: args
+                .sizes
+                .clone()
+                .map_or(TransferConfig::default().sizes, |l| l.0),
+            repeats: args.repeats,
+            width: args.size.0,
+            height: args.size.1,
+            ..TransferConfig::default()
+        };
+        let report = run_transfer(&ctx, &scene, &config, &base, &mut progress)?;
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        print!("{}", report.markdown());
+        if let Some(out) = json_out {
+            out.commit(&serde_json::to_vec_pretty(&report)?)?;
+        }
+    } else {
+        let config = SweepConfig {
+            sizes: args
+                .sizes
+                .clone()
+                .map_or_else(|| vec![64, 128, 256, 512], |l| l.0),
+            depths: args.depths.0.clone(),
+            gathers: args.gathers.0.clone(),
+            base,
+            width: args.size.0,
+            height: args.size.1,
+            frames: args.frames,
+            warmup: args.warmup,
+            budget_s: args.budget_s,
+            sort_repeats: args.repeats,
+        };
+        let report = run_sweep(&ctx, &scene, &config, &mut progress)?;
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        print!("{}", report.markdown());
+        if let Some(out) = json_out {
+            out.commit(&serde_json::to_vec_pretty(&report)?)?;
+        }
+        if let Some(out) = csv_out {
+            out.commit(report.csv().as_bytes())?;
+        }
+        if let Some(out) = plot_out {
+            let (w, h) = (900, 600);
+            out.commit_png(w, h, &write_plot(&report, w, h)?)?;
+        }
+    }
+    drop(ctx);
+    if args.validate {
+        let messages = log.messages();
+        eprintln!("validation: {} message(s)", messages.len());
+        for m in &messages {
+            eprintln!("  {m}");
+        }
+        if !messages.is_empty() {
+            return Ok(ExitCode::from(1));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

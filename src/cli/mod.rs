@@ -1,0 +1,5 @@
+//! The subcommands, one module each.
+
+pub mod bench;
+pub mod devices;
+pub mod render;

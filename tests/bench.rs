@@ -1,0 +1,222 @@
+//! `caustics bench`: well-formed JSON / CSV / plot with every field and
+//! positive timings (small sizes; the figures themselves are benchmarks, not
+//! asserted), the transfer study, and clear errors for bad arguments.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn caustics(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_caustics"))
+        .args(args)
+        .output()
+        .expect("run caustics")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("caustics-bench-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn sweep_writes_json_csv_and_plot_with_every_field() {
+    let dir = scratch("sweep");
+    let (json, csv, plot) = (dir.join("b.json"), dir.join("b.csv"), dir.join("b.png"));
+    let out = caustics(&[
+        "bench",
+        "--sizes",
+        "8,16",
+        "--depths",
+        "1,2",
+        "--size",
+        "24x16",
+        "--frames",
+        "2",
+        "--repeats",
+        "3",
+        "--json",
+        json.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+        "--validate",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for heading in ["Table 1a", "Table 1b", "Every cell", "qsort", "device:"] {
+        assert!(stdout.contains(heading), "{heading} in {stdout}");
+    }
+
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    for key in ["device", "driver", "cpu", "cpu_cores"] {
+        assert!(!report["machine"][key].is_null(), "machine.{key}");
+    }
+    let cells = report["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 2 * 2 * 2, "sizes × depths × gathers");
+    for cell in cells {
+        assert_eq!(cell["status"], "measured", "{cell}");
+        assert_eq!(cell["frames"], 2);
+        for key in [
+            "photon_pass_ms",
+            "gather_ms",
+            "readback_ms",
+            "frame_ms",
+            "fps",
+            "visited_per_query",
+        ] {
+            let v = cell[key].as_f64().unwrap_or(-1.0);
+            assert!(v > 0.0, "{key} = {v} in {cell}");
+        }
+        for key in ["download_ms", "sort_ms", "qsort_ms", "upload_ms"] {
+            assert!(cell[key].as_f64().unwrap_or(-1.0) >= 0.0, "{key} in {cell}");
+        }
+        if cell["gather"] == "sorted" {
+            for key in ["download_ms", "upload_ms", "qsort_ms"] {
+                assert!(cell[key].as_f64().unwrap() > 0.0, "{key} in {cell}");
+            }
+            let side = cell["size"].as_u64().unwrap();
+            assert_eq!(cell["download_bytes"].as_u64().unwrap(), side * side * 32);
+        }
+    }
+    let table = report["transfer"].as_array().unwrap();
+    assert_eq!(table.len(), 2);
+    for row in table {
+        for key in ["download_ms", "upload_ms", "gb_per_s", "qsort_ms"] {
+            assert!(row[key].as_f64().unwrap() > 0.0, "{key} in {row}");
+        }
+    }
+
+    let csv = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for column in [
+        "size",
+        "depth",
+        "gather",
+        "photon_pass_ms",
+        "download_ms",
+        "sort_ms",
+        "qsort_ms",
+        "upload_ms",
+        "gather_ms",
+        "readback_ms",
+        "frame_ms",
+        "fps",
+        "visited_per_query",
+        "device",
+    ] {
+        assert!(header.contains(&column), "{column} in {header:?}");
+    }
+    assert_eq!(lines.count(), 8, "one row per cell");
+
+    let png = image::open(&plot).unwrap();
+    assert_eq!((png.width(), png.height()), (900, 600));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn budget_skips_larger_maps() {
+    // A budget no frame can meet: the first size is measured once and marked,
+    // the larger ones are skipped.
+    let dir = scratch("budget");
+    let json = dir.join("b.json");
+    let out = caustics(&[
+        "bench",
+        "--sizes",
+        "8,16,32",
+        "--depths",
+        "1",
+        "--gathers",
+        "naive",
+        "--size",
+        "8",
+        "--budget-s",
+        "1e-9",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let status: Vec<&str> = report["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["status"].as_str().unwrap())
+        .collect();
+    assert_eq!(status, ["over_budget", "skipped", "skipped"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains('—'));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn transfer_study_reports_every_variant() {
+    let dir = scratch("transfer");
+    let json = dir.join("t.json");
+    let out = caustics(&[
+        "bench",
+        "--transfer",
+        "--sizes",
+        "8,32",
+        "--size",
+        "16",
+        "--repeats",
+        "3",
+        "--json",
+        json.to_str().unwrap(),
+        "--validate",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for row in rows {
+        let variants = row["variants"].as_array().unwrap();
+        assert_eq!(variants.len(), 8, "{row}");
+        for v in variants {
+            assert!(v["wall_ms"].as_f64().unwrap() > 0.0, "{v}");
+            assert!(v["gb_per_s"].as_f64().unwrap() > 0.0, "{v}");
+        }
+        assert!(row["memcpy_gb_per_s"].as_f64().unwrap() > 0.0);
+        assert!(row["frame_ms"].as_f64().unwrap() > 0.0);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_arguments_are_rejected_with_exit_code_2() {
+    for (args, mentions) in [
+        (&["bench", "--sizes", ""][..], "size list is empty"),
+        (&["bench", "--sizes", ","][..], "size list is empty"),
+        (&["bench", "--sizes", "64,0"][..], "not a valid size"),
+        (&["bench", "--depths", "0"][..], "not a valid depth"),
+        (&["bench", "--depths", "1,5"][..], "not a valid depth"),
+        (&["bench", "--gathers", "fast"][..], "not a valid gather"),
+        (&["bench", "--budget-s", "0"][..], "budget"),
+        (&["bench", "--frames", "0"][..], "--frames"),
+        (
+            &["bench", "--plot", "/tmp/x.jpg", "--sizes", "8"][..],
+            ".png",
+        ),
+    ] {
+        let out = caustics(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        let first = stderr.lines().next().unwrap_or_default();
+        assert!(
+            first.contains(mentions),
+            "{args:?}: expected {mentions:?} in {first:?}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
