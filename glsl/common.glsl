@@ -34,11 +34,19 @@
 #define SHAPE_SPHERE 3u
 
 #define MAX_LIGHTS 8
+
+// Aimed emission's projection map: equal-area cells in z = cos(theta) and phi.
+#define EMIT_Z_CELLS 128u
+#define EMIT_PHI_CELLS 256u
 #define MAX_MATERIALS 16
 #define MAX_PRIMITIVES 64
 
 #define GATHER_NAIVE 0u
 #define GATHER_SORTED 1u
+#define GATHER_GRID 2u
+
+#define SORT_KEY_COORD 0u
+#define SORT_KEY_CELL 1u
 
 #define KERNEL_BOX 0u
 #define KERNEL_CONE 1u
@@ -69,9 +77,11 @@ struct Light {
     vec3 normal;       // rect: the side it emits into
     float area;
     vec3 emission;     // point: intensity W/sr; rect: radiance W/(m^2 sr); per channel
-    float _pad0;
+    uint emit_cell_offset;  // aimed emission: this light's cells in the emission table
     vec3 photon_power; // W per photon per channel: the light's power / photons emitted
-    float _pad1;
+                       // (aimed: times the marked solid angle over 4 pi, or over pi for a
+                       // rect, whose photons also take the cosine at emission)
+    uint emit_cell_count;   // 0: uniform emission
 };
 
 struct Material {
@@ -156,7 +166,41 @@ struct GatherParams {
     uint direct_from_photons;  // 1: no shadow rays; direct light is in the map
     uint _pad0;
     uint _pad1;
+    vec3 grid_min;             // grid gather: the cell grid over the scene bounds
+    float inv_cell_size;
+    uvec3 grid_dims;
+    float cell_size;
 };
+
+// Push constants of the GPU sort's passes.
+struct SortParams {
+    vec3 grid_min;
+    float inv_cell_size;
+    uvec3 grid_dims;
+    uint count;         // elements sorted
+    uint key_kind;      // SORT_KEY_COORD or SORT_KEY_CELL
+    uint sort_axis;
+    uint shift;         // the digit's lowest bit in this pass
+    uint block_count;   // ceil(count / RADIX_BLOCK)
+    uint sentinel_key;  // the key of sentinels: beyond every real key
+    uint _pad0;
+    uint _pad1;
+    uint _pad2;
+};
+
+// A float as a uint in the same order (negative floats flip entirely,
+// positive ones flip the sign bit).
+uint ordered_bits(float f) {
+    uint bits = floatBitsToUint(f);
+    return (bits & 0x80000000u) != 0u ? ~bits : bits | 0x80000000u;
+}
+
+// The linear index (x fastest) of the grid cell holding p; points outside
+// the grid belong to the nearest boundary cell.
+uint grid_cell_of(vec3 p, vec3 grid_min, float inv_cell_size, uvec3 dims) {
+    ivec3 c = clamp(ivec3(floor((p - grid_min) * inv_cell_size)), ivec3(0), ivec3(dims) - 1);
+    return (uint(c.z) * dims.y + uint(c.y)) * dims.x + uint(c.x);
+}
 
 // Octahedral encoding of a unit vector into two snorm16.
 vec2 sign_not_zero(vec2 v) {

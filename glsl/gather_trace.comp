@@ -10,8 +10,10 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(std430, binding = 1) readonly buffer PhotonMap { Photon photons[]; };
 layout(binding = 2, rgba32f) uniform writeonly image2D radiance_image;
-// Per pixel: (photons tested, gather queries).
-layout(std430, binding = 3) writeonly buffer GatherCounts { uvec2 gather_counts[]; };
+// Per pixel: (photons tested, gather queries, photons within the radius, 0).
+layout(std430, binding = 3) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
+// Grid gather: cell c holds the map's slots [cell_starts[c], cell_starts[c + 1]).
+layout(std430, binding = 4) readonly buffer CellStarts { uint cell_starts[]; };
 
 layout(push_constant) uniform Push { GatherParams params; };
 
@@ -21,6 +23,7 @@ layout(push_constant) uniform Push { GatherParams params; };
 
 uint visited_total = 0u;
 uint query_total = 0u;
+uint contributing_total = 0u;
 
 // First index in [0, count) whose sort coordinate is >= key.
 uint lower_bound(float key, uint count) {
@@ -52,35 +55,68 @@ uint upper_bound(float key, uint count) {
     return lo;
 }
 
+// Adds photon i's share of the density estimate at p.
+void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
+    Photon ph = photons[i];
+    vec3 d = ph.position - p;
+    float d2 = dot(d, d);
+    // Only photons that arrived at the side the normal faces: keeps a wall's
+    // photons out of the floor next to it.
+    if (ph.flags == PHOTON_STORED && d2 < r * r && dot(decode_direction(ph.direction), n) < 0.0) {
+        sum += params.kernel == KERNEL_CONE ? ph.power * (1.0 - sqrt(d2) / r) : ph.power;
+        contributing_total += 1u;
+    }
+    visited_total += 1u;
+}
+
 // Irradiance from the photons near p (W/m^2 per channel): the density
 // estimate sum Phi_i K(|p - p_i| / r) / (pi r^2), with the box kernel (the
 // paper's count, K = 1) or Jensen's cone filter (K = 1 - d / r, normalised
-// by 1 / (1 - 2/3)).
+// by 1 / (1 - 2/3)). The photons come from a full scan, the sorted range of
+// the ε-slab, or the grid cells the ε-ball overlaps.
 vec3 gather_photons(vec3 p, vec3 n) {
     float r = params.gather_radius;
-    float r2 = r * r;
-    uint begin = 0u;
-    uint end = params.photon_count;
-    if (params.gather_mode == GATHER_SORTED) {
-        float key = p[params.sort_axis];
-        begin = lower_bound(key - r, params.photon_count);
-        end = upper_bound(key + r, params.photon_count);
-    }
     vec3 sum = vec3(0.0);
-    for (uint i = begin; i < end; ++i) {
-        Photon ph = photons[i];
-        vec3 d = ph.position - p;
-        float d2 = dot(d, d);
-        // Only photons that arrived at the side the normal faces: keeps a
-        // wall's photons out of the floor next to it.
-        if (ph.flags == PHOTON_STORED && d2 < r2 && dot(decode_direction(ph.direction), n) < 0.0) {
-            sum += params.kernel == KERNEL_CONE ? ph.power * (1.0 - sqrt(d2) / r) : ph.power;
+    if (params.gather_mode == GATHER_GRID) {
+        // The cell range is widened a little so that no rounding difference
+        // from the sort's own cell arithmetic can drop a photon at the edge.
+        float reach = r * 1.0001 + 1.0e-6;
+        ivec3 last = ivec3(params.grid_dims) - 1;
+        ivec3 c0 = clamp(ivec3(floor((p - reach - params.grid_min) * params.inv_cell_size)), ivec3(0), last);
+        ivec3 c1 = clamp(ivec3(floor((p + reach - params.grid_min) * params.inv_cell_size)), ivec3(0), last);
+        for (int z = c0.z; z <= c1.z; ++z) {
+            for (int y = c0.y; y <= c1.y; ++y) {
+                for (int x = c0.x; x <= c1.x; ++x) {
+                    // Skip cells the ball does not reach.
+                    vec3 cell_min = params.grid_min + vec3(x, y, z) * params.cell_size;
+                    vec3 q = clamp(p, cell_min, cell_min + params.cell_size) - p;
+                    bool boundary = any(equal(ivec3(x, y, z), ivec3(0))) || any(equal(ivec3(x, y, z), last));
+                    if (!boundary && dot(q, q) > reach * reach) {
+                        continue;
+                    }
+                    uint cell = (uint(z) * params.grid_dims.y + uint(y)) * params.grid_dims.x + uint(x);
+                    uint end = cell_starts[cell + 1u];
+                    for (uint i = cell_starts[cell]; i < end; ++i) {
+                        visit(i, p, n, r, sum);
+                    }
+                }
+            }
+        }
+    } else {
+        uint begin = 0u;
+        uint end = params.photon_count;
+        if (params.gather_mode == GATHER_SORTED) {
+            float key = p[params.sort_axis];
+            begin = lower_bound(key - r, params.photon_count);
+            end = upper_bound(key + r, params.photon_count);
+        }
+        for (uint i = begin; i < end; ++i) {
+            visit(i, p, n, r, sum);
         }
     }
-    visited_total += end - begin;
     query_total += 1u;
     float norm = params.kernel == KERNEL_CONE ? 3.0 : 1.0;
-    return sum * (norm / (PI * r2));
+    return sum * (norm / (PI * r * r));
 }
 
 bool visible(vec3 from, vec3 to) {
@@ -247,5 +283,6 @@ void main() {
     vec3 value = params.output_kind == OUTPUT_IRRADIANCE ? trace_irradiance(origin, dir)
                                                          : trace_radiance(origin, dir);
     imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
-    gather_counts[pixel.y * params.width + pixel.x] = uvec2(visited_total, query_total);
+    gather_counts[pixel.y * params.width + pixel.x] =
+        uvec4(visited_total, query_total, contributing_total, 0u);
 }

@@ -11,6 +11,8 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(std430, binding = 1) writeonly buffer PhotonMap { Photon photons[]; };
 // [stored, escaped, direct, exhausted]
 layout(std430, binding = 2) buffer PhotonCounters { uint counters[4]; };
+// Aimed emission: the marked cells of every light's projection map.
+layout(std430, binding = 3) readonly buffer EmitCells { uint emit_cells[]; };
 
 layout(push_constant) uniform Push { PhotonPassParams params; };
 
@@ -28,6 +30,18 @@ vec3 cosine_hemisphere(vec3 n, float u, float v) {
     vec3 t = normalize(abs(n.x) < 0.9 ? cross(n, vec3(1.0, 0.0, 0.0)) : cross(n, vec3(0.0, 1.0, 0.0)));
     vec3 b = cross(n, t);
     return normalize(r * cos(a) * t + r * sin(a) * b + sqrt(max(0.0, 1.0 - u)) * n);
+}
+
+// Aimed emission: a direction uniform over the light's marked cells.
+vec3 aimed_direction(Light light, inout uint rng) {
+    uint k = min(uint(rng_next(rng) * float(light.emit_cell_count)), light.emit_cell_count - 1u);
+    uint cell = emit_cells[light.emit_cell_offset + k];
+    uint iz = cell / EMIT_PHI_CELLS;
+    uint iphi = cell % EMIT_PHI_CELLS;
+    float z = 1.0 - 2.0 * (float(iz) + rng_next(rng)) / float(EMIT_Z_CELLS);
+    float phi = 2.0 * PI * (float(iphi) + rng_next(rng)) / float(EMIT_PHI_CELLS);
+    float r = sqrt(max(0.0, 1.0 - z * z));
+    return vec3(r * cos(phi), r * sin(phi), z);
 }
 
 void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {
@@ -63,18 +77,29 @@ void main() {
     Light light = scene.lights[light_of(index)];
     vec3 origin;
     vec3 dir;
+    vec3 power = light.photon_power;
+    bool aimed = light.emit_cell_count > 0u;
     float u0 = rng_next(rng);
     float u1 = rng_next(rng);
     if (light.kind == LIGHT_RECT) {
-        float u2 = rng_next(rng);
-        float u3 = rng_next(rng);
         origin = light.position + (u0 - 0.5) * light.edge_u + (u1 - 0.5) * light.edge_v;
-        dir = cosine_hemisphere(light.normal, u2, u3);
+        if (aimed) {
+            dir = aimed_direction(light, rng);
+            float cos_theta = dot(dir, light.normal);
+            if (cos_theta <= 0.0) {
+                finish(index, PHOTON_ESCAPED, origin, dir, power);  // behind a one-sided light
+                return;
+            }
+            power *= cos_theta;
+        } else {
+            float u2 = rng_next(rng);
+            float u3 = rng_next(rng);
+            dir = cosine_hemisphere(light.normal, u2, u3);
+        }
     } else {
         origin = light.position;
-        dir = uniform_sphere(u0, u1);
+        dir = aimed ? aimed_direction(light, rng) : uniform_sphere(u0, u1);
     }
-    vec3 power = light.photon_power;
 
     bool specular = false;
     for (uint bounce = 0u; bounce < params.max_bounces; ++bounce) {

@@ -16,5 +16,7 @@ pub mod scene;
 pub mod shaders;
 
 pub use error::{Error, Result};
-pub use render::{DirectLight, Frame, GatherMode, Kernel, Output, Renderer, Settings, Stats};
+pub use render::{
+    DirectLight, Emission, Frame, GatherMode, Kernel, Output, Renderer, Settings, SortMode, Stats,
+};
 pub use scene::{LightChoice, Scene};

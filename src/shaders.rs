@@ -8,6 +8,12 @@ macro_rules! spirv {
 
 pub const PHOTON_TRACE: &[u8] = spirv!("photon_trace.comp");
 pub const GATHER_TRACE: &[u8] = spirv!("gather_trace.comp");
+/// The GPU-resident sort (glsl/radix_*.comp) and the permute / cell-table pass.
+pub const RADIX_KEYS: &[u8] = spirv!("radix_keys.comp");
+pub const RADIX_HISTOGRAM: &[u8] = spirv!("radix_histogram.comp");
+pub const RADIX_SCAN: &[u8] = spirv!("radix_scan.comp");
+pub const RADIX_SCATTER: &[u8] = spirv!("radix_scatter.comp");
+pub const PHOTON_PERMUTE: &[u8] = spirv!("photon_permute.comp");
 /// An SSBO pattern (tests, and the transfer study's zero-copy write) and a
 /// storage-image pattern (tests).
 pub const TEST_FILL: &[u8] = spirv!("test_fill.comp");

@@ -65,6 +65,11 @@ fn bad_input_is_rejected_with_exit_code_2() {
     assert_rejected(&with(&["--size", "0x4"]), "size");
     assert_rejected(&with(&["--gather", "fast"]), "fast");
     assert_rejected(&with(&["--kernel", "gauss"]), "gauss");
+    assert_rejected(
+        &with(&["--gather", "naive", "--sort", "gpu"]),
+        "does not sort",
+    );
+    assert_rejected(&with(&["--emit", "aimed", "--direct", "photons"]), "aimed");
     assert_rejected(&with(&["--aov", "depth"]), "depth");
     // More photons than any device's storage buffer holds (65535² × 32 bytes).
     assert_rejected(
@@ -176,6 +181,58 @@ fn scene_file_to_linear_exr_with_the_irradiance_aov() {
         png.to_str().unwrap(),
     ]);
     assert_eq!(clash.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn validate_is_clean_for_the_grid_gpu_sort_and_aimed_modes() {
+    let dir = scratch_dir("modes");
+    for (gather, sort) in [("grid", "cpu"), ("grid", "gpu"), ("sorted", "gpu")] {
+        for (light, emit) in [("point", "aimed"), ("rect", "uniform"), ("rect", "aimed")] {
+            let out = dir.join(format!("{gather}-{sort}-{light}-{emit}.png"));
+            let stats = dir.join(format!("{gather}-{sort}-{light}-{emit}.json"));
+            let args = [
+                "render",
+                "--out",
+                out.to_str().unwrap(),
+                "--stats",
+                stats.to_str().unwrap(),
+                "--size",
+                "24x16",
+                "--photons",
+                "24",
+                "--gather",
+                gather,
+                "--sort",
+                sort,
+                "--light",
+                light,
+                "--emit",
+                emit,
+                "--validate",
+            ];
+            let run = caustics(&args);
+            let err = stderr(&run);
+            assert_eq!(run.status.code(), Some(0), "{args:?}: {err}");
+            assert!(err.contains("validation: 0 message(s)"), "{args:?}: {err}");
+            let json: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+            assert_eq!(json["settings"]["gather"], gather);
+            assert_eq!(json["settings"]["sort"], sort);
+            assert_eq!(json["settings"]["emit"], emit);
+            assert!(json["photons"]["stored_fraction"].as_f64().unwrap() > 0.0);
+            assert!(
+                json["gather"]["contributing_per_query_mean"]
+                    .as_f64()
+                    .unwrap()
+                    > 0.0
+            );
+            if sort == "gpu" {
+                assert_eq!(json["transfer"]["download_bytes"], 0);
+                assert!(json["timings_ms"]["gpu_sort"].as_f64().unwrap() > 0.0);
+            }
+        }
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -3,7 +3,7 @@
 //! Offset / ArrayStride decorations and compared with the Rust definition.
 
 use caustics::photon::Photon;
-use caustics::render::params::{GatherParams, PhotonPassParams};
+use caustics::render::params::{GatherParams, PhotonPassParams, SortParams};
 use caustics::scene::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
 use caustics::shaders;
 use std::collections::HashMap;
@@ -214,9 +214,9 @@ fn scene_structs_match_glsl() {
                 normal,
                 area,
                 emission,
-                _pad0,
+                emit_cell_offset,
                 photon_power,
-                _pad1
+                emit_cell_count
             }),
         );
         check(
@@ -315,6 +315,36 @@ fn push_constants_match_glsl() {
             direct_from_photons,
             _pad0,
             _pad1,
+            grid_min,
+            inv_cell_size,
+            grid_dims,
+            cell_size,
         }),
     );
+    for spirv in [
+        shaders::RADIX_KEYS,
+        shaders::RADIX_HISTOGRAM,
+        shaders::RADIX_SCAN,
+        shaders::RADIX_SCATTER,
+        shaders::PHOTON_PERMUTE,
+    ] {
+        check(
+            &Module::parse(spirv),
+            "SortParams",
+            rust_layout!(SortParams {
+                grid_min,
+                inv_cell_size,
+                grid_dims,
+                count,
+                key_kind,
+                sort_axis,
+                shift,
+                block_count,
+                sentinel_key,
+                _pad0,
+                _pad1,
+                _pad2,
+            }),
+        );
+    }
 }

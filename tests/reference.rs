@@ -5,7 +5,7 @@ mod common;
 
 use caustics::reference::trace_photon_map;
 use caustics::scene::file::load;
-use caustics::{Kernel, LightChoice, Output, Renderer, Scene, Settings};
+use caustics::{Emission, Kernel, LightChoice, Output, Renderer, Scene, Settings};
 use common::{small_settings, validated};
 
 fn scene_file(name: &str) -> Scene {
@@ -28,20 +28,54 @@ fn scenes() -> Vec<(&'static str, Scene)> {
 
 #[test]
 fn gpu_photon_map_matches_the_cpu_reference() {
-    for (light, scene) in scenes() {
+    // (name, scene, emission, share of photons that must agree within 1e-4).
+    let mut cases: Vec<(String, Scene, Emission, f64)> = scenes()
+        .into_iter()
+        .map(|(name, scene)| (name.to_string(), scene, Emission::Uniform, 0.999))
+        .collect();
+    cases.push((
+        "pool, aimed".into(),
+        Scene::pool(LightChoice::Point),
+        Emission::Aimed,
+        0.999,
+    ));
+    cases.push((
+        "pool-rect, aimed".into(),
+        Scene::pool(LightChoice::Rect),
+        Emission::Aimed,
+        0.999,
+    ));
+    // Aimed at the glass, most photons cross several curved interfaces, and
+    // each crossing amplifies the GPU's transcendental rounding: 1 % of the
+    // paths end elsewhere (their fates still balance out, below).
+    cases.push((
+        "glass, aimed".into(),
+        scene_file("glass.toml"),
+        Emission::Aimed,
+        0.98,
+    ));
+    for (light, scene, emit, agree) in cases {
         let settings = Settings {
             photon_map_side: 128,
             time: 0.37,
             seed: 5,
+            emit,
             ..small_settings()
         };
-        let (gpu, gpu_scene, params) = validated(|ctx| {
+        let (gpu, gpu_scene, params, cells) = validated(|ctx| {
             let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
             renderer.render().unwrap();
             let map = renderer.photon_map().unwrap();
-            (map, *renderer.gpu_scene(), renderer.photon_pass_params())
+            let cells = renderer.emit_cells().to_vec();
+            (
+                map,
+                *renderer.gpu_scene(),
+                renderer.photon_pass_params(),
+                cells,
+            )
         });
-        let cpu = trace_photon_map(&gpu_scene, &params);
+        assert_eq!(cells.is_empty(), emit == Emission::Uniform, "{light}");
+        let cpu = trace_photon_map(&gpu_scene, &params, &cells);
         assert_eq!(cpu.len(), gpu.len());
 
         let total = gpu.len();
@@ -66,7 +100,7 @@ fn gpu_photon_map_matches_the_cpu_reference() {
             "{light}: too few stored photons to compare ({stored_cpu})"
         );
         assert!(
-            close as f64 >= 0.999 * total as f64,
+            close as f64 >= agree * total as f64,
             "{light}: {close} of {total} photons agree within 1e-4 ({same_fate} share their fate)"
         );
         // Counts of fates agree to the same 0.1 %.

@@ -15,7 +15,7 @@ pub use plot::{check_plot_path, write_plot};
 use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::photon::{qsort_photon_map, sort_photon_map};
-use crate::render::{GatherMode, Renderer, Settings};
+use crate::render::{Emission, GatherMode, Renderer, Settings, SortMode};
 use crate::scene::Scene;
 use serde::Serialize;
 use std::sync::Arc;
@@ -28,6 +28,9 @@ pub struct SweepConfig {
     pub sizes: Vec<u32>,
     pub depths: Vec<u32>,
     pub gathers: Vec<GatherMode>,
+    /// Where the map is sorted (the naive gather does not sort: it runs once).
+    pub sorts: Vec<SortMode>,
+    pub emits: Vec<Emission>,
     /// Everything else (image size, ε, seed, …) as for `render`.
     #[serde(skip)]
     pub base: Settings,
@@ -61,7 +64,13 @@ impl SweepConfig {
             )));
         }
         if self.gathers.is_empty() {
-            return invalid("the gather list is empty; use naive, sorted or both");
+            return invalid("the gather list is empty; use naive, sorted, grid");
+        }
+        if self.sorts.is_empty() {
+            return invalid("the sort list is empty; use cpu, gpu or both");
+        }
+        if self.emits.is_empty() {
+            return invalid("the emission list is empty; use uniform, aimed or both");
         }
         if self.frames == 0 {
             return invalid("--frames must be at least 1");
@@ -127,6 +136,8 @@ pub struct Cell {
     pub size: u32,
     pub depth: u32,
     pub gather: String,
+    pub sort: String,
+    pub emit: String,
     pub status: CellStatus,
     pub frames: u32,
     pub photon_pass_ms: f64,
@@ -135,12 +146,16 @@ pub struct Cell {
     /// qsort of the same downloaded map (sorted gather only).
     pub qsort_ms: f64,
     pub upload_ms: f64,
+    /// The radix sort on the device (`--sort gpu`).
+    pub gpu_sort_ms: f64,
     pub gather_ms: f64,
     pub readback_ms: f64,
     pub frame_ms: f64,
     pub fps: f64,
     pub visited_per_query: f64,
+    pub contributing_per_query: f64,
     pub stored: u64,
+    pub stored_fraction: f64,
     pub download_bytes: u64,
     pub upload_bytes: u64,
 }
@@ -178,32 +193,37 @@ pub fn run_sweep(
     let mut sizes = config.sizes.clone();
     sizes.sort_unstable();
     sizes.dedup();
-    let total = sizes.len() * config.depths.len() * config.gathers.len();
+    let variants = variants(config);
+    let total = sizes.len() * config.depths.len() * variants.len();
     let mut cells = Vec::with_capacity(total);
     let mut sorts: Vec<(u32, f64, f64)> = Vec::new();
     let mut done = 0;
-    for &gather in &config.gathers {
+    for &(gather, sort, emit) in &variants {
         for &depth in &config.depths {
             let mut over_budget = false;
             for &size in &sizes {
-                progress(
-                    done,
-                    total,
-                    &format!("{} {size}² depth {depth}", gather.name()),
+                let label = format!(
+                    "{} {size}² depth {depth}, {} sort, {} emission",
+                    gather.name(),
+                    sort.name(),
+                    emit.name()
                 );
+                progress(done, total, &label);
                 done += 1;
-                if over_budget {
-                    cells.push(skipped(size, depth, gather));
-                    continue;
-                }
                 let settings = Settings {
                     photon_map_side: size,
                     width: config.width,
                     height: config.height,
                     trace_depth: depth,
                     gather,
+                    sort,
+                    emit,
                     ..config.base.clone()
                 };
+                if over_budget {
+                    cells.push(skipped(&settings));
+                    continue;
+                }
                 let mut renderer = Renderer::new(ctx, scene, &settings)?;
                 let (cell, map) = measure_cell(&mut renderer, config)?;
                 over_budget = cell.status == CellStatus::OverBudget;
@@ -225,7 +245,7 @@ pub fn run_sweep(
     }
     for cell in &mut cells {
         if let Some(s) = sorts.iter().find(|s| s.0 == cell.size) {
-            if cell.gather == GatherMode::Sorted.name() && cell.status != CellStatus::Skipped {
+            if is_paper_sorted(cell) && cell.status != CellStatus::Skipped {
                 cell.qsort_ms = s.2;
             }
         }
@@ -239,11 +259,35 @@ pub fn run_sweep(
     })
 }
 
-fn skipped(size: u32, depth: u32, gather: GatherMode) -> Cell {
+/// The (gather, sort, emission) combinations swept: the naive gather does
+/// not sort, so it runs with the first sort only.
+pub fn variants(config: &SweepConfig) -> Vec<(GatherMode, SortMode, Emission)> {
+    let mut out = Vec::new();
+    for &gather in &config.gathers {
+        for (i, &sort) in config.sorts.iter().enumerate() {
+            if gather == GatherMode::Naive && (i > 0 || sort == SortMode::Gpu) {
+                continue;
+            }
+            for &emit in &config.emits {
+                out.push((gather, sort, emit));
+            }
+        }
+    }
+    out
+}
+
+/// The paper's improved method: the sorted range, sorted on the CPU.
+fn is_paper_sorted(cell: &Cell) -> bool {
+    cell.gather == GatherMode::Sorted.name() && cell.sort == SortMode::Cpu.name()
+}
+
+fn skipped(s: &Settings) -> Cell {
     Cell {
-        size,
-        depth,
-        gather: gather.name().into(),
+        size: s.photon_map_side,
+        depth: s.trace_depth,
+        gather: s.gather.name().into(),
+        sort: s.sort.name().into(),
+        emit: s.emit.name().into(),
         status: CellStatus::Skipped,
         frames: 0,
         photon_pass_ms: 0.0,
@@ -251,12 +295,15 @@ fn skipped(size: u32, depth: u32, gather: GatherMode) -> Cell {
         sort_ms: 0.0,
         qsort_ms: 0.0,
         upload_ms: 0.0,
+        gpu_sort_ms: 0.0,
         gather_ms: 0.0,
         readback_ms: 0.0,
         frame_ms: 0.0,
         fps: 0.0,
         visited_per_query: 0.0,
+        contributing_per_query: 0.0,
         stored: 0,
+        stored_fraction: 0.0,
         download_bytes: 0,
         upload_bytes: 0,
     }
@@ -289,6 +336,8 @@ fn measure_cell(
         size: s.photon_map_side,
         depth: s.trace_depth,
         gather: s.gather.name().into(),
+        sort: s.sort.name().into(),
+        emit: s.emit.name().into(),
         status: if over_budget {
             CellStatus::OverBudget
         } else {
@@ -300,16 +349,19 @@ fn measure_cell(
         sort_ms: median_of(|s| s.timings_ms.sort),
         qsort_ms: 0.0,
         upload_ms: median_of(|s| s.timings_ms.upload),
+        gpu_sort_ms: median_of(|s| s.timings_ms.gpu_sort),
         gather_ms: median_of(|s| s.timings_ms.gather),
         readback_ms: median_of(|s| s.timings_ms.readback),
         frame_ms,
         fps: 1e3 / frame_ms,
         visited_per_query: last.gather.visited_per_query_mean,
+        contributing_per_query: last.gather.contributing_per_query_mean,
         stored: last.photons.stored,
+        stored_fraction: last.photons.stored_fraction,
         download_bytes: last.transfer.download_bytes,
         upload_bytes: last.transfer.upload_bytes,
     };
-    let map = (s.gather == GatherMode::Sorted)
+    let map = (s.gather == GatherMode::Sorted && s.sort == SortMode::Cpu)
         .then(|| renderer.downloaded_map())
         .transpose()?;
     Ok((cell, map))
@@ -350,11 +402,7 @@ fn transfer_rows(cells: &[Cell], sorts: &[(u32, f64, f64)]) -> Vec<TransferRow> 
     for &(size, sort_ms, qsort_ms) in sorts {
         let of_size: Vec<&Cell> = cells
             .iter()
-            .filter(|c| {
-                c.size == size
-                    && c.gather == GatherMode::Sorted.name()
-                    && c.status != CellStatus::Skipped
-            })
+            .filter(|c| c.size == size && is_paper_sorted(c) && c.status != CellStatus::Skipped)
             .collect();
         let download_ms = median(of_size.iter().map(|c| c.download_ms));
         let upload_ms = median(of_size.iter().map(|c| c.upload_ms));

@@ -3,7 +3,7 @@
 
 use super::{CellStatus, Report};
 use crate::error::{Error, Result};
-use crate::render::GatherMode;
+use crate::render::{Emission, GatherMode, SortMode};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -68,26 +68,41 @@ fn draw(
         })
         .draw()?;
     let palette = [&BLUE, &RED, &GREEN, &MAGENTA];
-    for (gi, &gather) in report.config.gathers.iter().enumerate() {
+    for (gi, &(gather, sort, emit)) in super::variants(&report.config).iter().enumerate() {
         for (di, &depth) in report.config.depths.iter().enumerate() {
             let points: Vec<(f64, f64)> = measured()
-                .filter(|c| c.gather == gather.name() && c.depth == depth)
+                .filter(|c| {
+                    c.gather == gather.name()
+                        && c.sort == sort.name()
+                        && c.emit == emit.name()
+                        && c.depth == depth
+                })
                 .map(|c| (photons(c.size), c.fps))
                 .collect();
             if points.is_empty() {
                 continue;
             }
             let color = palette[di % palette.len()];
-            let style = if gather == GatherMode::Sorted {
-                color.stroke_width(2)
-            } else {
+            let style = if gather == GatherMode::Naive {
                 color.mix(0.5).stroke_width(1)
+            } else {
+                color.stroke_width(1 + gi as u32)
+            };
+            let label = if sort == SortMode::Cpu && emit == Emission::Uniform {
+                format!("{} depth {depth}", gather.name())
+            } else {
+                format!(
+                    "{} ({} sort, {}) depth {depth}",
+                    gather.name(),
+                    sort.name(),
+                    emit.name()
+                )
             };
             chart
                 .draw_series(LineSeries::new(points.clone(), style))?
-                .label(format!("{} depth {depth}", gather.name()))
+                .label(label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
-            let marker = if gi == 0 { 3 } else { 4 };
+            let marker = 3 + (gi % 3) as i32;
             chart.draw_series(
                 points
                     .iter()

@@ -1,8 +1,8 @@
 //! The sweep's outputs: Markdown tables that read like the paper's, CSV with
 //! one row per cell, JSON with everything.
 
-use super::{Cell, CellStatus, Report};
-use crate::render::GatherMode;
+use super::{variants, Cell, CellStatus, Report};
+use crate::render::{Emission, GatherMode, SortMode};
 use std::fmt::Write;
 
 /// The paper's figures (AMD Radeon 4850, Phenom II X3 710; 512×512, ε ≈ 1.5 %).
@@ -31,10 +31,14 @@ impl Report {
         )
     }
 
-    fn cell(&self, size: u32, depth: u32, gather: GatherMode) -> Option<&Cell> {
-        self.cells
-            .iter()
-            .find(|c| c.size == size && c.depth == depth && c.gather == gather.name())
+    fn cell(&self, size: u32, depth: u32, v: (GatherMode, SortMode, Emission)) -> Option<&Cell> {
+        self.cells.iter().find(|c| {
+            c.size == size
+                && c.depth == depth
+                && c.gather == v.0.name()
+                && c.sort == v.1.name()
+                && c.emit == v.2.name()
+        })
     }
 
     /// Table 1a, Table 1b, and every stage of every cell.
@@ -81,8 +85,9 @@ impl Report {
         );
         let mut header = String::from("| photon map |");
         let mut rule = String::from("|---|");
-        for g in &self.config.gathers {
-            let _ = write!(header, " {} |", gather_title(*g));
+        let variants = variants(&self.config);
+        for &v in &variants {
+            let _ = write!(header, " {} |", variant_title(v));
             rule.push_str("---|");
         }
         header.push_str(" paper: simple / improved |");
@@ -93,10 +98,10 @@ impl Report {
         sizes.dedup();
         for &size in &sizes {
             let _ = write!(out, "| {size}×{size} |");
-            for &g in &self.config.gathers {
+            for &v in &variants {
                 let values: Vec<String> = depths
                     .iter()
-                    .map(|&d| self.cell(size, d, g).map_or("—".into(), fps_text))
+                    .map(|&d| self.cell(size, d, v).map_or("—".into(), fps_text))
                     .collect();
                 let _ = write!(out, " {} |", values.join(" / "));
             }
@@ -118,34 +123,42 @@ impl Report {
         let _ = writeln!(out, "\nEvery cell (medians, ms)\n");
         let _ = writeln!(
             out,
-            "| size | depth | gather | photon pass | download | sort | qsort | upload | gather | readback | frame | fps | visited/query |"
+            "| size | depth | gather | sort | emit | photon pass | download | sort | qsort | upload | GPU sort | gather | readback | frame | fps | visited/query | contributing/query | stored |"
         );
-        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            out,
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        );
         for c in &self.cells {
             if c.status == CellStatus::Skipped {
                 let _ = writeln!(
                     out,
-                    "| {0}×{0} | {1} | {2} | — | — | — | — | — | — | — | — | — | — |",
-                    c.size, c.depth, c.gather
+                    "| {0}×{0} | {1} | {2} | {3} | {4} | — | — | — | — | — | — | — | — | — | — | — | — | — |",
+                    c.size, c.depth, c.gather, c.sort, c.emit
                 );
                 continue;
             }
             let _ = writeln!(
                 out,
-                "| {0}×{0} | {1} | {2} | {3:.2} | {4:.2} | {5:.2} | {6:.2} | {7:.2} | {8:.1} | {9:.2} | {10:.1} | {11} | {12:.1} |",
+                "| {0}×{0} | {1} | {2} | {3} | {4} | {5:.2} | {6:.2} | {7:.2} | {8:.2} | {9:.2} | {10:.2} | {11:.1} | {12:.2} | {13:.1} | {14} | {15:.1} | {16:.1} | {17:.1} % |",
                 c.size,
                 c.depth,
                 c.gather,
+                c.sort,
+                c.emit,
                 c.photon_pass_ms,
                 c.download_ms,
                 c.sort_ms,
                 c.qsort_ms,
                 c.upload_ms,
+                c.gpu_sort_ms,
                 c.gather_ms,
                 c.readback_ms,
                 c.frame_ms,
                 fps_text(c),
-                c.visited_per_query
+                c.visited_per_query,
+                c.contributing_per_query,
+                100.0 * c.stored_fraction
             );
         }
         out
@@ -155,9 +168,9 @@ impl Report {
     pub fn csv(&self) -> String {
         let mut out = format!("# {}\n", self.machine_line().replace(',', ";"));
         out.push_str(
-            "size,depth,gather,status,frames,photon_pass_ms,download_ms,sort_ms,qsort_ms,upload_ms,\
-             gather_ms,readback_ms,frame_ms,fps,visited_per_query,stored,download_bytes,upload_bytes,\
-             device,driver,cpu\n",
+            "size,depth,gather,sort,emit,status,frames,photon_pass_ms,download_ms,sort_ms,qsort_ms,\
+             upload_ms,gpu_sort_ms,gather_ms,readback_ms,frame_ms,fps,visited_per_query,\
+             contributing_per_query,stored,stored_fraction,download_bytes,upload_bytes,device,driver,cpu\n",
         );
         let m = &self.machine;
         let quote = |s: &str| format!("\"{}\"", s.replace('"', "'"));
@@ -169,10 +182,12 @@ impl Report {
             };
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2},{:.2},{},{:.5},{},{},{},{},{}",
                 c.size,
                 c.depth,
                 c.gather,
+                c.sort,
+                c.emit,
                 status,
                 c.frames,
                 c.photon_pass_ms,
@@ -180,12 +195,15 @@ impl Report {
                 c.sort_ms,
                 c.qsort_ms,
                 c.upload_ms,
+                c.gpu_sort_ms,
                 c.gather_ms,
                 c.readback_ms,
                 c.frame_ms,
                 c.fps,
                 c.visited_per_query,
+                c.contributing_per_query,
                 c.stored,
+                c.stored_fraction,
                 c.download_bytes,
                 c.upload_bytes,
                 quote(&m.device),
@@ -197,10 +215,17 @@ impl Report {
     }
 }
 
-fn gather_title(g: GatherMode) -> &'static str {
-    match g {
-        GatherMode::Naive => "simple (full scan)",
-        GatherMode::Sorted => "improved (sorted range)",
+/// The paper's names for its two methods; the rest by what they are.
+fn variant_title((gather, sort, emit): (GatherMode, SortMode, Emission)) -> String {
+    match (gather, sort, emit) {
+        (GatherMode::Naive, _, Emission::Uniform) => "simple (full scan)".into(),
+        (GatherMode::Sorted, SortMode::Cpu, Emission::Uniform) => "improved (sorted range)".into(),
+        _ => format!(
+            "{}, {} sort, {} emission",
+            gather.name(),
+            sort.name(),
+            emit.name()
+        ),
     }
 }
 

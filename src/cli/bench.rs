@@ -7,7 +7,7 @@ use caustics::bench::transfer::{run_transfer, TransferConfig};
 use caustics::bench::{check_plot_path, run_sweep, write_plot, SweepConfig};
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
-use caustics::{GatherMode, Settings};
+use caustics::{Emission, GatherMode, Settings, SortMode};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,9 +21,15 @@ pub struct BenchArgs {
     /// Trace depths to sweep, 1 to 4, comma-separated.
     #[arg(long, default_value = "1,2,3,4", value_parser = parse_depths)]
     depths: List<u32>,
-    /// Gathers to sweep, comma-separated: naive, sorted.
+    /// Gathers to sweep, comma-separated: naive, sorted, grid.
     #[arg(long, default_value = "naive,sorted", value_parser = parse_gathers)]
     gathers: List<GatherMode>,
+    /// Sorts to sweep, comma-separated: cpu (the paper's round trip), gpu.
+    #[arg(long, default_value = "cpu", value_parser = parse_sorts)]
+    sorts: List<SortMode>,
+    /// Emissions to sweep, comma-separated: uniform (the paper's), aimed.
+    #[arg(long, default_value = "uniform", value_parser = parse_emits)]
+    emits: List<Emission>,
     /// Image size, W (square) or WxH.
     #[arg(long, default_value = "512", value_parser = super::render::parse_size)]
     size: (u32, u32),
@@ -103,9 +109,26 @@ fn parse_depths(s: &str) -> Result<List<u32>, String> {
 }
 
 fn parse_gathers(s: &str) -> Result<List<GatherMode>, String> {
-    parse_list(s, "gather", "naive,sorted", |p| match p {
+    parse_list(s, "gather", "naive,sorted,grid", |p| match p {
         "naive" => Some(GatherMode::Naive),
         "sorted" => Some(GatherMode::Sorted),
+        "grid" => Some(GatherMode::Grid),
+        _ => None,
+    })
+}
+
+fn parse_sorts(s: &str) -> Result<List<SortMode>, String> {
+    parse_list(s, "sort", "cpu,gpu", |p| match p {
+        "cpu" => Some(SortMode::Cpu),
+        "gpu" => Some(SortMode::Gpu),
+        _ => None,
+    })
+}
+
+fn parse_emits(s: &str) -> Result<List<Emission>, String> {
+    parse_list(s, "emission", "uniform,aimed", |p| match p {
+        "uniform" => Some(Emission::Uniform),
+        "aimed" => Some(Emission::Aimed),
         _ => None,
     })
 }
@@ -191,6 +214,8 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
                 .map_or_else(|| vec![64, 128, 256, 512], |l| l.0),
             depths: args.depths.0.clone(),
             gathers: args.gathers.0.clone(),
+            sorts: args.sorts.0.clone(),
+            emits: args.emits.0.clone(),
             base,
             width: args.size.0,
             height: args.size.1,

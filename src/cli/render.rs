@@ -4,7 +4,10 @@
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
 use caustics::scene::file::RenderDefaults;
-use caustics::{DirectLight, GatherMode, Kernel, LightChoice, Output, Renderer, Scene, Settings};
+use caustics::{
+    DirectLight, Emission, GatherMode, Kernel, LightChoice, Output, Renderer, Scene, Settings,
+    SortMode,
+};
 use clap::ValueEnum;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -29,9 +32,18 @@ pub struct RenderArgs {
     /// Gather radius ε as a fraction of the scene size, > 0 [default: 0.015].
     #[arg(long, allow_negative_numbers = true, value_parser = parse_epsilon)]
     epsilon: Option<f32>,
-    /// naive: scan every photon; sorted: binary-search the CPU-sorted map.
+    /// naive: scan every photon; sorted: binary-search the sorted map for the
+    /// ε-slab; grid: visit the grid cells the ε-ball overlaps.
     #[arg(long, value_enum, default_value_t = GatherArg::Sorted)]
     gather: GatherArg,
+    /// Where the map is sorted: cpu (download, sort, upload: the paper's) or
+    /// gpu (a radix sort on the device, no bus round trip).
+    #[arg(long, value_enum, default_value_t = SortArg::Cpu)]
+    sort: SortArg,
+    /// uniform: the lights emit everywhere (the paper's); aimed: only toward
+    /// the specular objects, photons weighted by the share they stand for.
+    #[arg(long, value_enum, default_value_t = EmitArg::Uniform)]
+    emit: EmitArg,
     /// Density-estimation kernel [default: box].
     #[arg(long, value_enum)]
     kernel: Option<KernelArg>,
@@ -64,9 +76,50 @@ pub struct RenderArgs {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum GatherArg {
+pub enum GatherArg {
     Naive,
     Sorted,
+    Grid,
+}
+
+impl GatherArg {
+    pub fn mode(self) -> GatherMode {
+        match self {
+            GatherArg::Naive => GatherMode::Naive,
+            GatherArg::Sorted => GatherMode::Sorted,
+            GatherArg::Grid => GatherMode::Grid,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum SortArg {
+    Cpu,
+    Gpu,
+}
+
+impl SortArg {
+    pub fn mode(self) -> SortMode {
+        match self {
+            SortArg::Cpu => SortMode::Cpu,
+            SortArg::Gpu => SortMode::Gpu,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum EmitArg {
+    Uniform,
+    Aimed,
+}
+
+impl EmitArg {
+    pub fn mode(self) -> Emission {
+        match self {
+            EmitArg::Uniform => Emission::Uniform,
+            EmitArg::Aimed => Emission::Aimed,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -174,10 +227,9 @@ fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
             .epsilon
             .or(file.epsilon)
             .unwrap_or(defaults.gather_radius_fraction),
-        gather: match args.gather {
-            GatherArg::Naive => GatherMode::Naive,
-            GatherArg::Sorted => GatherMode::Sorted,
-        },
+        gather: args.gather.mode(),
+        sort: args.sort.mode(),
+        emit: args.emit.mode(),
         kernel,
         output: match args.aov {
             AovArg::Radiance => Output::Radiance,

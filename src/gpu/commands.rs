@@ -200,6 +200,34 @@ impl Recorder<'_> {
         };
     }
 
+    /// Copies `bytes` from `src` at `src_offset` to `dst` at `dst_offset`.
+    pub fn copy_buffer_region(
+        &mut self,
+        src: &Buffer,
+        src_offset: u64,
+        dst: &Buffer,
+        dst_offset: u64,
+        bytes: u64,
+    ) {
+        assert!(
+            src_offset + bytes <= src.size() && dst_offset + bytes <= dst.size(),
+            "copy of {bytes} bytes out of range"
+        );
+        if bytes == 0 {
+            return;
+        }
+        let region = [vk::BufferCopy {
+            src_offset,
+            dst_offset,
+            size: bytes,
+        }];
+        unsafe {
+            self.ctx
+                .device
+                .cmd_copy_buffer(self.cmd, src.raw(), dst.raw(), &region)
+        };
+    }
+
     /// Copies the first `bytes` of `src` to the start of `dst` as `chunks`
     /// separate copy commands of (nearly) equal size, the way a streaming
     /// uploader would.

@@ -1,8 +1,12 @@
-//! The photon map: its layout (shared with GLSL), the CPU sort between the
-//! passes, and the sorted-range search the gather does.
+//! The photon map: its layout (shared with GLSL), the CPU sorts between the
+//! passes (by one coordinate, or by grid cell), the GPU-resident radix sort,
+//! and the sorted-range search the gather does.
 
+mod grid;
+pub mod radix;
 mod sort;
 
+pub use grid::{ordered_bits, Grid, MAX_CELLS};
 pub use sort::{qsort_photon_map, sort_photon_map, sorted_range};
 
 use bytemuck::{Pod, Zeroable};

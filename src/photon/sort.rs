@@ -6,20 +6,19 @@ use super::Photon;
 /// Sorts `photons` in place by `position[axis]`, sentinels last, and returns
 /// the number of stored photons: the sorted range is `[0, count)`.
 ///
-/// Sentinels are partitioned to the back first (O(n)) and only the stored
-/// prefix is sorted — in the pool most slots are sentinels, and sorting them
-/// among themselves would change nothing the gather sees.
+/// The stored photons are taken out first (O(n)) and only they are sorted —
+/// in the pool most slots are sentinels, and sorting them among themselves
+/// would change nothing the gather sees. Both steps are stable, so equal
+/// coordinates keep their slot order: the order the GPU radix sort gives.
 pub fn sort_photon_map(photons: &mut [Photon], axis: usize) -> usize {
     assert!(axis < 3, "sort axis {axis}");
-    let mut stored = 0;
-    for i in 0..photons.len() {
-        if photons[i].is_stored() {
-            photons.swap(i, stored);
-            stored += 1;
-        }
-    }
-    photons[..stored].sort_unstable_by(|a, b| a.position[axis].total_cmp(&b.position[axis]));
-    stored
+    let (mut stored, sentinels): (Vec<Photon>, Vec<Photon>) =
+        photons.iter().partition(|p| p.is_stored());
+    stored.sort_by(|a, b| a.position[axis].total_cmp(&b.position[axis]));
+    let count = stored.len();
+    photons[..count].copy_from_slice(&stored);
+    photons[count..].copy_from_slice(&sentinels);
+    count
 }
 
 /// The paper's CPU sort: C `qsort` (through libc) over the whole map by

@@ -354,8 +354,27 @@ fn uniform_sphere(u: f32, v: f32) -> Vec3 {
     Vec3::new(r * a.cos(), r * a.sin(), z)
 }
 
-/// Photon `index` of pass 1, as the GPU traces it.
-pub fn trace_photon(scene: &GpuScene, params: &PhotonPassParams, index: u32) -> Photon {
+/// `aimed_direction` in glsl/photon_trace.comp.
+fn aimed_direction(light: &GpuLight, emit_cells: &[u32], rng: &mut Rng) -> Vec3 {
+    use crate::scene::emission::{PHI_CELLS, Z_CELLS};
+    let count = light.emit_cell_count;
+    let k = ((rng.next_f32() * count as f32) as u32).min(count - 1);
+    let cell = emit_cells[(light.emit_cell_offset + k) as usize];
+    let (iz, iphi) = (cell / PHI_CELLS, cell % PHI_CELLS);
+    let z = 1.0 - 2.0 * (iz as f32 + rng.next_f32()) / Z_CELLS as f32;
+    let phi = 2.0 * PI * (iphi as f32 + rng.next_f32()) / PHI_CELLS as f32;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// Photon `index` of pass 1, as the GPU traces it; `emit_cells` is the
+/// aimed-emission table (empty for uniform emission).
+pub fn trace_photon(
+    scene: &GpuScene,
+    params: &PhotonPassParams,
+    emit_cells: &[u32],
+    index: u32,
+) -> Photon {
     let tracer = SceneTracer::new(scene);
     let mut rng = Rng::new(params.seed, index);
     let lights = scene.lights();
@@ -363,16 +382,37 @@ pub fn trace_photon(scene: &GpuScene, params: &PhotonPassParams, index: u32) -> 
         .iter()
         .position(|l| index < l.photon_end)
         .map_or(&lights[lights.len() - 1], |j| &lights[j]);
+    let mut power = v3(light.photon_power);
+    let aimed = light.emit_cell_count > 0;
     let (u0, u1) = (rng.next_f32(), rng.next_f32());
     let (mut origin, mut dir) = if light.kind == LIGHT_RECT {
-        let (u2, u3) = (rng.next_f32(), rng.next_f32());
         let origin =
             v3(light.position) + (u0 - 0.5) * v3(light.edge_u) + (u1 - 0.5) * v3(light.edge_v);
-        (origin, cosine_hemisphere(v3(light.normal), u2, u3))
+        if aimed {
+            let dir = aimed_direction(light, emit_cells, &mut rng);
+            let cos_theta = dir.dot(v3(light.normal));
+            if cos_theta <= 0.0 {
+                return Photon {
+                    position: [SENTINEL_COORD; 3],
+                    flags: PhotonFate::Escaped as u32,
+                    power: [0.0; 3],
+                    direction: encode_direction(dir),
+                };
+            }
+            power *= cos_theta;
+            (origin, dir)
+        } else {
+            let (u2, u3) = (rng.next_f32(), rng.next_f32());
+            (origin, cosine_hemisphere(v3(light.normal), u2, u3))
+        }
+    } else if aimed {
+        (
+            v3(light.position),
+            aimed_direction(light, emit_cells, &mut rng),
+        )
     } else {
         (v3(light.position), uniform_sphere(u0, u1))
     };
-    let mut power = v3(light.photon_power);
     let finish = |fate: PhotonFate, position: Vec3, direction: Vec3, power: Vec3| {
         let stored = fate == PhotonFate::Stored;
         Photon {
@@ -424,9 +464,15 @@ pub fn trace_photon(scene: &GpuScene, params: &PhotonPassParams, index: u32) -> 
 }
 
 /// The whole map, slot `i` = photon `i`.
-pub fn trace_photon_map(scene: &GpuScene, params: &PhotonPassParams) -> Vec<Photon> {
+pub fn trace_photon_map(
+    scene: &GpuScene,
+    params: &PhotonPassParams,
+    emit_cells: &[u32],
+) -> Vec<Photon> {
     let count = params.map_side * params.map_side;
-    (0..count).map(|i| trace_photon(scene, params, i)).collect()
+    (0..count)
+        .map(|i| trace_photon(scene, params, emit_cells, i))
+        .collect()
 }
 
 /// The density estimate of `gather_photons` in glsl/gather_trace.comp over

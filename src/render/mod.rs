@@ -1,5 +1,6 @@
 //! One frame of the method: trace photons → download → sort (CPU) → upload →
-//! gather ray trace → read back. Each stage is a call, each is timed.
+//! gather ray trace → read back; or, with the GPU sort, trace → sort →
+//! gather → read back on the device. Each stage is a call, each is timed.
 
 pub mod params;
 mod stats;
@@ -9,14 +10,15 @@ pub use stats::{GatherStats, PhotonStats, SettingsStats, Stats, Timings, Transfe
 use crate::error::{Error, Result};
 use crate::gpu::{
     Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
-    MemoryKind, StorageImage, TimestampQueries,
+    MemoryKind, Recorder, StorageImage, TimestampQueries,
 };
-use crate::photon::{sort_photon_map, Photon};
+use crate::photon::radix::{GpuSort, SortKey};
+use crate::photon::{sort_photon_map, Grid, Photon};
 use crate::scene::{GpuScene, Scene};
 use crate::shaders;
 use params::{
-    GatherParams, PhotonPassParams, GATHER_NAIVE, GATHER_SORTED, KERNEL_BOX, KERNEL_CONE,
-    OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
+    GatherParams, PhotonPassParams, GATHER_GRID, GATHER_NAIVE, GATHER_SORTED, KERNEL_BOX,
+    KERNEL_CONE, OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -31,6 +33,10 @@ pub enum GatherMode {
     /// the ε-slab, scan only that range.
     #[default]
     Sorted,
+    /// Beyond the paper: the map sorted by the cell of a uniform grid (cells
+    /// of side ε), a cell → range table, and only the cells the ε-ball
+    /// overlaps visited.
+    Grid,
 }
 
 impl GatherMode {
@@ -38,6 +44,49 @@ impl GatherMode {
         match self {
             GatherMode::Naive => "naive",
             GatherMode::Sorted => "sorted",
+            GatherMode::Grid => "grid",
+        }
+    }
+}
+
+/// Where photons are sent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Emission {
+    /// The paper's: a point light over the whole sphere, a rectangle over its
+    /// cosine-weighted hemisphere.
+    #[default]
+    Uniform,
+    /// Only toward the bounds of the specular objects, each photon carrying
+    /// the share of the emission it stands for (`scene::emission`).
+    Aimed,
+}
+
+impl Emission {
+    pub fn name(self) -> &'static str {
+        match self {
+            Emission::Uniform => "uniform",
+            Emission::Aimed => "aimed",
+        }
+    }
+}
+
+/// Where the map is sorted between the passes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SortMode {
+    /// The paper's: download through staging, sort on the CPU, upload.
+    #[default]
+    Cpu,
+    /// A radix sort on the device: the frame never crosses the bus.
+    Gpu,
+}
+
+impl SortMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            SortMode::Cpu => "cpu",
+            SortMode::Gpu => "gpu",
         }
     }
 }
@@ -113,6 +162,8 @@ pub struct Settings {
     /// The gather radius ε as a fraction of the scene size.
     pub gather_radius_fraction: f32,
     pub gather: GatherMode,
+    pub sort: SortMode,
+    pub emit: Emission,
     pub kernel: Kernel,
     pub output: Output,
     pub direct: DirectLight,
@@ -132,6 +183,8 @@ impl Default for Settings {
             trace_depth: 2,
             gather_radius_fraction: 0.015,
             gather: GatherMode::Sorted,
+            sort: SortMode::Cpu,
+            emit: Emission::Uniform,
             kernel: Kernel::Box,
             output: Output::Radiance,
             direct: DirectLight::ShadowRays,
@@ -145,6 +198,8 @@ impl Default for Settings {
 const WORKGROUP_SIDE: u32 = 8;
 const PHOTON_BYTES: u64 = std::mem::size_of::<Photon>() as u64;
 const MAX_IMAGE_SIDE: u32 = 16384;
+/// Per pixel: photons visited, queries, photons contributing, padding.
+const GATHER_COUNT_BYTES: u64 = 16;
 
 impl Settings {
     /// Checks what needs no device.
@@ -180,6 +235,19 @@ impl Settings {
         if self.max_bounces == 0 {
             return invalid("max bounces must be at least 1".into());
         }
+        if self.gather == GatherMode::Naive && self.sort == SortMode::Gpu {
+            return invalid(
+                "the naive gather does not sort; use --sort gpu with --gather sorted or grid"
+                    .into(),
+            );
+        }
+        if self.emit == Emission::Aimed && self.direct == DirectLight::Photons {
+            return invalid(
+                "aimed emission sends photons only toward specular objects, so the map cannot \
+                 hold direct light; use --direct rays with --emit aimed"
+                    .into(),
+            );
+        }
         if !self.time.is_finite() {
             return invalid(format!(
                 "time {} must be a finite number of seconds",
@@ -211,7 +279,7 @@ impl Settings {
                 max_side,
             });
         }
-        let count_bytes = self.width as u64 * self.height as u64 * 8;
+        let count_bytes = self.width as u64 * self.height as u64 * GATHER_COUNT_BYTES;
         if count_bytes > limit {
             return Err(Error::InvalidSettings(format!(
                 "image {}x{} is too large for this device's storage buffers",
@@ -243,15 +311,23 @@ pub struct Renderer {
     emitted_power: [f32; 3],
     gather_radius: f32,
     sort_axis: u32,
+    grid: Grid,
     photon_pass: ComputePipeline,
     gather_pass: ComputePipeline,
+    gpu_sort: Option<GpuSort>,
     scene_buffer: Buffer,
+    /// Aimed emission's cell table (a placeholder word when uniform).
+    emit_cells: Vec<u32>,
+    emit_buffer: Buffer,
     /// Pass 1 writes here (device-local).
     photons: Buffer,
     photon_download: Buffer,
     photon_upload: Buffer,
-    /// The CPU-sorted map pass 2 reads in sorted mode (device-local).
+    /// The sorted map pass 2 reads in sorted and grid modes (device-local).
     sorted_photons: Buffer,
+    /// Grid gather: cell c holds sorted slots [starts[c], starts[c + 1]).
+    cell_starts: Buffer,
+    cell_upload: Buffer,
     counters: Buffer,
     counters_readback: Buffer,
     image: StorageImage,
@@ -271,9 +347,12 @@ struct Traced {
 }
 
 struct Sorted {
-    stored: u32,
+    /// Slots pass 2 reads: the stored count (CPU sort) or the whole map
+    /// (GPU sort, sentinels last).
+    count: u32,
     sort_ms: f64,
     host_copy_ms: f64,
+    gpu_sort_ms: f64,
 }
 
 struct Gathered {
@@ -283,6 +362,9 @@ struct Gathered {
     upload_bytes: u64,
     readback_bytes: u64,
 }
+
+/// Timestamps of a frame, in the order they are written.
+const TS_START: u32 = 0;
 
 impl Renderer {
     pub fn new(ctx: &Arc<Context>, scene: &Scene, settings: &Settings) -> Result<Self> {
@@ -295,23 +377,39 @@ impl Renderer {
         let buffer = |name: &str, bytes: u64, usage: BufferUsage, kind: MemoryKind| {
             Buffer::new(ctx, name, bytes, usage, kind)
         };
-        let gpu_scene = GpuScene::new(
+        let mut gpu_scene = GpuScene::new(
             scene,
             settings.time,
             settings.width as f32 / settings.height as f32,
             settings.photon_count() as u32,
         )?;
+        let emit_cells = match settings.emit {
+            Emission::Aimed => gpu_scene.aim_emission(scene),
+            Emission::Uniform => Vec::new(),
+        };
+        let gather_radius = settings.gather_radius_fraction * scene.size();
+        let (lo, hi) = scene.bounds();
+        let grid = Grid::for_radius(lo, hi, gather_radius);
+        let table_bytes = if settings.gather == GatherMode::Grid {
+            (grid.cell_count() as u64 + 1) * 4
+        } else {
+            16
+        };
+        let gpu_sort = (settings.sort == SortMode::Gpu)
+            .then(|| GpuSort::new(ctx, settings.photon_count() as u32))
+            .transpose()?;
         let renderer = Self {
             settings: settings.clone(),
             gpu_scene,
             emitted_power: scene.emitted_power().into(),
-            gather_radius: settings.gather_radius_fraction * scene.size(),
+            gather_radius,
             sort_axis: scene.sort_axis(),
+            grid,
             photon_pass: ComputePipeline::new(
                 ctx,
                 "photon_trace",
                 shaders::PHOTON_TRACE,
-                &[BindingKind::StorageBuffer; 3],
+                &[BindingKind::StorageBuffer; 4],
                 std::mem::size_of::<PhotonPassParams>() as u32,
             )?,
             gather_pass: ComputePipeline::new(
@@ -323,24 +421,41 @@ impl Renderer {
                     BindingKind::StorageBuffer,
                     BindingKind::StorageImage,
                     BindingKind::StorageBuffer,
+                    BindingKind::StorageBuffer,
                 ],
                 std::mem::size_of::<GatherParams>() as u32,
             )?,
+            gpu_sort,
             scene_buffer: buffer(
                 "scene",
                 std::mem::size_of::<GpuScene>() as u64,
                 storage | dst,
                 MemoryKind::DeviceLocal,
             )?,
-            photons: buffer("photons", map_bytes, storage | src, MemoryKind::DeviceLocal)?,
-            photon_download: buffer("photon download", map_bytes, dst, MemoryKind::Readback)?,
-            photon_upload: buffer("photon upload", map_bytes, src, MemoryKind::Upload)?,
-            sorted_photons: buffer(
-                "sorted photons",
-                map_bytes,
+            emit_buffer: buffer(
+                "emission cells",
+                (emit_cells.len().max(1) * 4) as u64,
                 storage | dst,
                 MemoryKind::DeviceLocal,
             )?,
+            emit_cells,
+            photons: buffer("photons", map_bytes, storage | src, MemoryKind::DeviceLocal)?,
+            photon_download: buffer("photon download", map_bytes, dst, MemoryKind::Readback)?,
+            photon_upload: buffer("photon upload", map_bytes, src, MemoryKind::Upload)?,
+            // TRANSFER_SRC: `sorted_map` copies it out for inspection.
+            sorted_photons: buffer(
+                "sorted photons",
+                map_bytes,
+                storage | src | dst,
+                MemoryKind::DeviceLocal,
+            )?,
+            cell_starts: buffer(
+                "cell starts",
+                table_bytes,
+                storage | src | dst,
+                MemoryKind::DeviceLocal,
+            )?,
+            cell_upload: buffer("cell starts upload", table_bytes, src, MemoryKind::Upload)?,
             counters: buffer(
                 "photon counters",
                 16,
@@ -357,13 +472,13 @@ impl Renderer {
             image,
             gather_counts: buffer(
                 "gather counts",
-                pixel_count * 8,
+                pixel_count * GATHER_COUNT_BYTES,
                 storage | src,
                 MemoryKind::DeviceLocal,
             )?,
             gather_counts_readback: buffer(
                 "gather counts readback",
-                pixel_count * 8,
+                pixel_count * GATHER_COUNT_BYTES,
                 dst,
                 MemoryKind::Readback,
             )?,
@@ -387,26 +502,41 @@ impl Renderer {
         self.sort_axis
     }
 
+    /// The cell grid of the grid gather.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
     /// Renders one frame, reading like the method.
     pub fn render(&mut self) -> Result<Frame> {
         let frame_start = Instant::now();
-        let sorted_gather = self.settings.gather == GatherMode::Sorted;
-        let traced = self.trace_photons(sorted_gather)?;
-        let sorted = if sorted_gather {
-            Some(self.sort_on_cpu()?)
-        } else {
-            None
+        let s = self.settings.clone();
+        let (traced, sorted, gathered) = match (s.gather, s.sort) {
+            (GatherMode::Naive, _) => {
+                let traced = self.trace_photons(false)?;
+                (traced, None, self.gather(None)?)
+            }
+            (_, SortMode::Cpu) => {
+                let traced = self.trace_photons(true)?;
+                let sorted = self.sort_on_cpu()?;
+                let gathered = self.gather(Some(&sorted))?;
+                (traced, Some(sorted), gathered)
+            }
+            (_, SortMode::Gpu) => {
+                let (traced, sorted, gathered) = self.frame_on_device()?;
+                (traced, Some(sorted), gathered)
+            }
         };
-        let gathered = self.gather(sorted.as_ref().map(|s| s.stored))?;
         let radiance = self.image_readback.read_vec::<[f32; 4]>()?;
-        let counts = self.gather_counts_readback.read_vec::<[u32; 2]>()?;
+        let counts = self.gather_counts_readback.read_vec::<[u32; 4]>()?;
         let total_ms = ms_since(frame_start);
 
-        let (visited, queries) = counts
-            .iter()
-            .fold((0u64, 0u64), |(v, q), c| (v + c[0] as u64, q + c[1] as u64));
+        let (visited, queries, contributing) =
+            counts.iter().fold((0u64, 0u64, 0u64), |(v, q, c), n| {
+                (v + n[0] as u64, q + n[1] as u64, c + n[2] as u64)
+            });
         let info = self.ctx.info();
-        let s = &self.settings;
+        let per_query = |n: u64| n as f64 / queries.max(1) as f64;
         let stats = Stats {
             device: info.name.clone(),
             driver: info.driver.clone(),
@@ -416,12 +546,15 @@ impl Renderer {
                 height: s.height,
                 trace_depth: s.trace_depth,
                 gather: s.gather.name().into(),
+                sort: s.sort.name().into(),
+                emit: s.emit.name().into(),
                 kernel: s.kernel.name().into(),
                 output: s.output.name().into(),
                 direct: s.direct.name().into(),
                 gather_radius: self.gather_radius,
                 gather_radius_fraction: s.gather_radius_fraction,
                 sort_axis: self.sort_axis,
+                grid_cells: self.grid.dims.into(),
                 seed: s.seed,
                 time: s.time,
             },
@@ -438,7 +571,9 @@ impl Renderer {
                 mode: s.gather.name().into(),
                 queries,
                 visited,
-                visited_per_query_mean: visited as f64 / queries.max(1) as f64,
+                contributing,
+                visited_per_query_mean: per_query(visited),
+                contributing_per_query_mean: per_query(contributing),
             },
             transfer: TransferStats {
                 download_bytes: traced.download_bytes,
@@ -450,6 +585,7 @@ impl Renderer {
                 download: traced.download_ms,
                 sort: sorted.as_ref().map_or(0.0, |s| s.sort_ms),
                 host_copy: sorted.as_ref().map_or(0.0, |s| s.host_copy_ms),
+                gpu_sort: sorted.as_ref().map_or(0.0, |s| s.gpu_sort_ms),
                 upload: gathered.upload_ms,
                 gather: gathered.gather_ms,
                 readback: gathered.readback_ms,
@@ -467,22 +603,52 @@ impl Renderer {
     /// The unsorted photon map as pass 1 of the last frame left it (for
     /// inspection and tests; a separate copy, not part of a frame).
     pub fn photon_map(&self) -> Result<Vec<Photon>> {
-        let bytes = self.photons.size();
+        self.copy_out(&self.photons, self.photons.size())
+    }
+
+    /// The map pass 2 of the last frame read (sorted and grid modes): the
+    /// sorted photons, as many slots as it read.
+    pub fn sorted_map(&self) -> Result<Vec<Photon>> {
+        self.copy_out(&self.sorted_photons, self.sorted_photons.size())
+    }
+
+    /// The grid gather's cell table of the last frame.
+    pub fn cell_starts(&self) -> Result<Vec<u32>> {
+        let bytes = self.cell_starts.size();
+        let readback = Buffer::new(
+            &self.ctx,
+            "cell starts readback",
+            bytes,
+            BufferUsage::TRANSFER_DST,
+            MemoryKind::Readback,
+        )?;
         self.ctx.submit_and_wait(|rec| {
-            rec.barrier(&[Barrier::buffer(
-                &self.photons,
+            rec.barrier(&[Barrier::memory(
                 Access::ComputeShaderWrite,
                 Access::TransferRead,
             )]);
-            rec.copy_buffer(&self.photons, &self.photon_download, bytes);
+            rec.copy_buffer(&self.cell_starts, &readback, bytes);
+            rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
+            Ok(())
+        })?;
+        Ok(readback.read_vec()?)
+    }
+
+    fn copy_out(&self, buffer: &Buffer, bytes: u64) -> Result<Vec<Photon>> {
+        self.ctx.submit_and_wait(|rec| {
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderWrite,
+                Access::TransferRead,
+            )]);
+            rec.copy_buffer(buffer, &self.photon_download, bytes);
             rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
             Ok(())
         })?;
         Ok(self.photon_download.read_vec()?)
     }
 
-    /// The map as the last sorted frame downloaded it, unsorted (what the CPU
-    /// sort received); for measuring other sorts on the same data.
+    /// The map as the last CPU-sorted frame downloaded it, unsorted (what the
+    /// CPU sort received); for measuring other sorts on the same data.
     pub fn downloaded_map(&self) -> Result<Vec<Photon>> {
         Ok(self.photon_download.read_vec()?)
     }
@@ -524,23 +690,58 @@ impl Renderer {
             direct_from_photons: (s.direct == DirectLight::Photons) as u32,
             _pad0: 0,
             _pad1: 0,
+            grid_min: self.grid.min.into(),
+            inv_cell_size: self.grid.inv_cell_size,
+            grid_dims: self.grid.dims.into(),
+            cell_size: self.grid.cell_size,
         }
     }
 
+    fn gather_mode(&self) -> u32 {
+        match self.settings.gather {
+            GatherMode::Naive => GATHER_NAIVE,
+            GatherMode::Sorted => GATHER_SORTED,
+            GatherMode::Grid => GATHER_GRID,
+        }
+    }
+
+    fn sort_key(&self) -> SortKey {
+        match self.settings.gather {
+            GatherMode::Grid => SortKey::Cell(self.grid),
+            _ => SortKey::Coordinate {
+                axis: self.sort_axis,
+            },
+        }
+    }
+
+    /// The aimed-emission cell table the photon pass reads (empty: uniform).
+    pub fn emit_cells(&self) -> &[u32] {
+        &self.emit_cells
+    }
+
+    /// The scene and the emission table, once, before any frame.
     fn upload_scene(&self) -> Result<()> {
-        let bytes = std::mem::size_of::<GpuScene>() as u64;
+        let scene_bytes = std::mem::size_of::<GpuScene>() as u64;
+        let cells: Vec<u32> = if self.emit_cells.is_empty() {
+            vec![0]
+        } else {
+            self.emit_cells.clone()
+        };
+        let cell_bytes = cells.len() as u64 * 4;
         let mut staging = Buffer::new(
             &self.ctx,
             "scene upload",
-            bytes,
+            scene_bytes + cell_bytes,
             BufferUsage::TRANSFER_SRC,
             MemoryKind::Upload,
         )?;
-        staging.write(std::slice::from_ref(&self.gpu_scene))?;
+        let mut bytes = bytemuck::bytes_of(&self.gpu_scene).to_vec();
+        bytes.extend_from_slice(bytemuck::cast_slice(&cells));
+        staging.write(&bytes)?;
         self.ctx.submit_and_wait(|rec| {
-            rec.copy_buffer(&staging, &self.scene_buffer, bytes);
-            rec.barrier(&[Barrier::buffer(
-                &self.scene_buffer,
+            rec.copy_buffer(&staging, &self.scene_buffer, scene_bytes);
+            rec.copy_buffer_region(&staging, scene_bytes, &self.emit_buffer, 0, cell_bytes);
+            rec.barrier(&[Barrier::memory(
                 Access::TransferWrite,
                 Access::ComputeShaderRead,
             )]);
@@ -549,101 +750,203 @@ impl Renderer {
         Ok(())
     }
 
-    /// Pass 1, then (for the sorted gather) the photon map's download into
-    /// host-visible staging. One submission.
-    fn trace_photons(&self, download: bool) -> Result<Traced> {
+    /// Pass 1: clear the counters, trace, and make the map and the counters
+    /// ready for transfer reads.
+    fn record_photon_pass(&self, rec: &mut Recorder<'_>) {
         let side = self.settings.photon_map_side;
         let params = self.photon_pass_params();
-        let map_bytes = self.photons.size();
-        let q = &self.timestamps;
-        self.ctx.submit_and_wait(|rec| {
-            rec.reset_queries(q);
-            rec.timestamp(q, 0);
-            rec.fill_buffer(&self.counters, 0);
-            rec.barrier(&[Barrier::buffer(
+        rec.fill_buffer(&self.counters, 0);
+        rec.barrier(&[
+            Barrier::buffer(
                 &self.counters,
                 Access::TransferWrite,
                 Access::ComputeShaderWrite,
-            )]);
-            rec.bind(
-                &self.photon_pass,
-                &[
-                    Binding::Buffer(&self.scene_buffer),
-                    Binding::Buffer(&self.photons),
-                    Binding::Buffer(&self.counters),
-                ],
-                bytemuck::bytes_of(&params),
-            );
-            let groups = side.div_ceil(WORKGROUP_SIDE);
-            rec.dispatch(groups, groups, 1);
+            ),
+            // The previous frame's reads of the map (its copy or its sort)
+            // finish before this frame overwrites it.
+            Barrier::buffer(
+                &self.photons,
+                Access::TransferRead,
+                Access::ComputeShaderWrite,
+            ),
+        ]);
+        rec.bind(
+            &self.photon_pass,
+            &[
+                Binding::Buffer(&self.scene_buffer),
+                Binding::Buffer(&self.photons),
+                Binding::Buffer(&self.counters),
+                Binding::Buffer(&self.emit_buffer),
+            ],
+            bytemuck::bytes_of(&params),
+        );
+        let groups = side.div_ceil(WORKGROUP_SIDE);
+        rec.dispatch(groups, groups, 1);
+    }
+
+    /// The counters (and, for the CPU sort, the map) into host-visible
+    /// staging.
+    fn record_download(&self, rec: &mut Recorder<'_>, map: bool) {
+        rec.barrier(&[
+            Barrier::buffer(
+                &self.photons,
+                Access::ComputeShaderWrite,
+                Access::TransferRead,
+            ),
+            Barrier::buffer(
+                &self.counters,
+                Access::ComputeShaderWrite,
+                Access::TransferRead,
+            ),
+        ]);
+        if map {
+            rec.copy_buffer(&self.photons, &self.photon_download, self.photons.size());
+        }
+        rec.copy_buffer(&self.counters, &self.counters_readback, 16);
+        rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
+    }
+
+    /// Pass 2 over `map` and the copies of its outputs into readback staging.
+    /// Timestamps `first` (after the gather) and `first + 1` (after the
+    /// readback).
+    fn record_gather(&self, rec: &mut Recorder<'_>, map: &Buffer, photon_count: u32, first: u32) {
+        let s = &self.settings;
+        let q = &self.timestamps;
+        let params = self.gather_params(self.gather_mode(), photon_count);
+        rec.barrier(&[Barrier::image(
+            &self.image,
+            Access::Nothing,
+            Access::ComputeShaderWrite,
+        )]);
+        rec.bind(
+            &self.gather_pass,
+            &[
+                Binding::Buffer(&self.scene_buffer),
+                Binding::Buffer(map),
+                Binding::Image(&self.image),
+                Binding::Buffer(&self.gather_counts),
+                Binding::Buffer(&self.cell_starts),
+            ],
+            bytemuck::bytes_of(&params),
+        );
+        rec.dispatch(
+            s.width.div_ceil(WORKGROUP_SIDE),
+            s.height.div_ceil(WORKGROUP_SIDE),
+            1,
+        );
+        rec.timestamp(q, first);
+        rec.barrier(&[
+            Barrier::image(
+                &self.image,
+                Access::ComputeShaderWrite,
+                Access::TransferRead,
+            ),
+            Barrier::buffer(
+                &self.gather_counts,
+                Access::ComputeShaderWrite,
+                Access::TransferRead,
+            ),
+        ]);
+        rec.copy_image_to_buffer(&self.image, &self.image_readback);
+        rec.copy_buffer(
+            &self.gather_counts,
+            &self.gather_counts_readback,
+            self.gather_counts.size(),
+        );
+        rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
+        rec.timestamp(q, first + 1);
+    }
+
+    /// Pass 1, then the download of the counters (and of the map, for the
+    /// CPU sort) into host-visible staging. One submission.
+    fn trace_photons(&self, download: bool) -> Result<Traced> {
+        let q = &self.timestamps;
+        self.ctx.submit_and_wait(|rec| {
+            rec.reset_queries(q);
+            rec.timestamp(q, TS_START);
+            self.record_photon_pass(rec);
             rec.timestamp(q, 1);
-            rec.barrier(&[
-                Barrier::buffer(
-                    &self.photons,
-                    Access::ComputeShaderWrite,
-                    Access::TransferRead,
-                ),
-                Barrier::buffer(
-                    &self.counters,
-                    Access::ComputeShaderWrite,
-                    Access::TransferRead,
-                ),
-            ]);
-            if download {
-                rec.copy_buffer(&self.photons, &self.photon_download, map_bytes);
-            }
-            rec.copy_buffer(&self.counters, &self.counters_readback, 16);
-            rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
+            self.record_download(rec, download);
             rec.timestamp(q, 2);
             Ok(())
         })?;
         let ticks = q.read_ticks(3)?;
-        let counters = self.counters_readback.read_vec::<u32>()?;
         Ok(Traced {
-            counts: [counters[0], counters[1], counters[2], counters[3]],
+            counts: self.read_counters()?,
             photon_pass_ms: q.elapsed_ms(ticks[0], ticks[1]),
-            download_ms: q.elapsed_ms(ticks[1], ticks[2]),
-            download_bytes: if download { map_bytes } else { 0 },
+            download_ms: if download {
+                q.elapsed_ms(ticks[1], ticks[2])
+            } else {
+                0.0
+            },
+            download_bytes: if download { self.photons.size() } else { 0 },
         })
     }
 
-    /// The CPU step: read the downloaded map, sort it by the axis of largest
-    /// extent (sentinels last), and write the stored prefix into upload staging.
+    fn read_counters(&self) -> Result<[u32; 4]> {
+        let c = self.counters_readback.read_vec::<u32>()?;
+        Ok([c[0], c[1], c[2], c[3]])
+    }
+
+    /// The CPU step: read the downloaded map, sort it (by the axis of largest
+    /// extent, or by grid cell), and write the stored photons (and the cell
+    /// table) into upload staging.
     fn sort_on_cpu(&mut self) -> Result<Sorted> {
         let start = Instant::now();
         let mut map: Vec<Photon> = self.photon_download.read_vec()?;
         let copied_out = start.elapsed();
         let start = Instant::now();
-        let stored = sort_photon_map(&mut map, self.sort_axis as usize);
+        let (stored, table) = if self.settings.gather == GatherMode::Grid {
+            let (sorted, starts) = self.grid.sort_into_cells(&map);
+            map = sorted;
+            (map.len(), Some(starts))
+        } else {
+            (sort_photon_map(&mut map, self.sort_axis as usize), None)
+        };
         let sort_ms = ms_since(start);
         let start = Instant::now();
         self.photon_upload.write(&map[..stored])?;
+        if let Some(table) = &table {
+            self.cell_upload.write(table)?;
+        }
         let host_copy_ms = (copied_out + start.elapsed()).as_secs_f64() * 1e3;
         Ok(Sorted {
-            stored: stored as u32,
+            count: stored as u32,
             sort_ms,
             host_copy_ms,
+            gpu_sort_ms: 0.0,
         })
     }
 
-    /// Upload of the sorted map (sorted mode), pass 2, and the readback of the
+    /// Upload of the CPU-sorted map (if any), pass 2, and the readback of the
     /// image and the per-pixel gather counts. One submission.
-    fn gather(&self, sorted_count: Option<u32>) -> Result<Gathered> {
-        let s = &self.settings;
-        let (map, photon_count, mode) = match sorted_count {
-            Some(count) => (&self.sorted_photons, count, GATHER_SORTED),
-            None => (&self.photons, s.photon_count() as u32, GATHER_NAIVE),
+    fn gather(&self, sorted: Option<&Sorted>) -> Result<Gathered> {
+        let (map, photon_count) = match sorted {
+            Some(s) => (&self.sorted_photons, s.count),
+            None => (&self.photons, self.settings.photon_count() as u32),
         };
-        let upload_bytes = sorted_count.map_or(0, |c| c as u64 * PHOTON_BYTES);
-        let params = self.gather_params(mode, photon_count);
+        let grid = self.settings.gather == GatherMode::Grid;
+        let photon_bytes = sorted.map_or(0, |s| s.count as u64 * PHOTON_BYTES);
+        let table_bytes = if grid && sorted.is_some() {
+            self.cell_starts.size()
+        } else {
+            0
+        };
         let q = &self.timestamps;
         self.ctx.submit_and_wait(|rec| {
             rec.reset_queries(q);
-            rec.timestamp(q, 0);
-            if sorted_count.is_some() {
-                rec.copy_buffer(&self.photon_upload, &self.sorted_photons, upload_bytes);
-                rec.barrier(&[Barrier::buffer(
-                    &self.sorted_photons,
+            rec.timestamp(q, TS_START);
+            if sorted.is_some() {
+                // The previous frame's gather read these; then the upload.
+                rec.barrier(&[Barrier::memory(
+                    Access::ComputeShaderRead,
+                    Access::TransferWrite,
+                )]);
+                rec.copy_buffer(&self.photon_upload, &self.sorted_photons, photon_bytes);
+                if table_bytes > 0 {
+                    rec.copy_buffer(&self.cell_upload, &self.cell_starts, table_bytes);
+                }
+                rec.barrier(&[Barrier::memory(
                     Access::TransferWrite,
                     Access::ComputeShaderRead,
                 )]);
@@ -655,47 +958,7 @@ impl Renderer {
                 )]);
             }
             rec.timestamp(q, 1);
-            rec.barrier(&[Barrier::image(
-                &self.image,
-                Access::Nothing,
-                Access::ComputeShaderWrite,
-            )]);
-            rec.bind(
-                &self.gather_pass,
-                &[
-                    Binding::Buffer(&self.scene_buffer),
-                    Binding::Buffer(map),
-                    Binding::Image(&self.image),
-                    Binding::Buffer(&self.gather_counts),
-                ],
-                bytemuck::bytes_of(&params),
-            );
-            rec.dispatch(
-                s.width.div_ceil(WORKGROUP_SIDE),
-                s.height.div_ceil(WORKGROUP_SIDE),
-                1,
-            );
-            rec.timestamp(q, 2);
-            rec.barrier(&[
-                Barrier::image(
-                    &self.image,
-                    Access::ComputeShaderWrite,
-                    Access::TransferRead,
-                ),
-                Barrier::buffer(
-                    &self.gather_counts,
-                    Access::ComputeShaderWrite,
-                    Access::TransferRead,
-                ),
-            ]);
-            rec.copy_image_to_buffer(&self.image, &self.image_readback);
-            rec.copy_buffer(
-                &self.gather_counts,
-                &self.gather_counts_readback,
-                self.gather_counts.size(),
-            );
-            rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
-            rec.timestamp(q, 3);
+            self.record_gather(rec, map, photon_count, 2);
             Ok(())
         })?;
         let ticks = q.read_ticks(4)?;
@@ -703,9 +966,69 @@ impl Renderer {
             upload_ms: q.elapsed_ms(ticks[0], ticks[1]),
             gather_ms: q.elapsed_ms(ticks[1], ticks[2]),
             readback_ms: q.elapsed_ms(ticks[2], ticks[3]),
-            upload_bytes,
+            upload_bytes: photon_bytes + table_bytes,
             readback_bytes: self.image.byte_size() + self.gather_counts.size(),
         })
+    }
+
+    /// The GPU-resident frame: photon pass → radix sort (→ cell table) →
+    /// gather → readback of the image, in one submission; only the counters
+    /// and the image come back.
+    fn frame_on_device(&self) -> Result<(Traced, Sorted, Gathered)> {
+        let sort = self.gpu_sort.as_ref().expect("GPU sort pipelines");
+        let count = self.settings.photon_count() as u32;
+        let key = self.sort_key();
+        let q = &self.timestamps;
+        self.ctx.submit_and_wait(|rec| {
+            rec.reset_queries(q);
+            rec.timestamp(q, TS_START);
+            // The previous frame's gather read the sorted map and the table.
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderRead,
+                Access::ComputeShaderWrite,
+            )]);
+            self.record_photon_pass(rec);
+            rec.timestamp(q, 1);
+            sort.record(
+                rec,
+                &self.photons,
+                count,
+                &key,
+                &self.sorted_photons,
+                &self.cell_starts,
+            );
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            )]);
+            rec.timestamp(q, 2);
+            // Every slot: sentinels sort last and are never within ε.
+            self.record_gather(rec, &self.sorted_photons, count, 3);
+            self.record_download(rec, false);
+            Ok(())
+        })?;
+        let ticks = q.read_ticks(5)?;
+        Ok((
+            Traced {
+                counts: self.read_counters()?,
+                photon_pass_ms: q.elapsed_ms(ticks[0], ticks[1]),
+                download_ms: 0.0,
+                download_bytes: 0,
+            },
+            Sorted {
+                count,
+                sort_ms: 0.0,
+                host_copy_ms: 0.0,
+                gpu_sort_ms: q.elapsed_ms(ticks[1], ticks[2]),
+            },
+            Gathered {
+                upload_ms: 0.0,
+                gather_ms: q.elapsed_ms(ticks[2], ticks[3]),
+                readback_ms: q.elapsed_ms(ticks[3], ticks[4]),
+                upload_bytes: 0,
+                readback_bytes: self.image.byte_size() + self.gather_counts.size(),
+            },
+        ))
     }
 }
 

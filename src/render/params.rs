@@ -31,10 +31,37 @@ pub struct GatherParams {
     pub direct_from_photons: u32,
     pub _pad0: u32,
     pub _pad1: u32,
+    /// Grid gather: the cell grid (see `photon::Grid`).
+    pub grid_min: [f32; 3],
+    pub inv_cell_size: f32,
+    pub grid_dims: [u32; 3],
+    pub cell_size: f32,
+}
+
+/// Push constants of the GPU sort's passes (`SortParams` in
+/// glsl/common.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct SortParams {
+    pub grid_min: [f32; 3],
+    pub inv_cell_size: f32,
+    pub grid_dims: [u32; 3],
+    pub count: u32,
+    pub key_kind: u32,
+    pub sort_axis: u32,
+    pub shift: u32,
+    pub block_count: u32,
+    pub sentinel_key: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 pub const GATHER_NAIVE: u32 = 0;
 pub const GATHER_SORTED: u32 = 1;
+pub const GATHER_GRID: u32 = 2;
+pub const SORT_KEY_COORD: u32 = 0;
+pub const SORT_KEY_CELL: u32 = 1;
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_CONE: u32 = 1;
 pub const OUTPUT_RADIANCE: u32 = 0;

@@ -21,12 +21,16 @@ pub struct SettingsStats {
     pub height: u32,
     pub trace_depth: u32,
     pub gather: String,
+    pub sort: String,
+    pub emit: String,
     pub kernel: String,
     pub output: String,
     pub direct: String,
     pub gather_radius: f32,
     pub gather_radius_fraction: f32,
     pub sort_axis: u32,
+    /// The grid gather's cells per axis.
+    pub grid_cells: [u32; 3],
     pub seed: u32,
     pub time: f32,
 }
@@ -55,7 +59,10 @@ pub struct GatherStats {
     pub queries: u64,
     /// Photons tested, counted on the GPU.
     pub visited: u64,
+    /// Photons within ε that passed the normal test (what the estimate sums).
+    pub contributing: u64,
     pub visited_per_query_mean: f64,
+    pub contributing_per_query_mean: f64,
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -76,6 +83,8 @@ pub struct Timings {
     /// CPU clock: memcpy out of the mapped download buffer and into the
     /// mapped upload buffer.
     pub host_copy: f64,
+    /// GPU timestamps: the radix sort on the device (`--sort gpu`).
+    pub gpu_sort: f64,
     /// GPU timestamps: upload staging → device-local sorted map.
     pub upload: f64,
     pub gather: f64,
@@ -102,14 +111,27 @@ impl std::fmt::Display for Stats {
         )?;
         writeln!(
             f,
-            "gather ({}): {} queries, {:.1} photons visited per query",
-            self.gather.mode, self.gather.queries, self.gather.visited_per_query_mean
+            "gather ({}, {} sort, {} emission): {} queries, {:.1} photons visited and {:.1} within ε per query",
+            self.gather.mode,
+            self.settings.sort,
+            self.settings.emit,
+            self.gather.queries,
+            self.gather.visited_per_query_mean,
+            self.gather.contributing_per_query_mean
         )?;
-        write!(
-            f,
-            "ms: photon pass {:.2}, download {:.2}, sort {:.2} (+ host copy {:.2}), upload {:.2}, \
-             gather {:.2}, readback {:.2}, total {:.2}",
-            t.photon_pass, t.download, t.sort, t.host_copy, t.upload, t.gather, t.readback, t.total
-        )
+        if self.settings.sort == "gpu" {
+            write!(
+                f,
+                "ms: photon pass {:.2}, GPU sort {:.2}, gather {:.2}, readback {:.2}, total {:.2}",
+                t.photon_pass, t.gpu_sort, t.gather, t.readback, t.total
+            )
+        } else {
+            write!(
+                f,
+                "ms: photon pass {:.2}, download {:.2}, sort {:.2} (+ host copy {:.2}), upload {:.2}, \
+                 gather {:.2}, readback {:.2}, total {:.2}",
+                t.photon_pass, t.download, t.sort, t.host_copy, t.upload, t.gather, t.readback, t.total
+            )
+        }
     }
 }

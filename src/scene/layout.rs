@@ -48,9 +48,9 @@ pub struct GpuLight {
     pub normal: [f32; 3],
     pub area: f32,
     pub emission: [f32; 3],
-    pub _pad0: f32,
+    pub emit_cell_offset: u32,
     pub photon_power: [f32; 3],
-    pub _pad1: f32,
+    pub emit_cell_count: u32,
 }
 
 #[repr(C)]
@@ -243,6 +243,34 @@ impl GpuScene {
             }
         }
         Ok(gpu)
+    }
+
+    /// Switches the lights to aimed emission (see [`super::emission`]): fills
+    /// their cell ranges and scales their photons' power by the share of the
+    /// emission the marked cells stand for. Returns the cell table the photon
+    /// pass reads; lights that gain nothing stay uniform.
+    pub fn aim_emission(&mut self, scene: &Scene) -> Vec<u32> {
+        use super::emission::{projection_map, specular_bounds};
+        let mut table = Vec::new();
+        let Some(boxes) = specular_bounds(scene) else {
+            return table;
+        };
+        for (gpu, light) in self.lights.iter_mut().zip(&scene.lights) {
+            let Some(map) = projection_map(light, &boxes) else {
+                continue;
+            };
+            let scale = match light {
+                // Uniform over 4π before, uniform over the marked cells now.
+                Light::Point { .. } => map.solid_angle() / (4.0 * std::f32::consts::PI),
+                // Cosine-weighted before (pdf cos θ / π); the shader applies cos θ.
+                Light::Rect { .. } => map.solid_angle() / std::f32::consts::PI,
+            };
+            gpu.emit_cell_offset = table.len() as u32;
+            gpu.emit_cell_count = map.cells.len() as u32;
+            gpu.photon_power = (Vec3::from(gpu.photon_power) * scale).into();
+            table.extend_from_slice(&map.cells);
+        }
+        table
     }
 
     pub fn lights(&self) -> &[GpuLight] {

@@ -3,6 +3,7 @@
 //! ([`Scene::pool`], the paper's water pool) or read from a TOML file
 //! ([`file`]); uploaded to the GPU as one [`GpuScene`].
 
+pub mod emission;
 pub mod file;
 pub mod layout;
 mod waves;

@@ -1,0 +1,27 @@
+#version 460
+// Pass 1 of a radix pass: per block, how many keys have each digit, stored
+// digit-major: histogram[digit * block_count + block].
+
+#include "radix_common.glsl"
+
+layout(local_size_x = 64) in;
+
+layout(std430, binding = 0) readonly buffer Keys { uint keys[]; };
+layout(std430, binding = 1) writeonly buffer Histogram { uint histogram[]; };
+
+void main() {
+    uint block = gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x;
+    if (block >= params.block_count) {
+        return;
+    }
+    uint counts[RADIX_BUCKETS];
+    for (uint d = 0u; d < RADIX_BUCKETS; ++d) {
+        counts[d] = 0u;
+    }
+    for (uint i = block_begin(block); i < block_end(block); ++i) {
+        counts[digit_of(keys[i])] += 1u;
+    }
+    for (uint d = 0u; d < RADIX_BUCKETS; ++d) {
+        histogram[d * params.block_count + block] = counts[d];
+    }
+}

@@ -1,0 +1,300 @@
+//! The GPU-resident sort: photon pass → keys → stable LSD radix sort of
+//! (key, slot) pairs, 4 bits a pass → photons permuted into key order (and,
+//! for the grid gather, the cell table), all on the device, so a frame never
+//! crosses the bus. Every step is a dispatch behind an explicit barrier.
+//!
+//! The scatter is stable because each invocation walks one block of
+//! consecutive elements in order (`glsl/radix_common.glsl`); nothing depends
+//! on the subgroup size or on shared-memory capacity beyond the scan's 1 KiB.
+
+use super::Grid;
+use crate::gpu::{
+    Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context, GpuError,
+    MemoryKind, Recorder,
+};
+use crate::render::params::{SortParams, SORT_KEY_CELL, SORT_KEY_COORD};
+use crate::shaders;
+use std::sync::Arc;
+
+const RADIX_BITS: u32 = 4;
+const RADIX_BUCKETS: u64 = 16;
+const RADIX_BLOCK: u32 = 64;
+const GROUP: u32 = 64;
+
+/// What photons are sorted by.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SortKey {
+    /// `position[axis]` (the sorted gather).
+    Coordinate { axis: u32 },
+    /// The grid cell (the grid gather).
+    Cell(Grid),
+}
+
+pub struct GpuSort {
+    keys_pass: ComputePipeline,
+    histogram_pass: ComputePipeline,
+    scan_pass: ComputePipeline,
+    scatter_pass: ComputePipeline,
+    permute_pass: ComputePipeline,
+    keys: [Buffer; 2],
+    values: [Buffer; 2],
+    histogram: Buffer,
+    capacity: u32,
+    ctx: Arc<Context>,
+}
+
+/// A 1-D dispatch of `n` invocations as a 2-D grid of 64-wide groups, so
+/// that more than 65535 groups fit.
+fn groups_for(n: u32) -> (u32, u32) {
+    let groups = n.div_ceil(GROUP).max(1);
+    (groups.min(65535), groups.div_ceil(65535))
+}
+
+impl GpuSort {
+    /// Pipelines and scratch for sorting up to `capacity` elements.
+    pub fn new(ctx: &Arc<Context>, capacity: u32) -> Result<Self, GpuError> {
+        let push = std::mem::size_of::<SortParams>() as u32;
+        let pipeline = |name: &str, spirv: &[u8], bindings: usize| {
+            ComputePipeline::new(
+                ctx,
+                name,
+                spirv,
+                &vec![BindingKind::StorageBuffer; bindings],
+                push,
+            )
+        };
+        let bytes = capacity.max(1) as u64 * 4;
+        let usage = BufferUsage::STORAGE | BufferUsage::TRANSFER_SRC | BufferUsage::TRANSFER_DST;
+        let scratch = |name: &str| Buffer::new(ctx, name, bytes, usage, MemoryKind::DeviceLocal);
+        let blocks = capacity.max(1).div_ceil(RADIX_BLOCK) as u64;
+        Ok(Self {
+            keys_pass: pipeline("radix keys", shaders::RADIX_KEYS, 3)?,
+            histogram_pass: pipeline("radix histogram", shaders::RADIX_HISTOGRAM, 2)?,
+            scan_pass: pipeline("radix scan", shaders::RADIX_SCAN, 1)?,
+            scatter_pass: pipeline("radix scatter", shaders::RADIX_SCATTER, 5)?,
+            permute_pass: pipeline("photon permute", shaders::PHOTON_PERMUTE, 5)?,
+            keys: [scratch("sort keys A")?, scratch("sort keys B")?],
+            values: [scratch("sort values A")?, scratch("sort values B")?],
+            histogram: Buffer::new(
+                ctx,
+                "sort histogram",
+                blocks * RADIX_BUCKETS * 4,
+                BufferUsage::STORAGE,
+                MemoryKind::DeviceLocal,
+            )?,
+            capacity: capacity.max(1),
+            ctx: ctx.clone(),
+        })
+    }
+
+    pub fn capacity(&self) -> u32 {
+        self.capacity
+    }
+
+    fn params(&self, count: u32, key: &SortKey) -> SortParams {
+        let mut p = SortParams {
+            count,
+            block_count: count.div_ceil(RADIX_BLOCK),
+            ..Default::default()
+        };
+        match key {
+            SortKey::Coordinate { axis } => {
+                p.key_kind = SORT_KEY_COORD;
+                p.sort_axis = *axis;
+                p.sentinel_key = u32::MAX;
+            }
+            SortKey::Cell(grid) => {
+                p.key_kind = SORT_KEY_CELL;
+                p.grid_min = grid.min.into();
+                p.inv_cell_size = grid.inv_cell_size;
+                p.grid_dims = grid.dims.into();
+                p.sentinel_key = grid.cell_count();
+            }
+        }
+        p
+    }
+
+    /// Bits the keys can have: all 32 for coordinates, enough for the
+    /// sentinel key (one past the last cell) for cells.
+    fn key_bits(key: &SortKey) -> u32 {
+        match key {
+            SortKey::Coordinate { .. } => 32,
+            SortKey::Cell(grid) => 32 - grid.cell_count().leading_zeros(),
+        }
+    }
+
+    /// Records the radix passes over `keys[0]`/`values[0]` (already
+    /// written); returns which pair holds the result.
+    fn record_passes(&self, rec: &mut Recorder<'_>, params: SortParams, bits: u32) -> usize {
+        let passes = bits.div_ceil(RADIX_BITS).max(1);
+        let blocks = groups_for(params.block_count);
+        let mut src = 0;
+        for pass in 0..passes {
+            let p = SortParams {
+                shift: pass * RADIX_BITS,
+                ..params
+            };
+            let bytes = bytemuck::bytes_of(&p);
+            let dst = 1 - src;
+            rec.bind(
+                &self.histogram_pass,
+                &[
+                    Binding::Buffer(&self.keys[src]),
+                    Binding::Buffer(&self.histogram),
+                ],
+                bytes,
+            );
+            rec.dispatch(blocks.0, blocks.1, 1);
+            rec.barrier(&[Barrier::buffer(
+                &self.histogram,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            )]);
+            rec.bind(&self.scan_pass, &[Binding::Buffer(&self.histogram)], bytes);
+            rec.dispatch(1, 1, 1);
+            rec.barrier(&[Barrier::buffer(
+                &self.histogram,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            )]);
+            rec.bind(
+                &self.scatter_pass,
+                &[
+                    Binding::Buffer(&self.keys[src]),
+                    Binding::Buffer(&self.values[src]),
+                    Binding::Buffer(&self.keys[dst]),
+                    Binding::Buffer(&self.values[dst]),
+                    Binding::Buffer(&self.histogram),
+                ],
+                bytes,
+            );
+            rec.dispatch(blocks.0, blocks.1, 1);
+            // The next pass reads what this one wrote, and overwrites what
+            // this one read (the histogram included).
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            )]);
+            src = dst;
+        }
+        src
+    }
+
+    /// Records the whole sort of the first `count` slots of `photons` (just
+    /// written by a compute pass) into `sorted`, and for a cell key the
+    /// table `cell_starts` (cell_count + 1 entries). Sentinels sort last.
+    pub fn record(
+        &self,
+        rec: &mut Recorder<'_>,
+        photons: &Buffer,
+        count: u32,
+        key: &SortKey,
+        sorted: &Buffer,
+        cell_starts: &Buffer,
+    ) {
+        assert!(
+            count <= self.capacity,
+            "sort of {count} > capacity {}",
+            self.capacity
+        );
+        let params = self.params(count, key);
+        let bytes = bytemuck::bytes_of(&params);
+        rec.barrier(&[Barrier::memory(
+            Access::ComputeShaderWrite,
+            Access::ComputeShaderWrite,
+        )]);
+        rec.bind(
+            &self.keys_pass,
+            &[
+                Binding::Buffer(photons),
+                Binding::Buffer(&self.keys[0]),
+                Binding::Buffer(&self.values[0]),
+            ],
+            bytes,
+        );
+        let g = groups_for(count);
+        rec.dispatch(g.0, g.1, 1);
+        rec.barrier(&[Barrier::memory(
+            Access::ComputeShaderWrite,
+            Access::ComputeShaderWrite,
+        )]);
+        let result = self.record_passes(rec, params, Self::key_bits(key));
+        let table = match key {
+            SortKey::Cell(grid) => grid.cell_count() + 1,
+            SortKey::Coordinate { .. } => 0,
+        };
+        rec.bind(
+            &self.permute_pass,
+            &[
+                Binding::Buffer(photons),
+                Binding::Buffer(&self.keys[result]),
+                Binding::Buffer(&self.values[result]),
+                Binding::Buffer(sorted),
+                Binding::Buffer(cell_starts),
+            ],
+            bytes,
+        );
+        let g = groups_for(count.max(table));
+        rec.dispatch(g.0, g.1, 1);
+    }
+
+    /// Sorts `keys` on the device (values are their indices) and returns the
+    /// sorted (keys, values): the radix passes alone, for tests and benches.
+    pub fn sort_keys(&self, keys: &[u32]) -> Result<(Vec<u32>, Vec<u32>), GpuError> {
+        let count = keys.len() as u32;
+        assert!(
+            count <= self.capacity,
+            "sort of {count} > capacity {}",
+            self.capacity
+        );
+        let bytes = keys.len() as u64 * 4;
+        let mut upload = Buffer::new(
+            &self.ctx,
+            "sort test upload",
+            bytes.max(4) * 2,
+            BufferUsage::TRANSFER_SRC,
+            MemoryKind::Upload,
+        )?;
+        let indices: Vec<u32> = (0..count).collect();
+        let mut staged = keys.to_vec();
+        staged.extend_from_slice(&indices);
+        upload.write(&staged)?;
+        let download = |name: &str| {
+            Buffer::new(
+                &self.ctx,
+                name,
+                bytes.max(4),
+                BufferUsage::TRANSFER_DST,
+                MemoryKind::Readback,
+            )
+        };
+        let (keys_out, values_out) = (download("sort test keys")?, download("sort test values")?);
+        let params = SortParams {
+            count,
+            block_count: count.div_ceil(RADIX_BLOCK),
+            ..Default::default()
+        };
+        self.ctx.submit_and_wait(|rec| {
+            rec.copy_buffer_region(&upload, 0, &self.keys[0], 0, bytes);
+            rec.copy_buffer_region(&upload, bytes, &self.values[0], 0, bytes);
+            rec.barrier(&[Barrier::memory(
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            )]);
+            let result = self.record_passes(rec, params, 32);
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderWrite,
+                Access::TransferRead,
+            )]);
+            rec.copy_buffer(&self.keys[result], &keys_out, bytes);
+            rec.copy_buffer(&self.values[result], &values_out, bytes);
+            rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
+            Ok(())
+        })?;
+        let mut k: Vec<u32> = keys_out.read_vec()?;
+        let mut v: Vec<u32> = values_out.read_vec()?;
+        k.truncate(keys.len());
+        v.truncate(keys.len());
+        Ok((k, v))
+    }
+}

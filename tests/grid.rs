@@ -1,0 +1,97 @@
+//! The grid gather and aimed emission: the grid gives the image of the full
+//! scan while visiting close to only the photons within ε; aimed emission
+//! keeps the floor's irradiance and stores many times more photons.
+
+mod common;
+
+use caustics::{Emission, GatherMode, LightChoice, Scene, Settings, SortMode};
+use common::{render_validated, small_settings};
+
+#[test]
+fn grid_gives_the_image_of_the_full_scan() {
+    for light in [LightChoice::Point, LightChoice::Rect] {
+        let scene = Scene::pool(light);
+        let with = |gather, sort| Settings {
+            gather,
+            sort,
+            trace_depth: 3,
+            ..small_settings()
+        };
+        let naive = render_validated(&scene, &with(GatherMode::Naive, SortMode::Cpu));
+        for sort in [SortMode::Cpu, SortMode::Gpu] {
+            let grid = render_validated(&scene, &with(GatherMode::Grid, sort));
+            // Equal photon powers: the sum is the same in any order.
+            assert_eq!(grid.radiance, naive.radiance, "{light:?}, {sort:?}");
+            let (g, n) = (&grid.stats.gather, &naive.stats.gather);
+            assert_eq!(g.contributing, n.contributing, "the same photons within ε");
+            assert!(g.visited < n.visited / 20, "{} vs {}", g.visited, n.visited);
+        }
+    }
+}
+
+#[test]
+fn grid_visits_close_to_the_geometric_limit_at_default_settings() {
+    // The default photon map and ε (the ratio does not depend on the image).
+    let scene = Scene::pool(LightChoice::Point);
+    let settings = |gather| Settings {
+        gather,
+        width: 96,
+        height: 96,
+        ..Settings::default()
+    };
+    let grid = render_validated(&scene, &settings(GatherMode::Grid));
+    let sorted = render_validated(&scene, &settings(GatherMode::Sorted));
+    let ratio = |f: &caustics::Frame| {
+        f.stats.gather.visited_per_query_mean / f.stats.gather.contributing_per_query_mean
+    };
+    println!(
+        "visited / contributing: grid {:.2}, sorted {:.1}",
+        ratio(&grid),
+        ratio(&sorted)
+    );
+    assert!(ratio(&grid) <= 3.0, "grid: {}", ratio(&grid));
+    assert!(ratio(&sorted) > 30.0, "sorted: {}", ratio(&sorted));
+    assert_eq!(grid.radiance, sorted.radiance);
+}
+
+#[test]
+fn aimed_emission_keeps_the_floor_irradiance_and_stores_more() {
+    let scene = Scene::pool(LightChoice::Point);
+    let run = |emit| {
+        let settings = Settings {
+            photon_map_side: 512,
+            width: 16,
+            height: 16,
+            emit,
+            ..Settings::default()
+        };
+        common::validated(|ctx| {
+            let mut renderer = caustics::Renderer::new(ctx, &scene, &settings).unwrap();
+            let frame = renderer.render().unwrap();
+            let map = renderer.photon_map().unwrap();
+            // Power landing on the floor (z = 0) over its area: the mean
+            // floor irradiance from caustic photons, W/m².
+            let floor_power: f64 = map
+                .iter()
+                .filter(|p| p.is_stored() && p.position[2].abs() < 1e-3)
+                .map(|p| p.power.iter().map(|&c| c as f64).sum::<f64>() / 3.0)
+                .sum();
+            (frame.stats.photons.clone(), floor_power / 4.0)
+        })
+    };
+    let (uniform, e_uniform) = run(Emission::Uniform);
+    let (aimed, e_aimed) = run(Emission::Aimed);
+    let difference = (e_aimed - e_uniform).abs() / e_uniform;
+    println!(
+        "mean floor irradiance: uniform {e_uniform:.4} W/m² ({} stored), aimed {e_aimed:.4} W/m² ({} stored), {:.2} % apart",
+        uniform.stored, aimed.stored, difference * 100.0
+    );
+    assert!(difference < 0.02, "{e_uniform} vs {e_aimed}");
+    assert!(
+        aimed.stored >= 5 * uniform.stored,
+        "{} vs {}",
+        aimed.stored,
+        uniform.stored
+    );
+    assert!(aimed.stored_fraction > 5.0 * uniform.stored_fraction);
+}
