@@ -82,17 +82,23 @@ vec3 gather_photons(vec3 p, vec3 n) {
         // from the sort's own cell arithmetic can drop a photon at the edge.
         float reach = r * 1.0001 + 1.0e-6;
         ivec3 last = ivec3(params.grid_dims) - 1;
-        ivec3 c0 = clamp(ivec3(floor((p - reach - params.grid_min) * params.inv_cell_size)), ivec3(0), last);
-        ivec3 c1 = clamp(ivec3(floor((p + reach - params.grid_min) * params.inv_cell_size)), ivec3(0), last);
+        vec3 lo = (p - reach - params.grid_min) * params.inv_cell_size;
+        vec3 hi = (p + reach - params.grid_min) * params.inv_cell_size;
+        ivec3 c0 = clamp(ivec3(floor(lo)), ivec3(0), last);
+        ivec3 c1 = clamp(ivec3(floor(hi)), ivec3(0), last);
+        // Photons outside the grid sit in its boundary cells, where the
+        // cell box does not bound them: cull cells only when the ball is
+        // inside the grid.
+        bool cull = all(greaterThanEqual(lo, vec3(0.0))) && all(lessThan(hi, vec3(params.grid_dims)));
         for (int z = c0.z; z <= c1.z; ++z) {
             for (int y = c0.y; y <= c1.y; ++y) {
                 for (int x = c0.x; x <= c1.x; ++x) {
-                    // Skip cells the ball does not reach.
-                    vec3 cell_min = params.grid_min + vec3(x, y, z) * params.cell_size;
-                    vec3 q = clamp(p, cell_min, cell_min + params.cell_size) - p;
-                    bool boundary = any(equal(ivec3(x, y, z), ivec3(0))) || any(equal(ivec3(x, y, z), last));
-                    if (!boundary && dot(q, q) > reach * reach) {
-                        continue;
+                    if (cull) {
+                        vec3 cell_min = params.grid_min + vec3(x, y, z) * params.cell_size;
+                        vec3 q = clamp(p, cell_min, cell_min + params.cell_size) - p;
+                        if (dot(q, q) > reach * reach) {
+                            continue;  // the ball does not reach this cell
+                        }
                     }
                     uint cell = (uint(z) * params.grid_dims.y + uint(y)) * params.grid_dims.x + uint(x);
                     uint end = cell_starts[cell + 1u];
@@ -119,13 +125,6 @@ vec3 gather_photons(vec3 p, vec3 n) {
     return sum * (norm / (PI * r * r));
 }
 
-bool visible(vec3 from, vec3 to) {
-    vec3 d = to - from;
-    float dist = length(d);
-    Hit h = intersect_scene(from, d / dist, dist * (1.0 - 1.0e-4));
-    return h.material == HIT_NONE;
-}
-
 // Direct irradiance from the lights (W/m^2 per channel). Anything specular
 // blocks shadow rays: light through the water or off a mirror arrives as
 // photons.
@@ -141,7 +140,7 @@ vec3 direct_irradiance(vec3 p, vec3 n) {
             vec3 to_light = light.position - p;
             float r2 = dot(to_light, to_light);
             float cos_theta = dot(n, to_light) * inversesqrt(r2);
-            if (cos_theta > 0.0 && visible(from, light.position)) {
+            if (cos_theta > 0.0 && !occluded(from, light.position)) {
                 e += light.emission * (cos_theta / r2);
             }
             continue;
@@ -158,7 +157,7 @@ vec3 direct_irradiance(vec3 p, vec3 n) {
                 w *= inversesqrt(r2);
                 float cos_p = dot(n, w);
                 float cos_l = -dot(light.normal, w);
-                if (cos_p > 0.0 && cos_l > 0.0 && visible(from, q)) {
+                if (cos_p > 0.0 && cos_l > 0.0 && !occluded(from, q)) {
                     sum += cos_p * cos_l / r2;
                 }
             }

@@ -18,8 +18,11 @@ layout(std430, binding = 0) readonly buffer SceneBuffer { Scene scene; };
 // Offset along the normal when a ray leaves a surface, in scene units.
 #define SURFACE_EPSILON 1.0e-4
 #define MARCH_STEPS 160
-#define BISECTION_STEPS 24
 #define MARCH_MIN_STEP 1.0e-3
+// The root is refined by the Illinois variant of regula falsi (superlinear,
+// keeps the bracket) until |phi| < ROOT_TOLERANCE, at most REFINE_STEPS times.
+#define REFINE_STEPS 12
+#define ROOT_TOLERANCE 1.0e-6
 
 struct Hit {
     float t;
@@ -65,20 +68,57 @@ vec2 box_interval(vec3 o, vec3 d, vec3 lo, vec3 hi) {
     return vec2(max(max(tmin.x, tmin.y), tmin.z), min(min(tmax.x, tmax.y), tmax.z));
 }
 
+// The part [t0, t1] of the ray that lies in the slab that can hold the
+// water surface (the extent in x, y, rest height +- the amplitudes).
+vec2 water_span(vec3 o, vec3 d, float t_max) {
+    float reach = scene.water_amplitude_sum + 1.0e-4;
+    vec3 lo = vec3(scene.water_min, scene.water_rest_height - reach);
+    vec3 hi = vec3(scene.water_max, scene.water_rest_height + reach);
+    vec2 span = box_interval(o, d, lo, hi);
+    return vec2(max(span.x, 0.0), min(span.y, t_max));
+}
+
+// The root of phi along the ray in [t0, t1], where f0 and f1 have opposite
+// signs.
+float refine_root(vec3 o, vec3 d, float t0, float f0, float t1, float f1) {
+    int side = 0;
+    float t = t0;
+    [[dont_unroll]] for (int j = 0; j < REFINE_STEPS; ++j) {
+        t = (t0 * f1 - t1 * f0) / (f1 - f0);
+        float f = phi(o + t * d);
+        if (abs(f) < ROOT_TOLERANCE) {
+            break;
+        }
+        if ((f > 0.0) == (f1 > 0.0)) {
+            t1 = t;
+            f1 = f;
+            if (side == -1) {
+                f0 *= 0.5;
+            }
+            side = -1;
+        } else {
+            t0 = t;
+            f0 = f;
+            if (side == 1) {
+                f1 *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    return t;
+}
+
 // Ray-march phi inside the slab that can hold the surface. The step |phi|/L
 // never jumps over a root because phi is L-Lipschitz along the ray with
-// L = |d.z| + slope_bound * |d.xy|; a sign change is refined by bisection.
+// L = |d.z| + slope_bound * |d.xy|; a sign change is refined by regula falsi.
 bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
     t_hit = t_max;
     if (scene.has_water == 0u) {
         return false;
     }
-    float reach = scene.water_amplitude_sum + 1.0e-4;
-    vec3 lo = vec3(scene.water_min, scene.water_rest_height - reach);
-    vec3 hi = vec3(scene.water_max, scene.water_rest_height + reach);
-    vec2 span = box_interval(o, d, lo, hi);
-    float t0 = max(span.x, 0.0);
-    float t_end = min(span.y, t_max);
+    vec2 span = water_span(o, d, t_max);
+    float t0 = span.x;
+    float t_end = span.y;
     if (t0 >= t_end) {
         return false;
     }
@@ -88,17 +128,7 @@ bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
         float t1 = min(t0 + max(abs(f0) / lipschitz, MARCH_MIN_STEP), t_end);
         float f1 = phi(o + t1 * d);
         if ((f0 > 0.0) != (f1 > 0.0)) {
-            [[dont_unroll]] for (int j = 0; j < BISECTION_STEPS; ++j) {
-                float tm = 0.5 * (t0 + t1);
-                float fm = phi(o + tm * d);
-                if ((fm > 0.0) == (f0 > 0.0)) {
-                    t0 = tm;
-                    f0 = fm;
-                } else {
-                    t1 = tm;
-                }
-            }
-            t_hit = 0.5 * (t0 + t1);
+            t_hit = refine_root(o, d, t0, f0, t1, f1);
             return t_hit > 0.0;
         }
         if (t1 >= t_end) {
@@ -204,6 +234,35 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
         }
     }
     return hit;
+}
+
+// Whether anything lies on the segment from `from` to `to` (a shadow ray).
+// The water needs no march when the segment ends on opposite sides of it:
+// phi changes sign, so the segment crosses the surface.
+bool occluded(vec3 from, vec3 to) {
+    vec3 d = to - from;
+    float dist = length(d);
+    d /= dist;
+    float t_max = dist * (1.0 - 1.0e-4);
+    [[dont_unroll]] for (uint i = 0u; i < scene.primitive_count; ++i) {
+        float t;
+        vec3 n;
+        if (intersect_primitive(scene.primitives[i], from, d, t_max, t, n)) {
+            return true;
+        }
+    }
+    if (scene.has_water == 0u) {
+        return false;
+    }
+    vec2 span = water_span(from, d, t_max);
+    if (span.x >= span.y) {
+        return false;
+    }
+    if ((phi(from + span.x * d) > 0.0) != (phi(from + span.y * d) > 0.0)) {
+        return true;
+    }
+    float t_water;
+    return intersect_water(from, d, t_max, t_water);
 }
 
 uint material_kind(uint material) {

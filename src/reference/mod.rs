@@ -11,8 +11,9 @@ use std::f32::consts::PI;
 
 const SURFACE_EPSILON: f32 = 1.0e-4;
 const MARCH_STEPS: usize = 160;
-const BISECTION_STEPS: usize = 24;
 const MARCH_MIN_STEP: f32 = 1.0e-3;
+const REFINE_STEPS: usize = 12;
+const ROOT_TOLERANCE: f32 = 1.0e-6;
 
 /// The PCG stream of `glsl/common.glsl`.
 pub struct Rng(u32);
@@ -95,37 +96,69 @@ impl<'a> SceneTracer<'a> {
         p.z - self.water_height(Vec2::new(p.x, p.y))
     }
 
+    /// `water_span` in glsl/scene.glsl.
+    fn water_span(&self, o: Vec3, d: Vec3, t_max: f32) -> (f32, f32) {
+        let s = self.scene;
+        let reach = s.water_amplitude_sum + 1.0e-4;
+        let lo = Vec2::from(s.water_min).extend(s.water_rest_height - reach);
+        let hi = Vec2::from(s.water_max).extend(s.water_rest_height + reach);
+        let (enter, exit) = box_interval(o, d, lo, hi);
+        (enter.max(0.0), exit.min(t_max))
+    }
+
+    /// `refine_root` in glsl/scene.glsl: Illinois regula falsi.
+    fn refine_root(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        mut t0: f32,
+        mut f0: f32,
+        mut t1: f32,
+        mut f1: f32,
+    ) -> f32 {
+        let mut side = 0;
+        let mut t = t0;
+        for _ in 0..REFINE_STEPS {
+            t = (t0 * f1 - t1 * f0) / (f1 - f0);
+            let f = self.phi(o + t * d);
+            if f.abs() < ROOT_TOLERANCE {
+                break;
+            }
+            if (f > 0.0) == (f1 > 0.0) {
+                t1 = t;
+                f1 = f;
+                if side == -1 {
+                    f0 *= 0.5;
+                }
+                side = -1;
+            } else {
+                t0 = t;
+                f0 = f;
+                if side == 1 {
+                    f1 *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        t
+    }
+
     fn intersect_water(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
         let s = self.scene;
         if s.has_water == 0 {
             return None;
         }
-        let reach = s.water_amplitude_sum + 1.0e-4;
-        let lo = Vec2::from(s.water_min).extend(s.water_rest_height - reach);
-        let hi = Vec2::from(s.water_max).extend(s.water_rest_height + reach);
-        let (enter, exit) = box_interval(o, d, lo, hi);
-        let mut t0 = enter.max(0.0);
-        let t_end = exit.min(t_max);
+        let (mut t0, t_end) = self.water_span(o, d, t_max);
         if t0 >= t_end {
             return None;
         }
         let lipschitz = d.z.abs() + s.water_slope_bound * Vec2::new(d.x, d.y).length();
         let mut f0 = self.phi(o + t0 * d);
         for _ in 0..MARCH_STEPS {
-            let mut t1 = (t0 + (f0.abs() / lipschitz).max(MARCH_MIN_STEP)).min(t_end);
+            let t1 = (t0 + (f0.abs() / lipschitz).max(MARCH_MIN_STEP)).min(t_end);
             let f1 = self.phi(o + t1 * d);
             if (f0 > 0.0) != (f1 > 0.0) {
-                for _ in 0..BISECTION_STEPS {
-                    let tm = 0.5 * (t0 + t1);
-                    let fm = self.phi(o + tm * d);
-                    if (fm > 0.0) == (f0 > 0.0) {
-                        t0 = tm;
-                        f0 = fm;
-                    } else {
-                        t1 = tm;
-                    }
-                }
-                let t = 0.5 * (t0 + t1);
+                let t = self.refine_root(o, d, t0, f0, t1, f1);
                 return (t > 0.0).then_some(t);
             }
             if t1 >= t_end {
@@ -135,6 +168,33 @@ impl<'a> SceneTracer<'a> {
             f0 = f1;
         }
         None
+    }
+
+    /// `occluded` in glsl/scene.glsl: anything on the segment (shadow rays).
+    pub fn occluded(&self, from: Vec3, to: Vec3) -> bool {
+        let d = to - from;
+        let dist = d.length();
+        let d = d / dist;
+        let t_max = dist * (1.0 - 1.0e-4);
+        if self
+            .scene
+            .primitives()
+            .iter()
+            .any(|p| Self::intersect_primitive(p, from, d, t_max).is_some())
+        {
+            return true;
+        }
+        if self.scene.has_water == 0 {
+            return false;
+        }
+        let (t0, t1) = self.water_span(from, d, t_max);
+        if t0 >= t1 {
+            return false;
+        }
+        if (self.phi(from + t0 * d) > 0.0) != (self.phi(from + t1 * d) > 0.0) {
+            return true;
+        }
+        self.intersect_water(from, d, t_max).is_some()
     }
 
     /// `intersect_primitive` in glsl/scene.glsl: (t, geometric normal).
@@ -503,13 +563,7 @@ pub fn render_image(scene: &GpuScene, params: &GatherParams, photons: &[Photon])
     let tracer = SceneTracer::new(scene);
     let photons = &photons[..params.photon_count as usize];
     let gathered = |p: Vec3, n: Vec3| gather(photons, p, n, params.gather_radius, params.kernel);
-    let visible = |from: Vec3, to: Vec3| {
-        let d = to - from;
-        let dist = d.length();
-        tracer
-            .intersect(from, d / dist, dist * (1.0 - 1.0e-4))
-            .is_none()
-    };
+    let visible = |from: Vec3, to: Vec3| !tracer.occluded(from, to);
     let direct = |p: Vec3, n: Vec3| -> Vec3 {
         let mut e = Vec3::ZERO;
         if params.direct_from_photons != 0 {
