@@ -241,15 +241,5 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         }
     }
     drop(ctx);
-    if args.validate {
-        let messages = log.messages();
-        eprintln!("validation: {} message(s)", messages.len());
-        for m in &messages {
-            eprintln!("  {m}");
-        }
-        if !messages.is_empty() {
-            return Ok(ExitCode::from(1));
-        }
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(super::validation_verdict(args.validate, &log))
 }

@@ -277,15 +277,5 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("{}", frame.stats);
     eprintln!("wrote {}", args.out.display());
-    if args.validate {
-        let messages = log.messages();
-        eprintln!("validation: {} message(s)", messages.len());
-        for m in &messages {
-            eprintln!("  {m}");
-        }
-        if !messages.is_empty() {
-            return Ok(ExitCode::from(1));
-        }
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(super::validation_verdict(args.validate, &log))
 }
