@@ -48,6 +48,13 @@ fn radix_sort_matches_a_stable_cpu_sort() {
         }
     }
     cases.push(("mostly sentinels", sentinels));
+    // The largest map the CPU path supports on this device.
+    let largest = {
+        let ctx = caustics::gpu::Context::new(&Default::default()).unwrap();
+        let side = caustics::render::max_photon_map_side(&ctx) as usize;
+        side * side
+    };
+    cases.push(("the largest photon map", random(largest, 1 << 32)));
     let capacity = cases.iter().map(|c| c.1.len()).max().unwrap() as u32;
     validated(|ctx| {
         let sorter = GpuSort::new(ctx, capacity).unwrap();

@@ -46,9 +46,17 @@ fn draw(
     }
     let x_range = (x_min - 0.4)..(x_max + 0.4);
     let y_range = (y_min / 2.0)..(y_max * 2.0);
-    let title = format!("fps against photon-map size: {}", report.machine.device);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
+    let m = &report.machine;
+    let title = format!("fps against photon-map size: {}", m.device);
+    let subtitle = format!("{}; CPU: {} ({} cores)", m.driver, m.cpu, m.cpu_cores);
+    let (header, body) = root.split_vertically(52);
+    header.draw(&Text::new(title, (16, 10), ("sans-serif", 18).into_font()))?;
+    header.draw(&Text::new(
+        subtitle,
+        (16, 32),
+        ("sans-serif", 12).into_font().color(&BLACK.mix(0.7)),
+    ))?;
+    let mut chart = ChartBuilder::on(&body)
         .margin(16)
         .x_label_area_size(44)
         .y_label_area_size(64)

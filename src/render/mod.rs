@@ -261,14 +261,8 @@ impl Settings {
     pub fn validate_for(&self, ctx: &Context) -> Result<()> {
         self.validate()?;
         let info = ctx.info();
-        let limit = info
-            .max_storage_buffer_range
-            .min(info.max_memory_allocation_size);
-        let groups_limit = info.max_workgroup_count[0].min(info.max_workgroup_count[1]) as u64;
-        let max_side = ((limit / PHOTON_BYTES) as f64).sqrt().floor() as u64;
-        let max_side = max_side
-            .min(groups_limit * WORKGROUP_SIDE as u64)
-            .min(u16::MAX as u64) as u32;
+        let limit = storage_limit(ctx);
+        let max_side = max_photon_map_side(ctx);
         let side = self.photon_map_side;
         if side > max_side {
             return Err(Error::PhotonMapTooLarge {
@@ -292,6 +286,24 @@ impl Settings {
     pub fn photon_count(&self) -> u64 {
         self.photon_map_side as u64 * self.photon_map_side as u64
     }
+}
+
+/// The most bytes one storage buffer may hold on this device.
+fn storage_limit(ctx: &Context) -> u64 {
+    let info = ctx.info();
+    info.max_storage_buffer_range
+        .min(info.max_memory_allocation_size)
+}
+
+/// The largest photon-map side N this device can hold (N×N photons in one
+/// storage buffer, and N / 8 workgroups per axis).
+pub fn max_photon_map_side(ctx: &Context) -> u32 {
+    let info = ctx.info();
+    let groups_limit = info.max_workgroup_count[0].min(info.max_workgroup_count[1]) as u64;
+    let max_side = ((storage_limit(ctx) / PHOTON_BYTES) as f64).sqrt().floor() as u64;
+    max_side
+        .min(groups_limit * WORKGROUP_SIDE as u64)
+        .min(u16::MAX as u64) as u32
 }
 
 /// One rendered frame: linear radiance (rgba32f, row-major, top row first)
