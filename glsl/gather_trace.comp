@@ -87,24 +87,29 @@ vec3 gather_photons(vec3 p, vec3 n) {
         ivec3 c0 = clamp(ivec3(floor(lo)), ivec3(0), last);
         ivec3 c1 = clamp(ivec3(floor(hi)), ivec3(0), last);
         // Photons outside the grid sit in its boundary cells, where the
-        // cell box does not bound them: cull cells only when the ball is
-        // inside the grid.
+        // cell box does not bound them: cull only when the ball is inside the
+        // grid.
         bool cull = all(greaterThanEqual(lo, vec3(0.0))) && all(lessThan(hi, vec3(params.grid_dims)));
+        // Cells are in linear order, x fastest, so the cells a row (y, z)
+        // holds within the ball are one contiguous range of the map: find
+        // the ball's x extent over the row, then scan that range.
         for (int z = c0.z; z <= c1.z; ++z) {
+            float z_min = params.grid_min.z + float(z) * params.cell_size;
+            float dz = cull ? p.z - clamp(p.z, z_min, z_min + params.cell_size) : 0.0;
             for (int y = c0.y; y <= c1.y; ++y) {
-                for (int x = c0.x; x <= c1.x; ++x) {
-                    if (cull) {
-                        vec3 cell_min = params.grid_min + vec3(x, y, z) * params.cell_size;
-                        vec3 q = clamp(p, cell_min, cell_min + params.cell_size) - p;
-                        if (dot(q, q) > reach * reach) {
-                            continue;  // the ball does not reach this cell
-                        }
-                    }
-                    uint cell = (uint(z) * params.grid_dims.y + uint(y)) * params.grid_dims.x + uint(x);
-                    uint end = cell_starts[cell + 1u];
-                    for (uint i = cell_starts[cell]; i < end; ++i) {
-                        visit(i, p, n, r, sum);
-                    }
+                float y_min = params.grid_min.y + float(y) * params.cell_size;
+                float dy = cull ? p.y - clamp(p.y, y_min, y_min + params.cell_size) : 0.0;
+                float w2 = reach * reach - dy * dy - dz * dz;
+                if (w2 < 0.0) {
+                    continue;  // the ball does not reach this row
+                }
+                float w = cull ? sqrt(w2) : reach;
+                int x0 = clamp(int(floor((p.x - w - params.grid_min.x) * params.inv_cell_size)), 0, last.x);
+                int x1 = clamp(int(floor((p.x + w - params.grid_min.x) * params.inv_cell_size)), 0, last.x);
+                uint row = (uint(z) * params.grid_dims.y + uint(y)) * params.grid_dims.x;
+                uint end = cell_starts[row + uint(x1) + 1u];
+                for (uint i = cell_starts[row + uint(x0)]; i < end; ++i) {
+                    visit(i, p, n, r, sum);
                 }
             }
         }
