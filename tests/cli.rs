@@ -94,36 +94,43 @@ fn bad_input_is_rejected_with_exit_code_2() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Renders 24×16 with 24² photons and `extra` flags under `--validate`,
+/// asserting success and zero messages; returns the image and stats paths.
+fn render_small_validated(dir: &Path, name: &str, extra: &[&str]) -> (PathBuf, PathBuf) {
+    let out = dir.join(format!("{name}.png"));
+    let stats = dir.join(format!("{name}.json"));
+    let mut args = vec![
+        "render",
+        "--out",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+        "--size",
+        "24x16",
+        "--photons",
+        "24",
+        "--validate",
+    ];
+    args.extend_from_slice(extra);
+    let run = caustics(&args);
+    let err = stderr(&run);
+    assert_eq!(run.status.code(), Some(0), "{args:?}: {err}");
+    assert!(err.contains("validation: 0 message(s)"), "{args:?}: {err}");
+    (out, stats)
+}
+
 #[test]
 fn validate_reports_zero_messages_for_every_mode() {
     let dir = scratch_dir("validate");
     for gather in ["naive", "sorted"] {
         for light in ["point", "rect"] {
             for depth in ["1", "2", "3", "4"] {
-                let out = dir.join(format!("{gather}-{light}-{depth}.png"));
-                let stats = dir.join(format!("{gather}-{light}-{depth}.json"));
-                let args = [
-                    "render",
-                    "--out",
-                    out.to_str().unwrap(),
-                    "--stats",
-                    stats.to_str().unwrap(),
-                    "--size",
-                    "24x16",
-                    "--photons",
-                    "24",
-                    "--gather",
-                    gather,
-                    "--light",
-                    light,
-                    "--depth",
-                    depth,
-                    "--validate",
-                ];
-                let run = caustics(&args);
-                let err = stderr(&run);
-                assert_eq!(run.status.code(), Some(0), "{args:?}: {err}");
-                assert!(err.contains("validation: 0 message(s)"), "{args:?}: {err}");
+                let name = format!("{gather}-{light}-{depth}");
+                let (out, stats) = render_small_validated(
+                    &dir,
+                    &name,
+                    &["--gather", gather, "--light", light, "--depth", depth],
+                );
                 let png = image::open(&out).expect("a PNG");
                 assert_eq!((png.width(), png.height()), (24, 16));
                 check_stats(&stats, gather);
@@ -189,32 +196,11 @@ fn validate_is_clean_for_the_grid_gpu_sort_and_aimed_modes() {
     let dir = scratch_dir("modes");
     for (gather, sort) in [("grid", "cpu"), ("grid", "gpu"), ("sorted", "gpu")] {
         for (light, emit) in [("point", "aimed"), ("rect", "uniform"), ("rect", "aimed")] {
-            let out = dir.join(format!("{gather}-{sort}-{light}-{emit}.png"));
-            let stats = dir.join(format!("{gather}-{sort}-{light}-{emit}.json"));
-            let args = [
-                "render",
-                "--out",
-                out.to_str().unwrap(),
-                "--stats",
-                stats.to_str().unwrap(),
-                "--size",
-                "24x16",
-                "--photons",
-                "24",
-                "--gather",
-                gather,
-                "--sort",
-                sort,
-                "--light",
-                light,
-                "--emit",
-                emit,
-                "--validate",
+            let name = format!("{gather}-{sort}-{light}-{emit}");
+            let extra = [
+                "--gather", gather, "--sort", sort, "--light", light, "--emit", emit,
             ];
-            let run = caustics(&args);
-            let err = stderr(&run);
-            assert_eq!(run.status.code(), Some(0), "{args:?}: {err}");
-            assert!(err.contains("validation: 0 message(s)"), "{args:?}: {err}");
+            let (_, stats) = render_small_validated(&dir, &name, &extra);
             let json: serde_json::Value =
                 serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
             assert_eq!(json["settings"]["gather"], gather);

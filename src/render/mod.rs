@@ -375,9 +375,6 @@ struct Gathered {
     readback_bytes: u64,
 }
 
-/// Timestamps of a frame, in the order they are written.
-const TS_START: u32 = 0;
-
 impl Renderer {
     pub fn new(ctx: &Arc<Context>, scene: &Scene, settings: &Settings) -> Result<Self> {
         settings.validate_for(ctx)?;
@@ -875,7 +872,7 @@ impl Renderer {
         let q = &self.timestamps;
         self.ctx.submit_and_wait(|rec| {
             rec.reset_queries(q);
-            rec.timestamp(q, TS_START);
+            rec.timestamp(q, 0);
             self.record_photon_pass(rec);
             rec.timestamp(q, 1);
             self.record_download(rec, download);
@@ -947,7 +944,7 @@ impl Renderer {
         let q = &self.timestamps;
         self.ctx.submit_and_wait(|rec| {
             rec.reset_queries(q);
-            rec.timestamp(q, TS_START);
+            rec.timestamp(q, 0);
             if sorted.is_some() {
                 // The previous frame's gather read these; then the upload.
                 rec.barrier(&[Barrier::memory(
@@ -993,7 +990,7 @@ impl Renderer {
         let q = &self.timestamps;
         self.ctx.submit_and_wait(|rec| {
             rec.reset_queries(q);
-            rec.timestamp(q, TS_START);
+            rec.timestamp(q, 0);
             // The previous frame's gather read the sorted map and the table.
             rec.barrier(&[Barrier::memory(
                 Access::ComputeShaderRead,
