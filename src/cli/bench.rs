@@ -36,6 +36,7 @@ pub struct BenchArgs {
     /// Scene file (TOML); without it, the built-in pool.
     #[arg(long)]
     scene: Option<PathBuf>,
+    /// The built-in pool's light (not with --scene).
     #[arg(long, value_enum, conflicts_with = "scene")]
     light: Option<LightArg>,
     /// Gather radius ε as a fraction of the scene size [default: 0.015].
