@@ -236,14 +236,45 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
     return hit;
 }
 
+// Whether the water blocks the segment [0, t_max] of the ray. It needs no
+// march when the segment crosses the slab from its bottom to its top face
+// (phi <= 0 below the slab, >= 0 above it), nor when phi has opposite signs
+// where the segment enters and leaves the slab: either way it crosses the
+// surface.
+bool water_occludes(vec3 o, vec3 d, float t_max) {
+    if (scene.has_water == 0u) {
+        return false;
+    }
+    vec2 span = water_span(o, d, t_max);
+    if (span.x >= span.y) {
+        return false;
+    }
+    // Halfway between the surface's bounds and the slab's faces (1e-4 out),
+    // so rounding of the entry and exit points cannot matter.
+    float reach = scene.water_amplitude_sum + 0.5e-4;
+    float z0 = o.z + span.x * d.z;
+    float z1 = o.z + span.y * d.z;
+    float bottom = scene.water_rest_height - reach;
+    float top = scene.water_rest_height + reach;
+    if (min(z0, z1) <= bottom && max(z0, z1) >= top) {
+        return true;
+    }
+    if ((phi(o + span.x * d) > 0.0) != (phi(o + span.y * d) > 0.0)) {
+        return true;
+    }
+    float t_water;
+    return intersect_water(o, d, t_max, t_water);
+}
+
 // Whether anything lies on the segment from `from` to `to` (a shadow ray).
-// The water needs no march when the segment ends on opposite sides of it:
-// phi changes sign, so the segment crosses the surface.
 bool occluded(vec3 from, vec3 to) {
     vec3 d = to - from;
     float dist = length(d);
     d /= dist;
     float t_max = dist * (1.0 - 1.0e-4);
+    if (water_occludes(from, d, t_max)) {
+        return true;
+    }
     [[dont_unroll]] for (uint i = 0u; i < scene.primitive_count; ++i) {
         float t;
         vec3 n;
@@ -251,18 +282,7 @@ bool occluded(vec3 from, vec3 to) {
             return true;
         }
     }
-    if (scene.has_water == 0u) {
-        return false;
-    }
-    vec2 span = water_span(from, d, t_max);
-    if (span.x >= span.y) {
-        return false;
-    }
-    if ((phi(from + span.x * d) > 0.0) != (phi(from + span.y * d) > 0.0)) {
-        return true;
-    }
-    float t_water;
-    return intersect_water(from, d, t_max, t_water);
+    return false;
 }
 
 uint material_kind(uint material) {

@@ -170,31 +170,41 @@ impl<'a> SceneTracer<'a> {
         None
     }
 
+    /// `water_occludes` in glsl/scene.glsl.
+    fn water_occludes(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        let s = self.scene;
+        if s.has_water == 0 {
+            return false;
+        }
+        let (t0, t1) = self.water_span(o, d, t_max);
+        if t0 >= t1 {
+            return false;
+        }
+        let reach = s.water_amplitude_sum + 0.5e-4;
+        let (z0, z1) = (o.z + t0 * d.z, o.z + t1 * d.z);
+        let bottom = s.water_rest_height - reach;
+        let top = s.water_rest_height + reach;
+        if z0.min(z1) <= bottom && z0.max(z1) >= top {
+            return true;
+        }
+        if (self.phi(o + t0 * d) > 0.0) != (self.phi(o + t1 * d) > 0.0) {
+            return true;
+        }
+        self.intersect_water(o, d, t_max).is_some()
+    }
+
     /// `occluded` in glsl/scene.glsl: anything on the segment (shadow rays).
     pub fn occluded(&self, from: Vec3, to: Vec3) -> bool {
         let d = to - from;
         let dist = d.length();
         let d = d / dist;
         let t_max = dist * (1.0 - 1.0e-4);
-        if self
-            .scene
-            .primitives()
-            .iter()
-            .any(|p| Self::intersect_primitive(p, from, d, t_max).is_some())
-        {
-            return true;
-        }
-        if self.scene.has_water == 0 {
-            return false;
-        }
-        let (t0, t1) = self.water_span(from, d, t_max);
-        if t0 >= t1 {
-            return false;
-        }
-        if (self.phi(from + t0 * d) > 0.0) != (self.phi(from + t1 * d) > 0.0) {
-            return true;
-        }
-        self.intersect_water(from, d, t_max).is_some()
+        self.water_occludes(from, d, t_max)
+            || self
+                .scene
+                .primitives()
+                .iter()
+                .any(|p| Self::intersect_primitive(p, from, d, t_max).is_some())
     }
 
     /// `intersect_primitive` in glsl/scene.glsl: (t, geometric normal).
