@@ -108,7 +108,8 @@ float refine_root(vec3 o, vec3 d, float t0, float f0, float t1, float f1) {
     return t;
 }
 
-// Ray-march phi inside the slab that can hold the surface. The step |phi|/L
+// The water along a ray. A ray steeper than the surface can slope crosses it
+// at most once in the slab; any other is ray-marched: the step |phi|/L
 // never jumps over a root because phi is L-Lipschitz along the ray with
 // L = |d.z| + slope_bound * |d.xy|; a sign change is refined by regula falsi.
 bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
@@ -124,6 +125,17 @@ bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
     }
     float lipschitz = abs(d.z) + scene.water_slope_bound * length(d.xy);
     float f0 = phi(o + t0 * d);
+    if (abs(d.z) > scene.water_slope_bound * length(d.xy)) {
+        // phi' = d.z - grad h . d.xy keeps the sign of d.z: phi is monotonic
+        // along the ray, so it has a root in the slab exactly when its signs
+        // at the two ends differ, and no march is needed.
+        float f1 = phi(o + t_end * d);
+        if ((f0 > 0.0) == (f1 > 0.0)) {
+            return false;
+        }
+        t_hit = refine_root(o, d, t0, f0, t_end, f1);
+        return t_hit > 0.0;
+    }
     [[dont_unroll]] for (int i = 0; i < MARCH_STEPS; ++i) {
         float t1 = min(t0 + max(abs(f0) / lipschitz, MARCH_MIN_STEP), t_end);
         float f1 = phi(o + t1 * d);

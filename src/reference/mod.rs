@@ -154,6 +154,15 @@ impl<'a> SceneTracer<'a> {
         }
         let lipschitz = d.z.abs() + s.water_slope_bound * Vec2::new(d.x, d.y).length();
         let mut f0 = self.phi(o + t0 * d);
+        if d.z.abs() > s.water_slope_bound * Vec2::new(d.x, d.y).length() {
+            // Monotonic along the ray: one root at most, bracketed by the slab.
+            let f1 = self.phi(o + t_end * d);
+            if (f0 > 0.0) == (f1 > 0.0) {
+                return None;
+            }
+            let t = self.refine_root(o, d, t0, f0, t_end, f1);
+            return (t > 0.0).then_some(t);
+        }
         for _ in 0..MARCH_STEPS {
             let t1 = (t0 + (f0.abs() / lipschitz).max(MARCH_MIN_STEP)).min(t_end);
             let f1 = self.phi(o + t1 * d);
