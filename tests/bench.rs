@@ -203,6 +203,10 @@ fn bad_arguments_are_rejected_with_exit_code_2() {
         (&["bench", "--depths", "1,5"][..], "not a valid depth"),
         (&["bench", "--gathers", "fast"][..], "not a valid gather"),
         (&["bench", "--budget-s", "0"][..], "budget"),
+        (
+            &["bench", "--gathers", "naive", "--sorts", "gpu"][..],
+            "nothing to run",
+        ),
         (&["bench", "--frames", "0"][..], "--frames"),
         (
             &["bench", "--plot", "/tmp/x.jpg", "--sizes", "8"][..],

@@ -72,6 +72,12 @@ impl SweepConfig {
         if self.emits.is_empty() {
             return invalid("the emission list is empty; use uniform, aimed or both");
         }
+        if variants(self).is_empty() {
+            return invalid(
+                "nothing to run: the naive gather does not sort, so --sorts gpu alone leaves it no \
+                 cell; add --sorts cpu or another gather",
+            );
+        }
         if self.frames == 0 {
             return invalid("--frames must be at least 1");
         }
