@@ -10,7 +10,7 @@ mod plot;
 mod report;
 pub mod transfer;
 
-pub use plot::{check_plot_path, write_plot};
+pub use plot::write_plot;
 
 use crate::error::{Error, Result};
 use crate::gpu::Context;

@@ -5,7 +5,6 @@ use super::{CellStatus, Report};
 use crate::error::{Error, Result};
 use crate::render::{Emission, GatherMode, SortMode};
 use plotters::prelude::*;
-use std::path::Path;
 
 /// Draws the sweep into an 8-bit RGB image (width × height × 3 bytes).
 pub fn write_plot(report: &Report, width: u32, height: u32) -> Result<Vec<u8>> {
@@ -126,14 +125,4 @@ fn draw(
         .draw()?;
     root.present()?;
     Ok(())
-}
-
-/// A plot is written as PNG only.
-pub fn check_plot_path(path: &Path) -> Result<()> {
-    match crate::output::ImageFormat::from_path(path)? {
-        crate::output::ImageFormat::Png => Ok(()),
-        _ => Err(Error::OutputFormat {
-            path: path.to_path_buf(),
-        }),
-    }
 }

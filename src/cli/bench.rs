@@ -4,7 +4,7 @@
 
 use super::render::{load_scene, parse_epsilon, LightArg};
 use caustics::bench::transfer::{run_transfer, TransferConfig};
-use caustics::bench::{check_plot_path, run_sweep, write_plot, SweepConfig};
+use caustics::bench::{run_sweep, write_plot, SweepConfig};
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
 use caustics::{Emission, GatherMode, Settings, SortMode};
@@ -168,13 +168,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     // Claim the outputs first: an unwritable path fails before minutes of work.
     let json_out = args.json.as_deref().map(PendingOutput::new).transpose()?;
     let csv_out = args.csv.as_deref().map(PendingOutput::new).transpose()?;
-    let plot_out = match &args.plot {
-        Some(path) => {
-            check_plot_path(path)?;
-            Some(PendingOutput::new(path)?)
-        }
-        None => None,
-    };
+    let plot_out = args.plot.as_deref().map(PendingOutput::png).transpose()?;
 
     let ctx = Context::new(&ContextOptions {
         validation: args.validate,
