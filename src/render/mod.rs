@@ -612,21 +612,27 @@ impl Renderer {
     /// The unsorted photon map as pass 1 of the last frame left it (for
     /// inspection and tests; a separate copy, not part of a frame).
     pub fn photon_map(&self) -> Result<Vec<Photon>> {
-        self.copy_out(&self.photons, self.photons.size())
+        self.copy_out(&self.photons)
     }
 
     /// The map pass 2 of the last frame read (sorted and grid modes): the
     /// sorted photons, as many slots as it read.
     pub fn sorted_map(&self) -> Result<Vec<Photon>> {
-        self.copy_out(&self.sorted_photons, self.sorted_photons.size())
+        self.copy_out(&self.sorted_photons)
     }
 
     /// The grid gather's cell table of the last frame.
     pub fn cell_starts(&self) -> Result<Vec<u32>> {
-        let bytes = self.cell_starts.size();
+        self.copy_out(&self.cell_starts)
+    }
+
+    /// A device-local buffer copied out through its own readback buffer, so
+    /// the frame's staging (which `downloaded_map` reads) is left as it was.
+    fn copy_out<T: bytemuck::Pod>(&self, buffer: &Buffer) -> Result<Vec<T>> {
+        let bytes = buffer.size();
         let readback = Buffer::new(
             &self.ctx,
-            "cell starts readback",
+            "inspection readback",
             bytes,
             BufferUsage::TRANSFER_DST,
             MemoryKind::Readback,
@@ -636,24 +642,11 @@ impl Renderer {
                 Access::ComputeShaderWrite,
                 Access::TransferRead,
             )]);
-            rec.copy_buffer(&self.cell_starts, &readback, bytes);
+            rec.copy_buffer(buffer, &readback, bytes);
             rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
             Ok(())
         })?;
         Ok(readback.read_vec()?)
-    }
-
-    fn copy_out(&self, buffer: &Buffer, bytes: u64) -> Result<Vec<Photon>> {
-        self.ctx.submit_and_wait(|rec| {
-            rec.barrier(&[Barrier::memory(
-                Access::ComputeShaderWrite,
-                Access::TransferRead,
-            )]);
-            rec.copy_buffer(buffer, &self.photon_download, bytes);
-            rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
-            Ok(())
-        })?;
-        Ok(self.photon_download.read_vec()?)
     }
 
     /// The map as the last CPU-sorted frame downloaded it, unsorted (what the
