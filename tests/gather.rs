@@ -4,7 +4,7 @@
 mod common;
 
 use caustics::{GatherMode, Kernel, LightChoice, Scene, Settings};
-use common::{render_validated, small_settings};
+use common::{render_validated, scene_file, small_settings};
 
 fn settings(gather: GatherMode, depth: u32) -> Settings {
     Settings {
@@ -41,12 +41,6 @@ fn naive_and_sorted_give_the_same_image() {
 fn naive_and_sorted_agree_up_to_summation_order() {
     // Cone weights, and the mirror scene's tinted photons, make the sum
     // depend on its order; the two gathers still agree to float rounding.
-    let scene_file = |name: &str| {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenes")
-            .join(name);
-        caustics::scene::file::load(&path).unwrap().scene
-    };
     let cases = [
         (Scene::pool(LightChoice::Point), Kernel::Cone, 2),
         (scene_file("mirror.toml"), Kernel::Box, 3),

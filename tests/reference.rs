@@ -4,16 +4,8 @@
 mod common;
 
 use caustics::reference::trace_photon_map;
-use caustics::scene::file::load;
 use caustics::{Emission, Kernel, LightChoice, Output, Renderer, Scene, Settings};
-use common::{small_settings, validated};
-
-fn scene_file(name: &str) -> Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name);
-    load(&path).unwrap().scene
-}
+use common::{scene_file, small_settings, validated};
 
 /// The pool under both lights (wavy water), and the glass and mirror scenes
 /// (spheres, a box, mirrors, several materials).

@@ -6,24 +6,18 @@ mod common;
 
 use caustics::scene::file::load;
 use caustics::{LightChoice, Renderer, Scene, Settings};
+use common::scene_path;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn scenes() -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> =
-        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-            .collect();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(scene_path(""))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
     files.sort();
     files
-}
-
-fn scene_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name)
 }
 
 #[test]

@@ -65,3 +65,17 @@ pub fn render_validated(scene: &caustics::Scene, settings: &caustics::Settings) 
         renderer.render().expect("frame")
     })
 }
+
+/// A file of the shipped `scenes/` folder.
+pub fn scene_path(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+/// A shipped scene file, loaded.
+pub fn scene_file(name: &str) -> caustics::Scene {
+    caustics::scene::file::load(&scene_path(name))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene
+}
