@@ -138,13 +138,11 @@ fn budget_skips_larger_maps() {
         "1e-9",
         "--json",
         json.to_str().unwrap(),
+        "--validate",
     ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     let status: Vec<&str> = report["cells"]
         .as_array()

@@ -188,8 +188,14 @@ fn render_section_sets_defaults_that_flags_override() {
             .arg("--out")
             .arg(&out)
             .args(extra)
+            .arg("--validate")
             .output()
             .unwrap();
+        assert!(
+            String::from_utf8_lossy(&result.stderr).contains("validation: 0 message(s)"),
+            "{}",
+            String::from_utf8_lossy(&result.stderr)
+        );
         assert!(
             result.status.success(),
             "{}",
