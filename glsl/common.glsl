@@ -41,6 +41,16 @@
 #define MAX_MATERIALS 16
 #define MAX_PRIMITIVES 64
 
+// Scene features (`SCENE_FEATURES`, src/scene/layout.rs `features`): a bit
+// per shape, light kind and material kind the scene holds (the water counts
+// as a dielectric), and a few more.
+#define FEATURE_SHAPE(shape) (1u << (shape))
+#define FEATURE_LIGHT(kind) (16u << (kind))
+#define FEATURE_MATERIAL(kind) (256u << (kind))
+#define FEATURE_WATER 4096u
+#define FEATURE_TILES 8192u
+#define FEATURE_AIMED 16384u
+
 #define GATHER_NAIVE 0u
 #define GATHER_SORTED 1u
 #define GATHER_GRID 2u
@@ -157,13 +167,9 @@ struct GatherParams {
     uint width;
     uint height;
     uint trace_depth;
-    uint gather_mode;
     uint photon_count;   // naive: every slot; sorted: the valid (stored) count
     uint sort_axis;
     float gather_radius;
-    uint kernel;
-    uint output_kind;
-    uint direct_from_photons;  // 1: no shadow rays; direct light is in the map
     uint _pad0;
     uint _pad1;
     vec3 grid_min;             // grid gather: the cell grid over the scene bounds

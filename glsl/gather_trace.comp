@@ -17,6 +17,14 @@ layout(std430, binding = 4) readonly buffer CellStarts { uint cell_starts[]; };
 
 layout(push_constant) uniform Push { GatherParams params; };
 
+// The pass's modes (GatherConstants in src/render/params.rs), fixed when the
+// pipeline is made so that only the chosen paths are compiled in.
+layout(constant_id = 1) const uint GATHER_MODE = GATHER_SORTED;
+layout(constant_id = 2) const uint KERNEL = KERNEL_BOX;
+layout(constant_id = 3) const uint OUTPUT_KIND = OUTPUT_RADIANCE;
+// 1: no shadow rays; the direct light is in the photon map.
+layout(constant_id = 4) const uint DIRECT_FROM_PHOTONS = 0u;
+
 #define STACK_SIZE 8
 #define RECT_LIGHT_SAMPLES 4  // per edge: a fixed 4x4 grid, so images are noise-free
 #define MIN_PATH_WEIGHT 1.0e-4
@@ -63,7 +71,7 @@ void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
     // Only photons that arrived at the side the normal faces: keeps a wall's
     // photons out of the floor next to it.
     if (ph.flags == PHOTON_STORED && d2 < r * r && dot(decode_direction(ph.direction), n) < 0.0) {
-        sum += params.kernel == KERNEL_CONE ? ph.power * (1.0 - sqrt(d2) / r) : ph.power;
+        sum += KERNEL == KERNEL_CONE ? ph.power * (1.0 - sqrt(d2) / r) : ph.power;
         contributing_total += 1u;
     }
     visited_total += 1u;
@@ -77,7 +85,7 @@ void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
 vec3 gather_photons(vec3 p, vec3 n) {
     float r = params.gather_radius;
     vec3 sum = vec3(0.0);
-    if (params.gather_mode == GATHER_GRID) {
+    if (GATHER_MODE == GATHER_GRID) {
         // The cell range is widened a little so that no rounding difference
         // from the sort's own cell arithmetic can drop a photon at the edge.
         float reach = r * 1.0001 + 1.0e-6;
@@ -116,7 +124,7 @@ vec3 gather_photons(vec3 p, vec3 n) {
     } else {
         uint begin = 0u;
         uint end = params.photon_count;
-        if (params.gather_mode == GATHER_SORTED) {
+        if (GATHER_MODE == GATHER_SORTED) {
             float key = p[params.sort_axis];
             begin = lower_bound(key - r, params.photon_count);
             end = upper_bound(key + r, params.photon_count);
@@ -126,7 +134,7 @@ vec3 gather_photons(vec3 p, vec3 n) {
         }
     }
     query_total += 1u;
-    float norm = params.kernel == KERNEL_CONE ? 3.0 : 1.0;
+    float norm = KERNEL == KERNEL_CONE ? 3.0 : 1.0;
     return sum * (norm / (PI * r * r));
 }
 
@@ -135,19 +143,22 @@ vec3 gather_photons(vec3 p, vec3 n) {
 // photons.
 vec3 direct_irradiance(vec3 p, vec3 n) {
     vec3 e = vec3(0.0);
-    if (params.direct_from_photons != 0u) {
+    if (DIRECT_FROM_PHOTONS != 0u) {
         return e;
     }
     vec3 from = p + SURFACE_EPSILON * n;
     [[dont_unroll]] for (uint l = 0u; l < scene.light_count; ++l) {
         Light light = scene.lights[l];
-        if (light.kind == LIGHT_POINT) {
+        if (scene_has(FEATURE_LIGHT(LIGHT_POINT)) && light.kind == LIGHT_POINT) {
             vec3 to_light = light.position - p;
             float r2 = dot(to_light, to_light);
             float cos_theta = dot(n, to_light) * inversesqrt(r2);
             if (cos_theta > 0.0 && !occluded(from, light.position)) {
                 e += light.emission * (cos_theta / r2);
             }
+            continue;
+        }
+        if (!scene_has(FEATURE_LIGHT(LIGHT_RECT))) {
             continue;
         }
         // A one-sided Lambertian rectangle, on a fixed grid of samples so
@@ -202,7 +213,7 @@ vec3 trace_radiance(vec3 origin, vec3 dir) {
         if (kind != MATERIAL_DIFFUSE && node.level >= params.trace_depth) {
             continue;  // trace depth exhausted
         }
-        if (kind == MATERIAL_MIRROR) {
+        if (is_material(MATERIAL_MIRROR, kind)) {
             vec3 n = facing_normal(node.dir, hit.normal);
             vec3 rw = node.weight * scene.materials[hit.material].color;
             if (worth_tracing(rw) && top + 1 < STACK_SIZE) {
@@ -211,7 +222,7 @@ vec3 trace_radiance(vec3 origin, vec3 dir) {
             }
             continue;
         }
-        if (kind == MATERIAL_DIELECTRIC) {
+        if (is_material(MATERIAL_DIELECTRIC, kind)) {
             Interface f = dielectric_interface(node.dir, hit);
             float reflected = f.reflectance;
             vec3 rw = node.weight * reflected;
@@ -251,7 +262,7 @@ vec3 trace_irradiance(vec3 origin, vec3 dir) {
             vec3 n = facing_normal(dir, hit.normal);
             return direct_irradiance(hit.position, n) + gather_photons(hit.position, n);
         }
-        if (kind == MATERIAL_MIRROR) {
+        if (is_material(MATERIAL_MIRROR, kind)) {
             vec3 n = facing_normal(dir, hit.normal);
             dir = reflect(dir, n);
             origin = hit.position + SURFACE_EPSILON * n;
@@ -284,7 +295,7 @@ void main() {
     } else {
         dir = normalize(dir + offset);
     }
-    vec3 value = params.output_kind == OUTPUT_IRRADIANCE ? trace_irradiance(origin, dir)
+    vec3 value = OUTPUT_KIND == OUTPUT_IRRADIANCE ? trace_irradiance(origin, dir)
                                                          : trace_radiance(origin, dir);
     imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
     gather_counts[pixel.y * params.width + pixel.x] =

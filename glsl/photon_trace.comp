@@ -78,10 +78,10 @@ void main() {
     vec3 origin;
     vec3 dir;
     vec3 power = light.photon_power;
-    bool aimed = light.emit_cell_count > 0u;
+    bool aimed = scene_has(FEATURE_AIMED) && light.emit_cell_count > 0u;
     float u0 = rng_next(rng);
     float u1 = rng_next(rng);
-    if (light.kind == LIGHT_RECT) {
+    if (scene_has(FEATURE_LIGHT(LIGHT_RECT)) && light.kind == LIGHT_RECT) {
         origin = light.position + (u0 - 0.5) * light.edge_u + (u1 - 0.5) * light.edge_v;
         if (aimed) {
             dir = aimed_direction(light, rng);
@@ -109,7 +109,7 @@ void main() {
             return;
         }
         uint kind = material_kind(hit.material);
-        if (kind == MATERIAL_DIELECTRIC) {
+        if (is_material(MATERIAL_DIELECTRIC, kind)) {
             Interface f = dielectric_interface(dir, hit);
             // Russian roulette on the Fresnel reflectance keeps the photon's
             // power: the expected flux splits as R : 1 - R.
@@ -123,7 +123,7 @@ void main() {
             specular = true;
             continue;
         }
-        if (kind == MATERIAL_MIRROR) {
+        if (is_material(MATERIAL_MIRROR, kind)) {
             vec3 n = facing_normal(dir, hit.normal);
             power *= scene.materials[hit.material].color;
             dir = reflect(dir, n);

@@ -9,7 +9,24 @@
 
 #extension GL_EXT_control_flow_attributes : require
 
-layout(std430, binding = 0) readonly buffer SceneBuffer { Scene scene; };
+// What the scene holds, fixed when the pipeline is made, so that the driver
+// drops every path the scene cannot take: on a SIMD CPU device (lavapipe) a
+// branch that no invocation takes still costs its whole body. The default
+// (everything) is right for any scene.
+layout(constant_id = 0) const uint SCENE_FEATURES = 0xffffffffu;
+
+bool scene_has(uint feature) {
+    return (SCENE_FEATURES & feature) != 0u;
+}
+
+bool is_shape(Primitive prim, uint shape) {
+    return scene_has(FEATURE_SHAPE(shape)) && prim.shape == shape;
+}
+
+// A uniform block: every invocation reads the same scene, and uniform loads
+// are what drivers serve fastest (std140 and std430 agree on Scene's layout,
+// which tests/layout.rs checks).
+layout(std140, binding = 0) uniform SceneBuffer { Scene scene; };
 
 // Hit.material: an index into scene.materials, or one of these.
 #define HIT_NONE 0xffffffffu
@@ -114,7 +131,7 @@ float refine_root(vec3 o, vec3 d, float t0, float f0, float t1, float f1) {
 // L = |d.z| + slope_bound * |d.xy|; a sign change is refined by regula falsi.
 bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
     t_hit = t_max;
-    if (scene.has_water == 0u) {
+    if (!scene_has(FEATURE_WATER) || scene.has_water == 0u) {
         return false;
     }
     vec2 span = water_span(o, d, t_max);
@@ -157,8 +174,9 @@ bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
 bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float t, out vec3 n) {
     t = t_best;
     n = vec3(0.0, 0.0, 1.0);
-    if (prim.shape == SHAPE_RECT || prim.shape == SHAPE_PLANE) {
-        vec3 normal = prim.shape == SHAPE_RECT ? cross(prim.b, prim.c) : prim.b;
+    if (is_shape(prim, SHAPE_RECT) || is_shape(prim, SHAPE_PLANE)) {
+        bool rect = is_shape(prim, SHAPE_RECT);
+        vec3 normal = rect ? cross(prim.b, prim.c) : prim.b;
         float denom = dot(d, normal);
         if (abs(denom) < 1.0e-12) {
             return false;
@@ -167,7 +185,7 @@ bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float
         if (th <= 0.0 || th >= t_best) {
             return false;
         }
-        if (prim.shape == SHAPE_RECT) {
+        if (rect) {
             vec3 q = o + th * d - prim.a;
             float u = dot(q, prim.b) / dot(prim.b, prim.b);
             float v = dot(q, prim.c) / dot(prim.c, prim.c);
@@ -179,7 +197,7 @@ bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float
         n = normalize(normal);
         return true;
     }
-    if (prim.shape == SHAPE_BOX) {
+    if (is_shape(prim, SHAPE_BOX)) {
         vec2 span = box_interval(o, d, prim.a, prim.b);
         if (span.x > span.y) {
             return false;
@@ -200,7 +218,9 @@ bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float
         n[axis] = rel[axis] >= 0.0 ? 1.0 : -1.0;
         return true;
     }
-    // Sphere.
+    if (!is_shape(prim, SHAPE_SPHERE)) {
+        return false;
+    }
     vec3 oc = o - prim.a;
     float b = dot(oc, d);
     float c = dot(oc, oc) - prim.radius * prim.radius;
@@ -241,7 +261,7 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
     }
     if (hit.material != HIT_NONE) {
         hit.position = o + hit.t * d;
-        if (hit.material == HIT_WATER) {
+        if (scene_has(FEATURE_WATER) && hit.material == HIT_WATER) {
             hit.normal = water_normal(hit.position.xy);
         }
     }
@@ -254,7 +274,7 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
 // where the segment enters and leaves the slab: either way it crosses the
 // surface.
 bool water_occludes(vec3 o, vec3 d, float t_max) {
-    if (scene.has_water == 0u) {
+    if (!scene_has(FEATURE_WATER) || scene.has_water == 0u) {
         return false;
     }
     vec2 span = water_span(o, d, t_max);
@@ -301,6 +321,11 @@ uint material_kind(uint material) {
     return material == HIT_WATER ? MATERIAL_DIELECTRIC : scene.materials[material].kind;
 }
 
+// Whether a hit's material is of `kind` (never, if the scene has none).
+bool is_material(uint kind, uint hit_kind) {
+    return scene_has(FEATURE_MATERIAL(kind)) && hit_kind == kind;
+}
+
 // Unpolarised Fresnel reflectance of a dielectric interface.
 // cos_i > 0 on the incident side, eta = n_incident / n_transmitted.
 float fresnel_dielectric(float cos_i, float eta) {
@@ -341,7 +366,7 @@ vec3 facing_normal(vec3 d, vec3 n) {
 
 vec3 diffuse_albedo(Hit hit) {
     Material m = scene.materials[hit.material];
-    if (m.tile_size <= 0.0) {
+    if (!scene_has(FEATURE_TILES) || m.tile_size <= 0.0) {
         return m.color;
     }
     // Tiles with grout lines on the two axes across the normal, so

@@ -24,6 +24,7 @@ fn fill_and_download(ctx: &Arc<Context>, with_barrier: bool) -> Vec<u32> {
         shaders::TEST_FILL,
         &[BindingKind::StorageBuffer],
         8,
+        &[],
     )
     .unwrap();
     let device_buffer = Buffer::new(
@@ -175,6 +176,7 @@ fn storage_image_is_written_transitioned_and_read_back() {
             shaders::TEST_IMAGE,
             &[BindingKind::StorageImage],
             0,
+            &[],
         )
         .unwrap();
         let image = StorageImage::new(ctx, "target", width, height).unwrap();

@@ -1,9 +1,10 @@
 //! Structs shared with GLSL agree with the shaders' std430 layout: every
 //! member's offset and every struct's size, read from the compiled SPIR-V's
-//! Offset / ArrayStride decorations and compared with the Rust definition.
+//! Offset / ArrayStride decorations and compared with the Rust definition;
+//! and the specialization constants' ids against `GatherConstants`.
 
 use caustics::photon::Photon;
-use caustics::render::params::{GatherParams, PhotonPassParams, SortParams};
+use caustics::render::params::{GatherConstants, GatherParams, PhotonPassParams, SortParams};
 use caustics::scene::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
 use caustics::shaders;
 use std::collections::HashMap;
@@ -22,6 +23,7 @@ const OP_DECORATE: u32 = 71;
 const OP_MEMBER_DECORATE: u32 = 72;
 const DECORATION_ARRAY_STRIDE: u32 = 6;
 const DECORATION_OFFSET: u32 = 35;
+const DECORATION_SPEC_ID: u32 = 1;
 
 /// Just enough of a SPIR-V reader to recover struct layouts.
 #[derive(Default)]
@@ -32,6 +34,7 @@ struct Module {
     array_strides: HashMap<u32, u32>,
     types: HashMap<u32, Vec<u32>>, // id -> (opcode, operands after the result id)
     constants: HashMap<u32, u32>,
+    spec_ids: HashMap<u32, u32>,
 }
 
 fn literal_string(words: &[u32]) -> String {
@@ -69,6 +72,9 @@ impl Module {
                 }
                 OP_DECORATE if args[1] == DECORATION_ARRAY_STRIDE => {
                     m.array_strides.insert(args[0], args[2]);
+                }
+                OP_DECORATE if args[1] == DECORATION_SPEC_ID => {
+                    m.spec_ids.insert(args[0], args[2]);
                 }
                 OP_TYPE_INT
                 | OP_TYPE_FLOAT
@@ -306,13 +312,9 @@ fn push_constants_match_glsl() {
             width,
             height,
             trace_depth,
-            gather_mode,
             photon_count,
             sort_axis,
             gather_radius,
-            kernel,
-            output_kind,
-            direct_from_photons,
             _pad0,
             _pad1,
             grid_min,
@@ -347,4 +349,53 @@ fn push_constants_match_glsl() {
             }),
         );
     }
+}
+
+/// Every specialization constant of a shader by name, with its id.
+fn spec_constants(module: &Module) -> HashMap<String, u32> {
+    module
+        .spec_ids
+        .iter()
+        .map(|(id, spec)| (module.names[id].clone(), *spec))
+        .collect()
+}
+
+#[test]
+fn specialization_constants_match_gather_constants() {
+    // Field i of GatherConstants specializes constant_id i.
+    let word = |offset: usize| (offset / 4) as u32;
+    let expected: HashMap<String, u32> = [
+        (
+            "SCENE_FEATURES",
+            word(offset_of!(GatherConstants, scene_features)),
+        ),
+        (
+            "GATHER_MODE",
+            word(offset_of!(GatherConstants, gather_mode)),
+        ),
+        ("KERNEL", word(offset_of!(GatherConstants, kernel))),
+        (
+            "OUTPUT_KIND",
+            word(offset_of!(GatherConstants, output_kind)),
+        ),
+        (
+            "DIRECT_FROM_PHOTONS",
+            word(offset_of!(GatherConstants, direct_from_photons)),
+        ),
+    ]
+    .into_iter()
+    .map(|(n, i)| (n.to_string(), i))
+    .collect();
+    assert_eq!(
+        spec_constants(&Module::parse(shaders::GATHER_TRACE)),
+        expected
+    );
+    assert_eq!(
+        size_of::<GatherConstants>(),
+        4 * expected.len(),
+        "every field is one constant"
+    );
+    // The photon pass shares the scene's features, and nothing else.
+    let photon = spec_constants(&Module::parse(shaders::PHOTON_TRACE));
+    assert_eq!(photon, HashMap::from([("SCENE_FEATURES".to_string(), 0)]));
 }

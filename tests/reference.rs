@@ -112,7 +112,6 @@ fn gpu_photon_map_matches_the_cpu_reference() {
 #[test]
 fn gpu_image_matches_the_cpu_reference_gather() {
     use caustics::reference::render_image;
-    use caustics::render::params::GATHER_NAIVE;
     let orthographic_pool = {
         let mut scene = Scene::pool(LightChoice::Point);
         scene.camera = caustics::scene::Camera::Orthographic {
@@ -171,15 +170,16 @@ fn gpu_image_matches_the_cpu_reference_gather() {
             output,
             ..small_settings()
         };
-        let (frame, map, gpu_scene, params) = validated(|ctx| {
+        let (frame, map, gpu_scene, params, modes) = validated(|ctx| {
             // The reference scans the unsorted map in full, as naive does.
             let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
             let frame = renderer.render().unwrap();
             let map = renderer.photon_map().unwrap();
-            let params = renderer.gather_params(GATHER_NAIVE, map.len() as u32);
-            (frame, map, *renderer.gpu_scene(), params)
+            let params = renderer.gather_params(map.len() as u32);
+            let modes = renderer.gather_constants();
+            (frame, map, *renderer.gpu_scene(), params, modes)
         });
-        let cpu = render_image(&gpu_scene, &params, &map);
+        let cpu = render_image(&gpu_scene, &params, &modes, &map);
         let mut worst = 0.0f32;
         let mut within = 0;
         for (g, c) in frame.radiance.iter().zip(&cpu) {

@@ -208,3 +208,46 @@ fn render_section_sets_defaults_that_flags_override() {
     assert_eq!(render(&["--size", "7"], "flag.png"), (7, 7));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn scene_features_name_what_each_scene_holds() {
+    use caustics::scene::layout::{
+        feature_light, feature_material, feature_shape, FEATURE_AIMED, FEATURE_TILES,
+        FEATURE_WATER, LIGHT_POINT, LIGHT_RECT, MATERIAL_DIELECTRIC, MATERIAL_DIFFUSE,
+        MATERIAL_MIRROR, SHAPE_BOX, SHAPE_RECT, SHAPE_SPHERE,
+    };
+    use caustics::scene::GpuScene;
+    let features = |scene: &Scene| GpuScene::new(scene, 0.0, 1.0, 1024).unwrap().features();
+    let pool = feature_shape(SHAPE_RECT)
+        | feature_material(MATERIAL_DIFFUSE)
+        | feature_material(MATERIAL_DIELECTRIC)
+        | FEATURE_WATER
+        | FEATURE_TILES;
+    assert_eq!(
+        features(&Scene::pool(LightChoice::Point)),
+        pool | feature_light(LIGHT_POINT)
+    );
+    assert_eq!(
+        features(&Scene::pool(LightChoice::Rect)),
+        pool | feature_light(LIGHT_RECT)
+    );
+    let glass = features(&common::scene_file("glass.toml"));
+    assert_ne!(glass & feature_shape(SHAPE_SPHERE), 0);
+    assert_ne!(glass & feature_shape(SHAPE_BOX), 0);
+    assert_ne!(glass & feature_material(MATERIAL_DIELECTRIC), 0);
+    assert_eq!(
+        glass & (FEATURE_WATER | feature_material(MATERIAL_MIRROR)),
+        0
+    );
+    let mirror = features(&common::scene_file("mirror.toml"));
+    assert_ne!(mirror & feature_material(MATERIAL_MIRROR), 0);
+    assert_eq!(mirror & feature_material(MATERIAL_DIELECTRIC), 0);
+    // Aimed emission is a feature of the frame's scene, once aimed.
+    let scene = Scene::pool(LightChoice::Point);
+    let mut gpu = GpuScene::new(&scene, 0.0, 1.0, 1024).unwrap();
+    gpu.aim_emission(&scene);
+    assert_eq!(
+        gpu.features(),
+        pool | feature_light(LIGHT_POINT) | FEATURE_AIMED
+    );
+}

@@ -290,6 +290,7 @@ pub fn run_transfer(
         shaders::TEST_FILL,
         &[BindingKind::StorageBuffer],
         8,
+        &[],
     )?;
     let mut rows = Vec::new();
     let mut notes = Vec::new();

@@ -25,6 +25,7 @@ pub enum MemoryKind {
 pub struct BufferUsage(vk::BufferUsageFlags);
 
 impl BufferUsage {
+    pub const UNIFORM: Self = Self(vk::BufferUsageFlags::UNIFORM_BUFFER);
     pub const STORAGE: Self = Self(vk::BufferUsageFlags::STORAGE_BUFFER);
     pub const TRANSFER_SRC: Self = Self(vk::BufferUsageFlags::TRANSFER_SRC);
     pub const TRANSFER_DST: Self = Self(vk::BufferUsageFlags::TRANSFER_DST);

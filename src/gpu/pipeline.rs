@@ -9,6 +9,7 @@ use std::sync::Arc;
 /// The kind of each binding of set 0, in binding order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BindingKind {
+    UniformBuffer,
     StorageBuffer,
     StorageImage,
 }
@@ -31,13 +32,15 @@ pub struct ComputePipeline {
 }
 
 impl ComputePipeline {
-    /// `spirv` is the compiled module's bytes (as `include_bytes!` gives them).
+    /// `spirv` is the compiled module's bytes (as `include_bytes!` gives
+    /// them); `constants[i]` specializes the shader's `constant_id = i`.
     pub fn new(
         ctx: &Arc<Context>,
         name: &str,
         spirv: &[u8],
         bindings: &[BindingKind],
         push_constant_bytes: u32,
+        constants: &[u32],
     ) -> Result<Self, GpuError> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
             .map_err(|_| GpuError::InvalidSpirv(name.to_string()))?;
@@ -84,10 +87,21 @@ impl ComputePipeline {
         let module = vk_check("vkCreateShaderModule", unsafe {
             device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
         })?;
+        let entries: Vec<vk::SpecializationMapEntry> = (0..constants.len() as u32)
+            .map(|i| vk::SpecializationMapEntry {
+                constant_id: i,
+                offset: 4 * i,
+                size: 4,
+            })
+            .collect();
+        let specialization = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(bytemuck::cast_slice(constants));
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
-            .name(c"main");
+            .name(c"main")
+            .specialization_info(&specialization);
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(pipeline.layout)];
@@ -122,6 +136,7 @@ impl ComputePipeline {
 
 pub(crate) fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
     match kind {
+        BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
         BindingKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
         BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
     }

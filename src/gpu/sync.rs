@@ -11,6 +11,7 @@ use ash::vk;
 pub enum Access {
     /// No previous access: contents are discarded (images go from UNDEFINED).
     Nothing,
+    /// Storage-buffer, storage-image or uniform-buffer reads.
     ComputeShaderRead,
     ComputeShaderWrite,
     TransferRead,
@@ -34,7 +35,11 @@ impl Access {
         use vk::PipelineStageFlags2 as S;
         let (stage, access, layout) = match self {
             Access::Nothing => (S::NONE, A::NONE, L::UNDEFINED),
-            Access::ComputeShaderRead => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ, L::GENERAL),
+            Access::ComputeShaderRead => (
+                S::COMPUTE_SHADER,
+                A::SHADER_STORAGE_READ | A::UNIFORM_READ,
+                L::GENERAL,
+            ),
             // Storage writes in our shaders never read back what they wrote
             // from other invocations, but shaders do read-modify-write their
             // own texels, so a write also counts as a read.
@@ -207,7 +212,7 @@ mod tests {
         let dst = Access::ComputeShaderRead.info();
         assert_eq!(
             (dst.stage, dst.access),
-            (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ)
+            (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::UNIFORM_READ)
         );
     }
 

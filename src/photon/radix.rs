@@ -61,6 +61,7 @@ impl GpuSort {
                 spirv,
                 &vec![BindingKind::StorageBuffer; bindings],
                 push,
+                &[],
             )
         };
         let bytes = capacity.max(1) as u64 * 4;

@@ -4,7 +4,9 @@
 //! tests hold the GPU to it.
 
 use crate::photon::{encode_direction, Photon, PhotonFate, SENTINEL_COORD};
-use crate::render::params::{GatherParams, PhotonPassParams, KERNEL_CONE, OUTPUT_IRRADIANCE};
+use crate::render::params::{
+    GatherConstants, GatherParams, PhotonPassParams, KERNEL_CONE, OUTPUT_IRRADIANCE,
+};
 use crate::scene::layout::*;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -578,14 +580,19 @@ pub fn gather(photons: &[Photon], p: Vec3, n: Vec3, radius: f32, kernel: u32) ->
 /// Pass 2 on the CPU: the image `glsl/gather_trace.comp` computes from the
 /// photon slots `photons[..params.photon_count]`, scanned in full (the
 /// naive gather; the sorted one must give the same).
-pub fn render_image(scene: &GpuScene, params: &GatherParams, photons: &[Photon]) -> Vec<[f32; 4]> {
+pub fn render_image(
+    scene: &GpuScene,
+    params: &GatherParams,
+    modes: &GatherConstants,
+    photons: &[Photon],
+) -> Vec<[f32; 4]> {
     let tracer = SceneTracer::new(scene);
     let photons = &photons[..params.photon_count as usize];
-    let gathered = |p: Vec3, n: Vec3| gather(photons, p, n, params.gather_radius, params.kernel);
+    let gathered = |p: Vec3, n: Vec3| gather(photons, p, n, params.gather_radius, modes.kernel);
     let visible = |from: Vec3, to: Vec3| !tracer.occluded(from, to);
     let direct = |p: Vec3, n: Vec3| -> Vec3 {
         let mut e = Vec3::ZERO;
-        if params.direct_from_photons != 0 {
+        if modes.direct_from_photons != 0 {
             return e;
         }
         let from = p + SURFACE_EPSILON * n;
@@ -708,7 +715,7 @@ pub fn render_image(scene: &GpuScene, params: &GatherParams, photons: &[Photon])
     for y in 0..height {
         for x in 0..width {
             let (origin, dir) = camera_ray(scene, x, y, width, height);
-            let value = if params.output_kind == OUTPUT_IRRADIANCE {
+            let value = if modes.output_kind == OUTPUT_IRRADIANCE {
                 trace_irradiance(origin, dir)
             } else {
                 trace_radiance(origin, dir)

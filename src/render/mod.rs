@@ -17,8 +17,8 @@ use crate::photon::{sort_photon_map, Grid, Photon};
 use crate::scene::{GpuScene, Scene};
 use crate::shaders;
 use params::{
-    GatherParams, PhotonPassParams, GATHER_GRID, GATHER_NAIVE, GATHER_SORTED, KERNEL_BOX,
-    KERNEL_CONE, OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
+    GatherConstants, GatherParams, PhotonPassParams, GATHER_GRID, GATHER_NAIVE, GATHER_SORTED,
+    KERNEL_BOX, KERNEL_CONE, OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -326,6 +326,7 @@ pub struct Renderer {
     grid: Grid,
     photon_pass: ComputePipeline,
     gather_pass: ComputePipeline,
+    gather_constants: GatherConstants,
     gpu_sort: Option<GpuSort>,
     scene_buffer: Buffer,
     /// Aimed emission's cell table (a placeholder word when uniform).
@@ -407,6 +408,23 @@ impl Renderer {
         let gpu_sort = (settings.sort == SortMode::Gpu)
             .then(|| GpuSort::new(ctx, settings.photon_count() as u32))
             .transpose()?;
+        let gather_constants = GatherConstants {
+            scene_features: gpu_scene.features(),
+            gather_mode: match settings.gather {
+                GatherMode::Naive => GATHER_NAIVE,
+                GatherMode::Sorted => GATHER_SORTED,
+                GatherMode::Grid => GATHER_GRID,
+            },
+            kernel: match settings.kernel {
+                Kernel::Box => KERNEL_BOX,
+                Kernel::Cone => KERNEL_CONE,
+            },
+            output_kind: match settings.output {
+                Output::Radiance => OUTPUT_RADIANCE,
+                Output::Irradiance => OUTPUT_IRRADIANCE,
+            },
+            direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
+        };
         let renderer = Self {
             settings: settings.clone(),
             gpu_scene,
@@ -418,27 +436,35 @@ impl Renderer {
                 ctx,
                 "photon_trace",
                 shaders::PHOTON_TRACE,
-                &[BindingKind::StorageBuffer; 4],
+                &[
+                    BindingKind::UniformBuffer,
+                    BindingKind::StorageBuffer,
+                    BindingKind::StorageBuffer,
+                    BindingKind::StorageBuffer,
+                ],
                 std::mem::size_of::<PhotonPassParams>() as u32,
+                &[gather_constants.scene_features],
             )?,
             gather_pass: ComputePipeline::new(
                 ctx,
                 "gather_trace",
                 shaders::GATHER_TRACE,
                 &[
-                    BindingKind::StorageBuffer,
+                    BindingKind::UniformBuffer,
                     BindingKind::StorageBuffer,
                     BindingKind::StorageImage,
                     BindingKind::StorageBuffer,
                     BindingKind::StorageBuffer,
                 ],
                 std::mem::size_of::<GatherParams>() as u32,
+                &gather_constants.words(),
             )?,
+            gather_constants,
             gpu_sort,
             scene_buffer: buffer(
                 "scene",
                 std::mem::size_of::<GpuScene>() as u64,
-                storage | dst,
+                BufferUsage::UNIFORM | dst,
                 MemoryKind::DeviceLocal,
             )?,
             emit_buffer: buffer(
@@ -670,26 +696,16 @@ impl Renderer {
         }
     }
 
-    /// Pass 2's push constants for a gather `mode` over `photon_count` slots.
-    pub fn gather_params(&self, mode: u32, photon_count: u32) -> GatherParams {
+    /// Pass 2's push constants for a gather over `photon_count` slots.
+    pub fn gather_params(&self, photon_count: u32) -> GatherParams {
         let s = &self.settings;
         GatherParams {
             width: s.width,
             height: s.height,
             trace_depth: s.trace_depth,
-            gather_mode: mode,
             photon_count,
             sort_axis: self.sort_axis,
             gather_radius: self.gather_radius,
-            kernel: match s.kernel {
-                Kernel::Box => KERNEL_BOX,
-                Kernel::Cone => KERNEL_CONE,
-            },
-            output_kind: match s.output {
-                Output::Radiance => OUTPUT_RADIANCE,
-                Output::Irradiance => OUTPUT_IRRADIANCE,
-            },
-            direct_from_photons: (s.direct == DirectLight::Photons) as u32,
             _pad0: 0,
             _pad1: 0,
             grid_min: self.grid.min.into(),
@@ -699,12 +715,9 @@ impl Renderer {
         }
     }
 
-    fn gather_mode(&self) -> u32 {
-        match self.settings.gather {
-            GatherMode::Naive => GATHER_NAIVE,
-            GatherMode::Sorted => GATHER_SORTED,
-            GatherMode::Grid => GATHER_GRID,
-        }
+    /// Pass 2's specialization: the scene's features and the modes.
+    pub fn gather_constants(&self) -> GatherConstants {
+        self.gather_constants
     }
 
     fn sort_key(&self) -> SortKey {
@@ -814,7 +827,7 @@ impl Renderer {
     fn record_gather(&self, rec: &mut Recorder<'_>, map: &Buffer, photon_count: u32, first: u32) {
         let s = &self.settings;
         let q = &self.timestamps;
-        let params = self.gather_params(self.gather_mode(), photon_count);
+        let params = self.gather_params(photon_count);
         rec.barrier(&[Barrier::image(
             &self.image,
             Access::Nothing,

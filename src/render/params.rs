@@ -1,5 +1,6 @@
 //! Push constants of the two passes (`PhotonPassParams`, `GatherParams` in
-//! glsl/common.glsl).
+//! glsl/common.glsl) and the gather pass's specialization constants
+//! (`GatherConstants`, the `constant_id`s of glsl/gather_trace.comp).
 
 use bytemuck::{Pod, Zeroable};
 
@@ -19,16 +20,11 @@ pub struct GatherParams {
     pub width: u32,
     pub height: u32,
     pub trace_depth: u32,
-    pub gather_mode: u32,
     /// Naive: every slot of the map; sorted: the stored count.
     pub photon_count: u32,
     pub sort_axis: u32,
     /// Scene units.
     pub gather_radius: f32,
-    pub kernel: u32,
-    pub output_kind: u32,
-    /// 1: no shadow rays; the direct light is in the photon map.
-    pub direct_from_photons: u32,
     pub _pad0: u32,
     pub _pad1: u32,
     /// Grid gather: the cell grid (see `photon::Grid`).
@@ -36,6 +32,27 @@ pub struct GatherParams {
     pub inv_cell_size: f32,
     pub grid_dims: [u32; 3],
     pub cell_size: f32,
+}
+
+/// The gather pass's modes, fixed when its pipeline is made: field i is
+/// `constant_id = i`, so only the chosen paths are compiled.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct GatherConstants {
+    /// `GpuScene::features`: what the scene holds.
+    pub scene_features: u32,
+    pub gather_mode: u32,
+    pub kernel: u32,
+    pub output_kind: u32,
+    /// 1: no shadow rays; the direct light is in the photon map.
+    pub direct_from_photons: u32,
+}
+
+impl GatherConstants {
+    /// The constants as `ComputePipeline::new` takes them.
+    pub fn words(&self) -> [u32; 5] {
+        bytemuck::cast(*self)
+    }
 }
 
 /// Push constants of the GPU sort's passes (`SortParams` in

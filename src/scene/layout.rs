@@ -23,6 +23,20 @@ pub const SHAPE_PLANE: u32 = 1;
 pub const SHAPE_BOX: u32 = 2;
 pub const SHAPE_SPHERE: u32 = 3;
 
+// `GpuScene::features` bits (FEATURE_* in glsl/common.glsl).
+pub const fn feature_shape(shape: u32) -> u32 {
+    1 << shape
+}
+pub const fn feature_light(kind: u32) -> u32 {
+    16 << kind
+}
+pub const fn feature_material(kind: u32) -> u32 {
+    256 << kind
+}
+pub const FEATURE_WATER: u32 = 4096;
+pub const FEATURE_TILES: u32 = 8192;
+pub const FEATURE_AIMED: u32 = 16384;
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuCamera {
@@ -275,6 +289,32 @@ impl GpuScene {
 
     pub fn lights(&self) -> &[GpuLight] {
         &self.lights[..self.light_count as usize]
+    }
+
+    /// What the scene holds, as the shaders' `SCENE_FEATURES` bits: the
+    /// shapes, light kinds and material kinds present (the water counts as
+    /// a dielectric), tiles, water, aimed emission. The pipelines are
+    /// specialized on it so that no path the scene cannot take is compiled.
+    pub fn features(&self) -> u32 {
+        let mut bits = feature_material(MATERIAL_DIFFUSE);
+        for light in self.lights() {
+            bits |= feature_light(light.kind);
+            if light.emit_cell_count > 0 {
+                bits |= FEATURE_AIMED;
+            }
+        }
+        for prim in self.primitives() {
+            bits |= feature_shape(prim.shape);
+            let material = &self.materials[prim.material as usize];
+            bits |= feature_material(material.kind);
+            if material.kind == MATERIAL_DIFFUSE && material.tile_size > 0.0 {
+                bits |= FEATURE_TILES;
+            }
+        }
+        if self.has_water != 0 {
+            bits |= FEATURE_WATER | feature_material(MATERIAL_DIELECTRIC);
+        }
+        bits
     }
 
     pub fn primitives(&self) -> &[GpuPrimitive] {
