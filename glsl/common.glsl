@@ -166,12 +166,12 @@ struct PhotonPassParams {
 struct GatherParams {
     uint width;
     uint height;
-    uint trace_depth;
     uint photon_count;   // naive: every slot; sorted: the valid (stored) count
     uint sort_axis;
     float gather_radius;
     uint _pad0;
     uint _pad1;
+    uint _pad2;
     vec3 grid_min;             // grid gather: the cell grid over the scene bounds
     float inv_cell_size;
     uvec3 grid_dims;

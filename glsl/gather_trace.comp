@@ -24,8 +24,15 @@ layout(constant_id = 2) const uint KERNEL = KERNEL_BOX;
 layout(constant_id = 3) const uint OUTPUT_KIND = OUTPUT_RADIANCE;
 // 1: no shadow rays; the direct light is in the photon map.
 layout(constant_id = 4) const uint DIRECT_FROM_PHOTONS = 0u;
+// Specular bounces followed along a camera path, 1 to 4.
+layout(constant_id = 5) const uint TRACE_DEPTH = 4u;
 
-#define STACK_SIZE 8
+// Sized by the trace depth, because on lavapipe a larger private array costs
+// every invocation: the walk's stack never holds more than TRACE_DEPTH + 1
+// nodes (each level leaves at most one sibling waiting), and a path tree
+// ends in at most 2^TRACE_DEPTH diffuse hits (its leaves).
+const int STACK_SIZE = int(TRACE_DEPTH) + 1;
+const int MAX_DIFFUSE_HITS = 1 << TRACE_DEPTH;
 #define RECT_LIGHT_SAMPLES 4  // per edge: a fixed 4x4 grid, so images are noise-free
 #define MIN_PATH_WEIGHT 1.0e-4
 
@@ -194,14 +201,27 @@ bool worth_tracing(vec3 w) {
     return max(w.x, max(w.y, w.z)) > MIN_PATH_WEIGHT;
 }
 
+// A diffuse hit waiting to be shaded: the radiance it sends along the path
+// is weight * (direct + gathered + ambient irradiance).
+struct DiffuseHit {
+    vec3 position;
+    vec3 normal;    // facing the path
+    vec3 weight;    // path weight * albedo / pi
+};
+
 // Radiance along a camera ray: Whitted tracing to trace depth D. At a
 // dielectric both the reflected and the refracted ray are followed, weighted
 // by Fresnel; at a diffuse hit, direct light plus the gathered photons.
+// The walk only collects the diffuse hits; they are shaded after it, so that
+// on a SIMD device the shading (shadow rays and gather, the costly part) runs
+// once per diffuse hit rather than once per node walked.
 vec3 trace_radiance(vec3 origin, vec3 dir) {
     PathNode stack[STACK_SIZE];
     int top = 0;
     stack[0] = PathNode(origin, 0u, dir, vec3(1.0));
     vec3 radiance = vec3(0.0);
+    DiffuseHit diffuse[MAX_DIFFUSE_HITS];
+    int diffuse_count = 0;
     while (top >= 0) {
         PathNode node = stack[top--];
         Hit hit = intersect_scene(node.origin, node.dir, INF);
@@ -210,7 +230,7 @@ vec3 trace_radiance(vec3 origin, vec3 dir) {
             continue;
         }
         uint kind = material_kind(hit.material);
-        if (kind != MATERIAL_DIFFUSE && node.level >= params.trace_depth) {
+        if (kind != MATERIAL_DIFFUSE && node.level >= TRACE_DEPTH) {
             continue;  // trace depth exhausted
         }
         if (is_material(MATERIAL_MIRROR, kind)) {
@@ -241,9 +261,15 @@ vec3 trace_radiance(vec3 origin, vec3 dir) {
             }
             continue;
         }
-        vec3 n = facing_normal(node.dir, hit.normal);
-        vec3 irradiance = direct_irradiance(hit.position, n) + gather_photons(hit.position, n);
-        radiance += node.weight * diffuse_albedo(hit) / PI * (irradiance + scene.ambient_irradiance);
+        if (diffuse_count < MAX_DIFFUSE_HITS) {
+            diffuse[diffuse_count++] = DiffuseHit(hit.position, facing_normal(node.dir, hit.normal),
+                                                  node.weight * diffuse_albedo(hit) / PI);
+        }
+    }
+    for (int i = 0; i < diffuse_count; ++i) {
+        DiffuseHit d = diffuse[i];
+        vec3 irradiance = direct_irradiance(d.position, d.normal) + gather_photons(d.position, d.normal);
+        radiance += d.weight * (irradiance + scene.ambient_irradiance);
     }
     return radiance;
 }
@@ -252,7 +278,7 @@ vec3 trace_radiance(vec3 origin, vec3 dir) {
 // following refraction through dielectrics (reflection where it is total)
 // and mirrors, up to the trace depth; 0 if none is reached.
 vec3 trace_irradiance(vec3 origin, vec3 dir) {
-    for (uint level = 0u; level <= params.trace_depth; ++level) {
+    for (uint level = 0u; level <= TRACE_DEPTH; ++level) {
         Hit hit = intersect_scene(origin, dir, INF);
         if (hit.material == HIT_NONE) {
             return vec3(0.0);

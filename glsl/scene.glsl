@@ -125,48 +125,61 @@ float refine_root(vec3 o, vec3 d, float t0, float f0, float t1, float f1) {
     return t;
 }
 
-// The water along a ray. A ray steeper than the surface can slope crosses it
-// at most once in the slab; any other is ray-marched: the step |phi|/L
-// never jumps over a root because phi is L-Lipschitz along the ray with
-// L = |d.z| + slope_bound * |d.xy|; a sign change is refined by regula falsi.
+// The first stretch [t0, t1] of the ray's part `span` in the water's slab
+// where phi changes sign, as (t0, f0, t1, f1); false if phi keeps its sign.
+// A ray steeper than the surface can slope crosses it at most once in the
+// slab (phi' = d.z - grad h . d.xy keeps the sign of d.z), so its first step
+// goes straight to the slab's far side. So does the first step of
+// `any_crossing`, which asks only whether the ray crosses the surface at all
+// (a shadow ray): opposite signs at the two ends settle it. Any other ray is
+// marched: the step |phi|/L never jumps over a root because phi is
+// L-Lipschitz along the ray with L = |d.z| + slope_bound * |d.xy|.
+// One loop serves every case, so a SIMD device runs one copy of the march.
+bool water_bracket(vec3 o, vec3 d, vec2 span, bool any_crossing, out vec4 bracket) {
+    bracket = vec4(0.0);
+    float t0 = span.x;
+    float t_end = span.y;
+    float slope = scene.water_slope_bound * length(d.xy);
+    bool monotonic = abs(d.z) > slope;
+    float lipschitz = abs(d.z) + slope;
+    float f0 = phi(o + t0 * d);
+    bool to_end = monotonic || any_crossing;
+    [[dont_unroll]] for (int i = 0; i < MARCH_STEPS; ++i) {
+        float t1 = to_end ? t_end : min(t0 + max(abs(f0) / lipschitz, MARCH_MIN_STEP), t_end);
+        float f1 = phi(o + t1 * d);
+        if ((f0 > 0.0) != (f1 > 0.0)) {
+            bracket = vec4(t0, f0, t1, f1);
+            return true;
+        }
+        if (monotonic || (t1 >= t_end && !to_end)) {
+            return false;
+        }
+        if (!to_end) {
+            t0 = t1;
+            f0 = f1;
+        }
+        to_end = false;  // the ends agree: march from the start
+    }
+    return false;
+}
+
+bool has_water() {
+    return scene_has(FEATURE_WATER) && scene.has_water != 0u;
+}
+
+// The water along a ray: the first root of phi in (0, t_max).
 bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
     t_hit = t_max;
-    if (!scene_has(FEATURE_WATER) || scene.has_water == 0u) {
+    if (!has_water()) {
         return false;
     }
     vec2 span = water_span(o, d, t_max);
-    float t0 = span.x;
-    float t_end = span.y;
-    if (t0 >= t_end) {
+    vec4 b;
+    if (span.x >= span.y || !water_bracket(o, d, span, false, b)) {
         return false;
     }
-    float lipschitz = abs(d.z) + scene.water_slope_bound * length(d.xy);
-    float f0 = phi(o + t0 * d);
-    if (abs(d.z) > scene.water_slope_bound * length(d.xy)) {
-        // phi' = d.z - grad h . d.xy keeps the sign of d.z: phi is monotonic
-        // along the ray, so it has a root in the slab exactly when its signs
-        // at the two ends differ, and no march is needed.
-        float f1 = phi(o + t_end * d);
-        if ((f0 > 0.0) == (f1 > 0.0)) {
-            return false;
-        }
-        t_hit = refine_root(o, d, t0, f0, t_end, f1);
-        return t_hit > 0.0;
-    }
-    [[dont_unroll]] for (int i = 0; i < MARCH_STEPS; ++i) {
-        float t1 = min(t0 + max(abs(f0) / lipschitz, MARCH_MIN_STEP), t_end);
-        float f1 = phi(o + t1 * d);
-        if ((f0 > 0.0) != (f1 > 0.0)) {
-            t_hit = refine_root(o, d, t0, f0, t1, f1);
-            return t_hit > 0.0;
-        }
-        if (t1 >= t_end) {
-            return false;
-        }
-        t0 = t1;
-        f0 = f1;
-    }
-    return false;
+    t_hit = refine_root(o, d, b.x, b.y, b.z, b.w);
+    return t_hit > 0.0;
 }
 
 // The nearest t in (0, t_best) where the ray meets the primitive, with the
@@ -268,13 +281,12 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
     return hit;
 }
 
-// Whether the water blocks the segment [0, t_max] of the ray. It needs no
-// march when the segment crosses the slab from its bottom to its top face
-// (phi <= 0 below the slab, >= 0 above it), nor when phi has opposite signs
-// where the segment enters and leaves the slab: either way it crosses the
-// surface.
+// Whether the water blocks the segment [0, t_max] of the ray: whether phi
+// changes sign along it. It needs no phi at all when the segment crosses the
+// slab from its bottom to its top face (phi <= 0 below the slab, >= 0 above
+// it).
 bool water_occludes(vec3 o, vec3 d, float t_max) {
-    if (!scene_has(FEATURE_WATER) || scene.has_water == 0u) {
+    if (!has_water()) {
         return false;
     }
     vec2 span = water_span(o, d, t_max);
@@ -291,11 +303,8 @@ bool water_occludes(vec3 o, vec3 d, float t_max) {
     if (min(z0, z1) <= bottom && max(z0, z1) >= top) {
         return true;
     }
-    if ((phi(o + span.x * d) > 0.0) != (phi(o + span.y * d) > 0.0)) {
-        return true;
-    }
-    float t_water;
-    return intersect_water(o, d, t_max, t_water);
+    vec4 bracket;
+    return water_bracket(o, d, span, true, bracket);
 }
 
 // Whether anything lies on the segment from `from` to `to` (a shadow ray).

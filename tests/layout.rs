@@ -311,12 +311,12 @@ fn push_constants_match_glsl() {
         rust_layout!(GatherParams {
             width,
             height,
-            trace_depth,
             photon_count,
             sort_axis,
             gather_radius,
             _pad0,
             _pad1,
+            _pad2,
             grid_min,
             inv_cell_size,
             grid_dims,
@@ -381,6 +381,10 @@ fn specialization_constants_match_gather_constants() {
         (
             "DIRECT_FROM_PHOTONS",
             word(offset_of!(GatherConstants, direct_from_photons)),
+        ),
+        (
+            "TRACE_DEPTH",
+            word(offset_of!(GatherConstants, trace_depth)),
         ),
     ]
     .into_iter()

@@ -145,40 +145,54 @@ impl<'a> SceneTracer<'a> {
         t
     }
 
-    fn intersect_water(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
-        let s = self.scene;
-        if s.has_water == 0 {
-            return None;
-        }
-        let (mut t0, t_end) = self.water_span(o, d, t_max);
-        if t0 >= t_end {
-            return None;
-        }
-        let lipschitz = d.z.abs() + s.water_slope_bound * Vec2::new(d.x, d.y).length();
+    /// `water_bracket` in glsl/scene.glsl: the first stretch of `span` where
+    /// phi changes sign, as (t0, f0, t1, f1).
+    fn water_bracket(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        (mut t0, t_end): (f32, f32),
+        any_crossing: bool,
+    ) -> Option<(f32, f32, f32, f32)> {
+        let slope = self.scene.water_slope_bound * Vec2::new(d.x, d.y).length();
+        let monotonic = d.z.abs() > slope;
+        let lipschitz = d.z.abs() + slope;
         let mut f0 = self.phi(o + t0 * d);
-        if d.z.abs() > s.water_slope_bound * Vec2::new(d.x, d.y).length() {
-            // Monotonic along the ray: one root at most, bracketed by the slab.
-            let f1 = self.phi(o + t_end * d);
-            if (f0 > 0.0) == (f1 > 0.0) {
-                return None;
-            }
-            let t = self.refine_root(o, d, t0, f0, t_end, f1);
-            return (t > 0.0).then_some(t);
-        }
+        let mut to_end = monotonic || any_crossing;
         for _ in 0..MARCH_STEPS {
-            let t1 = (t0 + (f0.abs() / lipschitz).max(MARCH_MIN_STEP)).min(t_end);
+            let t1 = if to_end {
+                t_end
+            } else {
+                (t0 + (f0.abs() / lipschitz).max(MARCH_MIN_STEP)).min(t_end)
+            };
             let f1 = self.phi(o + t1 * d);
             if (f0 > 0.0) != (f1 > 0.0) {
-                let t = self.refine_root(o, d, t0, f0, t1, f1);
-                return (t > 0.0).then_some(t);
+                return Some((t0, f0, t1, f1));
             }
-            if t1 >= t_end {
+            if monotonic || (t1 >= t_end && !to_end) {
                 return None;
             }
-            t0 = t1;
-            f0 = f1;
+            if !to_end {
+                t0 = t1;
+                f0 = f1;
+            }
+            to_end = false;
         }
         None
+    }
+
+    /// `intersect_water` in glsl/scene.glsl.
+    fn intersect_water(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
+        if self.scene.has_water == 0 {
+            return None;
+        }
+        let span = self.water_span(o, d, t_max);
+        if span.0 >= span.1 {
+            return None;
+        }
+        let (t0, f0, t1, f1) = self.water_bracket(o, d, span, false)?;
+        let t = self.refine_root(o, d, t0, f0, t1, f1);
+        (t > 0.0).then_some(t)
     }
 
     /// `water_occludes` in glsl/scene.glsl.
@@ -198,10 +212,7 @@ impl<'a> SceneTracer<'a> {
         if z0.min(z1) <= bottom && z0.max(z1) >= top {
             return true;
         }
-        if (self.phi(o + t0 * d) > 0.0) != (self.phi(o + t1 * d) > 0.0) {
-            return true;
-        }
-        self.intersect_water(o, d, t_max).is_some()
+        self.water_bracket(o, d, (t0, t1), true).is_some()
     }
 
     /// `occluded` in glsl/scene.glsl: anything on the segment (shadow rays).
@@ -627,22 +638,26 @@ pub fn render_image(
         }
         e
     };
+    // As in the shader: the stack never holds more than depth + 1 nodes.
+    let stack_size = modes.trace_depth as usize + 1;
     let trace_radiance = |origin: Vec3, dir: Vec3| -> Vec3 {
         let mut stack = vec![(origin, dir, Vec3::ONE, 0u32)];
         let mut radiance = Vec3::ZERO;
+        // (position, facing normal, weight * albedo / pi), shaded after the walk.
+        let mut diffuse = Vec::new();
         while let Some((o, d, weight, level)) = stack.pop() {
             let Some(hit) = tracer.intersect(o, d, 1.0e30) else {
                 radiance += weight * v3(scene.sky_radiance);
                 continue;
             };
             let kind = tracer.material_kind(&hit);
-            if kind != MATERIAL_DIFFUSE && level >= params.trace_depth {
+            if kind != MATERIAL_DIFFUSE && level >= modes.trace_depth {
                 continue;
             }
             if kind == MATERIAL_MIRROR {
                 let n = facing_normal(d, hit.normal);
                 let rw = weight * v3(tracer.material(&hit).unwrap().color);
-                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < STACK_SIZE {
+                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
                     stack.push((
                         hit.position + SURFACE_EPSILON * n,
                         reflect(d, n),
@@ -657,7 +672,7 @@ pub fn render_image(
                 let reflected = f.reflectance;
                 let rw = weight * reflected;
                 // Same stack discipline as the shader: reflection pushed first.
-                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < STACK_SIZE {
+                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
                     stack.push((
                         hit.position + SURFACE_EPSILON * f.normal,
                         reflect(d, f.normal),
@@ -667,7 +682,7 @@ pub fn render_image(
                 }
                 if reflected < 1.0 {
                     let tw = weight * (1.0 - reflected) * f.eta * f.eta;
-                    if tw.max_element() > MIN_PATH_WEIGHT && stack.len() < STACK_SIZE {
+                    if tw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
                         let t = refract(d, f.normal, f.eta).normalize();
                         stack.push((hit.position - SURFACE_EPSILON * f.normal, t, tw, level + 1));
                     }
@@ -675,14 +690,16 @@ pub fn render_image(
                 continue;
             }
             let n = facing_normal(d, hit.normal);
-            let irradiance = direct(hit.position, n) + gathered(hit.position, n);
-            radiance +=
-                weight * tracer.diffuse_albedo(&hit) / PI * (irradiance + scene.ambient_irradiance);
+            diffuse.push((hit.position, n, weight * tracer.diffuse_albedo(&hit) / PI));
+        }
+        for (p, n, weight) in diffuse {
+            let irradiance = direct(p, n) + gathered(p, n);
+            radiance += weight * (irradiance + scene.ambient_irradiance);
         }
         radiance
     };
     let trace_irradiance = |mut origin: Vec3, mut dir: Vec3| -> Vec3 {
-        for _ in 0..=params.trace_depth {
+        for _ in 0..=modes.trace_depth {
             let Some(hit) = tracer.intersect(origin, dir, 1.0e30) else {
                 return Vec3::ZERO;
             };
@@ -741,7 +758,6 @@ pub fn camera_ray(scene: &GpuScene, x: u32, y: u32, width: u32, height: u32) -> 
 }
 
 const RECT_LIGHT_SAMPLES: u32 = 4;
-const STACK_SIZE: usize = 8;
 const MIN_PATH_WEIGHT: f32 = 1.0e-4;
 
 #[cfg(test)]

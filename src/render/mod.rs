@@ -424,6 +424,7 @@ impl Renderer {
                 Output::Irradiance => OUTPUT_IRRADIANCE,
             },
             direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
+            trace_depth: settings.trace_depth,
         };
         let renderer = Self {
             settings: settings.clone(),
@@ -702,12 +703,12 @@ impl Renderer {
         GatherParams {
             width: s.width,
             height: s.height,
-            trace_depth: s.trace_depth,
             photon_count,
             sort_axis: self.sort_axis,
             gather_radius: self.gather_radius,
             _pad0: 0,
             _pad1: 0,
+            _pad2: 0,
             grid_min: self.grid.min.into(),
             inv_cell_size: self.grid.inv_cell_size,
             grid_dims: self.grid.dims.into(),

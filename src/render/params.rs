@@ -19,7 +19,6 @@ pub struct PhotonPassParams {
 pub struct GatherParams {
     pub width: u32,
     pub height: u32,
-    pub trace_depth: u32,
     /// Naive: every slot of the map; sorted: the stored count.
     pub photon_count: u32,
     pub sort_axis: u32,
@@ -27,6 +26,7 @@ pub struct GatherParams {
     pub gather_radius: f32,
     pub _pad0: u32,
     pub _pad1: u32,
+    pub _pad2: u32,
     /// Grid gather: the cell grid (see `photon::Grid`).
     pub grid_min: [f32; 3],
     pub inv_cell_size: f32,
@@ -46,11 +46,13 @@ pub struct GatherConstants {
     pub output_kind: u32,
     /// 1: no shadow rays; the direct light is in the photon map.
     pub direct_from_photons: u32,
+    /// Specular bounces followed along a camera path, 1 to 4.
+    pub trace_depth: u32,
 }
 
 impl GatherConstants {
     /// The constants as `ComputePipeline::new` takes them.
-    pub fn words(&self) -> [u32; 5] {
+    pub fn words(&self) -> [u32; 6] {
         bytemuck::cast(*self)
     }
 }
