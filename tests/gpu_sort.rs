@@ -7,7 +7,8 @@ mod common;
 
 use caustics::photon::radix::GpuSort;
 use caustics::reference::Rng;
-use caustics::{GatherMode, LightChoice, Renderer, Scene, Settings, SortMode};
+use caustics::scene::{Light, Shape, Surface};
+use caustics::{DirectLight, GatherMode, LightChoice, Renderer, Scene, Settings, SortMode};
 use common::{small_settings, validated};
 
 /// The stable CPU sort: (key, original index) pairs in key order.
@@ -69,17 +70,38 @@ fn radix_sort_matches_a_stable_cpu_sort() {
 
 #[test]
 fn gpu_sorted_frame_matches_the_cpu_sorted_frame() {
-    let scene = Scene::pool(LightChoice::Point);
-    for gather in [GatherMode::Sorted, GatherMode::Grid] {
+    let pool = Scene::pool(LightChoice::Point);
+    // A lid on the pool, with direct hits stored: every photon is stored, so
+    // the map has no sentinels and the cell table's tail is the last
+    // photon's to write.
+    let mut closed = pool.clone();
+    if let Light::Point { position, .. } = &mut closed.lights[0] {
+        position.z = 0.7; // inside the box, above the water
+    }
+    closed.surfaces.push(Surface {
+        shape: Shape::Rect {
+            centre: glam::Vec3::new(0.0, 0.0, 0.8),
+            edge_u: glam::Vec3::X * 2.0,
+            edge_v: glam::Vec3::Y * 2.0,
+        },
+        material: closed.surfaces[0].material,
+    });
+    let cases = [
+        (&pool, GatherMode::Sorted, DirectLight::ShadowRays),
+        (&pool, GatherMode::Grid, DirectLight::ShadowRays),
+        (&closed, GatherMode::Grid, DirectLight::Photons),
+    ];
+    for (scene, gather, direct) in cases {
         let run = |sort| {
             let settings = Settings {
                 photon_map_side: 100, // not a multiple of the sort's blocks
                 gather,
                 sort,
+                direct,
                 ..small_settings()
             };
             validated(|ctx| {
-                let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+                let mut renderer = Renderer::new(ctx, scene, &settings).unwrap();
                 let frame = renderer.render().unwrap();
                 let stored = frame.stats.photons.stored as usize;
                 let map = renderer.sorted_map().unwrap()[..stored].to_vec();
@@ -94,6 +116,10 @@ fn gpu_sorted_frame_matches_the_cpu_sorted_frame() {
         let (cpu_frame, cpu_map, cpu_table) = run(SortMode::Cpu);
         let (gpu_frame, gpu_map, gpu_table) = run(SortMode::Gpu);
         assert!(!cpu_map.is_empty());
+        if direct == DirectLight::Photons {
+            let p = &cpu_frame.stats.photons;
+            assert_eq!(p.stored, p.emitted, "no sentinels");
+        }
         assert_eq!(
             gpu_map, cpu_map,
             "{gather:?}: same photons in the same order"
