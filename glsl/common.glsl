@@ -107,8 +107,10 @@ struct Material {
     uint _pad2;
 };
 
-// One surface: rect (a = centre, b, c = full edges), plane (a = point,
-// b = normal), box (a = min, b = max), sphere (a = centre, radius).
+// One surface: rect (a = centre, b, c = the full edges over their squared
+// lengths, so dot(q, b) is q's coordinate along b in [-1/2, 1/2]; n = unit
+// normal, b x c), plane (a = point, n = unit normal), box (a = min,
+// b = max), sphere (a = centre, radius).
 struct Primitive {
     vec3 a;
     uint shape;
@@ -116,6 +118,8 @@ struct Primitive {
     uint material;
     vec3 c;
     float radius;
+    vec3 n;
+    uint _pad0;
 };
 
 struct Wave {

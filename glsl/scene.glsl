@@ -188,26 +188,24 @@ bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float
     t = t_best;
     n = vec3(0.0, 0.0, 1.0);
     if (is_shape(prim, SHAPE_RECT) || is_shape(prim, SHAPE_PLANE)) {
-        bool rect = is_shape(prim, SHAPE_RECT);
-        vec3 normal = rect ? cross(prim.b, prim.c) : prim.b;
-        float denom = dot(d, normal);
+        float denom = dot(d, prim.n);
         if (abs(denom) < 1.0e-12) {
             return false;
         }
-        float th = dot(prim.a - o, normal) / denom;
+        float th = dot(prim.a - o, prim.n) / denom;
         if (th <= 0.0 || th >= t_best) {
             return false;
         }
-        if (rect) {
+        if (is_shape(prim, SHAPE_RECT)) {
             vec3 q = o + th * d - prim.a;
-            float u = dot(q, prim.b) / dot(prim.b, prim.b);
-            float v = dot(q, prim.c) / dot(prim.c, prim.c);
+            float u = dot(q, prim.b);
+            float v = dot(q, prim.c);
             if (abs(u) > 0.5 || abs(v) > 0.5) {
                 return false;
             }
         }
         t = th;
-        n = normalize(normal);
+        n = prim.n;
         return true;
     }
     if (is_shape(prim, SHAPE_BOX)) {

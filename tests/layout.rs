@@ -250,7 +250,9 @@ fn scene_structs_match_glsl() {
                 b,
                 material,
                 c,
-                radius
+                radius,
+                n,
+                _pad0
             }),
         );
         check(

@@ -236,14 +236,9 @@ impl<'a> SceneTracer<'a> {
         d: Vec3,
         t_best: f32,
     ) -> Option<(f32, Vec3)> {
-        let (a, b, c) = (v3(prim.a), v3(prim.b), v3(prim.c));
+        let (a, b, c, normal) = (v3(prim.a), v3(prim.b), v3(prim.c), v3(prim.n));
         match prim.shape {
             SHAPE_RECT | SHAPE_PLANE => {
-                let normal = if prim.shape == SHAPE_RECT {
-                    b.cross(c)
-                } else {
-                    b
-                };
                 let denom = d.dot(normal);
                 if denom.abs() < 1.0e-12 {
                     return None;
@@ -254,12 +249,12 @@ impl<'a> SceneTracer<'a> {
                 }
                 if prim.shape == SHAPE_RECT {
                     let q = o + th * d - a;
-                    let (u, v) = (q.dot(b) / b.dot(b), q.dot(c) / c.dot(c));
+                    let (u, v) = (q.dot(b), q.dot(c));
                     if u.abs() > 0.5 || v.abs() > 0.5 {
                         return None;
                     }
                 }
-                Some((th, normal.normalize()))
+                Some((th, normal))
             }
             SHAPE_BOX => {
                 let (enter, exit) = box_interval(o, d, a, b);

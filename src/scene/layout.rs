@@ -91,6 +91,8 @@ pub struct GpuPrimitive {
     pub material: u32,
     pub c: [f32; 3],
     pub radius: f32,
+    pub n: [f32; 3],
+    pub _pad0: u32,
 }
 
 #[repr(C)]
@@ -407,20 +409,29 @@ fn material(m: &Material) -> GpuMaterial {
     }
 }
 
+/// The shape as the shaders test rays against it (`Primitive` in
+/// glsl/common.glsl), with what every test would otherwise recompute done
+/// once here: a rect's unit normal and its edges scaled by 1 / |edge|².
 fn primitive(shape: &Shape) -> GpuPrimitive {
-    let (shape, a, b, c, radius) = match shape {
+    let zero = Vec3::ZERO;
+    let (shape, a, b, c, radius, n) = match shape {
         Shape::Rect {
             centre,
             edge_u,
             edge_v,
-        } => (SHAPE_RECT, *centre, *edge_u, *edge_v, 0.0),
+        } => (
+            SHAPE_RECT,
+            *centre,
+            *edge_u / edge_u.length_squared(),
+            *edge_v / edge_v.length_squared(),
+            0.0,
+            edge_u.cross(*edge_v).normalize(),
+        ),
         Shape::Plane { point, normal } => {
-            (SHAPE_PLANE, *point, normal.normalize(), Vec3::ZERO, 0.0)
+            (SHAPE_PLANE, *point, zero, zero, 0.0, normal.normalize())
         }
-        Shape::Box { min, max } => (SHAPE_BOX, *min, *max, Vec3::ZERO, 0.0),
-        Shape::Sphere { centre, radius } => {
-            (SHAPE_SPHERE, *centre, Vec3::ZERO, Vec3::ZERO, *radius)
-        }
+        Shape::Box { min, max } => (SHAPE_BOX, *min, *max, zero, 0.0, zero),
+        Shape::Sphere { centre, radius } => (SHAPE_SPHERE, *centre, zero, zero, *radius, zero),
     };
     GpuPrimitive {
         a: a.into(),
@@ -429,5 +440,7 @@ fn primitive(shape: &Shape) -> GpuPrimitive {
         material: 0,
         c: c.into(),
         radius,
+        n: n.into(),
+        _pad0: 0,
     }
 }
