@@ -173,7 +173,7 @@ struct GatherParams {
     uint photon_count;   // naive: every slot; sorted: the valid (stored) count
     uint sort_axis;
     float gather_radius;
-    uint _pad0;
+    uint loop_probe;           // 2: see loop_limit_reached in gather_trace.comp
     uint _pad1;
     uint _pad2;
     vec3 grid_min;             // grid gather: the cell grid over the scene bounds

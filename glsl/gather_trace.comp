@@ -10,7 +10,8 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(std430, binding = 1) readonly buffer PhotonMap { Photon photons[]; };
 layout(binding = 2, rgba32f) uniform writeonly image2D radiance_image;
-// Per pixel: (photons tested, gather queries, photons within the radius, 0).
+// Per pixel: (photons tested, gather queries, photons within the radius,
+// 1 if the loop limit was reached).
 layout(std430, binding = 3) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
 // Grid gather: cell c holds the map's slots [cell_starts[c], cell_starts[c + 1]).
 layout(std430, binding = 4) readonly buffer CellStarts { uint cell_starts[]; };
@@ -33,6 +34,12 @@ layout(constant_id = 5) const uint TRACE_DEPTH = 4u;
 // ends in at most 2^TRACE_DEPTH diffuse hits (its leaves).
 const int STACK_SIZE = int(TRACE_DEPTH) + 1;
 const int MAX_DIFFUSE_HITS = 1 << TRACE_DEPTH;
+// lavapipe (llvmpipe) ends every loop of an invocation once its loops have
+// run 65535 iterations in all, a guard against endless shaders; past that
+// the results are silently wrong. A full scan takes its photons SCAN_CHUNK at
+// a time (an unrolled chunk is one iteration), and `loop_limit_reached`
+// tells the host if the limit was met anyway.
+#define SCAN_CHUNK 16u
 #define RECT_LIGHT_SAMPLES 4  // per edge: a fixed 4x4 grid, so images are noise-free
 #define MIN_PATH_WEIGHT 1.0e-4
 
@@ -136,7 +143,13 @@ vec3 gather_photons(vec3 p, vec3 n) {
             begin = lower_bound(key - r, params.photon_count);
             end = upper_bound(key + r, params.photon_count);
         }
-        for (uint i = begin; i < end; ++i) {
+        uint i = begin;
+        for (; i + SCAN_CHUNK <= end; i += SCAN_CHUNK) {
+            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
+                visit(i + k, p, n, r, sum);
+            }
+        }
+        for (; i < end; ++i) {
             visit(i, p, n, r, sum);
         }
     }
@@ -306,6 +319,17 @@ vec3 trace_irradiance(vec3 origin, vec3 dir) {
     return vec3(0.0);
 }
 
+// 1 if the device's loop limit cut this invocation's loops short: a last
+// loop of params.loop_probe iterations (a push constant, so the compiler
+// cannot unroll it) then stops after its first.
+uint loop_limit_reached() {
+    uint n = 0u;
+    for (uint k = 0u; k < params.loop_probe; ++k) {
+        n += 1u;
+    }
+    return n == params.loop_probe ? 0u : 1u;
+}
+
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy;
     if (pixel.x >= params.width || pixel.y >= params.height) {
@@ -325,5 +349,5 @@ void main() {
                                                          : trace_radiance(origin, dir);
     imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
     gather_counts[pixel.y * params.width + pixel.x] =
-        uvec4(visited_total, query_total, contributing_total, 0u);
+        uvec4(visited_total, query_total, contributing_total, loop_limit_reached());
 }

@@ -25,6 +25,12 @@ pub enum Error {
         limit: u64,
         max_side: u32,
     },
+    #[error(
+        "{device} cut the gather's loops short at {pixels} pixel(s) (llvmpipe stops a shader after \
+         65535 loop iterations), so the image would be wrong; use a smaller photon map, a lower \
+         --depth, or --gather sorted/grid instead of naive"
+    )]
+    LoopLimit { device: String, pixels: usize },
     #[error("cannot write {}: {source}; check that the folder exists and is writable", path.display())]
     Output {
         path: PathBuf,
@@ -51,6 +57,7 @@ impl Error {
                 | Error::Scene(_)
                 | Error::SceneTooLarge(_)
                 | Error::PhotonMapTooLarge { .. }
+                | Error::LoopLimit { .. }
                 | Error::Output { .. }
                 | Error::OutputFormat { .. }
         )

@@ -156,6 +156,49 @@ fn budget_skips_larger_maps() {
 }
 
 #[test]
+fn a_cell_past_the_loop_limit_is_marked_and_the_sweep_goes_on() {
+    // A naive gather of 1024² slots is more than llvmpipe lets one
+    // invocation loop: that cell is marked "×", the larger one skipped, and
+    // the sweep goes on to the sorted gather (one frame each: no budget).
+    let dir = scratch("loop_limit");
+    let json = dir.join("l.json");
+    let out = caustics(&[
+        "bench",
+        "--sizes",
+        "1024,1025",
+        "--depths",
+        "1",
+        "--gathers",
+        "naive,sorted",
+        "--size",
+        "8",
+        "--budget-s",
+        "1e-9",
+        "--json",
+        json.to_str().unwrap(),
+        "--validate",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let cells = report["cells"].as_array().unwrap();
+    let status = |gather: &str| -> Vec<&str> {
+        cells
+            .iter()
+            .filter(|c| c["gather"] == gather)
+            .map(|c| c["status"].as_str().unwrap())
+            .collect()
+    };
+    if report["device"].as_str().unwrap_or("").contains("llvmpipe") {
+        assert_eq!(status("naive"), ["loop_limit", "skipped"]);
+        assert!(String::from_utf8_lossy(&out.stdout).contains('×'));
+    }
+    assert_eq!(status("sorted"), ["over_budget", "skipped"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn transfer_study_reports_every_variant() {
     let dir = scratch("transfer");
     let json = dir.join("t.json");

@@ -4,7 +4,7 @@
 mod common;
 
 use caustics::{GatherMode, Kernel, LightChoice, Scene, Settings};
-use common::{render_validated, scene_file, small_settings};
+use common::{render_validated, scene_file, small_settings, validated};
 
 fn settings(gather: GatherMode, depth: u32) -> Settings {
     Settings {
@@ -137,4 +137,53 @@ fn consecutive_frames_are_identical_and_hazard_free() {
         assert_eq!(first.radiance, second.radiance, "{gather:?}");
         assert_eq!(first.stats.photons.stored, second.stats.photons.stored);
     }
+}
+
+#[test]
+fn naive_scans_a_map_past_the_devices_loop_limit() {
+    // 256² slots: one query alone loops past llvmpipe's 65535 iterations
+    // unless the scan is chunked; the frame must still be the sorted one.
+    let scene = Scene::pool(LightChoice::Point);
+    let settings = |gather| Settings {
+        gather,
+        photon_map_side: 256,
+        width: 16,
+        height: 16,
+        trace_depth: 2,
+        ..Settings::default()
+    };
+    let naive = render_validated(&scene, &settings(GatherMode::Naive));
+    let sorted = render_validated(&scene, &settings(GatherMode::Sorted));
+    assert_eq!(naive.stats.gather.visited_per_query_mean, 65536.0);
+    assert_eq!(naive.stats.gather.queries, sorted.stats.gather.queries);
+    assert_eq!(naive.radiance, sorted.radiance);
+}
+
+#[test]
+fn a_gather_cut_short_by_the_loop_limit_is_an_error() {
+    // 1024² slots at every query: past what llvmpipe lets an invocation loop,
+    // even in chunks. A device without the limit renders it.
+    let scene = Scene::pool(LightChoice::Point);
+    let settings = Settings {
+        gather: GatherMode::Naive,
+        photon_map_side: 1024,
+        width: 8,
+        height: 8,
+        trace_depth: 1,
+        ..Settings::default()
+    };
+    validated(|ctx| {
+        let mut renderer = caustics::Renderer::new(ctx, &scene, &settings).unwrap();
+        match renderer.render() {
+            Err(e @ caustics::Error::LoopLimit { .. }) => {
+                assert!(e.is_usage_error());
+                assert!(e.to_string().contains("--gather sorted/grid"), "{e}");
+            }
+            Ok(_) => assert!(
+                !ctx.info().name.contains("llvmpipe"),
+                "llvmpipe cannot have run every loop"
+            ),
+            Err(e) => panic!("{e}"),
+        }
+    });
 }

@@ -316,7 +316,7 @@ fn push_constants_match_glsl() {
             photon_count,
             sort_axis,
             gather_radius,
-            _pad0,
+            loop_probe,
             _pad1,
             _pad2,
             grid_min,

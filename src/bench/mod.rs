@@ -132,8 +132,13 @@ pub enum CellStatus {
     Measured,
     /// The first frame exceeded the budget: it is the only frame reported.
     OverBudget,
-    /// Not run: a smaller size of the same gather and depth was over budget.
+    /// Not run: a smaller size of the same gather and depth was over budget
+    /// or past the device's loop limit.
     Skipped,
+    /// Refused by the device: its limit on loop iterations would have cut
+    /// the gather short (`Error::LoopLimit`; lavapipe, a naive gather of a
+    /// large map).
+    LoopLimit,
 }
 
 /// One (size, depth, gather) cell: medians over its timed frames, ms.
@@ -231,7 +236,17 @@ pub fn run_sweep(
                     continue;
                 }
                 let mut renderer = Renderer::new(ctx, scene, &settings)?;
-                let (cell, map) = measure_cell(&mut renderer, config)?;
+                let (cell, map) = match measure_cell(&mut renderer, config) {
+                    Err(Error::LoopLimit { .. }) => {
+                        over_budget = true; // larger maps would be cut short too
+                        cells.push(Cell {
+                            status: CellStatus::LoopLimit,
+                            ..skipped(&settings)
+                        });
+                        continue;
+                    }
+                    result => result?,
+                };
                 over_budget = cell.status == CellStatus::OverBudget;
                 if let Some(map) = map {
                     if !sorts.iter().any(|s| s.0 == size) {

@@ -80,7 +80,7 @@ impl Report {
             .join("/");
         let _ = writeln!(
             out,
-            "\nTable 1b — frames per second for trace depth {depth_list} (\"—\": not run, below 1/{} fps; \"*\": one frame, over the budget)\n",
+            "\nTable 1b — frames per second for trace depth {depth_list} (\"—\": not run, below 1/{} fps; \"*\": one frame, over the budget; \"×\": past the device's loop limit)\n",
             self.config.budget_s
         );
         let mut header = String::from("| photon map |");
@@ -130,7 +130,7 @@ impl Report {
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for c in &self.cells {
-            if c.status == CellStatus::Skipped {
+            if matches!(c.status, CellStatus::Skipped | CellStatus::LoopLimit) {
                 let _ = writeln!(
                     out,
                     "| {0}×{0} | {1} | {2} | {3} | {4} | — | — | — | — | — | — | — | — | — | — | — | — | — |",
@@ -179,6 +179,7 @@ impl Report {
                 CellStatus::Measured => "measured",
                 CellStatus::OverBudget => "over_budget",
                 CellStatus::Skipped => "skipped",
+                CellStatus::LoopLimit => "loop_limit",
             };
             let _ = writeln!(
                 out,
@@ -232,6 +233,7 @@ fn variant_title((gather, sort, emit): (GatherMode, SortMode, Emission)) -> Stri
 fn fps_text(c: &Cell) -> String {
     match c.status {
         CellStatus::Skipped => "—".into(),
+        CellStatus::LoopLimit => "×".into(),
         CellStatus::OverBudget => format!("{:.2}*", c.fps),
         CellStatus::Measured if c.fps >= 10.0 => format!("{:.0}", c.fps),
         CellStatus::Measured => format!("{:.2}", c.fps),

@@ -220,6 +220,10 @@ impl GpuSort {
             Access::ComputeShaderWrite,
         )]);
         let result = self.record_passes(rec, params, Self::key_bits(key));
+        let table = match key {
+            SortKey::Cell(grid) => grid.cell_count() + 1,
+            SortKey::Coordinate { .. } => 0,
+        };
         rec.bind(
             &self.permute_pass,
             &[
@@ -231,7 +235,7 @@ impl GpuSort {
             ],
             bytes,
         );
-        let g = groups_for(count);
+        let g = groups_for(count.max(table));
         rec.dispatch(g.0, g.1, 1);
     }
 

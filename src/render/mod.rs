@@ -571,6 +571,13 @@ impl Renderer {
             counts.iter().fold((0u64, 0u64, 0u64), |(v, q, c), n| {
                 (v + n[0] as u64, q + n[1] as u64, c + n[2] as u64)
             });
+        let cut_short = counts.iter().filter(|n| n[3] != 0).count();
+        if cut_short > 0 {
+            return Err(Error::LoopLimit {
+                device: self.ctx.info().name.clone(),
+                pixels: cut_short,
+            });
+        }
         let info = self.ctx.info();
         let per_query = |n: u64| n as f64 / queries.max(1) as f64;
         let stats = Stats {
@@ -706,7 +713,7 @@ impl Renderer {
             photon_count,
             sort_axis: self.sort_axis,
             gather_radius: self.gather_radius,
-            _pad0: 0,
+            loop_probe: 2,
             _pad1: 0,
             _pad2: 0,
             grid_min: self.grid.min.into(),

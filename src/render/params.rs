@@ -24,7 +24,9 @@ pub struct GatherParams {
     pub sort_axis: u32,
     /// Scene units.
     pub gather_radius: f32,
-    pub _pad0: u32,
+    /// Iterations of the shader's last loop, which tells whether the
+    /// device's limit on loop iterations cut the pass short.
+    pub loop_probe: u32,
     pub _pad1: u32,
     pub _pad2: u32,
     /// Grid gather: the cell grid (see `photon::Grid`).
