@@ -165,6 +165,10 @@ struct PhotonPassParams {
     uint seed;
     uint max_bounces;
     uint store_direct;   // 1: direct hits are stored photons too (no shadow rays)
+    uint loop_probe;     // 2: see loop_limit_reached
+    uint _pad0;
+    uint _pad1;
+    uint _pad2;
 };
 
 struct GatherParams {
@@ -232,6 +236,19 @@ vec3 decode_direction(uint bits) {
         d.xy = (1.0 - abs(d.yx)) * sign_not_zero(d.xy);
     }
     return normalize(d);
+}
+
+// lavapipe (llvmpipe) ends every loop of an invocation once its loops have
+// run 65535 iterations in all (a guard against endless shaders), and the
+// results are then silently wrong. 1 if that happened to this invocation: a
+// last loop of `probe` iterations (a push constant, 2, so the compiler
+// cannot unroll it) then stops after its first.
+uint loop_limit_reached(uint probe) {
+    uint n = 0u;
+    for (uint k = 0u; k < probe; ++k) {
+        n += 1u;
+    }
+    return n == probe ? 0u : 1u;
 }
 
 // ---- Random numbers: a PCG stream keyed by (seed, photon index) ----------

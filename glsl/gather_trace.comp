@@ -34,11 +34,9 @@ layout(constant_id = 5) const uint TRACE_DEPTH = 4u;
 // ends in at most 2^TRACE_DEPTH diffuse hits (its leaves).
 const int STACK_SIZE = int(TRACE_DEPTH) + 1;
 const int MAX_DIFFUSE_HITS = 1 << TRACE_DEPTH;
-// lavapipe (llvmpipe) ends every loop of an invocation once its loops have
-// run 65535 iterations in all, a guard against endless shaders; past that
-// the results are silently wrong. A full scan takes its photons SCAN_CHUNK at
-// a time (an unrolled chunk is one iteration), and `loop_limit_reached`
-// tells the host if the limit was met anyway.
+// A full scan takes its photons SCAN_CHUNK at a time (an unrolled chunk is
+// one iteration of the loop), to stay under lavapipe's loop limit (see
+// loop_limit_reached in common.glsl), which reports it if it is met anyway.
 #define SCAN_CHUNK 16u
 #define RECT_LIGHT_SAMPLES 4  // per edge: a fixed 4x4 grid, so images are noise-free
 #define MIN_PATH_WEIGHT 1.0e-4
@@ -319,17 +317,6 @@ vec3 trace_irradiance(vec3 origin, vec3 dir) {
     return vec3(0.0);
 }
 
-// 1 if the device's loop limit cut this invocation's loops short: a last
-// loop of params.loop_probe iterations (a push constant, so the compiler
-// cannot unroll it) then stops after its first.
-uint loop_limit_reached() {
-    uint n = 0u;
-    for (uint k = 0u; k < params.loop_probe; ++k) {
-        n += 1u;
-    }
-    return n == params.loop_probe ? 0u : 1u;
-}
-
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy;
     if (pixel.x >= params.width || pixel.y >= params.height) {
@@ -349,5 +336,5 @@ void main() {
                                                          : trace_radiance(origin, dir);
     imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
     gather_counts[pixel.y * params.width + pixel.x] =
-        uvec4(visited_total, query_total, contributing_total, loop_limit_reached());
+        uvec4(visited_total, query_total, contributing_total, loop_limit_reached(params.loop_probe));
 }

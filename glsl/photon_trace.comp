@@ -9,8 +9,9 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(std430, binding = 1) writeonly buffer PhotonMap { Photon photons[]; };
-// [stored, escaped, direct, exhausted]
-layout(std430, binding = 2) buffer PhotonCounters { uint counters[4]; };
+// [stored, escaped, direct, exhausted, invocations cut short by the loop
+// limit]
+layout(std430, binding = 2) buffer PhotonCounters { uint counters[5]; };
 // Aimed emission: the marked cells of every light's projection map.
 layout(std430, binding = 3) readonly buffer EmitCells { uint emit_cells[]; };
 
@@ -53,6 +54,9 @@ void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {
     p.direction = encode_direction(direction);
     photons[index] = p;
     atomicAdd(counters[flags], 1u);
+    if (loop_limit_reached(params.loop_probe) != 0u) {
+        atomicAdd(counters[4], 1u);
+    }
 }
 
 // The light that emits photon `index`: each owns a contiguous range of the

@@ -26,11 +26,15 @@ pub enum Error {
         max_side: u32,
     },
     #[error(
-        "{device} cut the gather's loops short at {pixels} pixel(s) (llvmpipe stops a shader after \
-         65535 loop iterations), so the image would be wrong; use a smaller photon map, a lower \
-         --depth, or --gather sorted/grid instead of naive"
+        "{device} cut the {pass} pass's loops short in {invocations} invocation(s) (llvmpipe stops \
+         a shader after 65535 loop iterations), so the image would be wrong; {fix}"
     )]
-    LoopLimit { device: String, pixels: usize },
+    LoopLimit {
+        device: String,
+        pass: &'static str,
+        invocations: usize,
+        fix: &'static str,
+    },
     #[error("cannot write {}: {source}; check that the folder exists and is writable", path.display())]
     Output {
         path: PathBuf,

@@ -187,3 +187,49 @@ fn a_gather_cut_short_by_the_loop_limit_is_an_error() {
         }
     });
 }
+
+#[test]
+fn a_photon_trace_cut_short_by_the_loop_limit_is_an_error() {
+    // A closed box of mirrors around the light: photons bounce until they
+    // run out of bounces, and 100 000 bounces are past what llvmpipe lets
+    // one invocation loop.
+    use caustics::scene::{Light, Material, Shape, Surface};
+    let mut scene = Scene::pool(LightChoice::Point);
+    scene.water = None;
+    for m in &mut scene.materials {
+        *m = Material::Mirror {
+            reflectance: glam::Vec3::ONE,
+        };
+    }
+    if let Light::Point { position, .. } = &mut scene.lights[0] {
+        position.z = 0.4;
+    }
+    scene.surfaces.push(Surface {
+        shape: Shape::Rect {
+            centre: glam::Vec3::new(0.0, 0.0, 0.8),
+            edge_u: glam::Vec3::X * 2.0,
+            edge_v: glam::Vec3::Y * 2.0,
+        },
+        material: 0,
+    });
+    let settings = Settings {
+        photon_map_side: 8,
+        width: 8,
+        height: 8,
+        max_bounces: 100_000,
+        ..Settings::default()
+    };
+    validated(|ctx| {
+        let mut renderer = caustics::Renderer::new(ctx, &scene, &settings).unwrap();
+        match renderer.render() {
+            Err(e @ caustics::Error::LoopLimit { .. }) => {
+                assert!(e.to_string().contains("photon pass"), "{e}");
+            }
+            Ok(_) => assert!(
+                !ctx.info().name.contains("llvmpipe"),
+                "llvmpipe cannot have run every loop"
+            ),
+            Err(e) => panic!("{e}"),
+        }
+    });
+}

@@ -304,7 +304,11 @@ fn push_constants_match_glsl() {
             map_side,
             seed,
             max_bounces,
-            store_direct
+            store_direct,
+            loop_probe,
+            _pad0,
+            _pad1,
+            _pad2
         }),
     );
     check(

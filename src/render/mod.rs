@@ -23,6 +23,11 @@ use params::{
 use std::sync::Arc;
 use std::time::Instant;
 
+/// Pass 1's counters: a photon's four fates, then the invocations the
+/// device's loop limit cut short.
+const PHOTON_COUNTERS: usize = 5;
+const COUNTER_BYTES: u64 = PHOTON_COUNTERS as u64 * 4;
+
 /// How pass 2 finds the photons near a point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -494,11 +499,16 @@ impl Renderer {
             cell_upload: buffer("cell starts upload", table_bytes, src, MemoryKind::Upload)?,
             counters: buffer(
                 "photon counters",
-                16,
+                COUNTER_BYTES,
                 storage | src | dst,
                 MemoryKind::DeviceLocal,
             )?,
-            counters_readback: buffer("photon counters readback", 16, dst, MemoryKind::Readback)?,
+            counters_readback: buffer(
+                "photon counters readback",
+                COUNTER_BYTES,
+                dst,
+                MemoryKind::Readback,
+            )?,
             image_readback: buffer(
                 "radiance readback",
                 image.byte_size(),
@@ -572,12 +582,11 @@ impl Renderer {
                 (v + n[0] as u64, q + n[1] as u64, c + n[2] as u64)
             });
         let cut_short = counts.iter().filter(|n| n[3] != 0).count();
-        if cut_short > 0 {
-            return Err(Error::LoopLimit {
-                device: self.ctx.info().name.clone(),
-                pixels: cut_short,
-            });
-        }
+        self.check_loop_limit(
+            "gather",
+            cut_short,
+            "use a smaller photon map, a lower --depth, or --gather sorted/grid instead of naive",
+        )?;
         let info = self.ctx.info();
         let per_query = |n: u64| n as f64 / queries.max(1) as f64;
         let stats = Stats {
@@ -701,6 +710,10 @@ impl Renderer {
             seed: self.settings.seed,
             max_bounces: self.settings.max_bounces,
             store_direct: (self.settings.direct == DirectLight::Photons) as u32,
+            loop_probe: 2,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
         }
     }
 
@@ -825,7 +838,7 @@ impl Renderer {
         if map {
             rec.copy_buffer(&self.photons, &self.photon_download, self.photons.size());
         }
-        rec.copy_buffer(&self.counters, &self.counters_readback, 16);
+        rec.copy_buffer(&self.counters, &self.counters_readback, COUNTER_BYTES);
         rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
     }
 
@@ -906,9 +919,35 @@ impl Renderer {
         })
     }
 
+    /// The photon fates [stored, escaped, direct, exhausted]; an error if
+    /// the device's loop limit cut any photon's trace short.
     fn read_counters(&self) -> Result<[u32; 4]> {
         let c = self.counters_readback.read_vec::<u32>()?;
+        self.check_loop_limit(
+            "photon",
+            c[PHOTON_COUNTERS - 1] as usize,
+            "use fewer bounces or fewer waves",
+        )?;
         Ok([c[0], c[1], c[2], c[3]])
+    }
+
+    /// `Error::LoopLimit` if a pass reported invocations whose loops the
+    /// device ended early (see `loop_limit_reached` in the shaders).
+    fn check_loop_limit(
+        &self,
+        pass: &'static str,
+        invocations: usize,
+        fix: &'static str,
+    ) -> Result<()> {
+        if invocations == 0 {
+            return Ok(());
+        }
+        Err(Error::LoopLimit {
+            device: self.ctx.info().name.clone(),
+            pass,
+            invocations,
+            fix,
+        })
     }
 
     /// The CPU step: read the downloaded map, sort it (by the axis of largest

@@ -12,6 +12,12 @@ pub struct PhotonPassParams {
     pub max_bounces: u32,
     /// 1: photons are stored at direct hits too (the map holds all light).
     pub store_direct: u32,
+    /// Iterations of the shader's last loop, which tells whether the
+    /// device's limit on loop iterations cut a trace short.
+    pub loop_probe: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 #[repr(C)]
@@ -24,8 +30,7 @@ pub struct GatherParams {
     pub sort_axis: u32,
     /// Scene units.
     pub gather_radius: f32,
-    /// Iterations of the shader's last loop, which tells whether the
-    /// device's limit on loop iterations cut the pass short.
+    /// As in `PhotonPassParams`.
     pub loop_probe: u32,
     pub _pad1: u32,
     pub _pad2: u32,
