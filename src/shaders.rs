@@ -14,6 +14,7 @@ pub const RADIX_HISTOGRAM: &[u8] = spirv!("radix_histogram.comp");
 pub const RADIX_SCAN: &[u8] = spirv!("radix_scan.comp");
 pub const RADIX_SCATTER: &[u8] = spirv!("radix_scatter.comp");
 pub const PHOTON_PERMUTE: &[u8] = spirv!("photon_permute.comp");
+pub const CELL_TABLE_SCAN: &[u8] = spirv!("cell_table_scan.comp");
 /// An SSBO pattern (tests, and the transfer study's zero-copy write) and a
 /// storage-image pattern (tests).
 pub const TEST_FILL: &[u8] = spirv!("test_fill.comp");

@@ -1,7 +1,8 @@
 //! The GPU-resident sort: photon pass → keys → stable LSD radix sort of
 //! (key, slot) pairs, 4 bits a pass → photons permuted into key order (and,
-//! for the grid gather, the cell table), all on the device, so a frame never
-//! crosses the bus. Every step is a dispatch behind an explicit barrier.
+//! for the grid gather, the cell table: each non-empty cell's first slot,
+//! then a suffix minimum), all on the device, so a frame never crosses the
+//! bus. Every step is a dispatch behind an explicit barrier.
 //!
 //! The scatter is stable because each invocation walks one block of
 //! consecutive elements in order (`glsl/radix_common.glsl`); nothing depends
@@ -36,6 +37,7 @@ pub struct GpuSort {
     scan_pass: ComputePipeline,
     scatter_pass: ComputePipeline,
     permute_pass: ComputePipeline,
+    cell_scan_pass: ComputePipeline,
     keys: [Buffer; 2],
     values: [Buffer; 2],
     histogram: Buffer,
@@ -74,6 +76,7 @@ impl GpuSort {
             scan_pass: pipeline("radix scan", shaders::RADIX_SCAN, 1)?,
             scatter_pass: pipeline("radix scatter", shaders::RADIX_SCATTER, 5)?,
             permute_pass: pipeline("photon permute", shaders::PHOTON_PERMUTE, 5)?,
+            cell_scan_pass: pipeline("cell table scan", shaders::CELL_TABLE_SCAN, 1)?,
             keys: [scratch("sort keys A")?, scratch("sort keys B")?],
             values: [scratch("sort values A")?, scratch("sort values B")?],
             histogram: Buffer::new(
@@ -220,10 +223,23 @@ impl GpuSort {
             Access::ComputeShaderWrite,
         )]);
         let result = self.record_passes(rec, params, Self::key_bits(key));
-        let table = match key {
-            SortKey::Cell(grid) => grid.cell_count() + 1,
-            SortKey::Coordinate { .. } => 0,
-        };
+        let cells = matches!(key, SortKey::Cell(_));
+        if cells {
+            // Every cell starts as empty at the end of the map; the permute
+            // pass writes the non-empty cells' first slots over that. (The
+            // last frame's gather read the table.)
+            rec.barrier(&[Barrier::buffer(
+                cell_starts,
+                Access::ComputeShaderRead,
+                Access::TransferWrite,
+            )]);
+            rec.fill_buffer(cell_starts, count);
+            rec.barrier(&[Barrier::buffer(
+                cell_starts,
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            )]);
+        }
         rec.bind(
             &self.permute_pass,
             &[
@@ -235,8 +251,17 @@ impl GpuSort {
             ],
             bytes,
         );
-        let g = groups_for(count.max(table));
+        let g = groups_for(count);
         rec.dispatch(g.0, g.1, 1);
+        if cells {
+            rec.barrier(&[Barrier::buffer(
+                cell_starts,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            )]);
+            rec.bind(&self.cell_scan_pass, &[Binding::Buffer(cell_starts)], bytes);
+            rec.dispatch(1, 1, 1);
+        }
     }
 
     /// Sorts `keys` on the device (values are their indices) and returns the
