@@ -118,41 +118,58 @@ fn sweep_writes_json_csv_and_plot_with_every_field() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Runs a validated `caustics bench` sweep with `args`; its stdout and its
+/// JSON report.
+fn sweep_report(name: &str, args: &[&str]) -> (String, serde_json::Value) {
+    let dir = scratch(name);
+    let json = dir.join("report.json");
+    let mut all = vec!["bench"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--json", json.to_str().unwrap(), "--validate"]);
+    let out = caustics(&all);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let report = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    (String::from_utf8_lossy(&out.stdout).into_owned(), report)
+}
+
+/// The status of every cell of `gather`, in the report's order.
+fn statuses<'a>(report: &'a serde_json::Value, gather: &str) -> Vec<&'a str> {
+    report["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["gather"] == gather)
+        .map(|c| c["status"].as_str().unwrap())
+        .collect()
+}
+
 #[test]
 fn budget_skips_larger_maps() {
     // A budget no frame can meet: the first size is measured once and marked,
     // the larger ones are skipped.
-    let dir = scratch("budget");
-    let json = dir.join("b.json");
-    let out = caustics(&[
-        "bench",
-        "--sizes",
-        "8,16,32",
-        "--depths",
-        "1",
-        "--gathers",
-        "naive",
-        "--size",
-        "8",
-        "--budget-s",
-        "1e-9",
-        "--json",
-        json.to_str().unwrap(),
-        "--validate",
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{stderr}");
-    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
-    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
-    let status: Vec<&str> = report["cells"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["status"].as_str().unwrap())
-        .collect();
-    assert_eq!(status, ["over_budget", "skipped", "skipped"]);
-    assert!(String::from_utf8_lossy(&out.stdout).contains('—'));
-    std::fs::remove_dir_all(&dir).unwrap();
+    let (stdout, report) = sweep_report(
+        "budget",
+        &[
+            "--sizes",
+            "8,16,32",
+            "--depths",
+            "1",
+            "--gathers",
+            "naive",
+            "--size",
+            "8",
+            "--budget-s",
+            "1e-9",
+        ],
+    );
+    assert_eq!(
+        statuses(&report, "naive"),
+        ["over_budget", "skipped", "skipped"]
+    );
+    assert!(stdout.contains('—'));
 }
 
 #[test]
@@ -160,42 +177,26 @@ fn a_cell_past_the_loop_limit_is_marked_and_the_sweep_goes_on() {
     // A naive gather of 1024² slots is more than llvmpipe lets one
     // invocation loop: that cell is marked "×", the larger one skipped, and
     // the sweep goes on to the sorted gather (one frame each: no budget).
-    let dir = scratch("loop_limit");
-    let json = dir.join("l.json");
-    let out = caustics(&[
-        "bench",
-        "--sizes",
-        "1024,1025",
-        "--depths",
-        "1",
-        "--gathers",
-        "naive,sorted",
-        "--size",
-        "8",
-        "--budget-s",
-        "1e-9",
-        "--json",
-        json.to_str().unwrap(),
-        "--validate",
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{stderr}");
-    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
-    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
-    let cells = report["cells"].as_array().unwrap();
-    let status = |gather: &str| -> Vec<&str> {
-        cells
-            .iter()
-            .filter(|c| c["gather"] == gather)
-            .map(|c| c["status"].as_str().unwrap())
-            .collect()
-    };
+    let (stdout, report) = sweep_report(
+        "loop_limit",
+        &[
+            "--sizes",
+            "1024,1025",
+            "--depths",
+            "1",
+            "--gathers",
+            "naive,sorted",
+            "--size",
+            "8",
+            "--budget-s",
+            "1e-9",
+        ],
+    );
     if report["device"].as_str().unwrap_or("").contains("llvmpipe") {
-        assert_eq!(status("naive"), ["loop_limit", "skipped"]);
-        assert!(String::from_utf8_lossy(&out.stdout).contains('×'));
+        assert_eq!(statuses(&report, "naive"), ["loop_limit", "skipped"]);
+        assert!(stdout.contains('×'));
     }
-    assert_eq!(status("sorted"), ["over_budget", "skipped"]);
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(statuses(&report, "sorted"), ["over_budget", "skipped"]);
 }
 
 #[test]

@@ -4,7 +4,7 @@
 mod common;
 
 use caustics::{GatherMode, Kernel, LightChoice, Scene, Settings};
-use common::{render_validated, scene_file, small_settings, validated};
+use common::{closed_pool, render_validated, scene_file, small_settings, validated};
 
 fn settings(gather: GatherMode, depth: u32) -> Settings {
     Settings {
@@ -159,25 +159,15 @@ fn naive_scans_a_map_past_the_devices_loop_limit() {
     assert_eq!(naive.radiance, sorted.radiance);
 }
 
-#[test]
-fn a_gather_cut_short_by_the_loop_limit_is_an_error() {
-    // 1024² slots at every query: past what llvmpipe lets an invocation loop,
-    // even in chunks. A device without the limit renders it.
-    let scene = Scene::pool(LightChoice::Point);
-    let settings = Settings {
-        gather: GatherMode::Naive,
-        photon_map_side: 1024,
-        width: 8,
-        height: 8,
-        trace_depth: 1,
-        ..Settings::default()
-    };
+/// A frame that llvmpipe's loop limit must refuse: `Error::LoopLimit`, its
+/// message naming `mentions`. A device without the limit renders it.
+fn assert_refused_by_the_loop_limit(scene: &Scene, settings: &Settings, mentions: &str) {
     validated(|ctx| {
-        let mut renderer = caustics::Renderer::new(ctx, &scene, &settings).unwrap();
+        let mut renderer = caustics::Renderer::new(ctx, scene, settings).unwrap();
         match renderer.render() {
             Err(e @ caustics::Error::LoopLimit { .. }) => {
                 assert!(e.is_usage_error());
-                assert!(e.to_string().contains("--gather sorted/grid"), "{e}");
+                assert!(e.to_string().contains(mentions), "{e}");
             }
             Ok(_) => assert!(
                 !ctx.info().name.contains("llvmpipe"),
@@ -189,29 +179,36 @@ fn a_gather_cut_short_by_the_loop_limit_is_an_error() {
 }
 
 #[test]
+fn a_gather_cut_short_by_the_loop_limit_is_an_error() {
+    // 1024² slots at every query: past what llvmpipe lets an invocation loop,
+    // even in chunks.
+    let settings = Settings {
+        gather: GatherMode::Naive,
+        photon_map_side: 1024,
+        width: 8,
+        height: 8,
+        trace_depth: 1,
+        ..Settings::default()
+    };
+    assert_refused_by_the_loop_limit(
+        &Scene::pool(LightChoice::Point),
+        &settings,
+        "--gather sorted/grid",
+    );
+}
+
+#[test]
 fn a_photon_trace_cut_short_by_the_loop_limit_is_an_error() {
     // A closed box of mirrors around the light: photons bounce until they
     // run out of bounces, and 100 000 bounces are past what llvmpipe lets
     // one invocation loop.
-    use caustics::scene::{Light, Material, Shape, Surface};
-    let mut scene = Scene::pool(LightChoice::Point);
+    let mut scene = closed_pool(0.4);
     scene.water = None;
     for m in &mut scene.materials {
-        *m = Material::Mirror {
+        *m = caustics::scene::Material::Mirror {
             reflectance: glam::Vec3::ONE,
         };
     }
-    if let Light::Point { position, .. } = &mut scene.lights[0] {
-        position.z = 0.4;
-    }
-    scene.surfaces.push(Surface {
-        shape: Shape::Rect {
-            centre: glam::Vec3::new(0.0, 0.0, 0.8),
-            edge_u: glam::Vec3::X * 2.0,
-            edge_v: glam::Vec3::Y * 2.0,
-        },
-        material: 0,
-    });
     let settings = Settings {
         photon_map_side: 8,
         width: 8,
@@ -219,17 +216,5 @@ fn a_photon_trace_cut_short_by_the_loop_limit_is_an_error() {
         max_bounces: 100_000,
         ..Settings::default()
     };
-    validated(|ctx| {
-        let mut renderer = caustics::Renderer::new(ctx, &scene, &settings).unwrap();
-        match renderer.render() {
-            Err(e @ caustics::Error::LoopLimit { .. }) => {
-                assert!(e.to_string().contains("photon pass"), "{e}");
-            }
-            Ok(_) => assert!(
-                !ctx.info().name.contains("llvmpipe"),
-                "llvmpipe cannot have run every loop"
-            ),
-            Err(e) => panic!("{e}"),
-        }
-    });
+    assert_refused_by_the_loop_limit(&scene, &settings, "photon pass");
 }

@@ -7,9 +7,8 @@ mod common;
 
 use caustics::photon::radix::GpuSort;
 use caustics::reference::Rng;
-use caustics::scene::{Light, Shape, Surface};
 use caustics::{DirectLight, GatherMode, LightChoice, Renderer, Scene, Settings, SortMode};
-use common::{small_settings, validated};
+use common::{closed_pool, small_settings, validated};
 
 /// The stable CPU sort: (key, original index) pairs in key order.
 fn stable(keys: &[u32]) -> (Vec<u32>, Vec<u32>) {
@@ -74,18 +73,7 @@ fn gpu_sorted_frame_matches_the_cpu_sorted_frame() {
     // A lid on the pool, with direct hits stored: every photon is stored, so
     // the map has no sentinels and the cell table's tail is the last
     // photon's to write.
-    let mut closed = pool.clone();
-    if let Light::Point { position, .. } = &mut closed.lights[0] {
-        position.z = 0.7; // inside the box, above the water
-    }
-    closed.surfaces.push(Surface {
-        shape: Shape::Rect {
-            centre: glam::Vec3::new(0.0, 0.0, 0.8),
-            edge_u: glam::Vec3::X * 2.0,
-            edge_v: glam::Vec3::Y * 2.0,
-        },
-        material: closed.surfaces[0].material,
-    });
+    let closed = closed_pool(0.7); // the light above the water
     let cases = [
         (&pool, GatherMode::Sorted, DirectLight::ShadowRays),
         (&pool, GatherMode::Grid, DirectLight::ShadowRays),

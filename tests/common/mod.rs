@@ -79,3 +79,23 @@ pub fn scene_file(name: &str) -> caustics::Scene {
         .unwrap_or_else(|e| panic!("{e}"))
         .scene
 }
+
+/// The built-in pool closed by a lid on its walls (0.8 m, the floor's
+/// material), its point light moved inside to height `light_z`: no photon
+/// can escape.
+pub fn closed_pool(light_z: f32) -> caustics::Scene {
+    use caustics::scene::{Light, Shape, Surface};
+    let mut scene = caustics::Scene::pool(caustics::LightChoice::Point);
+    if let Light::Point { position, .. } = &mut scene.lights[0] {
+        position.z = light_z;
+    }
+    scene.surfaces.push(Surface {
+        shape: Shape::Rect {
+            centre: glam::Vec3::new(0.0, 0.0, 0.8),
+            edge_u: glam::Vec3::X * 2.0,
+            edge_v: glam::Vec3::Y * 2.0,
+        },
+        material: scene.surfaces[0].material,
+    });
+    scene
+}
