@@ -18,7 +18,7 @@ use crate::scene::{GpuScene, Scene};
 use crate::shaders;
 use params::{
     GatherConstants, GatherParams, PhotonPassParams, GATHER_GRID, GATHER_NAIVE, GATHER_SORTED,
-    KERNEL_BOX, KERNEL_CONE, OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
+    KERNEL_BOX, KERNEL_CONE, LOOP_PROBE, OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -710,7 +710,7 @@ impl Renderer {
             seed: self.settings.seed,
             max_bounces: self.settings.max_bounces,
             store_direct: (self.settings.direct == DirectLight::Photons) as u32,
-            loop_probe: 2,
+            loop_probe: LOOP_PROBE,
             _pad0: 0,
             _pad1: 0,
             _pad2: 0,
@@ -726,7 +726,7 @@ impl Renderer {
             photon_count,
             sort_axis: self.sort_axis,
             gather_radius: self.gather_radius,
-            loop_probe: 2,
+            loop_probe: LOOP_PROBE,
             _pad1: 0,
             _pad2: 0,
             grid_min: self.grid.min.into(),

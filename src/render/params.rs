@@ -83,6 +83,9 @@ pub struct SortParams {
     pub _pad2: u32,
 }
 
+/// The probe loop's iteration count (`loop_probe` in both passes' push
+/// constants): any count the compiler cannot see; 2 costs least.
+pub const LOOP_PROBE: u32 = 2;
 pub const GATHER_NAIVE: u32 = 0;
 pub const GATHER_SORTED: u32 = 1;
 pub const GATHER_GRID: u32 = 2;
