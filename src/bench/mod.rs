@@ -135,9 +135,8 @@ pub enum CellStatus {
     /// Not run: a smaller size of the same gather and depth was over budget
     /// or past the device's loop limit.
     Skipped,
-    /// Refused by the device: its limit on loop iterations would have cut
-    /// the gather short (`Error::LoopLimit`; lavapipe, a naive gather of a
-    /// large map).
+    /// Refused by the device: its limit on loop iterations cut a pass short
+    /// (`Error::LoopLimit`; on lavapipe, a naive gather of a large map).
     LoopLimit,
 }
 
