@@ -177,13 +177,66 @@ struct GatherParams {
     uint photon_count;   // naive: every slot; sorted: the valid (stored) count
     uint sort_axis;
     float gather_radius;
-    uint loop_probe;           // 2: see loop_limit_reached in gather_trace.comp
-    uint _pad1;
-    uint _pad2;
+    uint loop_probe;           // 2: see loop_limit_reached
+    uint band_first_row;       // the band of rows the stages work on
+    uint band_rows;
     vec3 grid_min;             // grid gather: the cell grid over the scene bounds
     float inv_cell_size;
     uvec3 grid_dims;
     float cell_size;
+};
+
+// Pass 2 runs as a wavefront of four stages (gather_*.comp): the camera
+// walk queues each path's diffuse hits, the shadow rays and the photon
+// gather each shade the whole queue, and the resolve sums every pixel's hits.
+// A band of rows at a time, so the queue's size is bounded.
+
+// Per pixel of the band: what its walk found.
+struct PixelPath {
+    vec3 sky;          // radiance of the path's rays that left the scene
+    uint first_hit;    // its diffuse hits are queue slots [first_hit, first_hit + hit_count)
+    uint hit_count;
+    uint loop_limit;   // 1: the device's loop limit cut the walk short
+    uint _pad0;
+    uint _pad1;
+};
+
+// One queued diffuse hit; it sends weight * (its irradiance + ambient) along
+// its path.
+struct ShadingPoint {
+    vec3 position;
+    uint _pad0;
+    vec3 normal;       // facing the path
+    uint _pad1;
+    vec3 weight;       // path weight * albedo / pi; 1 for the irradiance output
+    uint _pad2;
+};
+
+// Direct irradiance from the lights at one queued hit (W/m^2 per channel).
+struct DirectResult {
+    vec3 irradiance;
+    uint loop_limit;
+};
+
+// What one queued hit sends along its path (the photon-map estimate there
+// plus its direct and ambient light, times its weight; for the irradiance
+// output, its direct plus gathered irradiance), and what the gather cost.
+struct GatherResult {
+    vec3 radiance;
+    uint visited;      // photons tested
+    uint contributing; // photons within the radius that passed the normal test
+    uint loop_limit;   // 1: the device's loop limit cut its shadow rays or gather short
+    uint _pad0;
+    uint _pad1;
+};
+
+// The queue's length and the indirect dispatch of the stages that shade it
+// (HIT_GROUP_SIZE invocations a workgroup).
+struct HitQueue {
+    uint groups_x;
+    uint groups_y;
+    uint groups_z;
+    uint count;
 };
 
 // Push constants of the GPU sort's passes.

@@ -17,6 +17,7 @@ pub mod shaders;
 
 pub use error::{Error, Result};
 pub use render::{
-    DirectLight, Emission, Frame, GatherMode, Kernel, Output, Renderer, Settings, SortMode, Stats,
+    DirectLight, Emission, Frame, GatherMode, Kernel, Output, Pass2, Renderer, Settings, SortMode,
+    Stats,
 };
 pub use scene::{LightChoice, Scene};

@@ -7,7 +7,12 @@ macro_rules! spirv {
 }
 
 pub const PHOTON_TRACE: &[u8] = spirv!("photon_trace.comp");
-pub const GATHER_TRACE: &[u8] = spirv!("gather_trace.comp");
+/// Pass 2 in one kernel, and as four stages (src/render/gather_pass.rs).
+pub const GATHER_FUSED: &[u8] = spirv!("gather_fused.comp");
+pub const GATHER_WALK: &[u8] = spirv!("gather_walk.comp");
+pub const GATHER_DIRECT: &[u8] = spirv!("gather_direct.comp");
+pub const GATHER_PHOTONS: &[u8] = spirv!("gather_photons.comp");
+pub const GATHER_RESOLVE: &[u8] = spirv!("gather_resolve.comp");
 /// The GPU-resident sort (glsl/radix_*.comp) and the permute / cell-table pass.
 pub const RADIX_KEYS: &[u8] = spirv!("radix_keys.comp");
 pub const RADIX_HISTOGRAM: &[u8] = spirv!("radix_histogram.comp");

@@ -3,7 +3,7 @@
 
 mod common;
 
-use caustics::{GatherMode, Kernel, LightChoice, Scene, Settings};
+use caustics::{GatherMode, Kernel, LightChoice, Pass2, Scene, Settings};
 use common::{closed_pool, render_validated, scene_file, small_settings, validated};
 
 fn settings(gather: GatherMode, depth: u32) -> Settings {
@@ -190,11 +190,16 @@ fn a_gather_cut_short_by_the_loop_limit_is_an_error() {
         trace_depth: 1,
         ..Settings::default()
     };
-    assert_refused_by_the_loop_limit(
-        &Scene::pool(LightChoice::Point),
-        &settings,
-        "--gather sorted/grid",
-    );
+    for pass2 in [Pass2::Fused, Pass2::Staged] {
+        assert_refused_by_the_loop_limit(
+            &Scene::pool(LightChoice::Point),
+            &Settings {
+                pass2,
+                ..settings.clone()
+            },
+            "--gather sorted/grid",
+        );
+    }
 }
 
 #[test]

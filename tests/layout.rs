@@ -4,7 +4,10 @@
 //! and the specialization constants' ids against `GatherConstants`.
 
 use caustics::photon::Photon;
-use caustics::render::params::{GatherConstants, GatherParams, PhotonPassParams, SortParams};
+use caustics::render::params::{
+    DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue, PhotonPassParams,
+    PixelPath, ShadingPoint, SortParams,
+};
 use caustics::scene::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
 use caustics::shaders;
 use std::collections::HashMap;
@@ -191,7 +194,7 @@ fn photon_matches_glsl() {
 fn scene_structs_match_glsl() {
     for module in [
         Module::parse(shaders::PHOTON_TRACE),
-        Module::parse(shaders::GATHER_TRACE),
+        Module::parse(shaders::GATHER_FUSED),
     ] {
         check(
             &module,
@@ -295,6 +298,89 @@ fn scene_structs_match_glsl() {
     }
 }
 
+/// Pass 2's shaders: the fused kernel and the four stages.
+const PASS_2: [&[u8]; 5] = [
+    shaders::GATHER_FUSED,
+    shaders::GATHER_WALK,
+    shaders::GATHER_DIRECT,
+    shaders::GATHER_PHOTONS,
+    shaders::GATHER_RESOLVE,
+];
+
+#[test]
+fn pass_2_stage_records_match_glsl() {
+    // Each record in every stage that declares a buffer of it.
+    let walk = Module::parse(shaders::GATHER_WALK);
+    let direct = Module::parse(shaders::GATHER_DIRECT);
+    let photons = Module::parse(shaders::GATHER_PHOTONS);
+    let resolve = Module::parse(shaders::GATHER_RESOLVE);
+    for module in [&walk, &resolve] {
+        check(
+            module,
+            "PixelPath",
+            rust_layout!(PixelPath {
+                sky,
+                first_hit,
+                hit_count,
+                loop_limit,
+                _pad0,
+                _pad1
+            }),
+        );
+    }
+    for module in [&walk, &direct, &photons] {
+        check(
+            module,
+            "ShadingPoint",
+            rust_layout!(ShadingPoint {
+                position,
+                _pad0,
+                normal,
+                _pad1,
+                weight,
+                _pad2
+            }),
+        );
+        check(
+            module,
+            "HitQueue",
+            rust_layout!(HitQueue {
+                groups_x,
+                groups_y,
+                groups_z,
+                count
+            }),
+        );
+    }
+    for module in [&direct, &photons] {
+        check(
+            module,
+            "DirectResult",
+            rust_layout!(DirectResult {
+                irradiance,
+                loop_limit
+            }),
+        );
+    }
+    for module in [&photons, &resolve] {
+        check(
+            module,
+            "GatherResult",
+            rust_layout!(GatherResult {
+                radiance,
+                visited,
+                contributing,
+                loop_limit,
+                _pad0,
+                _pad1
+            }),
+        );
+    }
+    // The indirect dispatch reads the queue's first three words.
+    assert_eq!(offset_of!(HitQueue, groups_x), 0);
+    assert_eq!(offset_of!(HitQueue, groups_z), 8);
+}
+
 #[test]
 fn push_constants_match_glsl() {
     check(
@@ -311,24 +397,26 @@ fn push_constants_match_glsl() {
             _pad2
         }),
     );
-    check(
-        &Module::parse(shaders::GATHER_TRACE),
-        "GatherParams",
-        rust_layout!(GatherParams {
-            width,
-            height,
-            photon_count,
-            sort_axis,
-            gather_radius,
-            loop_probe,
-            _pad1,
-            _pad2,
-            grid_min,
-            inv_cell_size,
-            grid_dims,
-            cell_size,
-        }),
-    );
+    for spirv in PASS_2 {
+        check(
+            &Module::parse(spirv),
+            "GatherParams",
+            rust_layout!(GatherParams {
+                width,
+                height,
+                photon_count,
+                sort_axis,
+                gather_radius,
+                loop_probe,
+                band_first_row,
+                band_rows,
+                grid_min,
+                inv_cell_size,
+                grid_dims,
+                cell_size,
+            }),
+        );
+    }
     for spirv in [
         shaders::RADIX_KEYS,
         shaders::RADIX_HISTOGRAM,
@@ -397,9 +485,15 @@ fn specialization_constants_match_gather_constants() {
     .map(|(n, i)| (n.to_string(), i))
     .collect();
     assert_eq!(
-        spec_constants(&Module::parse(shaders::GATHER_TRACE)),
+        spec_constants(&Module::parse(shaders::GATHER_FUSED)),
         expected
     );
+    // The stages declare the constants they use, with the same ids.
+    for spirv in &PASS_2[1..] {
+        for (name, id) in spec_constants(&Module::parse(spirv)) {
+            assert_eq!(expected.get(&name), Some(&id), "{name}");
+        }
+    }
     assert_eq!(
         size_of::<GatherConstants>(),
         4 * expected.len(),

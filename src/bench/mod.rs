@@ -15,7 +15,7 @@ pub use plot::write_plot;
 use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::photon::{qsort_photon_map, sort_photon_map};
-use crate::render::{Emission, GatherMode, Renderer, Settings, SortMode};
+use crate::render::{Emission, GatherMode, Pass2, Renderer, Settings, SortMode};
 use crate::scene::Scene;
 use serde::Serialize;
 use std::sync::Arc;
@@ -31,6 +31,8 @@ pub struct SweepConfig {
     /// Where the map is sorted (the naive gather does not sort: it runs once).
     pub sorts: Vec<SortMode>,
     pub emits: Vec<Emission>,
+    /// Pass 2's form for every cell (staged: each stage timed).
+    pub pass2: Pass2,
     /// Everything else (image size, ε, seed, …) as for `render`.
     #[serde(skip)]
     pub base: Settings,
@@ -158,7 +160,13 @@ pub struct Cell {
     pub upload_ms: f64,
     /// The radix sort on the device (`--sort gpu`).
     pub gpu_sort_ms: f64,
+    /// Pass 2, and its stages: camera walk, shadow rays, photon gather (the
+    /// ε-gather proper, what the gather modes differ in), resolve.
     pub gather_ms: f64,
+    pub walk_ms: f64,
+    pub direct_ms: f64,
+    pub photon_gather_ms: f64,
+    pub resolve_ms: f64,
     pub readback_ms: f64,
     pub frame_ms: f64,
     pub fps: f64,
@@ -228,6 +236,7 @@ pub fn run_sweep(
                     gather,
                     sort,
                     emit,
+                    pass2: config.pass2,
                     ..config.base.clone()
                 };
                 if over_budget {
@@ -317,6 +326,10 @@ fn skipped(s: &Settings) -> Cell {
         upload_ms: 0.0,
         gpu_sort_ms: 0.0,
         gather_ms: 0.0,
+        walk_ms: 0.0,
+        direct_ms: 0.0,
+        photon_gather_ms: 0.0,
+        resolve_ms: 0.0,
         readback_ms: 0.0,
         frame_ms: 0.0,
         fps: 0.0,
@@ -371,6 +384,10 @@ fn measure_cell(
         upload_ms: median_of(|s| s.timings_ms.upload),
         gpu_sort_ms: median_of(|s| s.timings_ms.gpu_sort),
         gather_ms: median_of(|s| s.timings_ms.gather),
+        walk_ms: median_of(|s| s.timings_ms.gather_walk),
+        direct_ms: median_of(|s| s.timings_ms.gather_direct),
+        photon_gather_ms: median_of(|s| s.timings_ms.gather_photons),
+        resolve_ms: median_of(|s| s.timings_ms.gather_resolve),
         readback_ms: median_of(|s| s.timings_ms.readback),
         frame_ms,
         fps: 1e3 / frame_ms,

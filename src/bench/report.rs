@@ -18,7 +18,7 @@ impl Report {
     fn machine_line(&self) -> String {
         let m = &self.machine;
         format!(
-            "device: {} ({}, {}); CPU: {} ({} cores); image {}×{}, {} timed frame(s) per cell after {} warm-up",
+            "device: {} ({}, {}); CPU: {} ({} cores); image {}×{}, pass 2 {}, {} timed frame(s) per cell after {} warm-up",
             m.device,
             m.device_type,
             m.driver,
@@ -26,6 +26,7 @@ impl Report {
             m.cpu_cores,
             self.config.width,
             self.config.height,
+            self.config.pass2.name(),
             self.config.frames,
             self.config.warmup
         )
@@ -41,7 +42,24 @@ impl Report {
         })
     }
 
-    /// Table 1a, Table 1b, and every stage of every cell.
+    /// The measured (sorted, grid) pairs of the paper's sort and emission,
+    /// per size and depth.
+    fn gather_ratio_rows(&self) -> Vec<(&Cell, &Cell)> {
+        let measured = |c: &&Cell| c.status == CellStatus::Measured;
+        self.cells
+            .iter()
+            .filter(measured)
+            .filter(|c| c.gather == GatherMode::Sorted.name())
+            .filter_map(|sorted| {
+                let v = (GatherMode::Grid, SortMode::Cpu, Emission::Uniform);
+                let grid = self.cell(sorted.size, sorted.depth, v).filter(measured)?;
+                (sorted.sort == SortMode::Cpu.name() && sorted.emit == Emission::Uniform.name())
+                    .then_some((sorted, grid))
+            })
+            .collect()
+    }
+
+    /// Table 1a, Table 1b, Table 2, and every stage of every cell.
     pub fn markdown(&self) -> String {
         let mut out = String::new();
         let _ = writeln!(out, "{}\n", self.machine_line());
@@ -120,10 +138,40 @@ impl Report {
             let _ = writeln!(out, " {paper} |");
         }
 
-        let _ = writeln!(out, "\nEvery cell (medians, ms)\n");
+        let ratio_rows = self.gather_ratio_rows();
+        if !ratio_rows.is_empty() {
+            let _ = writeln!(
+                out,
+                "\nTable 2 — pass 2's photon gather alone (the ε-gather stage, ms; CPU sort, uniform emission) and the whole pass\n"
+            );
+            let _ = writeln!(
+                out,
+                "| photon map | depth | sorted range | grid | sorted / grid | pass 2: sorted | pass 2: grid | sorted / grid |"
+            );
+            let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+            for (sorted, grid) in ratio_rows {
+                let _ = writeln!(
+                    out,
+                    "| {0}×{0} | {1} | {2:.1} | {3:.1} | {4:.1}× | {5:.1} | {6:.1} | {7:.1}× |",
+                    sorted.size,
+                    sorted.depth,
+                    sorted.photon_gather_ms,
+                    grid.photon_gather_ms,
+                    sorted.photon_gather_ms / grid.photon_gather_ms,
+                    sorted.gather_ms,
+                    grid.gather_ms,
+                    sorted.gather_ms / grid.gather_ms
+                );
+            }
+        }
+
         let _ = writeln!(
             out,
-            "| size | depth | gather | sort | emit | photon pass | download | sort | qsort | upload | GPU sort | gather | readback | frame | fps | visited/query | contributing/query | stored |"
+            "\nEvery cell (medians, ms; pass 2 is its camera walk + shadow rays + photon gather + resolve)\n"
+        );
+        let _ = writeln!(
+            out,
+            "| size | depth | gather | sort | emit | photon pass | download | sort | qsort | upload | GPU sort | pass 2 | readback | frame | fps | visited/query | contributing/query | stored |"
         );
         let _ = writeln!(
             out,
@@ -140,7 +188,7 @@ impl Report {
             }
             let _ = writeln!(
                 out,
-                "| {0}×{0} | {1} | {2} | {3} | {4} | {5:.2} | {6:.2} | {7:.2} | {8:.2} | {9:.2} | {10:.2} | {11:.1} | {12:.2} | {13:.1} | {14} | {15:.1} | {16:.1} | {17:.1} % |",
+                "| {0}×{0} | {1} | {2} | {3} | {4} | {5:.2} | {6:.2} | {7:.2} | {8:.2} | {9:.2} | {10:.2} | {11} | {12:.2} | {13:.1} | {14} | {15:.1} | {16:.1} | {17:.1} % |",
                 c.size,
                 c.depth,
                 c.gather,
@@ -152,7 +200,7 @@ impl Report {
                 c.qsort_ms,
                 c.upload_ms,
                 c.gpu_sort_ms,
-                c.gather_ms,
+                pass2_text(c),
                 c.readback_ms,
                 c.frame_ms,
                 fps_text(c),
@@ -169,7 +217,7 @@ impl Report {
         let mut out = format!("# {}\n", self.machine_line().replace(',', ";"));
         out.push_str(
             "size,depth,gather,sort,emit,status,frames,photon_pass_ms,download_ms,sort_ms,qsort_ms,\
-             upload_ms,gpu_sort_ms,gather_ms,readback_ms,frame_ms,fps,visited_per_query,\
+             upload_ms,gpu_sort_ms,gather_ms,walk_ms,direct_ms,photon_gather_ms,resolve_ms,readback_ms,frame_ms,fps,visited_per_query,\
              contributing_per_query,stored,stored_fraction,download_bytes,upload_bytes,device,driver,cpu\n",
         );
         let m = &self.machine;
@@ -183,7 +231,7 @@ impl Report {
             };
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2},{:.2},{},{:.5},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2},{:.2},{},{:.5},{},{},{},{},{}",
                 c.size,
                 c.depth,
                 c.gather,
@@ -198,6 +246,10 @@ impl Report {
                 c.upload_ms,
                 c.gpu_sort_ms,
                 c.gather_ms,
+                c.walk_ms,
+                c.direct_ms,
+                c.photon_gather_ms,
+                c.resolve_ms,
                 c.readback_ms,
                 c.frame_ms,
                 c.fps,
@@ -228,6 +280,14 @@ fn variant_title((gather, sort, emit): (GatherMode, SortMode, Emission)) -> Stri
             emit.name()
         ),
     }
+}
+
+/// Pass 2's time and its stages: walk + shadow rays + photon gather + resolve.
+fn pass2_text(c: &Cell) -> String {
+    format!(
+        "{:.1} ({:.1} + {:.1} + {:.1} + {:.1})",
+        c.gather_ms, c.walk_ms, c.direct_ms, c.photon_gather_ms, c.resolve_ms
+    )
 }
 
 fn fps_text(c: &Cell) -> String {

@@ -30,6 +30,10 @@ pub struct BenchArgs {
     /// Emissions to sweep, comma-separated: uniform (the paper's), aimed.
     #[arg(long, default_value = "uniform", value_parser = parse_emits)]
     emits: List<Emission>,
+    /// Pass 2 as one kernel (fused) or as four stages, each timed (staged:
+    /// Table 2, the photon gather alone).
+    #[arg(long, value_enum, default_value_t = super::render::Pass2Arg::Fused)]
+    pass2: super::render::Pass2Arg,
     /// Image size, W (square) or WxH.
     #[arg(long, default_value = "512", value_parser = super::render::parse_size)]
     size: (u32, u32),
@@ -211,6 +215,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             gathers: args.gathers.0.clone(),
             sorts: args.sorts.0.clone(),
             emits: args.emits.0.clone(),
+            pass2: args.pass2.form(),
             base,
             width: args.size.0,
             height: args.size.1,

@@ -5,8 +5,8 @@ use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
 use caustics::scene::file::RenderDefaults;
 use caustics::{
-    DirectLight, Emission, GatherMode, Kernel, LightChoice, Output, Renderer, Scene, Settings,
-    SortMode,
+    DirectLight, Emission, GatherMode, Kernel, LightChoice, Output, Pass2, Renderer, Scene,
+    Settings, SortMode,
 };
 use clap::ValueEnum;
 use std::path::{Path, PathBuf};
@@ -54,6 +54,10 @@ pub struct RenderArgs {
     /// Direct light by shadow rays, or by photons stored at direct hits.
     #[arg(long, value_enum, default_value_t = DirectArg::Rays)]
     direct: DirectArg,
+    /// Pass 2 as one kernel (fused, the faster here), or as four timed
+    /// stages over a queue of diffuse hits (staged); the same image.
+    #[arg(long, value_enum, default_value_t = Pass2Arg::Fused)]
+    pass2: Pass2Arg,
     /// The built-in pool's light (not with --scene).
     #[arg(long, value_enum, conflicts_with = "scene")]
     light: Option<LightArg>,
@@ -88,6 +92,21 @@ impl GatherArg {
             GatherArg::Naive => GatherMode::Naive,
             GatherArg::Sorted => GatherMode::Sorted,
             GatherArg::Grid => GatherMode::Grid,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Pass2Arg {
+    Fused,
+    Staged,
+}
+
+impl Pass2Arg {
+    pub fn form(self) -> Pass2 {
+        match self {
+            Pass2Arg::Fused => Pass2::Fused,
+            Pass2Arg::Staged => Pass2::Staged,
         }
     }
 }
@@ -239,6 +258,7 @@ fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
             DirectArg::Rays => DirectLight::ShadowRays,
             DirectArg::Photons => DirectLight::Photons,
         },
+        pass2: args.pass2.form(),
         seed: args.seed.or(file.seed).unwrap_or(defaults.seed),
         time: args.time.or(file.time).unwrap_or(defaults.time),
         ..defaults

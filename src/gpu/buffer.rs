@@ -29,6 +29,8 @@ impl BufferUsage {
     pub const STORAGE: Self = Self(vk::BufferUsageFlags::STORAGE_BUFFER);
     pub const TRANSFER_SRC: Self = Self(vk::BufferUsageFlags::TRANSFER_SRC);
     pub const TRANSFER_DST: Self = Self(vk::BufferUsageFlags::TRANSFER_DST);
+    /// The arguments of an indirect dispatch.
+    pub const INDIRECT: Self = Self(vk::BufferUsageFlags::INDIRECT_BUFFER);
 }
 
 impl std::ops::BitOr for BufferUsage {

@@ -179,6 +179,20 @@ impl Recorder<'_> {
         };
     }
 
+    /// A dispatch whose workgroup counts (three u32) the device reads from
+    /// `args` at `offset` when it runs.
+    pub fn dispatch_indirect(&mut self, args: &Buffer, offset: u64) {
+        assert!(
+            offset + 12 <= args.size(),
+            "indirect arguments out of range"
+        );
+        unsafe {
+            self.ctx
+                .device
+                .cmd_dispatch_indirect(self.cmd, args.raw(), offset)
+        };
+    }
+
     /// Copies the first `bytes` of `src` to the start of `dst`.
     pub fn copy_buffer(&mut self, src: &Buffer, dst: &Buffer, bytes: u64) {
         assert!(
@@ -253,6 +267,22 @@ impl Recorder<'_> {
             };
             offset += size;
         }
+    }
+
+    /// Writes `words` at the start of `buffer` from the command buffer itself
+    /// (a transfer write; small data only).
+    pub fn update_buffer(&mut self, buffer: &Buffer, words: &[u32]) {
+        let bytes: &[u8] = bytemuck::cast_slice(words);
+        assert!(
+            !bytes.is_empty() && bytes.len() <= 65536 && bytes.len() as u64 <= buffer.size(),
+            "update of {} bytes out of range",
+            bytes.len()
+        );
+        unsafe {
+            self.ctx
+                .device
+                .cmd_update_buffer(self.cmd, buffer.raw(), 0, bytes)
+        };
     }
 
     /// Fills a whole buffer with a repeated u32.

@@ -453,6 +453,15 @@ fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> DeviceInfo 
     if !has_push_descriptor {
         problems.push("VK_KHR_push_descriptor is not supported".into());
     }
+    // Pass 2's camera walk reserves its queue slots a subgroup at a time.
+    let subgroup_ops = vk::SubgroupFeatureFlags::ARITHMETIC | vk::SubgroupFeatureFlags::BALLOT;
+    if !subgroup
+        .supported_stages
+        .contains(vk::ShaderStageFlags::COMPUTE)
+        || !subgroup.supported_operations.contains(subgroup_ops)
+    {
+        problems.push("subgroup arithmetic and ballot in compute shaders are not supported".into());
+    }
     if props.limits.timestamp_compute_and_graphics == vk::FALSE {
         problems.push("timestamps on compute queues are not supported".into());
     }

@@ -14,6 +14,8 @@ pub enum Access {
     /// Storage-buffer, storage-image or uniform-buffer reads.
     ComputeShaderRead,
     ComputeShaderWrite,
+    /// The workgroup counts of an indirect dispatch.
+    IndirectCommandRead,
     TransferRead,
     TransferWrite,
     HostRead,
@@ -48,6 +50,7 @@ impl Access {
                 A::SHADER_STORAGE_WRITE | A::SHADER_STORAGE_READ,
                 L::GENERAL,
             ),
+            Access::IndirectCommandRead => (S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ, L::GENERAL),
             Access::TransferRead => (S::COPY, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
             Access::TransferWrite => (
                 S::COPY | S::CLEAR,
@@ -217,6 +220,18 @@ mod tests {
     }
 
     #[test]
+    fn compute_write_to_indirect_dispatch() {
+        // "Dispatch writes into a storage buffer; dispatch indirect reads it":
+        // dst DRAW_INDIRECT/INDIRECT_COMMAND_READ (the stage of every
+        // indirect command, dispatches included).
+        let dst = Access::IndirectCommandRead.info();
+        assert_eq!(
+            (dst.stage, dst.access),
+            (S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ)
+        );
+    }
+
+    #[test]
     fn transfer_write_to_host_read() {
         let (_, access) = src_masks(Access::TransferWrite);
         assert_eq!(access, A::TRANSFER_WRITE);
@@ -228,6 +243,7 @@ mod tests {
     fn read_sources_need_only_execution_dependency() {
         for read in [
             Access::ComputeShaderRead,
+            Access::IndirectCommandRead,
             Access::TransferRead,
             Access::HostRead,
             Access::Nothing,

@@ -1,5 +1,5 @@
 //! A CPU reference of both passes, line for line the GLSL of
-//! `glsl/scene.glsl`, `glsl/photon_trace.comp` and `glsl/gather_trace.comp`,
+//! `glsl/scene.glsl`, `glsl/photon_trace.comp` and pass 2 (`glsl/gather_*.comp`),
 //! on the same `GpuScene` data and the same random numbers. Slow and simple;
 //! tests hold the GPU to it.
 
@@ -562,7 +562,7 @@ pub fn trace_photon_map(
         .collect()
 }
 
-/// The density estimate of `gather_photons` in glsl/gather_trace.comp over
+/// The density estimate of `gather_photons` in glsl/photon_gather.glsl over
 /// `photons` (a full scan), W/m² per channel.
 pub fn gather(photons: &[Photon], p: Vec3, n: Vec3, radius: f32, kernel: u32) -> Vec3 {
     let r2 = radius * radius;
@@ -583,7 +583,7 @@ pub fn gather(photons: &[Photon], p: Vec3, n: Vec3, radius: f32, kernel: u32) ->
     sum * (norm / (PI * r2))
 }
 
-/// Pass 2 on the CPU: the image `glsl/gather_trace.comp` computes from the
+/// Pass 2 on the CPU: the image pass 2 (`glsl/gather_*.comp`) computes from the
 /// photon slots `photons[..params.photon_count]`, scanned in full (the
 /// naive gather; the sorted one must give the same).
 pub fn render_image(
@@ -738,8 +738,8 @@ pub fn render_image(
     image
 }
 
-/// The ray through the centre of pixel (x, y), as `main` in
-/// glsl/gather_trace.comp makes it.
+/// The ray through the centre of pixel (x, y), as `walk_camera_path` in
+/// glsl/camera_walk.glsl makes it.
 pub fn camera_ray(scene: &GpuScene, x: u32, y: u32, width: u32, height: u32) -> (Vec3, Vec3) {
     let cam = &scene.camera;
     let ndc =

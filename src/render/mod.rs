@@ -2,8 +2,12 @@
 //! gather ray trace → read back; or, with the GPU sort, trace → sort →
 //! gather → read back on the device. Each stage is a call, each is timed.
 
+mod gather_pass;
 pub mod params;
 mod stats;
+
+pub use gather_pass::StageTimes;
+use gather_pass::{GatherPass, GatherTargets};
 
 pub use stats::{GatherStats, PhotonStats, SettingsStats, Stats, Timings, TransferStats};
 
@@ -96,6 +100,27 @@ impl SortMode {
     }
 }
 
+/// How pass 2 is run (see `gather_pass`): the same image either way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Pass2 {
+    /// One kernel per pixel: walk, shade, write. The faster on lavapipe.
+    #[default]
+    Fused,
+    /// Four stages over a queue of diffuse hits (walk, shadow rays, photon
+    /// gather, resolve), each timed.
+    Staged,
+}
+
+impl Pass2 {
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass2::Fused => "fused",
+            Pass2::Staged => "staged",
+        }
+    }
+}
+
 /// The density-estimation kernel of the gather.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Kernel {
@@ -172,6 +197,7 @@ pub struct Settings {
     pub kernel: Kernel,
     pub output: Output,
     pub direct: DirectLight,
+    pub pass2: Pass2,
     pub seed: u32,
     /// Time of the water simulation, s.
     pub time: f32,
@@ -193,6 +219,7 @@ impl Default for Settings {
             kernel: Kernel::Box,
             output: Output::Radiance,
             direct: DirectLight::ShadowRays,
+            pass2: Pass2::Fused,
             seed: 1,
             time: 0.0,
             max_bounces: 8,
@@ -330,7 +357,7 @@ pub struct Renderer {
     sort_axis: u32,
     grid: Grid,
     photon_pass: ComputePipeline,
-    gather_pass: ComputePipeline,
+    gather_pass: GatherPass,
     gather_constants: GatherConstants,
     gpu_sort: Option<GpuSort>,
     scene_buffer: Buffer,
@@ -376,6 +403,7 @@ struct Sorted {
 struct Gathered {
     upload_ms: f64,
     gather_ms: f64,
+    stages: StageTimes,
     readback_ms: f64,
     upload_bytes: u64,
     readback_bytes: u64,
@@ -431,6 +459,16 @@ impl Renderer {
             direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
             trace_depth: settings.trace_depth,
         };
+        let gather_pass = GatherPass::new(
+            ctx,
+            settings.pass2,
+            (settings.width, settings.height),
+            &gather_constants,
+            storage_limit(ctx),
+        )?;
+        // Pass 1's three stamps, the upload's (or the sort's) one, pass 2's,
+        // and the readback's.
+        let timestamp_count = 4 + gather_pass.timestamp_count() + 1;
         let renderer = Self {
             settings: settings.clone(),
             gpu_scene,
@@ -451,20 +489,7 @@ impl Renderer {
                 std::mem::size_of::<PhotonPassParams>() as u32,
                 &[gather_constants.scene_features],
             )?,
-            gather_pass: ComputePipeline::new(
-                ctx,
-                "gather_trace",
-                shaders::GATHER_TRACE,
-                &[
-                    BindingKind::UniformBuffer,
-                    BindingKind::StorageBuffer,
-                    BindingKind::StorageImage,
-                    BindingKind::StorageBuffer,
-                    BindingKind::StorageBuffer,
-                ],
-                std::mem::size_of::<GatherParams>() as u32,
-                &gather_constants.words(),
-            )?,
+            gather_pass,
             gather_constants,
             gpu_sort,
             scene_buffer: buffer(
@@ -528,7 +553,7 @@ impl Renderer {
                 dst,
                 MemoryKind::Readback,
             )?,
-            timestamps: TimestampQueries::new(ctx, 8)?,
+            timestamps: TimestampQueries::new(ctx, timestamp_count)?,
             ctx: ctx.clone(),
         };
         renderer.upload_scene()?;
@@ -546,6 +571,11 @@ impl Renderer {
 
     pub fn sort_axis(&self) -> u32 {
         self.sort_axis
+    }
+
+    /// Bands of image rows pass 2 takes (staged; the fused kernel: 1).
+    pub fn pass2_band_count(&self) -> u32 {
+        self.gather_pass.band_count()
     }
 
     /// The cell grid of the grid gather.
@@ -603,6 +633,7 @@ impl Renderer {
                 kernel: s.kernel.name().into(),
                 output: s.output.name().into(),
                 direct: s.direct.name().into(),
+                pass2: s.pass2.name().into(),
                 gather_radius: self.gather_radius,
                 gather_radius_fraction: s.gather_radius_fraction,
                 sort_axis: self.sort_axis,
@@ -640,6 +671,10 @@ impl Renderer {
                 gpu_sort: sorted.as_ref().map_or(0.0, |s| s.gpu_sort_ms),
                 upload: gathered.upload_ms,
                 gather: gathered.gather_ms,
+                gather_walk: gathered.stages.walk,
+                gather_direct: gathered.stages.direct,
+                gather_photons: gathered.stages.photons,
+                gather_resolve: gathered.stages.resolve,
                 readback: gathered.readback_ms,
                 total: total_ms,
             },
@@ -727,8 +762,8 @@ impl Renderer {
             sort_axis: self.sort_axis,
             gather_radius: self.gather_radius,
             loop_probe: LOOP_PROBE,
-            _pad1: 0,
-            _pad2: 0,
+            band_first_row: 0,
+            band_rows: s.height,
             grid_min: self.grid.min.into(),
             inv_cell_size: self.grid.inv_cell_size,
             grid_dims: self.grid.dims.into(),
@@ -843,34 +878,26 @@ impl Renderer {
     }
 
     /// Pass 2 over `map` and the copies of its outputs into readback staging.
-    /// Timestamps `first` (after the gather) and `first + 1` (after the
-    /// readback).
+    /// Timestamps `first ..` (after each stage of each band, see
+    /// `GatherPass::record`) and one after the readback; `first - 1` must
+    /// have been written just before.
     fn record_gather(&self, rec: &mut Recorder<'_>, map: &Buffer, photon_count: u32, first: u32) {
-        let s = &self.settings;
         let q = &self.timestamps;
-        let params = self.gather_params(photon_count);
         rec.barrier(&[Barrier::image(
             &self.image,
             Access::Nothing,
             Access::ComputeShaderWrite,
         )]);
-        rec.bind(
-            &self.gather_pass,
-            &[
-                Binding::Buffer(&self.scene_buffer),
-                Binding::Buffer(map),
-                Binding::Image(&self.image),
-                Binding::Buffer(&self.gather_counts),
-                Binding::Buffer(&self.cell_starts),
-            ],
-            bytemuck::bytes_of(&params),
-        );
-        rec.dispatch(
-            s.width.div_ceil(WORKGROUP_SIDE),
-            s.height.div_ceil(WORKGROUP_SIDE),
-            1,
-        );
-        rec.timestamp(q, first);
+        let targets = GatherTargets {
+            scene: &self.scene_buffer,
+            map,
+            cell_starts: &self.cell_starts,
+            image: &self.image,
+            gather_counts: &self.gather_counts,
+        };
+        self.gather_pass
+            .record(rec, &targets, &self.gather_params(photon_count), q, first);
+        let readback = first + self.gather_pass.timestamp_count();
         rec.barrier(&[
             Barrier::image(
                 &self.image,
@@ -890,7 +917,18 @@ impl Renderer {
             self.gather_counts.size(),
         );
         rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
-        rec.timestamp(q, first + 1);
+        rec.timestamp(q, readback);
+    }
+
+    /// Pass 2's times from the ticks of a frame whose gather stamps start at
+    /// `first`.
+    fn gathered_times(&self, ticks: &[u64], first: u32) -> (f64, StageTimes, f64) {
+        let q = &self.timestamps;
+        let readback = (first + self.gather_pass.timestamp_count()) as usize;
+        let stages = self.gather_pass.stage_times(q, ticks, first);
+        let gather_ms = q.elapsed_ms(ticks[first as usize - 1], ticks[readback - 1]);
+        let readback_ms = q.elapsed_ms(ticks[readback - 1], ticks[readback]);
+        (gather_ms, stages, readback_ms)
     }
 
     /// Pass 1, then the download of the counters (and of the map, for the
@@ -1023,11 +1061,13 @@ impl Renderer {
             self.record_gather(rec, map, photon_count, 2);
             Ok(())
         })?;
-        let ticks = q.read_ticks(4)?;
+        let ticks = q.read_ticks(2 + self.gather_pass.timestamp_count() + 1)?;
+        let (gather_ms, stages, readback_ms) = self.gathered_times(&ticks, 2);
         Ok(Gathered {
             upload_ms: q.elapsed_ms(ticks[0], ticks[1]),
-            gather_ms: q.elapsed_ms(ticks[1], ticks[2]),
-            readback_ms: q.elapsed_ms(ticks[2], ticks[3]),
+            gather_ms,
+            stages,
+            readback_ms,
             upload_bytes: photon_bytes + table_bytes,
             readback_bytes: self.image.byte_size() + self.gather_counts.size(),
         })
@@ -1069,7 +1109,8 @@ impl Renderer {
             self.record_download(rec, false);
             Ok(())
         })?;
-        let ticks = q.read_ticks(5)?;
+        let ticks = q.read_ticks(3 + self.gather_pass.timestamp_count() + 1)?;
+        let (gather_ms, stages, readback_ms) = self.gathered_times(&ticks, 3);
         Ok((
             Traced {
                 counts: self.read_counters()?,
@@ -1085,8 +1126,9 @@ impl Renderer {
             },
             Gathered {
                 upload_ms: 0.0,
-                gather_ms: q.elapsed_ms(ticks[2], ticks[3]),
-                readback_ms: q.elapsed_ms(ticks[3], ticks[4]),
+                gather_ms,
+                stages,
+                readback_ms,
                 upload_bytes: 0,
                 readback_bytes: self.image.byte_size() + self.gather_counts.size(),
             },

@@ -1,6 +1,8 @@
 //! Push constants of the two passes (`PhotonPassParams`, `GatherParams` in
-//! glsl/common.glsl) and the gather pass's specialization constants
-//! (`GatherConstants`, the `constant_id`s of glsl/gather_trace.comp).
+//! glsl/common.glsl), the records pass 2's stages hand each other
+//! (`PixelPath`, `ShadingPoint`, `DirectResult`, `GatherResult`, `HitQueue`),
+//! and the gather pass's specialization constants (`GatherConstants`, the
+//! `constant_id`s of glsl/gather_stages.glsl).
 
 use bytemuck::{Pod, Zeroable};
 
@@ -32,13 +34,78 @@ pub struct GatherParams {
     pub gather_radius: f32,
     /// As in `PhotonPassParams`.
     pub loop_probe: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+    /// The band of image rows the stages work on.
+    pub band_first_row: u32,
+    pub band_rows: u32,
     /// Grid gather: the cell grid (see `photon::Grid`).
     pub grid_min: [f32; 3],
     pub inv_cell_size: f32,
     pub grid_dims: [u32; 3],
     pub cell_size: f32,
+}
+
+/// Per pixel of a band: the sky its camera walk saw and its queued hits.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PixelPath {
+    pub sky: [f32; 3],
+    pub first_hit: u32,
+    pub hit_count: u32,
+    pub loop_limit: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// One queued diffuse hit of a camera path.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct ShadingPoint {
+    pub position: [f32; 3],
+    pub _pad0: u32,
+    pub normal: [f32; 3],
+    pub _pad1: u32,
+    pub weight: [f32; 3],
+    pub _pad2: u32,
+}
+
+/// Direct irradiance at one queued hit.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct DirectResult {
+    pub irradiance: [f32; 3],
+    pub loop_limit: u32,
+}
+
+/// What one queued hit sends along its path, and its gather counts.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GatherResult {
+    pub radiance: [f32; 3],
+    pub visited: u32,
+    pub contributing: u32,
+    pub loop_limit: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// The hit queue's length and the indirect dispatch over it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct HitQueue {
+    pub groups_x: u32,
+    pub groups_y: u32,
+    pub groups_z: u32,
+    pub count: u32,
+}
+
+impl HitQueue {
+    /// Before a band's walk: empty, and a dispatch of no workgroups.
+    pub const EMPTY: Self = Self {
+        groups_x: 0,
+        groups_y: 1,
+        groups_z: 1,
+        count: 0,
+    };
 }
 
 /// The gather pass's modes, fixed when its pipeline is made: field i is

@@ -26,6 +26,8 @@ pub struct SettingsStats {
     pub kernel: String,
     pub output: String,
     pub direct: String,
+    /// "fused" or "staged" (only staged times pass 2's stages).
+    pub pass2: String,
     pub gather_radius: f32,
     pub gather_radius_fraction: f32,
     pub sort_axis: u32,
@@ -87,7 +89,18 @@ pub struct Timings {
     pub gpu_sort: f64,
     /// GPU timestamps: upload staging → device-local sorted map.
     pub upload: f64,
+    /// GPU timestamps: pass 2, all its stages.
     pub gather: f64,
+    /// GPU timestamps, pass 2's stages (staged pass 2 only; 0 when fused):
+    /// the camera walk to the diffuse hits,
+    pub gather_walk: f64,
+    /// the shadow rays from them,
+    pub gather_direct: f64,
+    /// the photon estimate at them (the ε-gather: the part the gather modes
+    /// differ in),
+    pub gather_photons: f64,
+    /// and each pixel's sum.
+    pub gather_resolve: f64,
     /// GPU timestamps: image (and gather counts) → readback staging.
     pub readback: f64,
     /// CPU clock: the whole frame, submits and waits included.

@@ -1,0 +1,148 @@
+// Pass 2's camera walk: Whitted ray tracing from the camera to trace depth
+// D. Rays that leave the scene add the sky; the diffuse hits each path tree
+// ends in are collected in `diffuse` for shading.
+
+#ifndef CAUSTICS_CAMERA_WALK_GLSL
+#define CAUSTICS_CAMERA_WALK_GLSL
+
+#include "scene.glsl"
+#include "gather_stages.glsl"
+
+// Sized by the trace depth, because on lavapipe a larger private array costs
+// every invocation: the walk's stack never holds more than TRACE_DEPTH + 1
+// nodes (each level leaves at most one sibling waiting).
+const int STACK_SIZE = int(TRACE_DEPTH) + 1;
+#define MIN_PATH_WEIGHT 1.0e-4
+
+struct PathNode {
+    vec3 origin;
+    uint level;   // specular events so far
+    vec3 dir;
+    vec3 weight;
+};
+
+bool worth_tracing(vec3 w) {
+    return max(w.x, max(w.y, w.z)) > MIN_PATH_WEIGHT;
+}
+
+// The path's diffuse hits, in the order the walk met them (the resolve sums
+// them in this order, so images are bit-for-bit repeatable).
+struct DiffuseHit {
+    vec3 position;
+    vec3 normal;
+    vec3 weight;
+};
+DiffuseHit diffuse[MAX_DIFFUSE_HITS];
+uint diffuse_count = 0u;
+
+void add_diffuse_hit(vec3 position, vec3 normal, vec3 weight) {
+    if (diffuse_count < MAX_DIFFUSE_HITS) {
+        diffuse[diffuse_count++] = DiffuseHit(position, normal, weight);
+    }
+}
+
+// Radiance paths: at a dielectric both the reflected and the refracted ray
+// are followed, weighted by Fresnel; a diffuse hit ends its branch. Returns
+// the sky's share.
+vec3 walk_radiance(vec3 origin, vec3 dir) {
+    PathNode stack[STACK_SIZE];
+    int top = 0;
+    stack[0] = PathNode(origin, 0u, dir, vec3(1.0));
+    vec3 sky = vec3(0.0);
+    while (top >= 0) {
+        PathNode node = stack[top--];
+        Hit hit = intersect_scene(node.origin, node.dir, INF);
+        if (hit.material == HIT_NONE) {
+            sky += node.weight * scene.sky_radiance;
+            continue;
+        }
+        uint kind = material_kind(hit.material);
+        if (kind != MATERIAL_DIFFUSE && node.level >= TRACE_DEPTH) {
+            continue;  // trace depth exhausted
+        }
+        if (is_material(MATERIAL_MIRROR, kind)) {
+            vec3 n = facing_normal(node.dir, hit.normal);
+            vec3 rw = node.weight * scene.materials[hit.material].color;
+            if (worth_tracing(rw) && top + 1 < STACK_SIZE) {
+                stack[++top] = PathNode(hit.position + SURFACE_EPSILON * n, node.level + 1u,
+                                        reflect(node.dir, n), rw);
+            }
+            continue;
+        }
+        if (is_material(MATERIAL_DIELECTRIC, kind)) {
+            Interface f = dielectric_interface(node.dir, hit);
+            float reflected = f.reflectance;
+            vec3 rw = node.weight * reflected;
+            if (worth_tracing(rw) && top + 1 < STACK_SIZE) {
+                stack[++top] = PathNode(hit.position + SURFACE_EPSILON * f.normal, node.level + 1u,
+                                        reflect(node.dir, f.normal), rw);
+            }
+            if (reflected < 1.0) {
+                // Radiance crossing into the camera's medium scales by
+                // (n_camera / n_other)^2 = eta^2.
+                vec3 tw = node.weight * (1.0 - reflected) * f.eta * f.eta;
+                if (worth_tracing(tw) && top + 1 < STACK_SIZE) {
+                    stack[++top] = PathNode(hit.position - SURFACE_EPSILON * f.normal, node.level + 1u,
+                                            normalize(refract(node.dir, f.normal, f.eta)), tw);
+                }
+            }
+            continue;
+        }
+        add_diffuse_hit(hit.position, facing_normal(node.dir, hit.normal),
+                        node.weight * diffuse_albedo(hit) / PI);
+    }
+    return sky;
+}
+
+// The irradiance AOV: the first diffuse surface along the ray, following
+// refraction through dielectrics (reflection where it is total) and mirrors,
+// up to the trace depth; none if it is not reached.
+void walk_irradiance(vec3 origin, vec3 dir) {
+    for (uint level = 0u; level <= TRACE_DEPTH; ++level) {
+        Hit hit = intersect_scene(origin, dir, INF);
+        if (hit.material == HIT_NONE) {
+            return;
+        }
+        uint kind = material_kind(hit.material);
+        if (kind == MATERIAL_DIFFUSE) {
+            add_diffuse_hit(hit.position, facing_normal(dir, hit.normal), vec3(1.0));
+            return;
+        }
+        if (is_material(MATERIAL_MIRROR, kind)) {
+            vec3 n = facing_normal(dir, hit.normal);
+            dir = reflect(dir, n);
+            origin = hit.position + SURFACE_EPSILON * n;
+            continue;
+        }
+        Interface f = dielectric_interface(dir, hit);
+        if (f.reflectance >= 1.0) {
+            dir = reflect(dir, f.normal);
+            origin = hit.position + SURFACE_EPSILON * f.normal;
+        } else {
+            dir = normalize(refract(dir, f.normal, f.eta));
+            origin = hit.position - SURFACE_EPSILON * f.normal;
+        }
+    }
+}
+
+// The camera path through a pixel: fills `diffuse` and returns the sky's
+// share of its radiance (0 for the irradiance output).
+vec3 walk_camera_path(uvec2 pixel) {
+    Camera cam = scene.camera;
+    vec2 ndc = (vec2(pixel) + 0.5) / vec2(params.width, params.height) * 2.0 - 1.0;
+    vec3 offset = ndc.x * cam.half_width * cam.right - ndc.y * cam.half_height * cam.up;
+    vec3 origin = cam.origin;
+    vec3 dir = cam.forward;
+    if (cam.kind == CAMERA_ORTHOGRAPHIC) {
+        origin += offset;
+    } else {
+        dir = normalize(dir + offset);
+    }
+    if (OUTPUT_KIND == OUTPUT_IRRADIANCE) {
+        walk_irradiance(origin, dir);
+        return vec3(0.0);
+    }
+    return walk_radiance(origin, dir);
+}
+
+#endif

@@ -1,0 +1,39 @@
+#version 460
+// Pass 2 in one kernel: each invocation walks its pixel's camera path and
+// shades the diffuse hits it collected (shadow rays, the ε-gather), then
+// writes the pixel. The same functions as the four stages (gather_walk,
+// gather_direct, gather_photons, gather_resolve), so the image is the same
+// bit for bit; no queue, and on a SIMD CPU device it is the faster of the
+// two (see src/render/gather_pass.rs).
+
+#include "camera_walk.glsl"
+#include "shading.glsl"
+#define PHOTON_MAP_BINDING 1
+#define CELL_STARTS_BINDING 2
+#include "photon_gather.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(binding = 3, rgba32f) uniform writeonly image2D radiance_image;
+// Per pixel: (photons tested, gather queries, photons within the radius,
+// 1 if the loop limit was reached).
+layout(std430, binding = 4) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
+
+void main() {
+    uvec2 pixel = band_pixel();
+    if (!in_band(pixel)) {
+        return;
+    }
+    vec3 value = walk_camera_path(pixel);
+    for (uint i = 0u; i < diffuse_count; ++i) {
+        DiffuseHit d = diffuse[i];
+        vec3 irradiance = gather_photons(d.position, d.normal);
+        if (DIRECT_FROM_PHOTONS == 0u) {
+            irradiance = direct_irradiance(d.position, d.normal) + irradiance;
+        }
+        value += hit_radiance(d.weight, irradiance);
+    }
+    imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
+    gather_counts[pixel.y * params.width + pixel.x] =
+        uvec4(visited, diffuse_count, contributing, loop_limit_reached(params.loop_probe));
+}

@@ -1,0 +1,35 @@
+#version 460
+// Pass 2, stage 3: the photon-map estimate at every queued diffuse hit, from
+// the photons within the gather radius, found by a full scan, in the sorted
+// range of the ε-slab, or in the grid cells the ε-ball overlaps; and with
+// the hit's direct light, what the hit sends along its path.
+
+#include "gather_stages.glsl"
+
+layout(local_size_x = HIT_GROUP_SIZE) in;
+
+#define PHOTON_MAP_BINDING 1
+#define CELL_STARTS_BINDING 2
+#include "photon_gather.glsl"
+#include "shading.glsl"
+
+layout(std430, binding = 3) readonly buffer Hits { ShadingPoint hits[]; };
+layout(std430, binding = 4) readonly buffer Queue { HitQueue queue; };
+layout(std430, binding = 5) readonly buffer DirectResults { DirectResult direct_results[]; };
+layout(std430, binding = 6) writeonly buffer GatherResults { GatherResult gather_results[]; };
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= queue.count) {
+        return;
+    }
+    ShadingPoint hit = hits[i];
+    vec3 irradiance = gather_photons(hit.position, hit.normal);
+    uint cut_short = loop_limit_reached(params.loop_probe);
+    if (DIRECT_FROM_PHOTONS == 0u) {
+        irradiance = direct_results[i].irradiance + irradiance;
+        cut_short |= direct_results[i].loop_limit;
+    }
+    gather_results[i] = GatherResult(hit_radiance(hit.weight, irradiance), visited, contributing,
+                                     cut_short, 0u, 0u);
+}

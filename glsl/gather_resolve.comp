@@ -1,0 +1,35 @@
+#version 460
+// Pass 2, stage 4: each pixel's radiance (or irradiance AOV), the sky its
+// walk saw plus what each of its diffuse hits sends along the path, summed
+// in the walk's order. Writes the image and the pixel's gather counts.
+
+#include "gather_stages.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(std430, binding = 0) readonly buffer PixelPaths { PixelPath pixel_paths[]; };
+layout(std430, binding = 1) readonly buffer GatherResults { GatherResult gather_results[]; };
+layout(binding = 2, rgba32f) uniform writeonly image2D radiance_image;
+// Per pixel: (photons tested, gather queries, photons within the radius,
+// 1 if the loop limit cut a stage short).
+layout(std430, binding = 3) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
+
+void main() {
+    uvec2 pixel = band_pixel();
+    if (!in_band(pixel)) {
+        return;
+    }
+    PixelPath path = pixel_paths[band_slot(pixel)];
+    vec3 value = path.sky;
+    uvec4 counts = uvec4(0u, path.hit_count, 0u, path.loop_limit);
+    // At most 2^TRACE_DEPTH iterations: far from the device's loop limit.
+    for (uint k = 0u; k < path.hit_count; ++k) {
+        GatherResult g = gather_results[path.first_hit + k];
+        value += g.radiance;
+        counts.x += g.visited;
+        counts.z += g.contributing;
+        counts.w |= g.loop_limit;
+    }
+    imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
+    gather_counts[pixel.y * params.width + pixel.x] = counts;
+}

@@ -1,0 +1,44 @@
+// What pass 2's four stages (gather_walk, gather_direct, gather_photons,
+// gather_resolve) share: their modes and the queue's workgroup size.
+
+#ifndef CAUSTICS_GATHER_STAGES_GLSL
+#define CAUSTICS_GATHER_STAGES_GLSL
+
+#include "common.glsl"
+
+layout(push_constant) uniform Push { GatherParams params; };
+
+// The pass's modes (GatherConstants in src/render/params.rs), fixed when the
+// pipelines are made so that only the chosen paths are compiled in.
+layout(constant_id = 1) const uint GATHER_MODE = GATHER_SORTED;
+layout(constant_id = 2) const uint KERNEL = KERNEL_BOX;
+layout(constant_id = 3) const uint OUTPUT_KIND = OUTPUT_RADIANCE;
+// 1: no shadow rays; the direct light is in the photon map.
+layout(constant_id = 4) const uint DIRECT_FROM_PHOTONS = 0u;
+// Specular bounces followed along a camera path, 1 to 4.
+layout(constant_id = 5) const uint TRACE_DEPTH = 4u;
+
+// A path tree ends in at most 2^TRACE_DEPTH diffuse hits (its leaves).
+const uint MAX_DIFFUSE_HITS = 1u << TRACE_DEPTH;
+
+// The stages over the queue: one hit per invocation (HIT_GROUP_SIZE in
+// src/render/gather_pass.rs).
+#define HIT_GROUP_SIZE 64
+
+// The band's pixel of this invocation of a per-pixel stage (8x8 groups), and
+// whether it lies in the image.
+uvec2 band_pixel() {
+    return gl_GlobalInvocationID.xy + uvec2(0u, params.band_first_row);
+}
+
+bool in_band(uvec2 pixel) {
+    return pixel.x < params.width && pixel.y < params.height
+        && pixel.y < params.band_first_row + params.band_rows;
+}
+
+// Index of a pixel's PixelPath: row-major within the band.
+uint band_slot(uvec2 pixel) {
+    return (pixel.y - params.band_first_row) * params.width + pixel.x;
+}
+
+#endif

@@ -1,0 +1,135 @@
+// The ε-gather: the photon-map estimate of irradiance at a point, from the
+// photons within the gather radius, found by a full scan, in the sorted
+// range of the ε-slab, or in the grid cells the ε-ball overlaps. The
+// includer sets PHOTON_MAP_BINDING and CELL_STARTS_BINDING.
+
+#ifndef CAUSTICS_PHOTON_GATHER_GLSL
+#define CAUSTICS_PHOTON_GATHER_GLSL
+
+#include "gather_stages.glsl"
+
+#extension GL_EXT_control_flow_attributes : require
+
+layout(std430, binding = PHOTON_MAP_BINDING) readonly buffer PhotonMap { Photon photons[]; };
+// Grid gather: cell c holds the map's slots [cell_starts[c], cell_starts[c + 1]).
+layout(std430, binding = CELL_STARTS_BINDING) readonly buffer CellStarts { uint cell_starts[]; };
+
+// A full scan takes its photons SCAN_CHUNK at a time (an unrolled chunk is
+// one iteration of the loop), to stay under lavapipe's loop limit (see
+// loop_limit_reached in common.glsl), which reports it if it is met anyway.
+#define SCAN_CHUNK 16u
+
+// Photons tested and photons that contributed, over this invocation's gathers.
+uint visited = 0u;
+uint contributing = 0u;
+
+// First index in [0, count) whose sort coordinate is >= key.
+uint lower_bound(float key, uint count) {
+    uint lo = 0u;
+    uint hi = count;
+    while (lo < hi) {
+        uint mid = (lo + hi) >> 1;
+        if (photons[mid].position[params.sort_axis] < key) {
+            lo = mid + 1u;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+// First index in [0, count) whose sort coordinate is > key.
+uint upper_bound(float key, uint count) {
+    uint lo = 0u;
+    uint hi = count;
+    while (lo < hi) {
+        uint mid = (lo + hi) >> 1;
+        if (photons[mid].position[params.sort_axis] <= key) {
+            lo = mid + 1u;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+// Adds photon i's share of the density estimate at p.
+void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
+    Photon ph = photons[i];
+    vec3 d = ph.position - p;
+    float d2 = dot(d, d);
+    // Only photons that arrived at the side the normal faces: keeps a wall's
+    // photons out of the floor next to it.
+    if (ph.flags == PHOTON_STORED && d2 < r * r && dot(decode_direction(ph.direction), n) < 0.0) {
+        sum += KERNEL == KERNEL_CONE ? ph.power * (1.0 - sqrt(d2) / r) : ph.power;
+        contributing += 1u;
+    }
+    visited += 1u;
+}
+
+// Irradiance from the photons near p (W/m^2 per channel): the density
+// estimate sum Phi_i K(|p - p_i| / r) / (pi r^2), with the box kernel (the
+// paper's count, K = 1) or Jensen's cone filter (K = 1 - d / r, normalised
+// by 1 / (1 - 2/3)).
+vec3 gather_photons(vec3 p, vec3 n) {
+    float r = params.gather_radius;
+    vec3 sum = vec3(0.0);
+    if (GATHER_MODE == GATHER_GRID) {
+        // The cell range is widened a little so that no rounding difference
+        // from the sort's own cell arithmetic can drop a photon at the edge.
+        float reach = r * 1.0001 + 1.0e-6;
+        ivec3 last = ivec3(params.grid_dims) - 1;
+        vec3 lo = (p - reach - params.grid_min) * params.inv_cell_size;
+        vec3 hi = (p + reach - params.grid_min) * params.inv_cell_size;
+        ivec3 c0 = clamp(ivec3(floor(lo)), ivec3(0), last);
+        ivec3 c1 = clamp(ivec3(floor(hi)), ivec3(0), last);
+        // Photons outside the grid sit in its boundary cells, where the
+        // cell box does not bound them: cull only when the ball is inside the
+        // grid.
+        bool cull = all(greaterThanEqual(lo, vec3(0.0))) && all(lessThan(hi, vec3(params.grid_dims)));
+        // Cells are in linear order, x fastest, so the cells a row (y, z)
+        // holds within the ball are one contiguous range of the map: find
+        // the ball's x extent over the row, then scan that range.
+        for (int z = c0.z; z <= c1.z; ++z) {
+            float z_min = params.grid_min.z + float(z) * params.cell_size;
+            float dz = cull ? p.z - clamp(p.z, z_min, z_min + params.cell_size) : 0.0;
+            for (int y = c0.y; y <= c1.y; ++y) {
+                float y_min = params.grid_min.y + float(y) * params.cell_size;
+                float dy = cull ? p.y - clamp(p.y, y_min, y_min + params.cell_size) : 0.0;
+                float w2 = reach * reach - dy * dy - dz * dz;
+                if (w2 < 0.0) {
+                    continue;  // the ball does not reach this row
+                }
+                float w = cull ? sqrt(w2) : reach;
+                int x0 = clamp(int(floor((p.x - w - params.grid_min.x) * params.inv_cell_size)), 0, last.x);
+                int x1 = clamp(int(floor((p.x + w - params.grid_min.x) * params.inv_cell_size)), 0, last.x);
+                uint row = (uint(z) * params.grid_dims.y + uint(y)) * params.grid_dims.x;
+                uint end = cell_starts[row + uint(x1) + 1u];
+                for (uint i = cell_starts[row + uint(x0)]; i < end; ++i) {
+                    visit(i, p, n, r, sum);
+                }
+            }
+        }
+    } else {
+        uint begin = 0u;
+        uint end = params.photon_count;
+        if (GATHER_MODE == GATHER_SORTED) {
+            float key = p[params.sort_axis];
+            begin = lower_bound(key - r, params.photon_count);
+            end = upper_bound(key + r, params.photon_count);
+        }
+        uint i = begin;
+        for (; i + SCAN_CHUNK <= end; i += SCAN_CHUNK) {
+            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
+                visit(i + k, p, n, r, sum);
+            }
+        }
+        for (; i < end; ++i) {
+            visit(i, p, n, r, sum);
+        }
+    }
+    float norm = KERNEL == KERNEL_CONE ? 3.0 : 1.0;
+    return sum * (norm / (PI * r * r));
+}
+
+#endif

@@ -1,0 +1,412 @@
+//! Pass 2, in one of two forms that give the same image bit for bit:
+//!
+//! `Pass2::Fused`, one kernel: each invocation walks its pixel's camera path,
+//! shades the diffuse hits it collected, and writes the pixel. The faster on
+//! lavapipe, whose SIMD lanes share one invocation's work cheaply.
+//!
+//! `Pass2::Staged`, a wavefront of four stages, a band of image rows at a
+//! time:
+//!
+//! 1. `gather_walk`: Whitted tracing of the camera paths; the sky each path
+//!    sees, and each diffuse hit it ends in queued (one workgroup's hits take
+//!    one run of the queue);
+//! 2. `gather_direct`: shadow rays from every queued hit;
+//! 3. `gather_photons`: the photon estimate at every queued hit (the ε-gather
+//!    proper: full scan, sorted range or grid cells), and with the direct
+//!    light what the hit sends along its path;
+//! 4. `gather_resolve`: each pixel's sum over its hits, in the walk's order,
+//!    into the image and the gather counts.
+//!
+//! Stages 2 and 3 run one hit per invocation over the queue's length, by an
+//! indirect dispatch whose workgroup count the walk wrote: every invocation
+//! shades, none waits on a neighbour with more hits or none, the layout a
+//! wide GPU wants. It also times each stage, the ε-gather apart from the
+//! tracing that every gather mode shares. On lavapipe it costs about a tenth
+//! more than the fused kernel (the queue's traffic and the resolve).
+
+use super::params::{
+    DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue, PixelPath, ShadingPoint,
+};
+use super::{Pass2, WORKGROUP_SIDE};
+use crate::error::Result;
+use crate::gpu::{
+    Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
+    MemoryKind, Recorder, StorageImage, TimestampQueries,
+};
+use crate::shaders;
+use std::mem::size_of;
+use std::sync::Arc;
+
+/// The most bytes one of the queue's buffers takes: bands are as tall as fits.
+const QUEUE_BUDGET_BYTES: u64 = 64 << 20;
+
+/// Timestamps a band writes: one after each stage.
+const STAMPS_PER_BAND: u32 = 4;
+
+/// GPU time of each stage over the frame's bands, ms.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    pub walk: f64,
+    pub direct: f64,
+    pub photons: f64,
+    pub resolve: f64,
+}
+
+/// What pass 2 reads and writes besides its own queue.
+pub struct GatherTargets<'a> {
+    pub scene: &'a Buffer,
+    /// The photon map: unsorted (naive) or sorted.
+    pub map: &'a Buffer,
+    pub cell_starts: &'a Buffer,
+    pub image: &'a StorageImage,
+    pub gather_counts: &'a Buffer,
+}
+
+pub struct GatherPass {
+    kernels: Kernels,
+    width: u32,
+    height: u32,
+}
+
+enum Kernels {
+    Fused(ComputePipeline),
+    Staged(Box<Stages>),
+}
+
+struct Stages {
+    walk: ComputePipeline,
+    /// None when the direct light is in the photon map.
+    direct: Option<ComputePipeline>,
+    photons: ComputePipeline,
+    resolve: ComputePipeline,
+    pixel_paths: Buffer,
+    hits: Buffer,
+    direct_results: Buffer,
+    gather_results: Buffer,
+    queue: Buffer,
+    band_rows: u32,
+}
+
+impl GatherPass {
+    pub fn new(
+        ctx: &Arc<Context>,
+        form: Pass2,
+        (width, height): (u32, u32),
+        constants: &GatherConstants,
+        storage_limit: u64,
+    ) -> Result<Self> {
+        let words = constants.words();
+        let pipeline = |name: &str, spirv: &[u8], bindings: &[BindingKind]| {
+            ComputePipeline::new(
+                ctx,
+                name,
+                spirv,
+                bindings,
+                size_of::<GatherParams>() as u32,
+                &words,
+            )
+        };
+        use BindingKind::{StorageBuffer as S, StorageImage as I, UniformBuffer as U};
+        let kernels = match form {
+            Pass2::Fused => Kernels::Fused(pipeline(
+                "gather_fused",
+                shaders::GATHER_FUSED,
+                &[U, S, S, I, S],
+            )?),
+            Pass2::Staged => {
+                let max_hits = 1u64 << constants.trace_depth;
+                let band_rows = band_rows(width, height, max_hits, storage_limit);
+                let band_pixels = width as u64 * band_rows as u64;
+                let slots = band_pixels * max_hits;
+                let buffer = |name: &str, bytes: u64, usage: BufferUsage| {
+                    Buffer::new(ctx, name, bytes, usage, MemoryKind::DeviceLocal)
+                };
+                let storage = BufferUsage::STORAGE;
+                Kernels::Staged(Box::new(Stages {
+                    walk: pipeline("gather_walk", shaders::GATHER_WALK, &[U, S, S, S])?,
+                    direct: (constants.direct_from_photons == 0)
+                        .then(|| pipeline("gather_direct", shaders::GATHER_DIRECT, &[U, S, S, S]))
+                        .transpose()?,
+                    photons: pipeline(
+                        "gather_photons",
+                        shaders::GATHER_PHOTONS,
+                        &[U, S, S, S, S, S, S],
+                    )?,
+                    resolve: pipeline("gather_resolve", shaders::GATHER_RESOLVE, &[S, S, I, S])?,
+                    pixel_paths: buffer(
+                        "pixel paths",
+                        band_pixels * size_of::<PixelPath>() as u64,
+                        storage,
+                    )?,
+                    hits: buffer(
+                        "hit queue",
+                        slots * size_of::<ShadingPoint>() as u64,
+                        storage,
+                    )?,
+                    direct_results: buffer(
+                        "direct results",
+                        slots * size_of::<DirectResult>() as u64,
+                        storage,
+                    )?,
+                    gather_results: buffer(
+                        "gather results",
+                        slots * size_of::<GatherResult>() as u64,
+                        storage,
+                    )?,
+                    queue: buffer(
+                        "hit queue length",
+                        size_of::<HitQueue>() as u64,
+                        storage | BufferUsage::INDIRECT | BufferUsage::TRANSFER_DST,
+                    )?,
+                    band_rows,
+                }))
+            }
+        };
+        Ok(Self {
+            kernels,
+            width,
+            height,
+        })
+    }
+
+    /// Bands of rows the staged pass takes the image in (the fused: one).
+    pub fn band_count(&self) -> u32 {
+        match &self.kernels {
+            Kernels::Fused(_) => 1,
+            Kernels::Staged(stages) => self.height.div_ceil(stages.band_rows),
+        }
+    }
+
+    /// Timestamps `record` writes.
+    pub fn timestamp_count(&self) -> u32 {
+        match &self.kernels {
+            Kernels::Fused(_) => 1,
+            Kernels::Staged(_) => self.band_count() * STAMPS_PER_BAND,
+        }
+    }
+
+    /// The pass: the image must be in the compute-write state; timestamps
+    /// `first ..` follow its dispatches (each stage of each band, staged),
+    /// and stamp `first - 1` must have been written just before.
+    pub fn record(
+        &self,
+        rec: &mut Recorder<'_>,
+        targets: &GatherTargets<'_>,
+        params: &GatherParams,
+        queries: &TimestampQueries,
+        first: u32,
+    ) {
+        let stages = match &self.kernels {
+            Kernels::Staged(stages) => stages,
+            Kernels::Fused(kernel) => {
+                rec.bind(
+                    kernel,
+                    &[
+                        Binding::Buffer(targets.scene),
+                        Binding::Buffer(targets.map),
+                        Binding::Buffer(targets.cell_starts),
+                        Binding::Image(targets.image),
+                        Binding::Buffer(targets.gather_counts),
+                    ],
+                    bytemuck::bytes_of(params),
+                );
+                rec.dispatch(
+                    self.width.div_ceil(WORKGROUP_SIDE),
+                    self.height.div_ceil(WORKGROUP_SIDE),
+                    1,
+                );
+                rec.timestamp(queries, first);
+                return;
+            }
+        };
+        stages.record(
+            rec,
+            targets,
+            params,
+            queries,
+            first,
+            (self.width, self.height),
+        );
+    }
+
+    /// The stage times from the ticks `record` wrote (`ticks[first - 1]`
+    /// is the stamp before the pass); all 0 for the fused kernel.
+    pub fn stage_times(&self, queries: &TimestampQueries, ticks: &[u64], first: u32) -> StageTimes {
+        let mut t = StageTimes::default();
+        if matches!(self.kernels, Kernels::Fused(_)) {
+            return t;
+        }
+        for band in 0..self.band_count() {
+            let at = (first + band * STAMPS_PER_BAND) as usize;
+            let stage = |k: usize| queries.elapsed_ms(ticks[at + k - 1], ticks[at + k]);
+            t.walk += stage(0);
+            t.direct += stage(1);
+            t.photons += stage(2);
+            t.resolve += stage(3);
+        }
+        t
+    }
+}
+
+impl Stages {
+    /// Every band's four stages, four timestamps a band from `first`.
+    fn record(
+        &self,
+        rec: &mut Recorder<'_>,
+        targets: &GatherTargets<'_>,
+        params: &GatherParams,
+        queries: &TimestampQueries,
+        first: u32,
+        (width, height): (u32, u32),
+    ) {
+        let groups_x = width.div_ceil(WORKGROUP_SIDE);
+        for band in 0..height.div_ceil(self.band_rows) {
+            let first_row = band * self.band_rows;
+            let rows = self.band_rows.min(height - first_row);
+            let params = GatherParams {
+                band_first_row: first_row,
+                band_rows: rows,
+                ..*params
+            };
+            let push = bytemuck::bytes_of(&params);
+            let stamp = first + band * STAMPS_PER_BAND;
+            if band > 0 {
+                // The last band's shading stages read the queue's length.
+                rec.barrier(&[
+                    Barrier::buffer(
+                        &self.queue,
+                        Access::IndirectCommandRead,
+                        Access::TransferWrite,
+                    ),
+                    Barrier::buffer(
+                        &self.queue,
+                        Access::ComputeShaderRead,
+                        Access::TransferWrite,
+                    ),
+                ]);
+            }
+            rec.update_buffer(&self.queue, bytemuck::cast_slice(&[HitQueue::EMPTY]));
+            let mut before_walk = vec![Barrier::buffer(
+                &self.queue,
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            )];
+            if band > 0 {
+                // The last band's stages read the buffers this walk rewrites,
+                // and its resolve wrote the image and counts this one writes.
+                before_walk.push(Barrier::memory(
+                    Access::ComputeShaderWrite,
+                    Access::ComputeShaderWrite,
+                ));
+            }
+            rec.barrier(&before_walk);
+            rec.bind(
+                &self.walk,
+                &[
+                    Binding::Buffer(targets.scene),
+                    Binding::Buffer(&self.pixel_paths),
+                    Binding::Buffer(&self.hits),
+                    Binding::Buffer(&self.queue),
+                ],
+                push,
+            );
+            rec.dispatch(groups_x, rows.div_ceil(WORKGROUP_SIDE), 1);
+            rec.timestamp(queries, stamp);
+
+            rec.barrier(&[
+                Barrier::buffer(
+                    &self.queue,
+                    Access::ComputeShaderWrite,
+                    Access::IndirectCommandRead,
+                ),
+                Barrier::memory(Access::ComputeShaderWrite, Access::ComputeShaderRead),
+            ]);
+            if let Some(direct) = &self.direct {
+                rec.bind(
+                    direct,
+                    &[
+                        Binding::Buffer(targets.scene),
+                        Binding::Buffer(&self.hits),
+                        Binding::Buffer(&self.queue),
+                        Binding::Buffer(&self.direct_results),
+                    ],
+                    push,
+                );
+                rec.dispatch_indirect(&self.queue, 0);
+                rec.barrier(&[Barrier::buffer(
+                    &self.direct_results,
+                    Access::ComputeShaderWrite,
+                    Access::ComputeShaderRead,
+                )]);
+            }
+            rec.timestamp(queries, stamp + 1);
+            rec.bind(
+                &self.photons,
+                &[
+                    Binding::Buffer(targets.scene),
+                    Binding::Buffer(targets.map),
+                    Binding::Buffer(targets.cell_starts),
+                    Binding::Buffer(&self.hits),
+                    Binding::Buffer(&self.queue),
+                    Binding::Buffer(&self.direct_results),
+                    Binding::Buffer(&self.gather_results),
+                ],
+                push,
+            );
+            rec.dispatch_indirect(&self.queue, 0);
+            rec.timestamp(queries, stamp + 2);
+
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            )]);
+            rec.bind(
+                &self.resolve,
+                &[
+                    Binding::Buffer(&self.pixel_paths),
+                    Binding::Buffer(&self.gather_results),
+                    Binding::Image(targets.image),
+                    Binding::Buffer(targets.gather_counts),
+                ],
+                push,
+            );
+            rec.dispatch(groups_x, rows.div_ceil(WORKGROUP_SIDE), 1);
+            rec.timestamp(queries, stamp + 3);
+        }
+    }
+}
+
+/// Rows per band: as many as keep the largest queue buffer (a shading point
+/// per possible hit) within budget and the device's storage-buffer range; a
+/// multiple of the workgroup side unless the band is a single short one.
+fn band_rows(width: u32, height: u32, max_hits: u64, storage_limit: u64) -> u32 {
+    let row_bytes = width as u64 * max_hits * size_of::<ShadingPoint>() as u64;
+    let fit = (QUEUE_BUDGET_BYTES.min(storage_limit) / row_bytes).max(1);
+    if fit >= height as u64 {
+        return height;
+    }
+    let side = WORKGROUP_SIDE as u64;
+    (if fit >= side { fit / side * side } else { fit }) as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_512_image_at_depth_2_is_one_band() {
+        assert_eq!(band_rows(512, 512, 4, 128 << 20), 512);
+    }
+
+    #[test]
+    fn bands_keep_the_queue_within_budget() {
+        for (width, height, depth) in [(512, 512, 4), (4096, 4096, 4), (16384, 16384, 4)] {
+            let max_hits = 1u64 << depth;
+            let rows = band_rows(width, height, max_hits, 128 << 20);
+            assert!(rows >= 1 && rows < height);
+            let bytes = width as u64 * rows as u64 * max_hits * size_of::<ShadingPoint>() as u64;
+            assert!(bytes <= QUEUE_BUDGET_BYTES, "{width}x{height}: {bytes}");
+            assert!(rows.is_multiple_of(WORKGROUP_SIDE) || rows < WORKGROUP_SIDE);
+        }
+    }
+}
