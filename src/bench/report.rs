@@ -181,8 +181,13 @@ impl Report {
             if matches!(c.status, CellStatus::Skipped | CellStatus::LoopLimit) {
                 let _ = writeln!(
                     out,
-                    "| {0}×{0} | {1} | {2} | {3} | {4} | — | — | — | — | — | — | — | — | — | — | — | — | — |",
-                    c.size, c.depth, c.gather, c.sort, c.emit
+                    "| {0}×{0} | {1} | {2} | {3} | {4} | — | — | — | — | — | — | — | — | — | {5} | — | — | — |",
+                    c.size,
+                    c.depth,
+                    c.gather,
+                    c.sort,
+                    c.emit,
+                    fps_text(c)
                 );
                 continue;
             }

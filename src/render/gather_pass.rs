@@ -118,10 +118,6 @@ impl GatherPass {
                 let band_rows = band_rows(width, height, max_hits, storage_limit);
                 let band_pixels = width as u64 * band_rows as u64;
                 let slots = band_pixels * max_hits;
-                let buffer = |name: &str, bytes: u64, usage: BufferUsage| {
-                    Buffer::new(ctx, name, bytes, usage, MemoryKind::DeviceLocal)
-                };
-                let storage = BufferUsage::STORAGE;
                 Kernels::Staged(Box::new(Stages {
                     walk: pipeline("gather_walk", shaders::GATHER_WALK, &[U, S, S, S])?,
                     direct: (constants.direct_from_photons == 0)
@@ -133,30 +129,16 @@ impl GatherPass {
                         &[U, S, S, S, S, S, S],
                     )?,
                     resolve: pipeline("gather_resolve", shaders::GATHER_RESOLVE, &[S, S, I, S])?,
-                    pixel_paths: buffer(
-                        "pixel paths",
-                        band_pixels * size_of::<PixelPath>() as u64,
-                        storage,
-                    )?,
-                    hits: buffer(
-                        "hit queue",
-                        slots * size_of::<ShadingPoint>() as u64,
-                        storage,
-                    )?,
-                    direct_results: buffer(
-                        "direct results",
-                        slots * size_of::<DirectResult>() as u64,
-                        storage,
-                    )?,
-                    gather_results: buffer(
-                        "gather results",
-                        slots * size_of::<GatherResult>() as u64,
-                        storage,
-                    )?,
-                    queue: buffer(
+                    pixel_paths: records::<PixelPath>(ctx, "pixel paths", band_pixels)?,
+                    hits: records::<ShadingPoint>(ctx, "hit queue", slots)?,
+                    direct_results: records::<DirectResult>(ctx, "direct results", slots)?,
+                    gather_results: records::<GatherResult>(ctx, "gather results", slots)?,
+                    queue: Buffer::new(
+                        ctx,
                         "hit queue length",
                         size_of::<HitQueue>() as u64,
-                        storage | BufferUsage::INDIRECT | BufferUsage::TRANSFER_DST,
+                        BufferUsage::STORAGE | BufferUsage::INDIRECT | BufferUsage::TRANSFER_DST,
+                        MemoryKind::DeviceLocal,
                     )?,
                     band_rows,
                 }))
@@ -374,6 +356,18 @@ impl Stages {
             rec.timestamp(queries, stamp + 3);
         }
     }
+}
+
+/// A device-local storage buffer of `count` records of `T`.
+fn records<T>(ctx: &Arc<Context>, name: &str, count: u64) -> Result<Buffer> {
+    let bytes = count * size_of::<T>() as u64;
+    Ok(Buffer::new(
+        ctx,
+        name,
+        bytes,
+        BufferUsage::STORAGE,
+        MemoryKind::DeviceLocal,
+    )?)
 }
 
 /// Rows per band: as many as keep the largest queue buffer (a shading point
