@@ -173,6 +173,46 @@ fn budget_skips_larger_maps() {
 }
 
 #[test]
+fn a_staged_sweep_times_the_photon_gather_alone() {
+    // Table 2 pairs each sorted cell with the grid cell of its size and
+    // depth; the fused kernel (the default) times pass 2 only as a whole.
+    let args = |pass2| {
+        [
+            "--sizes",
+            "8,16",
+            "--depths",
+            "1",
+            "--gathers",
+            "sorted,grid",
+            "--size",
+            "16x8",
+            "--frames",
+            "1",
+            "--pass2",
+            pass2,
+        ]
+    };
+    let (stdout, report) = sweep_report("staged", &args("staged"));
+    assert!(stdout.contains("Table 2"), "{stdout}");
+    assert!(stdout.contains("pass 2 staged"), "{stdout}");
+    assert_eq!(report["config"]["pass2"], "staged");
+    for cell in report["cells"].as_array().unwrap() {
+        for key in ["walk_ms", "direct_ms", "photon_gather_ms", "resolve_ms"] {
+            let v = cell[key].as_f64().unwrap();
+            assert!(
+                v > 0.0 && v <= cell["gather_ms"].as_f64().unwrap(),
+                "{key} in {cell}"
+            );
+        }
+    }
+    let (stdout, report) = sweep_report("fused", &args("fused"));
+    assert!(!stdout.contains("Table 2"), "{stdout}");
+    for cell in report["cells"].as_array().unwrap() {
+        assert_eq!(cell["photon_gather_ms"].as_f64(), Some(0.0), "{cell}");
+    }
+}
+
+#[test]
 fn a_cell_past_the_loop_limit_is_marked_and_the_sweep_goes_on() {
     // A naive gather of 1024² slots is more than llvmpipe lets one
     // invocation loop: that cell is marked "×", the larger one skipped, and

@@ -43,9 +43,9 @@ impl Report {
     }
 
     /// The measured (sorted, grid) pairs of the paper's sort and emission,
-    /// per size and depth.
+    /// per size and depth, where pass 2 ran staged (its stages timed).
     fn gather_ratio_rows(&self) -> Vec<(&Cell, &Cell)> {
-        let measured = |c: &&Cell| c.status == CellStatus::Measured;
+        let measured = |c: &&Cell| c.status == CellStatus::Measured && c.photon_gather_ms > 0.0;
         self.cells
             .iter()
             .filter(measured)
@@ -167,7 +167,7 @@ impl Report {
 
         let _ = writeln!(
             out,
-            "\nEvery cell (medians, ms; pass 2 is its camera walk + shadow rays + photon gather + resolve)\n"
+            "\nEvery cell (medians, ms; pass 2 staged: its camera walk + shadow rays + photon gather + resolve)\n"
         );
         let _ = writeln!(
             out,
@@ -287,8 +287,12 @@ fn variant_title((gather, sort, emit): (GatherMode, SortMode, Emission)) -> Stri
     }
 }
 
-/// Pass 2's time and its stages: walk + shadow rays + photon gather + resolve.
+/// Pass 2's time and, when it ran staged, its stages: walk + shadow rays +
+/// photon gather + resolve.
 fn pass2_text(c: &Cell) -> String {
+    if c.walk_ms == 0.0 && c.photon_gather_ms == 0.0 {
+        return format!("{:.1}", c.gather_ms);
+    }
     format!(
         "{:.1} ({:.1} + {:.1} + {:.1} + {:.1})",
         c.gather_ms, c.walk_ms, c.direct_ms, c.photon_gather_ms, c.resolve_ms
