@@ -26,7 +26,15 @@ pub fn devices() -> ExitCode {
             "  max workgroup invocations: {}, max workgroup count: {:?}",
             d.max_workgroup_invocations, d.max_workgroup_count
         );
-        println!("  subgroup size: {}", d.subgroup_size);
+        println!(
+            "  subgroup size: {}{}",
+            d.subgroup_size,
+            if d.subgroup_arithmetic {
+                ""
+            } else {
+                " (no subgroup arithmetic: --pass2 fused only)"
+            }
+        );
         println!("  max push constants: {} bytes", d.max_push_constants_size);
         println!("  timestamp period: {} ns", d.timestamp_period_ns);
         println!(

@@ -36,6 +36,9 @@ pub struct DeviceInfo {
     pub max_workgroup_count: [u32; 3],
     pub max_push_constants_size: u32,
     pub subgroup_size: u32,
+    /// Subgroup arithmetic and ballot in compute shaders (the staged pass
+    /// 2's camera walk reserves its queue slots with them).
+    pub subgroup_arithmetic: bool,
     pub timestamp_period_ns: f32,
     pub non_coherent_atom_size: u64,
     /// One line per memory type: its heap and property flags.
@@ -453,15 +456,13 @@ fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> DeviceInfo 
     if !has_push_descriptor {
         problems.push("VK_KHR_push_descriptor is not supported".into());
     }
-    // Pass 2's camera walk reserves its queue slots a subgroup at a time.
+    // The staged pass 2's camera walk reserves its queue slots a subgroup at a
+    // time; without these, only the fused pass 2 runs (Settings::validate_for).
     let subgroup_ops = vk::SubgroupFeatureFlags::ARITHMETIC | vk::SubgroupFeatureFlags::BALLOT;
-    if !subgroup
+    let subgroup_arithmetic = subgroup
         .supported_stages
         .contains(vk::ShaderStageFlags::COMPUTE)
-        || !subgroup.supported_operations.contains(subgroup_ops)
-    {
-        problems.push("subgroup arithmetic and ballot in compute shaders are not supported".into());
-    }
+        && subgroup.supported_operations.contains(subgroup_ops);
     if props.limits.timestamp_compute_and_graphics == vk::FALSE {
         problems.push("timestamps on compute queues are not supported".into());
     }
@@ -516,6 +517,7 @@ fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> DeviceInfo 
         max_workgroup_count: props.limits.max_compute_work_group_count,
         max_push_constants_size: props.limits.max_push_constants_size,
         subgroup_size: subgroup.subgroup_size,
+        subgroup_arithmetic,
         timestamp_period_ns: props.limits.timestamp_period,
         non_coherent_atom_size: props.limits.non_coherent_atom_size,
         memory_types,

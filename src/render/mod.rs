@@ -305,6 +305,13 @@ impl Settings {
                 max_side,
             });
         }
+        if self.pass2 == Pass2::Staged && !info.subgroup_arithmetic {
+            return Err(Error::InvalidSettings(format!(
+                "--pass2 staged needs subgroup arithmetic and ballot in compute shaders, which {} \
+                 lacks; use --pass2 fused",
+                info.name
+            )));
+        }
         let count_bytes = self.width as u64 * self.height as u64 * GATHER_COUNT_BYTES;
         if count_bytes > limit {
             return Err(Error::InvalidSettings(format!(
