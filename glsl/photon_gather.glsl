@@ -10,7 +10,10 @@
 
 #extension GL_EXT_control_flow_attributes : require
 
-layout(std430, binding = PHOTON_MAP_BINDING) readonly buffer PhotonMap { Photon photons[]; };
+// The map as two uvec4 a photon (the Photon layout: position, flags; power,
+// direction): on lavapipe every load of a divergent address is a loop over
+// the SIMD lanes, so two 16-byte loads cost half of Photon's four members.
+layout(std430, binding = PHOTON_MAP_BINDING) readonly buffer PhotonMap { uvec4 photon_words[]; };
 // Grid gather: cell c holds the map's slots [cell_starts[c], cell_starts[c + 1]).
 layout(std430, binding = CELL_STARTS_BINDING) readonly buffer CellStarts { uint cell_starts[]; };
 
@@ -29,7 +32,7 @@ uint lower_bound(float key, uint count) {
     uint hi = count;
     while (lo < hi) {
         uint mid = (lo + hi) >> 1;
-        if (photons[mid].position[params.sort_axis] < key) {
+        if (uintBitsToFloat(photon_words[2u * mid][params.sort_axis]) < key) {
             lo = mid + 1u;
         } else {
             hi = mid;
@@ -44,7 +47,7 @@ uint upper_bound(float key, uint count) {
     uint hi = count;
     while (lo < hi) {
         uint mid = (lo + hi) >> 1;
-        if (photons[mid].position[params.sort_axis] <= key) {
+        if (uintBitsToFloat(photon_words[2u * mid][params.sort_axis]) <= key) {
             lo = mid + 1u;
         } else {
             hi = mid;
@@ -55,7 +58,9 @@ uint upper_bound(float key, uint count) {
 
 // Adds photon i's share of the density estimate at p.
 void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
-    Photon ph = photons[i];
+    uvec4 first = photon_words[2u * i];
+    uvec4 second = photon_words[2u * i + 1u];
+    Photon ph = Photon(uintBitsToFloat(first.xyz), first.w, uintBitsToFloat(second.xyz), second.w);
     vec3 d = ph.position - p;
     float d2 = dot(d, d);
     // Only photons that arrived at the side the normal faces: keeps a wall's
