@@ -10,12 +10,29 @@
 
 #extension GL_EXT_control_flow_attributes : require
 
-// The map as two uvec4 a photon (the Photon layout: position, flags; power,
-// direction): on lavapipe every load of a divergent address is a loop over
-// the SIMD lanes, so two 16-byte loads cost half of Photon's four members.
-layout(std430, binding = PHOTON_MAP_BINDING) readonly buffer PhotonMap { uvec4 photon_words[]; };
-// Grid gather: cell c holds the map's slots [cell_starts[c], cell_starts[c + 1]).
-layout(std430, binding = CELL_STARTS_BINDING) readonly buffer CellStarts { uint cell_starts[]; };
+// The map as texels, two uvec4 a photon (the Photon layout: position,
+// flags; power, direction), and the cell table as one uint a cell, read
+// through texel views of their buffers: on lavapipe a texel fetch is a
+// vector gather, where a storage-buffer load at a divergent address loops
+// over the SIMD lanes once per member.
+layout(binding = PHOTON_MAP_BINDING) uniform usamplerBuffer photon_texels;
+// Grid gather: cell c holds the map's slots [cell_start(c), cell_start(c + 1)).
+layout(binding = CELL_STARTS_BINDING) uniform usamplerBuffer cell_start_texels;
+
+uint cell_start(uint c) {
+    return texelFetch(cell_start_texels, int(c)).x;
+}
+
+// The sort coordinate of the photon in slot i.
+float sort_coordinate(uint i) {
+    return uintBitsToFloat(texelFetch(photon_texels, int(2u * i))[params.sort_axis]);
+}
+
+Photon photon(uint i) {
+    uvec4 first = texelFetch(photon_texels, int(2u * i));
+    uvec4 second = texelFetch(photon_texels, int(2u * i + 1u));
+    return Photon(uintBitsToFloat(first.xyz), first.w, uintBitsToFloat(second.xyz), second.w);
+}
 
 // A full scan takes its photons SCAN_CHUNK at a time (an unrolled chunk is
 // one iteration of the loop), to stay under lavapipe's loop limit (see
@@ -32,7 +49,7 @@ uint lower_bound(float key, uint count) {
     uint hi = count;
     while (lo < hi) {
         uint mid = (lo + hi) >> 1;
-        if (uintBitsToFloat(photon_words[2u * mid][params.sort_axis]) < key) {
+        if (sort_coordinate(mid) < key) {
             lo = mid + 1u;
         } else {
             hi = mid;
@@ -47,7 +64,7 @@ uint upper_bound(float key, uint count) {
     uint hi = count;
     while (lo < hi) {
         uint mid = (lo + hi) >> 1;
-        if (uintBitsToFloat(photon_words[2u * mid][params.sort_axis]) <= key) {
+        if (sort_coordinate(mid) <= key) {
             lo = mid + 1u;
         } else {
             hi = mid;
@@ -58,9 +75,7 @@ uint upper_bound(float key, uint count) {
 
 // Adds photon i's share of the density estimate at p.
 void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
-    uvec4 first = photon_words[2u * i];
-    uvec4 second = photon_words[2u * i + 1u];
-    Photon ph = Photon(uintBitsToFloat(first.xyz), first.w, uintBitsToFloat(second.xyz), second.w);
+    Photon ph = photon(i);
     vec3 d = ph.position - p;
     float d2 = dot(d, d);
     // Only photons that arrived at the side the normal faces: keeps a wall's
@@ -109,8 +124,8 @@ vec3 gather_photons(vec3 p, vec3 n) {
                 int x0 = clamp(int(floor((p.x - w - params.grid_min.x) * params.inv_cell_size)), 0, last.x);
                 int x1 = clamp(int(floor((p.x + w - params.grid_min.x) * params.inv_cell_size)), 0, last.x);
                 uint row = (uint(z) * params.grid_dims.y + uint(y)) * params.grid_dims.x;
-                uint end = cell_starts[row + uint(x1) + 1u];
-                for (uint i = cell_starts[row + uint(x0)]; i < end; ++i) {
+                uint end = cell_start(row + uint(x1) + 1u);
+                for (uint i = cell_start(row + uint(x0)); i < end; ++i) {
                     visit(i, p, n, r, sum);
                 }
             }

@@ -31,6 +31,9 @@ impl BufferUsage {
     pub const TRANSFER_DST: Self = Self(vk::BufferUsageFlags::TRANSFER_DST);
     /// The arguments of an indirect dispatch.
     pub const INDIRECT: Self = Self(vk::BufferUsageFlags::INDIRECT_BUFFER);
+    /// Read by shaders as a `(u)samplerBuffer` through its texel view (see
+    /// `Buffer::with_texel_view`).
+    pub const UNIFORM_TEXEL: Self = Self(vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER);
 }
 
 impl std::ops::BitOr for BufferUsage {
@@ -40,8 +43,35 @@ impl std::ops::BitOr for BufferUsage {
     }
 }
 
+/// The format of a buffer's texel view.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TexelFormat {
+    /// Four 32-bit words a texel (`uvec4`).
+    Rgba32Uint,
+    /// One 32-bit word a texel (`uint`).
+    R32Uint,
+}
+
+impl TexelFormat {
+    fn vk(self) -> vk::Format {
+        match self {
+            TexelFormat::Rgba32Uint => vk::Format::R32G32B32A32_UINT,
+            TexelFormat::R32Uint => vk::Format::R32_UINT,
+        }
+    }
+
+    pub fn bytes(self) -> u64 {
+        match self {
+            TexelFormat::Rgba32Uint => 16,
+            TexelFormat::R32Uint => 4,
+        }
+    }
+}
+
 pub struct Buffer {
     raw: vk::Buffer,
+    /// The whole buffer as texels, when made by `with_texel_view`.
+    texel_view: Option<vk::BufferView>,
     allocation: Option<Allocation>,
     size: u64,
     kind: MemoryKind,
@@ -97,6 +127,7 @@ impl Buffer {
         };
         let buffer = Self {
             raw,
+            texel_view: None,
             allocation: Some(allocation),
             size,
             kind,
@@ -110,8 +141,46 @@ impl Buffer {
         Ok(buffer)
     }
 
+    /// A device-local buffer that shaders can also read as texels of
+    /// `format` (a uniform texel buffer: on lavapipe a texel fetch is one
+    /// vector gather, where a storage-buffer load at a divergent address
+    /// loops over the SIMD lanes). `size` must be whole texels, at most the
+    /// device's `maxTexelBufferElements` of them.
+    pub fn with_texel_view(
+        ctx: &Arc<Context>,
+        name: &str,
+        size: u64,
+        usage: BufferUsage,
+        format: TexelFormat,
+    ) -> Result<Self, GpuError> {
+        assert!(
+            size > 0 && size.is_multiple_of(format.bytes()),
+            "{name}: {size} bytes are not whole texels"
+        );
+        let mut buffer = Self::new(
+            ctx,
+            name,
+            size,
+            usage | BufferUsage::UNIFORM_TEXEL,
+            MemoryKind::DeviceLocal,
+        )?;
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.raw)
+            .format(format.vk())
+            .offset(0)
+            .range(size);
+        buffer.texel_view = Some(vk_check("vkCreateBufferView", unsafe {
+            ctx.device.create_buffer_view(&info, None)
+        })?);
+        Ok(buffer)
+    }
+
     pub fn size(&self) -> u64 {
         self.size
+    }
+
+    pub(crate) fn texel_view(&self) -> Option<vk::BufferView> {
+        self.texel_view
     }
 
     pub fn kind(&self) -> MemoryKind {
@@ -228,7 +297,12 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
-        unsafe { self.ctx.device.destroy_buffer(self.raw, None) };
+        unsafe {
+            if let Some(view) = self.texel_view.take() {
+                self.ctx.device.destroy_buffer_view(view, None);
+            }
+            self.ctx.device.destroy_buffer(self.raw, None)
+        };
         if let Some(allocation) = self.allocation.take() {
             if let Err(e) = self.ctx.allocator().free(allocation) {
                 tracing::error!("freeing buffer {}: {e}", self.name);

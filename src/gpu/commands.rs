@@ -121,7 +121,16 @@ impl Recorder<'_> {
                     offset: 0,
                     range: vk::WHOLE_SIZE,
                 }],
-                Binding::Image(_) => [vk::DescriptorBufferInfo::default()],
+                Binding::Image(_) | Binding::Texels(_) => [vk::DescriptorBufferInfo::default()],
+            })
+            .collect();
+        let texel_views: Vec<[vk::BufferView; 1]> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::Texels(buffer) => [buffer
+                    .texel_view()
+                    .unwrap_or_else(|| panic!("{} has no texel view", buffer.name()))],
+                _ => [vk::BufferView::null()],
             })
             .collect();
         let image_infos: Vec<[vk::DescriptorImageInfo; 1]> = bindings
@@ -132,7 +141,7 @@ impl Recorder<'_> {
                     image_view: image.view(),
                     image_layout: vk::ImageLayout::GENERAL,
                 }],
-                Binding::Buffer(_) => [vk::DescriptorImageInfo::default()],
+                Binding::Buffer(_) | Binding::Texels(_) => [vk::DescriptorImageInfo::default()],
             })
             .collect();
         let writes: Vec<vk::WriteDescriptorSet<'_>> = bindings
@@ -146,6 +155,7 @@ impl Recorder<'_> {
                 match binding {
                     Binding::Buffer(_) => write.buffer_info(&buffer_infos[i]),
                     Binding::Image(_) => write.image_info(&image_infos[i]),
+                    Binding::Texels(_) => write.texel_buffer_view(&texel_views[i]),
                 }
             })
             .collect();

@@ -31,6 +31,8 @@ pub struct DeviceInfo {
     pub driver: String,
     pub api_version: String,
     pub max_storage_buffer_range: u64,
+    /// Texels one texel-buffer view may hold.
+    pub max_texel_buffer_elements: u64,
     pub max_memory_allocation_size: u64,
     pub max_workgroup_invocations: u32,
     pub max_workgroup_count: [u32; 3],
@@ -507,6 +509,7 @@ fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> DeviceInfo 
             vk::api_version_patch(props.api_version)
         ),
         max_storage_buffer_range: props.limits.max_storage_buffer_range as u64,
+        max_texel_buffer_elements: props.limits.max_texel_buffer_elements as u64,
         max_memory_allocation_size: {
             let mut m3 = vk::PhysicalDeviceMaintenance3Properties::default();
             let mut p = vk::PhysicalDeviceProperties2::default().push_next(&mut m3);

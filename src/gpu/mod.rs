@@ -10,7 +10,7 @@ pub mod sync;
 mod timing;
 mod validation;
 
-pub use buffer::{leak_for_test, Buffer, BufferUsage, MemoryKind};
+pub use buffer::{leak_for_test, Buffer, BufferUsage, MemoryKind, TexelFormat};
 pub use commands::Recorder;
 pub use context::{Context, ContextOptions, DeviceInfo};
 pub use image::StorageImage;

@@ -12,6 +12,8 @@ pub enum BindingKind {
     UniformBuffer,
     StorageBuffer,
     StorageImage,
+    /// A buffer's texel view, read as a `(u)samplerBuffer`.
+    UniformTexelBuffer,
 }
 
 /// A resource bound at the binding of the same position.
@@ -19,6 +21,8 @@ pub enum BindingKind {
 pub enum Binding<'a> {
     Buffer(&'a Buffer),
     Image(&'a StorageImage),
+    /// A buffer made by `Buffer::with_texel_view`, through that view.
+    Texels(&'a Buffer),
 }
 
 pub struct ComputePipeline {
@@ -139,6 +143,7 @@ pub(crate) fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
         BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
         BindingKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
         BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
+        BindingKind::UniformTexelBuffer => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
     }
 }
 

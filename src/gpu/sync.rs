@@ -11,7 +11,7 @@ use ash::vk;
 pub enum Access {
     /// No previous access: contents are discarded (images go from UNDEFINED).
     Nothing,
-    /// Storage-buffer, storage-image or uniform-buffer reads.
+    /// Storage-buffer, storage-image, uniform-buffer or texel-buffer reads.
     ComputeShaderRead,
     ComputeShaderWrite,
     /// The workgroup counts of an indirect dispatch.
@@ -39,7 +39,7 @@ impl Access {
             Access::Nothing => (S::NONE, A::NONE, L::UNDEFINED),
             Access::ComputeShaderRead => (
                 S::COMPUTE_SHADER,
-                A::SHADER_STORAGE_READ | A::UNIFORM_READ,
+                A::SHADER_STORAGE_READ | A::UNIFORM_READ | A::SHADER_SAMPLED_READ,
                 L::GENERAL,
             ),
             // Storage writes in our shaders never read back what they wrote
@@ -215,7 +215,10 @@ mod tests {
         let dst = Access::ComputeShaderRead.info();
         assert_eq!(
             (dst.stage, dst.access),
-            (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::UNIFORM_READ)
+            (
+                S::COMPUTE_SHADER,
+                A::SHADER_STORAGE_READ | A::UNIFORM_READ | A::SHADER_SAMPLED_READ
+            )
         );
     }
 

@@ -55,7 +55,8 @@ pub struct StageTimes {
 /// What pass 2 reads and writes besides its own queue.
 pub struct GatherTargets<'a> {
     pub scene: &'a Buffer,
-    /// The photon map: unsorted (naive) or sorted.
+    /// The photon map: unsorted (naive) or sorted; both, and the cell
+    /// table, with texel views (`Buffer::with_texel_view`).
     pub map: &'a Buffer,
     pub cell_starts: &'a Buffer,
     pub image: &'a StorageImage,
@@ -106,12 +107,14 @@ impl GatherPass {
                 &words,
             )
         };
-        use BindingKind::{StorageBuffer as S, StorageImage as I, UniformBuffer as U};
+        use BindingKind::{
+            StorageBuffer as S, StorageImage as I, UniformBuffer as U, UniformTexelBuffer as T,
+        };
         let kernels = match form {
             Pass2::Fused => Kernels::Fused(pipeline(
                 "gather_fused",
                 shaders::GATHER_FUSED,
-                &[U, S, S, I, S],
+                &[U, T, T, I, S],
             )?),
             Pass2::Staged => {
                 let max_hits = 1u64 << constants.trace_depth;
@@ -126,7 +129,7 @@ impl GatherPass {
                     photons: pipeline(
                         "gather_photons",
                         shaders::GATHER_PHOTONS,
-                        &[U, S, S, S, S, S, S],
+                        &[U, T, T, S, S, S, S],
                     )?,
                     resolve: pipeline("gather_resolve", shaders::GATHER_RESOLVE, &[S, S, I, S])?,
                     pixel_paths: records::<PixelPath>(ctx, "pixel paths", band_pixels)?,
@@ -185,8 +188,8 @@ impl GatherPass {
                     kernel,
                     &[
                         Binding::Buffer(targets.scene),
-                        Binding::Buffer(targets.map),
-                        Binding::Buffer(targets.cell_starts),
+                        Binding::Texels(targets.map),
+                        Binding::Texels(targets.cell_starts),
                         Binding::Image(targets.image),
                         Binding::Buffer(targets.gather_counts),
                     ],
@@ -326,8 +329,8 @@ impl Stages {
                 &self.photons,
                 &[
                     Binding::Buffer(targets.scene),
-                    Binding::Buffer(targets.map),
-                    Binding::Buffer(targets.cell_starts),
+                    Binding::Texels(targets.map),
+                    Binding::Texels(targets.cell_starts),
                     Binding::Buffer(&self.hits),
                     Binding::Buffer(&self.queue),
                     Binding::Buffer(&self.direct_results),

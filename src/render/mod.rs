@@ -14,7 +14,7 @@ pub use stats::{GatherStats, PhotonStats, SettingsStats, Stats, Timings, Transfe
 use crate::error::{Error, Result};
 use crate::gpu::{
     Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
-    MemoryKind, Recorder, StorageImage, TimestampQueries,
+    MemoryKind, Recorder, StorageImage, TexelFormat, TimestampQueries,
 };
 use crate::photon::radix::{GpuSort, SortKey};
 use crate::photon::{sort_photon_map, Grid, Photon};
@@ -335,11 +335,13 @@ fn storage_limit(ctx: &Context) -> u64 {
 }
 
 /// The largest photon-map side N this device can hold (N×N photons in one
-/// storage buffer, and N / 8 workgroups per axis).
+/// storage buffer and in one texel view, two texels a photon, and N / 8
+/// workgroups per axis).
 pub fn max_photon_map_side(ctx: &Context) -> u32 {
     let info = ctx.info();
     let groups_limit = info.max_workgroup_count[0].min(info.max_workgroup_count[1]) as u64;
-    let max_side = ((storage_limit(ctx) / PHOTON_BYTES) as f64).sqrt().floor() as u64;
+    let photons = (storage_limit(ctx) / PHOTON_BYTES).min(info.max_texel_buffer_elements / 2);
+    let max_side = (photons as f64).sqrt().floor() as u64;
     max_side
         .min(groups_limit * WORKGROUP_SIDE as u64)
         .min(u16::MAX as u64) as u32
@@ -445,6 +447,14 @@ impl Renderer {
         } else {
             16
         };
+        if table_bytes / 4 > ctx.info().max_texel_buffer_elements {
+            return Err(Error::InvalidSettings(format!(
+                "the grid gather's {} cells are more than {} can index; use a larger --epsilon",
+                grid.cell_count(),
+                ctx.info().name
+            )));
+        }
+        let rgba32 = TexelFormat::Rgba32Uint;
         let gpu_sort = (settings.sort == SortMode::Gpu)
             .then(|| GpuSort::new(ctx, settings.photon_count() as u32))
             .transpose()?;
@@ -512,21 +522,25 @@ impl Renderer {
                 MemoryKind::DeviceLocal,
             )?,
             emit_cells,
-            photons: buffer("photons", map_bytes, storage | src, MemoryKind::DeviceLocal)?,
+            // Texel views: pass 2 reads the maps and the cell table as
+            // texels (glsl/photon_gather.glsl).
+            photons: Buffer::with_texel_view(ctx, "photons", map_bytes, storage | src, rgba32)?,
             photon_download: buffer("photon download", map_bytes, dst, MemoryKind::Readback)?,
             photon_upload: buffer("photon upload", map_bytes, src, MemoryKind::Upload)?,
             // TRANSFER_SRC: `sorted_map` copies it out for inspection.
-            sorted_photons: buffer(
+            sorted_photons: Buffer::with_texel_view(
+                ctx,
                 "sorted photons",
                 map_bytes,
                 storage | src | dst,
-                MemoryKind::DeviceLocal,
+                rgba32,
             )?,
-            cell_starts: buffer(
+            cell_starts: Buffer::with_texel_view(
+                ctx,
                 "cell starts",
                 table_bytes,
                 storage | src | dst,
-                MemoryKind::DeviceLocal,
+                TexelFormat::R32Uint,
             )?,
             cell_upload: buffer("cell starts upload", table_bytes, src, MemoryKind::Upload)?,
             counters: buffer(
