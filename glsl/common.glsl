@@ -239,6 +239,38 @@ struct HitQueue {
     uint count;
 };
 
+// The stages write these records as storage buffers and read them through
+// texel views of the same buffers (uvec4 texels; a vector gather on
+// lavapipe, where a divergent storage-buffer load loops over the lanes once
+// per member). Every record is whole texels of (vec3, uint).
+vec3 texel_xyz(uvec4 t) {
+    return uintBitsToFloat(t.xyz);
+}
+
+PixelPath pixel_path_at(usamplerBuffer texels, uint i) {
+    uvec4 a = texelFetch(texels, int(2u * i));
+    uvec4 b = texelFetch(texels, int(2u * i + 1u));
+    return PixelPath(texel_xyz(a), a.w, b.x, b.y, b.z, b.w);
+}
+
+ShadingPoint shading_point_at(usamplerBuffer texels, uint i) {
+    uvec4 a = texelFetch(texels, int(3u * i));
+    uvec4 b = texelFetch(texels, int(3u * i + 1u));
+    uvec4 c = texelFetch(texels, int(3u * i + 2u));
+    return ShadingPoint(texel_xyz(a), a.w, texel_xyz(b), b.w, texel_xyz(c), c.w);
+}
+
+DirectResult direct_result_at(usamplerBuffer texels, uint i) {
+    uvec4 a = texelFetch(texels, int(i));
+    return DirectResult(texel_xyz(a), a.w);
+}
+
+GatherResult gather_result_at(usamplerBuffer texels, uint i) {
+    uvec4 a = texelFetch(texels, int(2u * i));
+    uvec4 b = texelFetch(texels, int(2u * i + 1u));
+    return GatherResult(texel_xyz(a), a.w, b.x, b.y, b.z, b.w);
+}
+
 // Push constants of the GPU sort's passes.
 struct SortParams {
     vec3 grid_min;

@@ -7,7 +7,7 @@
 
 layout(local_size_x = HIT_GROUP_SIZE) in;
 
-layout(std430, binding = 1) readonly buffer Hits { ShadingPoint hits[]; };
+layout(binding = 1) uniform usamplerBuffer hits;
 layout(std430, binding = 2) readonly buffer Queue { HitQueue queue; };
 layout(std430, binding = 3) writeonly buffer DirectResults { DirectResult direct_results[]; };
 
@@ -16,7 +16,7 @@ void main() {
     if (i >= queue.count) {
         return;
     }
-    ShadingPoint hit = hits[i];
+    ShadingPoint hit = shading_point_at(hits, i);
     vec3 e = direct_irradiance(hit.position, hit.normal);
     direct_results[i] = DirectResult(e, loop_limit_reached(params.loop_probe));
 }

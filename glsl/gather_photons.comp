@@ -13,9 +13,9 @@ layout(local_size_x = HIT_GROUP_SIZE) in;
 #include "photon_gather.glsl"
 #include "shading.glsl"
 
-layout(std430, binding = 3) readonly buffer Hits { ShadingPoint hits[]; };
+layout(binding = 3) uniform usamplerBuffer hits;
 layout(std430, binding = 4) readonly buffer Queue { HitQueue queue; };
-layout(std430, binding = 5) readonly buffer DirectResults { DirectResult direct_results[]; };
+layout(binding = 5) uniform usamplerBuffer direct_results;
 layout(std430, binding = 6) writeonly buffer GatherResults { GatherResult gather_results[]; };
 
 void main() {
@@ -23,12 +23,13 @@ void main() {
     if (i >= queue.count) {
         return;
     }
-    ShadingPoint hit = hits[i];
+    ShadingPoint hit = shading_point_at(hits, i);
     vec3 irradiance = gather_photons(hit.position, hit.normal);
     uint cut_short = loop_limit_reached(params.loop_probe);
     if (DIRECT_FROM_PHOTONS == 0u) {
-        irradiance = direct_results[i].irradiance + irradiance;
-        cut_short |= direct_results[i].loop_limit;
+        DirectResult direct = direct_result_at(direct_results, i);
+        irradiance = direct.irradiance + irradiance;
+        cut_short |= direct.loop_limit;
     }
     gather_results[i] = GatherResult(hit_radiance(hit.weight, irradiance), visited, contributing,
                                      cut_short, 0u, 0u);

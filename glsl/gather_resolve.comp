@@ -7,8 +7,8 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, binding = 0) readonly buffer PixelPaths { PixelPath pixel_paths[]; };
-layout(std430, binding = 1) readonly buffer GatherResults { GatherResult gather_results[]; };
+layout(binding = 0) uniform usamplerBuffer pixel_paths;
+layout(binding = 1) uniform usamplerBuffer gather_results;
 layout(binding = 2, rgba32f) uniform writeonly image2D radiance_image;
 // Per pixel: (photons tested, gather queries, photons within the radius,
 // 1 if the loop limit cut a stage short).
@@ -19,12 +19,12 @@ void main() {
     if (!in_band(pixel)) {
         return;
     }
-    PixelPath path = pixel_paths[band_slot(pixel)];
+    PixelPath path = pixel_path_at(pixel_paths, band_slot(pixel));
     vec3 value = path.sky;
     uvec4 counts = uvec4(0u, path.hit_count, 0u, path.loop_limit);
     // At most 2^TRACE_DEPTH iterations: far from the device's loop limit.
     for (uint k = 0u; k < path.hit_count; ++k) {
-        GatherResult g = gather_results[path.first_hit + k];
+        GatherResult g = gather_result_at(gather_results, path.first_hit + k);
         value += g.radiance;
         counts.x += g.visited;
         counts.z += g.contributing;

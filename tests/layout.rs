@@ -309,38 +309,68 @@ const PASS_2: [&[u8]; 5] = [
 
 #[test]
 fn pass_2_stage_records_match_glsl() {
-    // Each record in every stage that declares a buffer of it.
+    // Each record in the stage that writes it (the stages after it read it
+    // as uvec4 texels, common.glsl's `*_at`: every record is whole texels).
     let walk = Module::parse(shaders::GATHER_WALK);
     let direct = Module::parse(shaders::GATHER_DIRECT);
     let photons = Module::parse(shaders::GATHER_PHOTONS);
-    let resolve = Module::parse(shaders::GATHER_RESOLVE);
-    for module in [&walk, &resolve] {
-        check(
-            module,
-            "PixelPath",
-            rust_layout!(PixelPath {
-                sky,
-                first_hit,
-                hit_count,
-                loop_limit,
-                _pad0,
-                _pad1
-            }),
+    for bytes in [
+        size_of::<PixelPath>(),
+        size_of::<ShadingPoint>(),
+        size_of::<DirectResult>(),
+        size_of::<GatherResult>(),
+    ] {
+        assert_eq!(
+            bytes % 16,
+            0,
+            "a record of {bytes} bytes is not whole texels"
         );
     }
+    check(
+        &walk,
+        "PixelPath",
+        rust_layout!(PixelPath {
+            sky,
+            first_hit,
+            hit_count,
+            loop_limit,
+            _pad0,
+            _pad1
+        }),
+    );
+    check(
+        &walk,
+        "ShadingPoint",
+        rust_layout!(ShadingPoint {
+            position,
+            _pad0,
+            normal,
+            _pad1,
+            weight,
+            _pad2
+        }),
+    );
+    check(
+        &direct,
+        "DirectResult",
+        rust_layout!(DirectResult {
+            irradiance,
+            loop_limit
+        }),
+    );
+    check(
+        &photons,
+        "GatherResult",
+        rust_layout!(GatherResult {
+            radiance,
+            visited,
+            contributing,
+            loop_limit,
+            _pad0,
+            _pad1
+        }),
+    );
     for module in [&walk, &direct, &photons] {
-        check(
-            module,
-            "ShadingPoint",
-            rust_layout!(ShadingPoint {
-                position,
-                _pad0,
-                normal,
-                _pad1,
-                weight,
-                _pad2
-            }),
-        );
         check(
             module,
             "HitQueue",
@@ -349,30 +379,6 @@ fn pass_2_stage_records_match_glsl() {
                 groups_y,
                 groups_z,
                 count
-            }),
-        );
-    }
-    for module in [&direct, &photons] {
-        check(
-            module,
-            "DirectResult",
-            rust_layout!(DirectResult {
-                irradiance,
-                loop_limit
-            }),
-        );
-    }
-    for module in [&photons, &resolve] {
-        check(
-            module,
-            "GatherResult",
-            rust_layout!(GatherResult {
-                radiance,
-                visited,
-                contributing,
-                loop_limit,
-                _pad0,
-                _pad1
             }),
         );
     }

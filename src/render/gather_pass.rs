@@ -31,7 +31,7 @@ use super::{Pass2, WORKGROUP_SIDE};
 use crate::error::Result;
 use crate::gpu::{
     Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
-    MemoryKind, Recorder, StorageImage, TimestampQueries,
+    MemoryKind, Recorder, StorageImage, TexelFormat, TimestampQueries,
 };
 use crate::shaders;
 use std::mem::size_of;
@@ -124,14 +124,14 @@ impl GatherPass {
                 Kernels::Staged(Box::new(Stages {
                     walk: pipeline("gather_walk", shaders::GATHER_WALK, &[U, S, S, S])?,
                     direct: (constants.direct_from_photons == 0)
-                        .then(|| pipeline("gather_direct", shaders::GATHER_DIRECT, &[U, S, S, S]))
+                        .then(|| pipeline("gather_direct", shaders::GATHER_DIRECT, &[U, T, S, S]))
                         .transpose()?,
                     photons: pipeline(
                         "gather_photons",
                         shaders::GATHER_PHOTONS,
-                        &[U, T, T, S, S, S, S],
+                        &[U, T, T, T, S, T, S],
                     )?,
-                    resolve: pipeline("gather_resolve", shaders::GATHER_RESOLVE, &[S, S, I, S])?,
+                    resolve: pipeline("gather_resolve", shaders::GATHER_RESOLVE, &[T, T, I, S])?,
                     pixel_paths: records::<PixelPath>(ctx, "pixel paths", band_pixels)?,
                     hits: records::<ShadingPoint>(ctx, "hit queue", slots)?,
                     direct_results: records::<DirectResult>(ctx, "direct results", slots)?,
@@ -311,7 +311,7 @@ impl Stages {
                     direct,
                     &[
                         Binding::Buffer(targets.scene),
-                        Binding::Buffer(&self.hits),
+                        Binding::Texels(&self.hits),
                         Binding::Buffer(&self.queue),
                         Binding::Buffer(&self.direct_results),
                     ],
@@ -331,9 +331,9 @@ impl Stages {
                     Binding::Buffer(targets.scene),
                     Binding::Texels(targets.map),
                     Binding::Texels(targets.cell_starts),
-                    Binding::Buffer(&self.hits),
+                    Binding::Texels(&self.hits),
                     Binding::Buffer(&self.queue),
-                    Binding::Buffer(&self.direct_results),
+                    Binding::Texels(&self.direct_results),
                     Binding::Buffer(&self.gather_results),
                 ],
                 push,
@@ -348,8 +348,8 @@ impl Stages {
             rec.bind(
                 &self.resolve,
                 &[
-                    Binding::Buffer(&self.pixel_paths),
-                    Binding::Buffer(&self.gather_results),
+                    Binding::Texels(&self.pixel_paths),
+                    Binding::Texels(&self.gather_results),
                     Binding::Image(targets.image),
                     Binding::Buffer(targets.gather_counts),
                 ],
@@ -361,15 +361,16 @@ impl Stages {
     }
 }
 
-/// A device-local storage buffer of `count` records of `T`.
+/// A device-local storage buffer of `count` records of `T`, which the
+/// stages after the one that writes it read through its uvec4 texel view.
 fn records<T>(ctx: &Arc<Context>, name: &str, count: u64) -> Result<Buffer> {
     let bytes = count * size_of::<T>() as u64;
-    Ok(Buffer::new(
+    Ok(Buffer::with_texel_view(
         ctx,
         name,
         bytes,
         BufferUsage::STORAGE,
-        MemoryKind::DeviceLocal,
+        TexelFormat::Rgba32Uint,
     )?)
 }
 
