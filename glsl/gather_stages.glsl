@@ -21,8 +21,8 @@ layout(constant_id = 5) const uint TRACE_DEPTH = 4u;
 // A path tree ends in at most 2^TRACE_DEPTH diffuse hits (its leaves).
 const uint MAX_DIFFUSE_HITS = 1u << TRACE_DEPTH;
 
-// The stages over the queue: one hit per invocation (HIT_GROUP_SIZE in
-// src/render/gather_pass.rs).
+// The stages over the queue run one hit per invocation, this many a
+// workgroup; the walk writes their workgroup count into the queue.
 #define HIT_GROUP_SIZE 64
 
 // The band's pixel of this invocation of a per-pixel stage (8x8 groups), and

@@ -2,13 +2,13 @@
 //!
 //! `Pass2::Fused`, one kernel: each invocation walks its pixel's camera path,
 //! shades the diffuse hits it collected, and writes the pixel. The faster on
-//! lavapipe, whose SIMD lanes share one invocation's work cheaply.
+//! lavapipe (no queue to write and read back).
 //!
 //! `Pass2::Staged`, a wavefront of four stages, a band of image rows at a
 //! time:
 //!
 //! 1. `gather_walk`: Whitted tracing of the camera paths; the sky each path
-//!    sees, and each diffuse hit it ends in queued (one workgroup's hits take
+//!    sees, and each diffuse hit it ends in queued (one subgroup's hits take
 //!    one run of the queue);
 //! 2. `gather_direct`: shadow rays from every queued hit;
 //! 3. `gather_photons`: the photon estimate at every queued hit (the ε-gather
@@ -28,7 +28,7 @@ use super::params::{
     DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue, PixelPath, ShadingPoint,
 };
 use super::{Pass2, WORKGROUP_SIDE};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::gpu::{
     Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
     MemoryKind, Recorder, StorageImage, TexelFormat, TimestampQueries,
@@ -118,9 +118,21 @@ impl GatherPass {
             )?),
             Pass2::Staged => {
                 let max_hits = 1u64 << constants.trace_depth;
-                let band_rows = band_rows(width, height, max_hits, storage_limit);
+                // Each queue buffer is one storage buffer and one texel view.
+                let texel_limit = ctx.info().max_texel_buffer_elements * 16;
+                let band_rows = band_rows(width, height, max_hits, storage_limit.min(texel_limit));
                 let band_pixels = width as u64 * band_rows as u64;
                 let slots = band_pixels * max_hits;
+                let hit_bytes = slots * size_of::<ShadingPoint>() as u64;
+                if hit_bytes > storage_limit.min(texel_limit) {
+                    return Err(Error::InvalidSettings(format!(
+                        "one row of {width} pixels at depth {} may queue {hit_bytes} bytes of \
+                         diffuse hits, more than {} holds in one buffer; use --pass2 fused, \
+                         a narrower image or a lower --depth",
+                        constants.trace_depth,
+                        ctx.info().name
+                    )));
+                }
                 Kernels::Staged(Box::new(Stages {
                     walk: pipeline("gather_walk", shaders::GATHER_WALK, &[U, S, S, S])?,
                     direct: (constants.direct_from_photons == 0)
@@ -375,11 +387,12 @@ fn records<T>(ctx: &Arc<Context>, name: &str, count: u64) -> Result<Buffer> {
 }
 
 /// Rows per band: as many as keep the largest queue buffer (a shading point
-/// per possible hit) within budget and the device's storage-buffer range; a
+/// per possible hit) within budget and `buffer_limit` (the device's
+/// storage-buffer range and texel-view size); a
 /// multiple of the workgroup side unless the band is a single short one.
-fn band_rows(width: u32, height: u32, max_hits: u64, storage_limit: u64) -> u32 {
+fn band_rows(width: u32, height: u32, max_hits: u64, buffer_limit: u64) -> u32 {
     let row_bytes = width as u64 * max_hits * size_of::<ShadingPoint>() as u64;
-    let fit = (QUEUE_BUDGET_BYTES.min(storage_limit) / row_bytes).max(1);
+    let fit = (QUEUE_BUDGET_BYTES.min(buffer_limit) / row_bytes).max(1);
     if fit >= height as u64 {
         return height;
     }
