@@ -193,8 +193,7 @@ impl GatherPass {
         queries: &TimestampQueries,
         first: u32,
     ) {
-        let stages = match &self.kernels {
-            Kernels::Staged(stages) => stages,
+        match &self.kernels {
             Kernels::Fused(kernel) => {
                 rec.bind(
                     kernel,
@@ -213,17 +212,16 @@ impl GatherPass {
                     1,
                 );
                 rec.timestamp(queries, first);
-                return;
             }
-        };
-        stages.record(
-            rec,
-            targets,
-            params,
-            queries,
-            first,
-            (self.width, self.height),
-        );
+            Kernels::Staged(stages) => stages.record(
+                rec,
+                targets,
+                params,
+                queries,
+                first,
+                (self.width, self.height),
+            ),
+        }
     }
 
     /// The stage times from the ticks `record` wrote (`ticks[first - 1]`
