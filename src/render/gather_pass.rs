@@ -170,7 +170,7 @@ impl GatherPass {
     pub fn band_count(&self) -> u32 {
         match &self.kernels {
             Kernels::Fused(_) => 1,
-            Kernels::Staged(stages) => self.height.div_ceil(stages.band_rows),
+            Kernels::Staged(stages) => stages.band_count(self.height),
         }
     }
 
@@ -244,6 +244,10 @@ impl GatherPass {
 }
 
 impl Stages {
+    fn band_count(&self, height: u32) -> u32 {
+        height.div_ceil(self.band_rows)
+    }
+
     /// Every band's four stages, four timestamps a band from `first`.
     fn record(
         &self,
@@ -255,7 +259,7 @@ impl Stages {
         (width, height): (u32, u32),
     ) {
         let groups_x = width.div_ceil(WORKGROUP_SIDE);
-        for band in 0..height.div_ceil(self.band_rows) {
+        for band in 0..self.band_count(height) {
             let first_row = band * self.band_rows;
             let rows = self.band_rows.min(height - first_row);
             let params = GatherParams {

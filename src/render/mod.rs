@@ -6,8 +6,7 @@ mod gather_pass;
 pub mod params;
 mod stats;
 
-pub use gather_pass::StageTimes;
-use gather_pass::{GatherPass, GatherTargets};
+use gather_pass::{GatherPass, GatherTargets, StageTimes};
 
 pub use stats::{GatherStats, PhotonStats, SettingsStats, Stats, Timings, TransferStats};
 
