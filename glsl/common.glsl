@@ -314,13 +314,19 @@ uint encode_direction(vec3 d) {
     return packSnorm2x16(p);
 }
 
-vec3 decode_direction(uint bits) {
-    vec2 p = unpackSnorm2x16(bits);
-    vec3 d = vec3(p, 1.0 - abs(p.x) - abs(p.y));
+// Whether the octahedral direction `bits` points against n. The gather needs
+// only the sign of the dot product, so it takes the vector before
+// normalisation, times 32767 (integer components, so exact): no division
+// per component and no normalisation per photon visited (decode_direction
+// in src/photon/mod.rs decodes the unit vector; Photon::arrives_against is
+// this test).
+bool arrives_against(uint bits, vec3 n) {
+    vec2 p = vec2(clamp(ivec2(int(bits << 16) >> 16, int(bits) >> 16), -32767, 32767));
+    vec3 d = vec3(p, 32767.0 - abs(p.x) - abs(p.y));
     if (d.z < 0.0) {
-        d.xy = (1.0 - abs(d.yx)) * sign_not_zero(d.xy);
+        d.xy = (32767.0 - abs(d.yx)) * sign_not_zero(d.xy);
     }
-    return normalize(d);
+    return dot(d, n) < 0.0;
 }
 
 // lavapipe (llvmpipe) ends every loop of an invocation once its loops have

@@ -80,7 +80,7 @@ void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
     float d2 = dot(d, d);
     // Only photons that arrived at the side the normal faces: keeps a wall's
     // photons out of the floor next to it.
-    if (ph.flags == PHOTON_STORED && d2 < r * r && dot(decode_direction(ph.direction), n) < 0.0) {
+    if (ph.flags == PHOTON_STORED && d2 < r * r && arrives_against(ph.direction, n)) {
         sum += KERNEL == KERNEL_CONE ? ph.power * (1.0 - sqrt(d2) / r) : ph.power;
         contributing += 1u;
     }
@@ -103,10 +103,16 @@ vec3 gather_photons(vec3 p, vec3 n) {
         vec3 hi = (p + reach - params.grid_min) * params.inv_cell_size;
         ivec3 c0 = clamp(ivec3(floor(lo)), ivec3(0), last);
         ivec3 c1 = clamp(ivec3(floor(hi)), ivec3(0), last);
-        // Photons outside the grid sit in its boundary cells, where the
-        // cell box does not bound them: cull only when the ball is inside the
-        // grid.
-        bool cull = all(greaterThanEqual(lo, vec3(0.0))) && all(lessThan(hi, vec3(params.grid_dims)));
+        // Rows are culled by the distance from p to their cells' boxes, which
+        // never exceeds the distance to a photon in them. That holds for the
+        // photons outside the grid too (an infinite plane's), which sit in
+        // its boundary cells, as long as p itself is inside the grid (then
+        // clamping them into the grid only moves them towards p), up to
+        // `slack`, half of the widening above: which is where floor and wall
+        // queries are, whose balls reach out of the grid.
+        float slack = 0.5 * (reach - r);
+        vec3 grid_max = params.grid_min + vec3(params.grid_dims) * params.cell_size;
+        bool cull = all(greaterThanEqual(p, params.grid_min - slack)) && all(lessThanEqual(p, grid_max + slack));
         // Cells are in linear order, x fastest, so the cells a row (y, z)
         // holds within the ball are one contiguous range of the map: find
         // the ball's x extent over the row, then scan that range.

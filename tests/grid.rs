@@ -30,6 +30,51 @@ fn grid_gives_the_image_of_the_full_scan() {
 }
 
 #[test]
+fn photons_outside_the_grid_are_still_gathered() {
+    // An infinite ground plane around the pool is left out of the scene's
+    // bounds: the photons that land on it sit in the grid's boundary cells,
+    // where the rows near the walls are culled by the cells' boxes.
+    use caustics::scene::{Shape, Surface};
+    let mut scene = Scene::pool(LightChoice::Point);
+    scene.surfaces.push(Surface {
+        shape: Shape::Plane {
+            point: glam::Vec3::new(0.0, 0.0, -0.1),
+            normal: glam::Vec3::Z,
+        },
+        material: scene.surfaces[0].material,
+    });
+    // From high above, to see the ground outside the walls too.
+    scene.camera = caustics::scene::Camera::Pinhole {
+        origin: glam::Vec3::new(0.0, -0.5, 6.0),
+        target: glam::Vec3::ZERO,
+        up: glam::Vec3::Y,
+        fov_y_degrees: 60.0,
+    };
+    // Direct light as photons, so that the ground's are stored too.
+    let with = |gather| Settings {
+        gather,
+        direct: caustics::DirectLight::Photons,
+        width: 96,
+        height: 72,
+        ..small_settings()
+    };
+    let naive = render_validated(&scene, &with(GatherMode::Naive));
+    let grid = render_validated(&scene, &with(GatherMode::Grid));
+    let differ = grid
+        .radiance
+        .iter()
+        .zip(&naive.radiance)
+        .filter(|(g, n)| g != n)
+        .count();
+    assert_eq!(differ, 0, "pixels that differ from the full scan's");
+    assert_eq!(
+        grid.stats.gather.contributing,
+        naive.stats.gather.contributing
+    );
+    assert!(naive.stats.gather.contributing > 0);
+}
+
+#[test]
 fn grid_visits_close_to_the_geometric_limit_at_default_settings() {
     // The default photon map and ε (the ratio does not depend on the image).
     let scene = Scene::pool(LightChoice::Point);

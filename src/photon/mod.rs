@@ -53,6 +53,12 @@ impl Photon {
         decode_direction(self.direction)
     }
 
+    /// Whether the photon travelled against `n`: arrived at the side `n`
+    /// faces (`arrives_against` in glsl/common.glsl).
+    pub fn arrives_against(&self, n: glam::Vec3) -> bool {
+        octahedral_scaled(self.direction).dot(n) < 0.0
+    }
+
     pub fn fate(&self) -> Option<PhotonFate> {
         PhotonFate::ALL.get(self.flags as usize).copied()
     }
@@ -91,6 +97,23 @@ pub fn encode_direction(d: glam::Vec3) -> u32 {
     pack_snorm2x16(p)
 }
 
+/// The octahedral vector of `bits` before normalisation, times 32767: its
+/// components are integers, so it is exact, and it points where
+/// `decode_direction(bits)` does. The gather's normal test needs only the
+/// sign of a dot product with it, which saves a division per component and a
+/// normalisation per photon visited.
+fn octahedral_scaled(bits: u32) -> glam::Vec3 {
+    let q = |b: u32| ((b as u16 as i16) as f32).clamp(-32767.0, 32767.0);
+    let (x, y) = (q(bits & 0xffff), q(bits >> 16));
+    let z = 32767.0 - x.abs() - y.abs();
+    if z < 0.0 {
+        let xy = (32767.0 - glam::Vec2::new(y, x).abs()) * sign_not_zero(glam::Vec2::new(x, y));
+        glam::Vec3::new(xy.x, xy.y, z)
+    } else {
+        glam::Vec3::new(x, y, z)
+    }
+}
+
 pub fn decode_direction(bits: u32) -> glam::Vec3 {
     let p = unpack_snorm2x16(bits);
     let mut d = glam::Vec3::new(p.x, p.y, 1.0 - p.x.abs() - p.y.abs());
@@ -117,6 +140,11 @@ mod tests {
         ] {
             let back = decode_direction(encode_direction(d));
             assert!(back.angle_between(d) < 2e-4, "{d} -> {back}");
+            let scaled = octahedral_scaled(encode_direction(d));
+            assert!(
+                scaled.normalize().angle_between(back) < 1e-6,
+                "{d}: {scaled}"
+            );
         }
     }
 }

@@ -570,7 +570,7 @@ pub fn gather(photons: &[Photon], p: Vec3, n: Vec3, radius: f32, kernel: u32) ->
     for ph in photons {
         let d = v3(ph.position) - p;
         let d2 = d.dot(d);
-        if ph.is_stored() && d2 < r2 && ph.direction().dot(n) < 0.0 {
+        if ph.is_stored() && d2 < r2 && ph.arrives_against(n) {
             let w = if kernel == KERNEL_CONE {
                 1.0 - d2.sqrt() / radius
             } else {
