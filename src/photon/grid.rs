@@ -20,8 +20,11 @@ pub struct Grid {
     pub dims: UVec3,
 }
 
-/// Cell side over gather radius.
-pub const CELL_PER_RADIUS: f32 = 0.7;
+/// Cell side over gather radius. At ε a query's ball spans 2–3 cells an
+/// axis: fewer rows to set up than with smaller cells, each holding more
+/// photons, which measured fastest on lavapipe while visiting 2.7 photons
+/// per one within ε on the pool (0.7 ε: 2.1, 20 % slower; 1.15 ε: 3.0).
+pub const CELL_PER_RADIUS: f32 = 1.0;
 
 impl Grid {
     /// The grid for a gather radius: cells of side [`CELL_PER_RADIUS`] · radius.
