@@ -1,10 +1,9 @@
 //! The cell grid of the grid gather: a uniform grid over the scene bounds
-//! with cells of side 0.7 ε, so that an ε-ball overlaps at most 4 cells per
-//! axis and the cells it touches hold little more than the ball (on the pool
-//! about 2.4 photons visited per photon within ε; cells of side ε give 3.0,
-//! of ε/2 give 2.1 but four times the table); cells in linear order (x
-//! fastest). Photons are sorted by cell and a cell → [start, end) table is
-//! built after the sort.
+//! with cells of side ε (see `CELL_PER_RADIUS`), so that an ε-ball
+//! overlaps 2–3 cells per axis; cells in linear order (x fastest), so the
+//! cells of one row (y, z) that a ball reaches are one contiguous range of
+//! the sorted map. Photons are sorted by cell and a cell → [start, end) table
+//! is built after the sort.
 
 use super::{Photon, PhotonFate};
 use glam::{UVec3, Vec3};
@@ -23,11 +22,13 @@ pub struct Grid {
 /// Cell side over gather radius. At ε a query's ball spans 2–3 cells an
 /// axis: fewer rows to set up than with smaller cells, each holding more
 /// photons, which measured fastest on lavapipe while visiting 2.7 photons
-/// per one within ε on the pool (0.7 ε: 2.1, 20 % slower; 1.15 ε: 3.0).
+/// per one within ε on the pool (0.7 ε: 2.1 and 20 % slower; 1.15 ε: 3.0;
+/// cells of ε/3 along the rows and ε across them: 2.1, no faster, since the
+/// lanes of a SIMD vector still wait on the fullest row).
 pub const CELL_PER_RADIUS: f32 = 1.0;
 
 impl Grid {
-    /// The grid for a gather radius: cells of side [`CELL_PER_RADIUS`] · radius.
+    /// The grid for a gather radius: cells of side `CELL_PER_RADIUS` · radius.
     pub fn for_radius(lo: Vec3, hi: Vec3, radius: f32) -> Self {
         Self::new(lo, hi, radius * CELL_PER_RADIUS)
     }
