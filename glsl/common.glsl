@@ -181,9 +181,13 @@ struct GatherParams {
     uint band_first_row;       // the band of rows the stages work on
     uint band_rows;
     vec3 grid_min;             // grid gather: the cell grid over the scene bounds
-    float inv_cell_size;
+    uint _pad0;
+    vec3 cell_size;            // per axis: boxes, long across the rows (see photon/grid.rs)
+    uint _pad1;
+    vec3 inv_cell_size;
+    uint _pad2;
     uvec3 grid_dims;
-    float cell_size;
+    uint _pad3;
 };
 
 // Pass 2 runs as a wavefront of four stages (gather_*.comp): the camera
@@ -274,17 +278,15 @@ GatherResult gather_result_at(usamplerBuffer texels, uint i) {
 // Push constants of the GPU sort's passes.
 struct SortParams {
     vec3 grid_min;
-    float inv_cell_size;
-    uvec3 grid_dims;
     uint count;         // elements sorted
+    vec3 inv_cell_size;
     uint key_kind;      // SORT_KEY_COORD or SORT_KEY_CELL
+    uvec3 grid_dims;
     uint sort_axis;
     uint shift;         // the digit's lowest bit in this pass
     uint block_count;   // ceil(count / RADIX_BLOCK)
     uint sentinel_key;  // the key of sentinels: beyond every real key
     uint _pad0;
-    uint _pad1;
-    uint _pad2;
 };
 
 // A float as a uint in the same order (negative floats flip entirely,
@@ -296,7 +298,7 @@ uint ordered_bits(float f) {
 
 // The linear index (x fastest) of the grid cell holding p; points outside
 // the grid belong to the nearest boundary cell.
-uint grid_cell_of(vec3 p, vec3 grid_min, float inv_cell_size, uvec3 dims) {
+uint grid_cell_of(vec3 p, vec3 grid_min, vec3 inv_cell_size, uvec3 dims) {
     ivec3 c = clamp(ivec3(floor((p - grid_min) * inv_cell_size)), ivec3(0), ivec3(dims) - 1);
     return (uint(c.z) * dims.y + uint(c.y)) * dims.x + uint(c.x);
 }

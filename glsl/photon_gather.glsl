@@ -117,18 +117,18 @@ vec3 gather_photons(vec3 p, vec3 n) {
         // holds within the ball are one contiguous range of the map: find
         // the ball's x extent over the row, then scan that range.
         for (int z = c0.z; z <= c1.z; ++z) {
-            float z_min = params.grid_min.z + float(z) * params.cell_size;
-            float dz = cull ? p.z - clamp(p.z, z_min, z_min + params.cell_size) : 0.0;
+            float z_min = params.grid_min.z + float(z) * params.cell_size.z;
+            float dz = cull ? p.z - clamp(p.z, z_min, z_min + params.cell_size.z) : 0.0;
             for (int y = c0.y; y <= c1.y; ++y) {
-                float y_min = params.grid_min.y + float(y) * params.cell_size;
-                float dy = cull ? p.y - clamp(p.y, y_min, y_min + params.cell_size) : 0.0;
+                float y_min = params.grid_min.y + float(y) * params.cell_size.y;
+                float dy = cull ? p.y - clamp(p.y, y_min, y_min + params.cell_size.y) : 0.0;
                 float w2 = reach * reach - dy * dy - dz * dz;
                 if (w2 < 0.0) {
                     continue;  // the ball does not reach this row
                 }
                 float w = cull ? sqrt(w2) : reach;
-                int x0 = clamp(int(floor((p.x - w - params.grid_min.x) * params.inv_cell_size)), 0, last.x);
-                int x1 = clamp(int(floor((p.x + w - params.grid_min.x) * params.inv_cell_size)), 0, last.x);
+                int x0 = clamp(int(floor((p.x - w - params.grid_min.x) * params.inv_cell_size.x)), 0, last.x);
+                int x1 = clamp(int(floor((p.x + w - params.grid_min.x) * params.inv_cell_size.x)), 0, last.x);
                 uint row = (uint(z) * params.grid_dims.y + uint(y)) * params.grid_dims.x;
                 uint end = cell_start(row + uint(x1) + 1u);
                 for (uint i = cell_start(row + uint(x0)); i < end; ++i) {

@@ -417,9 +417,13 @@ fn push_constants_match_glsl() {
                 band_first_row,
                 band_rows,
                 grid_min,
-                inv_cell_size,
-                grid_dims,
+                _pad0,
                 cell_size,
+                _pad1,
+                inv_cell_size,
+                _pad2,
+                grid_dims,
+                _pad3,
             }),
         );
     }
@@ -435,17 +439,15 @@ fn push_constants_match_glsl() {
             "SortParams",
             rust_layout!(SortParams {
                 grid_min,
-                inv_cell_size,
-                grid_dims,
                 count,
+                inv_cell_size,
                 key_kind,
+                grid_dims,
                 sort_axis,
                 shift,
                 block_count,
                 sentinel_key,
                 _pad0,
-                _pad1,
-                _pad2,
             }),
         );
     }

@@ -1,9 +1,9 @@
-//! The cell grid of the grid gather: a uniform grid over the scene bounds
-//! with cells of side ε (see `CELL_PER_RADIUS`), so that an ε-ball
-//! overlaps 2–3 cells per axis; cells in linear order (x fastest), so the
-//! cells of one row (y, z) that a ball reaches are one contiguous range of
-//! the sorted map. Photons are sorted by cell and a cell → [start, end) table
-//! is built after the sort.
+//! The cell grid of the grid gather: a uniform grid of boxes over the scene
+//! bounds, in linear order (x fastest), so that the cells of one row (y, z)
+//! that an ε-ball reaches are one contiguous range of the sorted map; the
+//! boxes are long across the rows and short along them (see
+//! `CELL_PER_RADIUS`). Photons are sorted by cell and a cell → [start, end)
+//! table is built after the sort.
 
 use super::{Photon, PhotonFate};
 use glam::{UVec3, Vec3};
@@ -14,29 +14,33 @@ pub const MAX_CELLS: u64 = 1 << 22;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
     pub min: Vec3,
-    pub cell_size: f32,
-    pub inv_cell_size: f32,
+    /// Per axis (see `CELL_PER_RADIUS`).
+    pub cell_size: Vec3,
+    pub inv_cell_size: Vec3,
     pub dims: UVec3,
 }
 
-/// Cell side over gather radius. At ε a query's ball spans 2–3 cells an
-/// axis: fewer rows to set up than with smaller cells, each holding more
-/// photons, which measured fastest on lavapipe while visiting 2.7 photons
-/// per one within ε on the pool (0.7 ε: 2.1 and 20 % slower; 1.15 ε: 3.0;
-/// cells of ε/3 along the rows and ε across them: 2.1, no faster, since the
-/// lanes of a SIMD vector still wait on the fullest row).
-pub const CELL_PER_RADIUS: f32 = 1.0;
+/// Cell sides over the gather radius, per axis. A query sets up one range of
+/// the map per row of cells its ball reaches, and on a SIMD device each row
+/// costs as much as its busiest lane's photons in it: so the sides across
+/// the rows (y, z) are long, 2ε, which gives 1–4 rows a query (2 on a floor),
+/// and the side along them short, ε/5, so that each row's range overshoots
+/// the ball by little. On the pool this visits 2.8 photons per photon within
+/// ε and measured ~20 % faster than cubes of side ε (2.7), which beat cubes of
+/// 0.7ε (2.1) by ~20 %; ε/3 … ε/5 × ε × ε visited fewer (2.1) at the speed of
+/// ε cubes.
+pub const CELL_PER_RADIUS: Vec3 = Vec3::new(0.2, 2.0, 2.0);
 
 impl Grid {
-    /// The grid for a gather radius: cells of side `CELL_PER_RADIUS` · radius.
+    /// The grid for a gather radius: cells of `CELL_PER_RADIUS` · radius.
     pub fn for_radius(lo: Vec3, hi: Vec3, radius: f32) -> Self {
         Self::new(lo, hi, radius * CELL_PER_RADIUS)
     }
 
-    /// Cells of side `cell_size` over `[lo, hi]`, larger if that would
-    /// exceed [`MAX_CELLS`].
-    pub fn new(lo: Vec3, hi: Vec3, cell_size: f32) -> Self {
-        let extent = (hi - lo).max(Vec3::splat(cell_size * 1e-3));
+    /// Cells of `cell_size` over `[lo, hi]`, scaled up if that would exceed
+    /// [`MAX_CELLS`].
+    pub fn new(lo: Vec3, hi: Vec3, cell_size: Vec3) -> Self {
+        let extent = (hi - lo).max(cell_size * 1e-3);
         let mut cell = cell_size;
         loop {
             let dims = (extent / cell).ceil().max(Vec3::ONE).as_uvec3();
@@ -131,7 +135,7 @@ mod tests {
 
     #[test]
     fn counting_sort_groups_by_cell_in_input_order() {
-        let grid = Grid::new(Vec3::ZERO, Vec3::ONE, 0.25);
+        let grid = Grid::new(Vec3::ZERO, Vec3::ONE, Vec3::splat(0.25));
         assert_eq!(grid.dims, UVec3::splat(4));
         let photon = |x: f32, tag: u32, stored: bool| Photon {
             position: [x, 0.1, 0.1],

@@ -110,7 +110,7 @@ impl GpuSort {
             SortKey::Cell(grid) => {
                 p.key_kind = SORT_KEY_CELL;
                 p.grid_min = grid.min.into();
-                p.inv_cell_size = grid.inv_cell_size;
+                p.inv_cell_size = grid.inv_cell_size.into();
                 p.grid_dims = grid.dims.into();
                 p.sentinel_key = grid.cell_count();
             }

@@ -785,9 +785,10 @@ impl Renderer {
             band_first_row: 0,
             band_rows: s.height,
             grid_min: self.grid.min.into(),
-            inv_cell_size: self.grid.inv_cell_size,
+            cell_size: self.grid.cell_size.into(),
+            inv_cell_size: self.grid.inv_cell_size.into(),
             grid_dims: self.grid.dims.into(),
-            cell_size: self.grid.cell_size,
+            ..Default::default()
         }
     }
 

@@ -39,9 +39,13 @@ pub struct GatherParams {
     pub band_rows: u32,
     /// Grid gather: the cell grid (see `photon::Grid`).
     pub grid_min: [f32; 3],
-    pub inv_cell_size: f32,
+    pub _pad0: u32,
+    pub cell_size: [f32; 3],
+    pub _pad1: u32,
+    pub inv_cell_size: [f32; 3],
+    pub _pad2: u32,
     pub grid_dims: [u32; 3],
-    pub cell_size: f32,
+    pub _pad3: u32,
 }
 
 /// Per pixel of a band: the sky its camera walk saw and its queued hits.
@@ -137,17 +141,15 @@ impl GatherConstants {
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct SortParams {
     pub grid_min: [f32; 3],
-    pub inv_cell_size: f32,
-    pub grid_dims: [u32; 3],
     pub count: u32,
+    pub inv_cell_size: [f32; 3],
     pub key_kind: u32,
+    pub grid_dims: [u32; 3],
     pub sort_axis: u32,
     pub shift: u32,
     pub block_count: u32,
     pub sentinel_key: u32,
     pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
 }
 
 /// The probe loop's iteration count (`loop_probe` in both passes' push
