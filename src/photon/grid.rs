@@ -23,8 +23,8 @@ pub struct Grid {
 /// Cell sides over the gather radius, per axis. A query sets up one range of
 /// the map per row of cells its ball reaches, and on a SIMD device each row
 /// costs as much as its busiest lane's photons in it: so the sides across
-/// the rows (y, z) are long, 2ε, which gives 1–4 rows a query (2 on a floor),
-/// and the side along them short, ε/5, so that each row's range overshoots
+/// the rows (y, z) are long, 2ε, which gives 1–4 rows a query (2 on a floor)
+/// as a rule, and the side along them short, ε/5, so that each row's range overshoots
 /// the ball by little. On the pool this visits 2.8 photons per photon within
 /// ε and measured ~20 % faster than cubes of side ε (2.7), which beat cubes of
 /// 0.7ε (2.1) by ~20 %; ε/3 … ε/5 × ε × ε visited fewer (2.1) at the speed of
