@@ -74,12 +74,6 @@ fn pack_snorm2x16(v: glam::Vec2) -> u32 {
     q(v.x) | (q(v.y) << 16)
 }
 
-/// GLSL's unpackSnorm2x16.
-fn unpack_snorm2x16(bits: u32) -> glam::Vec2 {
-    let f = |b: u32| ((b as u16 as i16) as f32 / 32767.0).clamp(-1.0, 1.0);
-    glam::Vec2::new(f(bits & 0xffff), f(bits >> 16))
-}
-
 fn sign_not_zero(v: glam::Vec2) -> glam::Vec2 {
     glam::Vec2::new(
         if v.x >= 0.0 { 1.0 } else { -1.0 },
@@ -97,11 +91,11 @@ pub fn encode_direction(d: glam::Vec3) -> u32 {
     pack_snorm2x16(p)
 }
 
-/// The octahedral vector of `bits` before normalisation, times 32767: its
-/// components are integers, so it is exact, and it points where
-/// `decode_direction(bits)` does. The gather's normal test needs only the
-/// sign of a dot product with it, which saves a division per component and a
-/// normalisation per photon visited.
+/// The octahedral vector of `bits` before normalisation, times 32767 (the
+/// snorm16 components unscaled): its components are integers, so it is
+/// exact. The gather's normal test needs only the sign of a dot product with
+/// it, which saves a division per component and a normalisation per photon
+/// visited; `decode_direction` normalises it.
 fn octahedral_scaled(bits: u32) -> glam::Vec3 {
     let q = |b: u32| ((b as u16 as i16) as f32).clamp(-32767.0, 32767.0);
     let (x, y) = (q(bits & 0xffff), q(bits >> 16));
@@ -114,15 +108,9 @@ fn octahedral_scaled(bits: u32) -> glam::Vec3 {
     }
 }
 
+/// The unit vector of an `encode_direction` encoding.
 pub fn decode_direction(bits: u32) -> glam::Vec3 {
-    let p = unpack_snorm2x16(bits);
-    let mut d = glam::Vec3::new(p.x, p.y, 1.0 - p.x.abs() - p.y.abs());
-    if d.z < 0.0 {
-        let xy = (1.0 - glam::Vec2::new(d.y, d.x).abs()) * sign_not_zero(glam::Vec2::new(d.x, d.y));
-        d.x = xy.x;
-        d.y = xy.y;
-    }
-    d.normalize()
+    octahedral_scaled(bits).normalize()
 }
 
 #[cfg(test)]
