@@ -181,7 +181,7 @@ struct GatherParams {
     uint band_first_row;       // the band of rows the stages work on
     uint band_rows;
     vec3 grid_min;             // grid gather: the cell grid over the scene bounds
-    uint _pad0;
+    float grid_reach;          // the margin photons are filed in rows with (grid_rows_of)
     vec3 cell_size;            // per axis: boxes, long across the rows (see photon/grid.rs)
     uint _pad1;
     vec3 inv_cell_size;
@@ -278,15 +278,19 @@ GatherResult gather_result_at(usamplerBuffer texels, uint i) {
 // Push constants of the GPU sort's passes.
 struct SortParams {
     vec3 grid_min;
-    uint count;         // elements sorted
+    uint photon_count;  // slots of the photon map sorted
     vec3 inv_cell_size;
     uint key_kind;      // SORT_KEY_COORD or SORT_KEY_CELL
     uvec3 grid_dims;
     uint sort_axis;
     uint shift;         // the digit's lowest bit in this pass
-    uint block_count;   // ceil(count / RADIX_BLOCK)
-    uint sentinel_key;  // the key of sentinels: beyond every real key
+    uint block_count;   // blocks of RADIX_BLOCK entries the sort's capacity spans
+    uint cell_count;    // cell gather: the table holds cells 0 ..= cell_count
+    float grid_reach;   // cell gather: a photon is filed in the rows within this (grid_rows_of)
+    uint scan_length;   // the scan pass: the words it scans
     uint _pad0;
+    uint _pad1;
+    uint _pad2;
 };
 
 // A float as a uint in the same order (negative floats flip entirely,
@@ -296,11 +300,27 @@ uint ordered_bits(float f) {
     return (bits & 0x80000000u) != 0u ? ~bits : bits | 0x80000000u;
 }
 
-// The linear index (x fastest) of the grid cell holding p; points outside
-// the grid belong to the nearest boundary cell.
-uint grid_cell_of(vec3 p, vec3 grid_min, vec3 inv_cell_size, uvec3 dims) {
-    ivec3 c = clamp(ivec3(floor((p - grid_min) * inv_cell_size)), ivec3(0), ivec3(dims) - 1);
+// The grid cell holding p; points outside the grid belong to the nearest
+// boundary cell.
+ivec3 grid_cell_coords(vec3 p, vec3 grid_min, vec3 inv_cell_size, uvec3 dims) {
+    return clamp(ivec3(floor((p - grid_min) * inv_cell_size)), ivec3(0), ivec3(dims) - 1);
+}
+
+// A cell's linear index (x fastest).
+uint grid_cell_index(ivec3 c, uvec3 dims) {
     return (uint(c.z) * dims.y + uint(c.y)) * dims.x + uint(c.x);
+}
+
+// The rows of cells (y, z) a photon at p is filed in, lo.x ..= hi.x in y
+// and lo.y ..= hi.y in z: every row whose span comes within `reach` of p.
+// Rows are more than 2 reach across, so that is at most two a side; and a
+// query within reach of the photon lies in one of them (the arithmetic is
+// monotone in p), so a query reads only its own row.
+void grid_rows_of(vec3 p, vec3 grid_min, vec3 inv_cell_size, uvec3 dims, float reach,
+                  out ivec2 lo, out ivec2 hi) {
+    ivec2 last = ivec2(dims.yz) - 1;
+    lo = clamp(ivec2(floor((p.yz - reach - grid_min.yz) * inv_cell_size.yz)), ivec2(0), last);
+    hi = clamp(ivec2(floor((p.yz + reach - grid_min.yz) * inv_cell_size.yz)), ivec2(0), last);
 }
 
 // Octahedral encoding of a unit vector into two snorm16.

@@ -95,46 +95,21 @@ vec3 gather_photons(vec3 p, vec3 n) {
     float r = params.gather_radius;
     vec3 sum = vec3(0.0);
     if (GATHER_MODE == GATHER_GRID) {
-        // The cell range is widened a little so that no rounding difference
-        // from the sort's own cell arithmetic can drop a photon at the edge.
-        float reach = r * 1.0001 + 1.0e-6;
-        ivec3 last = ivec3(params.grid_dims) - 1;
-        vec3 lo = (p - reach - params.grid_min) * params.inv_cell_size;
-        vec3 hi = (p + reach - params.grid_min) * params.inv_cell_size;
-        ivec3 c0 = clamp(ivec3(floor(lo)), ivec3(0), last);
-        ivec3 c1 = clamp(ivec3(floor(hi)), ivec3(0), last);
-        // Rows are culled by the distance from p to their cells' boxes, which
-        // never exceeds the distance to a photon in them. That holds for the
-        // photons outside the grid too (an infinite plane's), which sit in
-        // its boundary cells, as long as p itself is inside the grid (then
-        // clamping them into the grid only moves them towards p), up to
-        // `slack`, half of the widening above: which is where floor and wall
-        // queries are, whose balls reach out of the grid.
-        float slack = 0.5 * (reach - r);
-        vec3 grid_max = params.grid_min + vec3(params.grid_dims) * params.cell_size;
-        bool cull = all(greaterThanEqual(p, params.grid_min - slack)) && all(lessThanEqual(p, grid_max + slack));
-        // Cells are in linear order, x fastest, so the cells a row (y, z)
-        // holds within the ball are one contiguous range of the map: find
-        // the ball's x extent over the row, then scan that range.
-        for (int z = c0.z; z <= c1.z; ++z) {
-            float z_min = params.grid_min.z + float(z) * params.cell_size.z;
-            float dz = cull ? p.z - clamp(p.z, z_min, z_min + params.cell_size.z) : 0.0;
-            for (int y = c0.y; y <= c1.y; ++y) {
-                float y_min = params.grid_min.y + float(y) * params.cell_size.y;
-                float dy = cull ? p.y - clamp(p.y, y_min, y_min + params.cell_size.y) : 0.0;
-                float w2 = reach * reach - dy * dy - dz * dz;
-                if (w2 < 0.0) {
-                    continue;  // the ball does not reach this row
-                }
-                float w = cull ? sqrt(w2) : reach;
-                int x0 = clamp(int(floor((p.x - w - params.grid_min.x) * params.inv_cell_size.x)), 0, last.x);
-                int x1 = clamp(int(floor((p.x + w - params.grid_min.x) * params.inv_cell_size.x)), 0, last.x);
-                uint row = (uint(z) * params.grid_dims.y + uint(y)) * params.grid_dims.x;
-                uint end = cell_start(row + uint(x1) + 1u);
-                for (uint i = cell_start(row + uint(x0)); i < end; ++i) {
-                    visit(i, p, n, r, sum);
-                }
-            }
+        // Each photon is filed in every row of cells (y, z) within reach of
+        // it (grid_rows_of), so the photons within ε of p are all in p's own
+        // row; cells are in linear order, x fastest, so those of the row
+        // that the ball spans in x are one contiguous range of the map. One
+        // range a query: on a SIMD device each range costs the vector its
+        // busiest lane's photons, so their number is what the gather costs.
+        float reach = params.grid_reach;
+        ivec3 c = grid_cell_coords(p, params.grid_min, params.inv_cell_size, params.grid_dims);
+        int last_x = int(params.grid_dims.x) - 1;
+        int x0 = clamp(int(floor((p.x - reach - params.grid_min.x) * params.inv_cell_size.x)), 0, last_x);
+        int x1 = clamp(int(floor((p.x + reach - params.grid_min.x) * params.inv_cell_size.x)), 0, last_x);
+        uint row = grid_cell_index(ivec3(0, c.yz), params.grid_dims);
+        uint end = cell_start(row + uint(x1) + 1u);
+        for (uint i = cell_start(row + uint(x0)); i < end; ++i) {
+            visit(i, p, n, r, sum);
         }
     } else {
         uint begin = 0u;

@@ -1,9 +1,11 @@
 #version 460
-// After the sort: the photon map in key order, sorted[i] = photons[values[i]].
-// For the grid gather, also the first step of the cell table: the first slot
-// of each non-empty cell, written at its cell (each cell by one slot); the
-// table was filled with the slot count before, and cell_table_scan.comp
-// turns it into cell c's start, the first slot whose key is >= c.
+// After the sort: the map in key order, sorted[i] = photons[values[i]] for
+// each of the sort's entries, then (sorted gather) sentinels up to the map's
+// size, so that its binary search over every slot finds them last. For the
+// grid gather, also the first step of the cell table: the first slot of
+// each non-empty cell, written at its cell (each cell by one slot); the
+// table was filled with ~0 before, and cell_table_scan.comp turns it into
+// cell c's start, the first slot whose key is >= c.
 
 #include "radix_common.glsl"
 
@@ -14,10 +16,14 @@ layout(std430, binding = 1) readonly buffer Keys { uint keys[]; };
 layout(std430, binding = 2) readonly buffer Values { uint values[]; };
 layout(std430, binding = 3) writeonly buffer Sorted { Photon sorted_photons[]; };
 layout(std430, binding = 4) writeonly buffer CellStarts { uint cell_starts[]; };
+layout(std430, binding = 5) readonly buffer SortCount { uint entry_count; };
 
 void main() {
-    uint i = gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x;
-    if (i >= params.count) {
+    uint i = linear_invocation();
+    if (i >= entry_count) {
+        if (params.key_kind != SORT_KEY_CELL && i < params.photon_count) {
+            sorted_photons[i] = Photon(vec3(SENTINEL_COORD), PHOTON_ESCAPED, vec3(0.0), 0u);
+        }
         return;
     }
     sorted_photons[i] = photons[values[i]];

@@ -1,8 +1,12 @@
-// The GPU-resident sort: a stable LSD radix sort of (key, value) pairs,
-// 4 bits a pass. Each invocation owns one block of RADIX_BLOCK consecutive
-// elements and walks it in order, so the scatter is stable without relying
-// on any subgroup size or shared-memory layout; digit-major block histograms,
-// scanned, give every (digit, block) its output offset.
+// The GPU-resident sort: the stored photons' entries (one a photon, or for
+// the grid gather one a row of cells it is filed in), compacted, then a
+// stable LSD radix sort of (key, photon slot) pairs, 4 bits a pass. Each
+// invocation owns one block of RADIX_BLOCK consecutive elements and walks it
+// in order, so the scatter is stable without relying on any subgroup size or
+// shared-memory layout; digit-major block histograms, scanned, give every
+// (digit, block) its output offset. How many entries there are is known only
+// on the device: the passes read it from `SortCount`, and blocks past it are
+// empty.
 
 #ifndef CAUSTICS_RADIX_COMMON_GLSL
 #define CAUSTICS_RADIX_COMMON_GLSL
@@ -15,16 +19,47 @@
 
 layout(push_constant) uniform Push { SortParams params; };
 
+// The index of this invocation's block (or slot) in a 2-D grid of 64-wide
+// workgroups (more than 65535 groups fit).
+uint linear_invocation() {
+    return gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x;
+}
+
 uint block_begin(uint block) {
     return block * RADIX_BLOCK;
 }
 
-uint block_end(uint block) {
-    return min(params.count, (block + 1u) * RADIX_BLOCK);
+uint block_end(uint block, uint count) {
+    return min(count, (block + 1u) * RADIX_BLOCK);
+}
+
+// Blocks of RADIX_BLOCK photon slots.
+uint photon_block_count() {
+    return (params.photon_count + RADIX_BLOCK - 1u) / RADIX_BLOCK;
 }
 
 uint digit_of(uint key) {
     return (key >> params.shift) & (RADIX_BUCKETS - 1u);
+}
+
+// The rows of cells a stored photon is filed in (grid_rows_of).
+void photon_rows(Photon ph, out ivec2 lo, out ivec2 hi) {
+    grid_rows_of(ph.position, params.grid_min, params.inv_cell_size, params.grid_dims,
+                 params.grid_reach, lo, hi);
+}
+
+// How many entries a photon slot files: none for a sentinel.
+uint entry_count(Photon ph) {
+    if (ph.flags != PHOTON_STORED) {
+        return 0u;
+    }
+    if (params.key_kind != SORT_KEY_CELL) {
+        return 1u;
+    }
+    ivec2 lo, hi;
+    photon_rows(ph, lo, hi);
+    ivec2 rows = hi - lo + 1;
+    return uint(rows.x * rows.y);
 }
 
 #endif

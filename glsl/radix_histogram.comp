@@ -1,6 +1,7 @@
 #version 460
 // Pass 1 of a radix pass: per block, how many keys have each digit, stored
-// digit-major: histogram[digit * block_count + block].
+// digit-major: histogram[digit * block_count + block]. Blocks past the
+// entries are empty.
 
 #include "radix_common.glsl"
 
@@ -8,9 +9,10 @@ layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Keys { uint keys[]; };
 layout(std430, binding = 1) writeonly buffer Histogram { uint histogram[]; };
+layout(std430, binding = 2) readonly buffer SortCount { uint entry_count; };
 
 void main() {
-    uint block = gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x;
+    uint block = linear_invocation();
     if (block >= params.block_count) {
         return;
     }
@@ -18,7 +20,7 @@ void main() {
     for (uint d = 0u; d < RADIX_BUCKETS; ++d) {
         counts[d] = 0u;
     }
-    for (uint i = block_begin(block); i < block_end(block); ++i) {
+    for (uint i = block_begin(block); i < block_end(block, entry_count); ++i) {
         counts[digit_of(keys[i])] += 1u;
     }
     for (uint d = 0u; d < RADIX_BUCKETS; ++d) {

@@ -1,31 +1,46 @@
 #version 460
-// The sort keys of a photon map: the sort coordinate as an order-preserving
-// uint (sorted gather) or the linear index of the photon's grid cell (grid
-// gather); sentinels get the largest key, so they sort last. Values are the
-// slot indices.
+// The sort's entries, compacted: each block of photon slots writes its
+// stored photons' entries in slot order from its offset (radix_count, then
+// the scan). A key is the sort coordinate as an order-preserving uint
+// (sorted gather) or the linear index of a cell the photon is filed in
+// (grid gather: its own x cell in each row within reach); the value is the
+// photon's slot. Sentinels file nothing.
 
 #include "radix_common.glsl"
 
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer PhotonMap { Photon photons[]; };
-layout(std430, binding = 1) writeonly buffer Keys { uint keys[]; };
-layout(std430, binding = 2) writeonly buffer Values { uint values[]; };
+layout(std430, binding = 1) readonly buffer BlockOffsets { uint block_offsets[]; };
+layout(std430, binding = 2) writeonly buffer Keys { uint keys[]; };
+layout(std430, binding = 3) writeonly buffer Values { uint values[]; };
 
 void main() {
-    uint i = gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x;
-    if (i >= params.count) {
+    uint block = linear_invocation();
+    if (block >= photon_block_count()) {
         return;
     }
-    Photon ph = photons[i];
-    uint key = params.sentinel_key;
-    if (ph.flags == PHOTON_STORED) {
-        if (params.key_kind == SORT_KEY_CELL) {
-            key = grid_cell_of(ph.position, params.grid_min, params.inv_cell_size, params.grid_dims);
-        } else {
-            key = ordered_bits(ph.position[params.sort_axis]);
+    uint slot = block_offsets[block];
+    for (uint i = block_begin(block); i < block_end(block, params.photon_count); ++i) {
+        Photon ph = photons[i];
+        if (ph.flags != PHOTON_STORED) {
+            continue;
+        }
+        if (params.key_kind != SORT_KEY_CELL) {
+            keys[slot] = ordered_bits(ph.position[params.sort_axis]);
+            values[slot] = i;
+            slot += 1u;
+            continue;
+        }
+        ivec3 c = grid_cell_coords(ph.position, params.grid_min, params.inv_cell_size, params.grid_dims);
+        ivec2 lo, hi;
+        photon_rows(ph, lo, hi);
+        for (int z = lo.y; z <= hi.y; ++z) {
+            for (int y = lo.x; y <= hi.x; ++y) {
+                keys[slot] = grid_cell_index(ivec3(c.x, y, z), params.grid_dims);
+                values[slot] = i;
+                slot += 1u;
+            }
         }
     }
-    keys[i] = key;
-    values[i] = i;
 }

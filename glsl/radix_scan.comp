@@ -1,7 +1,8 @@
 #version 460
-// Pass 2 of a radix pass: exclusive prefix sum over the whole histogram, in
-// place, by one workgroup: each invocation sums a contiguous segment, the
-// segment totals are scanned, and each segment is rewritten with its base.
+// The sort's scan: exclusive prefix sum over scan_length words, in place, by
+// one workgroup, and their total (the block entries' scan: how many entries
+// the sort holds). Each invocation sums a contiguous segment, the segment
+// totals are scanned, and each segment is rewritten with its base.
 
 #include "radix_common.glsl"
 
@@ -9,19 +10,20 @@
 
 layout(local_size_x = 256) in;
 
-layout(std430, binding = 0) buffer Histogram { uint histogram[]; };
+layout(std430, binding = 0) buffer Words { uint words[]; };
+layout(std430, binding = 1) writeonly buffer Total { uint total; };
 
 shared uint totals[SCAN_THREADS];
 
 void main() {
     uint t = gl_LocalInvocationID.x;
-    uint len = params.block_count * RADIX_BUCKETS;
+    uint len = params.scan_length;
     uint segment = (len + SCAN_THREADS - 1u) / SCAN_THREADS;
     uint begin = min(len, t * segment);
     uint end = min(len, begin + segment);
     uint sum = 0u;
     for (uint i = begin; i < end; ++i) {
-        sum += histogram[i];
+        sum += words[i];
     }
     totals[t] = sum;
     barrier();
@@ -32,12 +34,13 @@ void main() {
             totals[i] = running;
             running += v;
         }
+        total = running;
     }
     barrier();
     uint running = totals[t];
     for (uint i = begin; i < end; ++i) {
-        uint v = histogram[i];
-        histogram[i] = running;
+        uint v = words[i];
+        words[i] = running;
         running += v;
     }
 }

@@ -16,10 +16,12 @@ pub enum Error {
     SceneTooLarge(#[from] crate::scene::layout::TooMany),
     #[error(
         "a photon map of {side}×{side} photons needs {bytes} bytes, more than {device} can hold in one \
-         storage buffer ({limit} bytes); use --photons {max_side} or less"
+         storage buffer ({limit} bytes); use --photons {max_side} or less{hint}"
     )]
     PhotonMapTooLarge {
         side: u32,
+        /// What else would do (empty, or from "; ").
+        hint: &'static str,
         bytes: u64,
         device: String,
         limit: u64,

@@ -14,6 +14,7 @@ pub const GATHER_DIRECT: &[u8] = spirv!("gather_direct.comp");
 pub const GATHER_PHOTONS: &[u8] = spirv!("gather_photons.comp");
 pub const GATHER_RESOLVE: &[u8] = spirv!("gather_resolve.comp");
 /// The GPU-resident sort (glsl/radix_*.comp) and the permute / cell-table pass.
+pub const RADIX_COUNT: &[u8] = spirv!("radix_count.comp");
 pub const RADIX_KEYS: &[u8] = spirv!("radix_keys.comp");
 pub const RADIX_HISTOGRAM: &[u8] = spirv!("radix_histogram.comp");
 pub const RADIX_SCAN: &[u8] = spirv!("radix_scan.comp");

@@ -91,13 +91,17 @@ fn gpu_sorted_frame_matches_the_cpu_sorted_frame() {
             validated(|ctx| {
                 let mut renderer = Renderer::new(ctx, scene, &settings).unwrap();
                 let frame = renderer.render().unwrap();
-                let stored = frame.stats.photons.stored as usize;
-                let map = renderer.sorted_map().unwrap()[..stored].to_vec();
                 let table = if gather == GatherMode::Grid {
                     renderer.cell_starts().unwrap()
                 } else {
                     Vec::new()
                 };
+                // The stored photons' entries: one a photon, or (grid) the
+                // table's end.
+                let entries = table
+                    .last()
+                    .map_or(frame.stats.photons.stored as usize, |&end| end as usize);
+                let map = renderer.sorted_map().unwrap()[..entries].to_vec();
                 (frame, map, table)
             })
         };

@@ -32,8 +32,9 @@ fn grid_gives_the_image_of_the_full_scan() {
 #[test]
 fn photons_outside_the_grid_are_still_gathered() {
     // An infinite ground plane around the pool is left out of the scene's
-    // bounds: the photons that land on it sit in the grid's boundary cells,
-    // where the rows near the walls are culled by the cells' boxes.
+    // bounds: the photons that land on it are clamped into the grid's
+    // boundary cells and rows, where the queries near the walls look for
+    // them by the same clamped arithmetic.
     use caustics::scene::{Shape, Surface};
     let mut scene = Scene::pool(LightChoice::Point);
     scene.surfaces.push(Surface {

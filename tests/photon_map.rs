@@ -4,7 +4,7 @@
 mod common;
 
 use caustics::photon::{PhotonFate, SENTINEL_COORD};
-use caustics::{LightChoice, Renderer, Scene, Settings};
+use caustics::{GatherMode, LightChoice, Renderer, Scene, Settings};
 use common::{small_settings, validated};
 
 #[test]
@@ -77,4 +77,31 @@ fn renderer_photon_power(scene: &Scene, settings: &Settings) -> [f32; 3] {
         (glam::Vec3::from(actual) - expected).abs().max_element() < 1e-6 * expected.max_element()
     );
     actual
+}
+
+#[test]
+fn the_grid_gathers_map_holds_a_quarter_as_many_photons() {
+    // It files each photon in up to four rows of cells, so its sorted map
+    // needs four slots a photon: the largest map it takes is half as wide.
+    validated(|ctx| {
+        let side = caustics::render::max_photon_map_side(ctx);
+        let settings = |gather, photon_map_side| Settings {
+            gather,
+            photon_map_side,
+            ..small_settings()
+        };
+        assert!(settings(GatherMode::Sorted, side).validate_for(ctx).is_ok());
+        assert!(settings(GatherMode::Grid, side / 2)
+            .validate_for(ctx)
+            .is_ok());
+        let err = settings(GatherMode::Grid, side)
+            .validate_for(ctx)
+            .unwrap_err();
+        assert!(
+            matches!(err, caustics::Error::PhotonMapTooLarge { .. }),
+            "{err}"
+        );
+        let message = err.to_string();
+        assert!(message.contains("--gather sorted"), "{message}");
+    });
 }

@@ -1,45 +1,74 @@
 //! The cell grid of the grid gather: a uniform grid of boxes over the scene
-//! bounds, in linear order (x fastest), so that the cells of one row (y, z)
-//! that an ε-ball reaches are one contiguous range of the sorted map; the
-//! boxes are long across the rows and short along them (see
-//! `CELL_PER_RADIUS`). Photons are sorted by cell and a cell → [start, end)
+//! bounds, in linear order (x fastest), whose rows of cells (y, z) are long
+//! along x and more than twice the gather's reach across. Each stored photon
+//! is filed in every row whose span comes within reach of it (one to four),
+//! so that the photons within ε of a query are all in the query's own row,
+//! and the cells of that row its ball spans are one contiguous range of the
+//! sorted entries. Entries are sorted by cell and a cell → [start, end)
 //! table is built after the sort.
 
 use super::{Photon, PhotonFate};
-use glam::{UVec3, Vec3};
+use glam::{IVec2, IVec3, UVec3, Vec2, Vec3};
 
 /// At most this many cells (a 16 MiB table): beyond it the cells grow.
 pub const MAX_CELLS: u64 = 1 << 22;
 
+/// The most rows a photon is filed in: two a side, since rows are more than
+/// twice the reach across.
+pub const MAX_ROWS_PER_PHOTON: u32 = 4;
+
+/// Cell side along the rows (x) over the gather radius: short, so that the
+/// range of a row the ball spans overshoots it by little.
+pub const ALONG_PER_RADIUS: f32 = 0.1;
+
+/// Cell side across the rows (y, z) over the reach: just over 2, so that a
+/// photon is filed in at most two rows a side. A query reads one range of
+/// the map, its own row's; on a SIMD device each range costs the vector its
+/// busiest lane's photons, so one range a query is the fewest there can be.
+/// On the pool the row's span (its width plus the reach on each side, 4ε)
+/// visits 2.8 photons per photon within ε, as many as rows of 2ε without
+/// filing did with 1–4 ranges a query.
+pub const ACROSS_PER_REACH: f32 = 2.002;
+
+/// The margin the grid files photons with, for a gather radius: a little
+/// over the radius, so that rounding in the query's arithmetic cannot lose a
+/// photon at the edge (photons are within ε by the gather's own test).
+pub fn gather_reach(radius: f32) -> f32 {
+    radius * 1.0001 + 1.0e-6
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
     pub min: Vec3,
-    /// Per axis (see `CELL_PER_RADIUS`).
+    /// Per axis (see `ALONG_PER_RADIUS`, `ACROSS_PER_REACH`).
     pub cell_size: Vec3,
     pub inv_cell_size: Vec3,
     pub dims: UVec3,
+    /// A photon is filed in every row whose span comes within this of it.
+    pub reach: f32,
 }
 
-/// Cell sides over the gather radius, per axis. A query sets up one range of
-/// the map per row of cells its ball reaches, and on a SIMD device each row
-/// costs as much as its busiest lane's photons in it: so the sides across
-/// the rows (y, z) are long, 2ε, which gives 1–4 rows a query (2 on a floor)
-/// as a rule, and the side along them short, ε/5, so that each row's range overshoots
-/// the ball by little. On the pool this visits 2.8 photons per photon within
-/// ε and measured ~20 % faster than cubes of side ε (2.7), which beat cubes of
-/// 0.7ε (2.1) by ~20 %; ε/3 … ε/5 × ε × ε visited fewer (2.1) at the speed of
-/// ε cubes.
-pub const CELL_PER_RADIUS: Vec3 = Vec3::new(0.2, 2.0, 2.0);
-
 impl Grid {
-    /// The grid for a gather radius: cells of `CELL_PER_RADIUS` · radius.
+    /// The grid for a gather radius.
     pub fn for_radius(lo: Vec3, hi: Vec3, radius: f32) -> Self {
-        Self::new(lo, hi, radius * CELL_PER_RADIUS)
+        let reach = gather_reach(radius);
+        let across = reach * ACROSS_PER_REACH;
+        Self::new(
+            lo,
+            hi,
+            Vec3::new(radius * ALONG_PER_RADIUS, across, across),
+            reach,
+        )
     }
 
     /// Cells of `cell_size` over `[lo, hi]`, scaled up if that would exceed
-    /// [`MAX_CELLS`].
-    pub fn new(lo: Vec3, hi: Vec3, cell_size: Vec3) -> Self {
+    /// [`MAX_CELLS`], filing photons within `reach` of a row in it. Rows
+    /// must be more than `2 reach` across.
+    pub fn new(lo: Vec3, hi: Vec3, cell_size: Vec3, reach: f32) -> Self {
+        assert!(
+            cell_size.y > 2.0 * reach && cell_size.z > 2.0 * reach,
+            "rows of {cell_size} are not wider than twice the reach {reach}"
+        );
         let extent = (hi - lo).max(cell_size * 1e-3);
         let mut cell = cell_size;
         loop {
@@ -51,6 +80,7 @@ impl Grid {
                     cell_size: cell,
                     inv_cell_size: 1.0 / cell,
                     dims,
+                    reach,
                 };
             }
             cell *= 1.25;
@@ -61,46 +91,75 @@ impl Grid {
         self.dims.x * self.dims.y * self.dims.z
     }
 
-    /// `grid_cell_of` in glsl/common.glsl, with the same arithmetic.
-    pub fn cell_of(&self, p: Vec3) -> u32 {
-        let c = ((p - self.min) * self.inv_cell_size)
+    /// `grid_cell_coords` in glsl/common.glsl, with the same arithmetic.
+    pub fn cell_coords(&self, p: Vec3) -> IVec3 {
+        ((p - self.min) * self.inv_cell_size)
             .floor()
             .as_ivec3()
-            .clamp(glam::IVec3::ZERO, self.dims.as_ivec3() - 1)
-            .as_uvec3();
+            .clamp(IVec3::ZERO, self.dims.as_ivec3() - 1)
+    }
+
+    /// `grid_cell_index` in glsl/common.glsl.
+    pub fn cell_index(&self, c: IVec3) -> u32 {
+        let c = c.as_uvec3();
         (c.z * self.dims.y + c.y) * self.dims.x + c.x
     }
 
-    /// The key the sort gives `photon`: its cell, or `cell_count` (past
-    /// every cell) for a sentinel.
-    pub fn key_of(&self, photon: &Photon) -> u32 {
-        if photon.is_stored() {
-            self.cell_of(Vec3::from(photon.position))
-        } else {
-            self.cell_count()
-        }
+    /// The cell holding `p` (points outside the grid: the nearest boundary
+    /// cell).
+    pub fn cell_of(&self, p: Vec3) -> u32 {
+        self.cell_index(self.cell_coords(p))
     }
 
-    /// The CPU path's sort: a counting sort of the stored photons by cell
-    /// (stable, O(n + cells)). Returns the photons in cell order and the
-    /// table: cell c holds `[starts[c], starts[c + 1])`.
+    /// The rows (y, z) a photon at `p` is filed in, `lo ..= hi` per axis:
+    /// `grid_rows_of` in glsl/common.glsl, with the same arithmetic.
+    pub fn rows_of(&self, p: Vec3) -> (IVec2, IVec2) {
+        let last = IVec2::new(self.dims.y as i32, self.dims.z as i32) - 1;
+        let (yz, min, inv) = (
+            Vec2::new(p.y, p.z),
+            Vec2::new(self.min.y, self.min.z),
+            Vec2::new(self.inv_cell_size.y, self.inv_cell_size.z),
+        );
+        let row = |q: Vec2| {
+            ((q - min) * inv)
+                .floor()
+                .as_ivec2()
+                .clamp(IVec2::ZERO, last)
+        };
+        (row(yz - self.reach), row(yz + self.reach))
+    }
+
+    /// The cells a photon is filed in, in the order the GPU writes them (its
+    /// own x cell in each row within reach, z outer): its sort keys; none
+    /// for a sentinel.
+    pub fn cells_of(&self, photon: &Photon) -> impl Iterator<Item = u32> + '_ {
+        let p = Vec3::from(photon.position);
+        let x = self.cell_coords(p).x;
+        let rows = photon.is_stored().then(|| self.rows_of(p));
+        rows.into_iter().flat_map(move |(lo, hi)| {
+            (lo.y..=hi.y)
+                .flat_map(move |z| (lo.x..=hi.x).map(move |y| self.cell_index(IVec3::new(x, y, z))))
+        })
+    }
+
+    /// The CPU path's sort: a counting sort of the stored photons' entries
+    /// by cell (stable, O(entries + cells)). Returns the entries in cell
+    /// order and the table: cell c holds `[starts[c], starts[c + 1])`.
     pub fn sort_into_cells(&self, map: &[Photon]) -> (Vec<Photon>, Vec<u32>) {
         let cells = self.cell_count() as usize;
         let mut starts = vec![0u32; cells + 1];
-        let keys: Vec<u32> = map.iter().map(|p| self.key_of(p)).collect();
-        for &k in &keys {
-            if (k as usize) < cells {
+        for photon in map {
+            for k in self.cells_of(photon) {
                 starts[k as usize + 1] += 1;
             }
         }
         for c in 0..cells {
             starts[c + 1] += starts[c];
         }
-        let stored = starts[cells] as usize;
         let mut next = starts.clone();
-        let mut sorted = vec![Photon::default(); stored];
-        for (photon, &k) in map.iter().zip(&keys) {
-            if (k as usize) < cells {
+        let mut sorted = vec![Photon::default(); starts[cells] as usize];
+        for photon in map {
+            for k in self.cells_of(photon) {
                 sorted[next[k as usize] as usize] = *photon;
                 next[k as usize] += 1;
             }
@@ -134,8 +193,38 @@ mod tests {
     }
 
     #[test]
+    fn a_query_finds_every_photon_within_reach_in_its_own_row() {
+        let radius = 0.05;
+        let grid = Grid::for_radius(Vec3::splat(-1.0), Vec3::splat(1.0), radius);
+        let mut rng = crate::reference::Rng::new(9, 1);
+        let mut unit = move || Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+        let mut filed = [0usize; MAX_ROWS_PER_PHOTON as usize + 1];
+        for _ in 0..20_000 {
+            let p = unit() * 2.4 - 1.2; // some outside the grid
+            let (lo, hi) = grid.rows_of(p);
+            let rows = ((hi - lo + 1).x * (hi - lo + 1).y) as usize;
+            filed[rows] += 1;
+            // Queries near the photon, some within the radius of it.
+            for k in 0..8 {
+                let offset = unit() - 0.5;
+                let q = p + offset * (radius * 2.2 * (k as f32 + 1.0) / 8.0);
+                if (q - p).length() < radius {
+                    let row = grid.cell_coords(q);
+                    assert!(
+                        (lo.x..=hi.x).contains(&row.y) && (lo.y..=hi.y).contains(&row.z),
+                        "photon {p} in rows {lo}..={hi}, query {q} in row {row}"
+                    );
+                }
+            }
+        }
+        assert_eq!(filed[0], 0);
+        assert_eq!(filed[3], 0, "three rows is not a rectangle of rows");
+        assert!(filed[1] > 0 && filed[2] > 0 && filed[4] > 0, "{filed:?}");
+    }
+
+    #[test]
     fn counting_sort_groups_by_cell_in_input_order() {
-        let grid = Grid::new(Vec3::ZERO, Vec3::ONE, Vec3::splat(0.25));
+        let grid = Grid::new(Vec3::ZERO, Vec3::ONE, Vec3::splat(0.25), 0.01);
         assert_eq!(grid.dims, UVec3::splat(4));
         let photon = |x: f32, tag: u32, stored: bool| Photon {
             position: [x, 0.1, 0.1],

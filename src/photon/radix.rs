@@ -1,14 +1,21 @@
-//! The GPU-resident sort: photon pass → keys → stable LSD radix sort of
-//! (key, slot) pairs, 4 bits a pass → photons permuted into key order (and,
-//! for the grid gather, the cell table: each non-empty cell's first slot,
-//! then a suffix minimum), all on the device, so a frame never crosses the
-//! bus. Every step is a dispatch behind an explicit barrier.
+//! The GPU-resident sort: photon pass → the stored photons' entries (one a
+//! photon, or for the grid gather one a row of cells it is filed in),
+//! compacted → stable LSD radix sort of (key, slot) pairs, 4 bits a pass →
+//! entries permuted into key order (and, for the grid gather, the cell
+//! table: each non-empty cell's first slot, then a suffix minimum), all on
+//! the device, so a frame never crosses the bus. Every step is a dispatch
+//! behind an explicit barrier.
+//!
+//! Only stored photons are sorted (in the pool most slots are sentinels):
+//! how many entries there are is known only on the device, so the radix
+//! passes are dispatched for the sort's capacity and read the count from a
+//! buffer; blocks past it are empty and cost little.
 //!
 //! The scatter is stable because each invocation walks one block of
 //! consecutive elements in order (`glsl/radix_common.glsl`); nothing depends
-//! on the subgroup size or on shared-memory capacity beyond the scan's 1 KiB.
+//! on the subgroup size or on shared-memory capacity beyond the scans' 1 KiB.
 
-use super::Grid;
+use super::{Grid, MAX_ROWS_PER_PHOTON};
 use crate::gpu::{
     Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context, GpuError,
     MemoryKind, Recorder,
@@ -27,20 +34,37 @@ const GROUP: u32 = 64;
 pub enum SortKey {
     /// `position[axis]` (the sorted gather).
     Coordinate { axis: u32 },
-    /// The grid cell (the grid gather).
+    /// The grid cells a photon is filed in (the grid gather).
     Cell(Grid),
 }
 
+impl SortKey {
+    /// The most entries a photon files under this key.
+    pub fn max_entries_per_photon(&self) -> u32 {
+        match self {
+            SortKey::Coordinate { .. } => 1,
+            SortKey::Cell(_) => MAX_ROWS_PER_PHOTON,
+        }
+    }
+}
+
 pub struct GpuSort {
+    count_pass: ComputePipeline,
+    scan_pass: ComputePipeline,
     keys_pass: ComputePipeline,
     histogram_pass: ComputePipeline,
-    scan_pass: ComputePipeline,
     scatter_pass: ComputePipeline,
     permute_pass: ComputePipeline,
     cell_scan_pass: ComputePipeline,
     keys: [Buffer; 2],
     values: [Buffer; 2],
+    /// Per block of photon slots: its entries, then (scanned) its offset.
+    block_entries: Buffer,
     histogram: Buffer,
+    /// How many entries the sort holds (one u32, written on the device).
+    entry_count: Buffer,
+    /// Where the histogram scans put their totals (unused).
+    scan_total: Buffer,
     capacity: u32,
     ctx: Arc<Context>,
 }
@@ -53,7 +77,7 @@ fn groups_for(n: u32) -> (u32, u32) {
 }
 
 impl GpuSort {
-    /// Pipelines and scratch for sorting up to `capacity` elements.
+    /// Pipelines and scratch for sorting up to `capacity` entries.
     pub fn new(ctx: &Arc<Context>, capacity: u32) -> Result<Self, GpuError> {
         let push = std::mem::size_of::<SortParams>() as u32;
         let pipeline = |name: &str, spirv: &[u8], bindings: usize| {
@@ -66,69 +90,101 @@ impl GpuSort {
                 &[],
             )
         };
-        let bytes = capacity.max(1) as u64 * 4;
+        let capacity = capacity.max(1);
         let usage = BufferUsage::STORAGE | BufferUsage::TRANSFER_SRC | BufferUsage::TRANSFER_DST;
-        let scratch = |name: &str| Buffer::new(ctx, name, bytes, usage, MemoryKind::DeviceLocal);
-        let blocks = capacity.max(1).div_ceil(RADIX_BLOCK) as u64;
+        let scratch = |name: &str, words: u64| {
+            Buffer::new(ctx, name, words * 4, usage, MemoryKind::DeviceLocal)
+        };
+        let blocks = capacity.div_ceil(RADIX_BLOCK) as u64;
         Ok(Self {
-            keys_pass: pipeline("radix keys", shaders::RADIX_KEYS, 3)?,
-            histogram_pass: pipeline("radix histogram", shaders::RADIX_HISTOGRAM, 2)?,
-            scan_pass: pipeline("radix scan", shaders::RADIX_SCAN, 1)?,
-            scatter_pass: pipeline("radix scatter", shaders::RADIX_SCATTER, 5)?,
-            permute_pass: pipeline("photon permute", shaders::PHOTON_PERMUTE, 5)?,
-            cell_scan_pass: pipeline("cell table scan", shaders::CELL_TABLE_SCAN, 1)?,
-            keys: [scratch("sort keys A")?, scratch("sort keys B")?],
-            values: [scratch("sort values A")?, scratch("sort values B")?],
-            histogram: Buffer::new(
-                ctx,
-                "sort histogram",
-                blocks * RADIX_BUCKETS * 4,
-                BufferUsage::STORAGE,
-                MemoryKind::DeviceLocal,
-            )?,
-            capacity: capacity.max(1),
+            count_pass: pipeline("radix count", shaders::RADIX_COUNT, 2)?,
+            scan_pass: pipeline("radix scan", shaders::RADIX_SCAN, 2)?,
+            keys_pass: pipeline("radix keys", shaders::RADIX_KEYS, 4)?,
+            histogram_pass: pipeline("radix histogram", shaders::RADIX_HISTOGRAM, 3)?,
+            scatter_pass: pipeline("radix scatter", shaders::RADIX_SCATTER, 6)?,
+            permute_pass: pipeline("photon permute", shaders::PHOTON_PERMUTE, 6)?,
+            cell_scan_pass: pipeline("cell table scan", shaders::CELL_TABLE_SCAN, 2)?,
+            keys: [
+                scratch("sort keys A", capacity as u64)?,
+                scratch("sort keys B", capacity as u64)?,
+            ],
+            values: [
+                scratch("sort values A", capacity as u64)?,
+                scratch("sort values B", capacity as u64)?,
+            ],
+            block_entries: scratch("sort block entries", blocks)?,
+            histogram: scratch("sort histogram", blocks * RADIX_BUCKETS)?,
+            entry_count: scratch("sort entry count", 1)?,
+            scan_total: scratch("sort scan total", 1)?,
+            capacity,
             ctx: ctx.clone(),
         })
     }
 
+    /// Entries the sort can hold.
     pub fn capacity(&self) -> u32 {
         self.capacity
     }
 
-    fn params(&self, count: u32, key: &SortKey) -> SortParams {
+    /// The push constants for sorting `photon_count` slots' entries by `key`.
+    fn params(photon_count: u32, key: &SortKey) -> SortParams {
+        let capacity = photon_count * key.max_entries_per_photon();
         let mut p = SortParams {
-            count,
-            block_count: count.div_ceil(RADIX_BLOCK),
+            photon_count,
+            block_count: capacity.div_ceil(RADIX_BLOCK),
             ..Default::default()
         };
         match key {
             SortKey::Coordinate { axis } => {
                 p.key_kind = SORT_KEY_COORD;
                 p.sort_axis = *axis;
-                p.sentinel_key = u32::MAX;
             }
             SortKey::Cell(grid) => {
                 p.key_kind = SORT_KEY_CELL;
                 p.grid_min = grid.min.into();
                 p.inv_cell_size = grid.inv_cell_size.into();
                 p.grid_dims = grid.dims.into();
-                p.sentinel_key = grid.cell_count();
+                p.cell_count = grid.cell_count();
+                p.grid_reach = grid.reach;
             }
         }
         p
     }
 
-    /// Bits the keys can have: all 32 for coordinates, enough for the
-    /// sentinel key (one past the last cell) for cells.
+    /// Bits the keys can have: all 32 for coordinates, enough for the last
+    /// cell for cells.
     fn key_bits(key: &SortKey) -> u32 {
         match key {
             SortKey::Coordinate { .. } => 32,
-            SortKey::Cell(grid) => 32 - grid.cell_count().leading_zeros(),
+            SortKey::Cell(grid) => 32 - (grid.cell_count() - 1).leading_zeros(),
         }
     }
 
+    /// Records the scan of `words` (their first `length`) into exclusive
+    /// prefix sums in place, their total into `total`.
+    fn record_scan(
+        &self,
+        rec: &mut Recorder<'_>,
+        params: SortParams,
+        words: &Buffer,
+        length: u32,
+        total: &Buffer,
+    ) {
+        let p = SortParams {
+            scan_length: length,
+            ..params
+        };
+        rec.bind(
+            &self.scan_pass,
+            &[Binding::Buffer(words), Binding::Buffer(total)],
+            bytemuck::bytes_of(&p),
+        );
+        rec.dispatch(1, 1, 1);
+    }
+
     /// Records the radix passes over `keys[0]`/`values[0]` (already
-    /// written); returns which pair holds the result.
+    /// written, as many as `entry_count` holds); returns which pair holds
+    /// the result.
     fn record_passes(&self, rec: &mut Recorder<'_>, params: SortParams, bits: u32) -> usize {
         let passes = bits.div_ceil(RADIX_BITS).max(1);
         let blocks = groups_for(params.block_count);
@@ -145,6 +201,7 @@ impl GpuSort {
                 &[
                     Binding::Buffer(&self.keys[src]),
                     Binding::Buffer(&self.histogram),
+                    Binding::Buffer(&self.entry_count),
                 ],
                 bytes,
             );
@@ -154,8 +211,8 @@ impl GpuSort {
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderWrite,
             )]);
-            rec.bind(&self.scan_pass, &[Binding::Buffer(&self.histogram)], bytes);
-            rec.dispatch(1, 1, 1);
+            let length = params.block_count * RADIX_BUCKETS as u32;
+            self.record_scan(rec, p, &self.histogram, length, &self.scan_total);
             rec.barrier(&[Barrier::buffer(
                 &self.histogram,
                 Access::ComputeShaderWrite,
@@ -169,6 +226,7 @@ impl GpuSort {
                     Binding::Buffer(&self.keys[dst]),
                     Binding::Buffer(&self.values[dst]),
                     Binding::Buffer(&self.histogram),
+                    Binding::Buffer(&self.entry_count),
                 ],
                 bytes,
             );
@@ -184,56 +242,68 @@ impl GpuSort {
         src
     }
 
-    /// Records the whole sort of the first `count` slots of `photons` (just
-    /// written by a compute pass) into `sorted`, and for a cell key the
-    /// table `cell_starts` (cell_count + 1 entries). Sentinels sort last.
+    /// Records the whole sort of the entries of the first `photon_count`
+    /// slots of `photons` (just written by a compute pass) into `sorted`,
+    /// then (sorted gather) sentinels up to `photon_count`; for a cell key
+    /// also the table `cell_starts` (cell_count + 1 entries).
     pub fn record(
         &self,
         rec: &mut Recorder<'_>,
         photons: &Buffer,
-        count: u32,
+        photon_count: u32,
         key: &SortKey,
         sorted: &Buffer,
         cell_starts: &Buffer,
     ) {
+        let params = Self::params(photon_count, key);
+        let capacity = params.block_count * RADIX_BLOCK;
         assert!(
-            count <= self.capacity,
-            "sort of {count} > capacity {}",
+            photon_count * key.max_entries_per_photon() <= self.capacity,
+            "sort of {photon_count} photons' entries > capacity {}",
             self.capacity
         );
-        let params = self.params(count, key);
         let bytes = bytemuck::bytes_of(&params);
-        rec.barrier(&[Barrier::memory(
-            Access::ComputeShaderWrite,
-            Access::ComputeShaderWrite,
-        )]);
+        let photon_blocks = groups_for(photon_count.div_ceil(RADIX_BLOCK));
+        let compute_to_compute =
+            Barrier::memory(Access::ComputeShaderWrite, Access::ComputeShaderWrite);
+        rec.barrier(&[compute_to_compute]);
+        rec.bind(
+            &self.count_pass,
+            &[
+                Binding::Buffer(photons),
+                Binding::Buffer(&self.block_entries),
+            ],
+            bytes,
+        );
+        rec.dispatch(photon_blocks.0, photon_blocks.1, 1);
+        rec.barrier(&[compute_to_compute]);
+        let blocks = photon_count.div_ceil(RADIX_BLOCK);
+        self.record_scan(rec, params, &self.block_entries, blocks, &self.entry_count);
+        rec.barrier(&[compute_to_compute]);
         rec.bind(
             &self.keys_pass,
             &[
                 Binding::Buffer(photons),
+                Binding::Buffer(&self.block_entries),
                 Binding::Buffer(&self.keys[0]),
                 Binding::Buffer(&self.values[0]),
             ],
             bytes,
         );
-        let g = groups_for(count);
-        rec.dispatch(g.0, g.1, 1);
-        rec.barrier(&[Barrier::memory(
-            Access::ComputeShaderWrite,
-            Access::ComputeShaderWrite,
-        )]);
+        rec.dispatch(photon_blocks.0, photon_blocks.1, 1);
+        rec.barrier(&[compute_to_compute]);
         let result = self.record_passes(rec, params, Self::key_bits(key));
         let cells = matches!(key, SortKey::Cell(_));
         if cells {
-            // Every cell starts as empty at the end of the map; the permute
-            // pass writes the non-empty cells' first slots over that. (The
-            // last frame's gather read the table.)
+            // Every cell starts as empty (~0; the scan makes that the end of
+            // the entries); the permute pass writes the non-empty cells'
+            // first slots over that. (The last frame's gather read the table.)
             rec.barrier(&[Barrier::buffer(
                 cell_starts,
                 Access::ComputeShaderRead,
                 Access::TransferWrite,
             )]);
-            rec.fill_buffer(cell_starts, count);
+            rec.fill_buffer(cell_starts, u32::MAX);
             rec.barrier(&[Barrier::buffer(
                 cell_starts,
                 Access::TransferWrite,
@@ -248,10 +318,11 @@ impl GpuSort {
                 Binding::Buffer(&self.values[result]),
                 Binding::Buffer(sorted),
                 Binding::Buffer(cell_starts),
+                Binding::Buffer(&self.entry_count),
             ],
             bytes,
         );
-        let g = groups_for(count);
+        let g = groups_for(capacity);
         rec.dispatch(g.0, g.1, 1);
         if cells {
             rec.barrier(&[Barrier::buffer(
@@ -259,7 +330,14 @@ impl GpuSort {
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderWrite,
             )]);
-            rec.bind(&self.cell_scan_pass, &[Binding::Buffer(cell_starts)], bytes);
+            rec.bind(
+                &self.cell_scan_pass,
+                &[
+                    Binding::Buffer(cell_starts),
+                    Binding::Buffer(&self.entry_count),
+                ],
+                bytes,
+            );
             rec.dispatch(1, 1, 1);
         }
     }
@@ -277,13 +355,14 @@ impl GpuSort {
         let mut upload = Buffer::new(
             &self.ctx,
             "sort test upload",
-            bytes.max(4) * 2,
+            bytes * 2 + 4,
             BufferUsage::TRANSFER_SRC,
             MemoryKind::Upload,
         )?;
         let indices: Vec<u32> = (0..count).collect();
         let mut staged = keys.to_vec();
         staged.extend_from_slice(&indices);
+        staged.push(count);
         upload.write(&staged)?;
         let download = |name: &str| {
             Buffer::new(
@@ -296,13 +375,13 @@ impl GpuSort {
         };
         let (keys_out, values_out) = (download("sort test keys")?, download("sort test values")?);
         let params = SortParams {
-            count,
             block_count: count.div_ceil(RADIX_BLOCK),
             ..Default::default()
         };
         self.ctx.submit_and_wait(|rec| {
             rec.copy_buffer_region(&upload, 0, &self.keys[0], 0, bytes);
             rec.copy_buffer_region(&upload, bytes, &self.values[0], 0, bytes);
+            rec.copy_buffer_region(&upload, 2 * bytes, &self.entry_count, 0, 4);
             rec.barrier(&[Barrier::memory(
                 Access::TransferWrite,
                 Access::ComputeShaderWrite,

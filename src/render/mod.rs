@@ -16,7 +16,7 @@ use crate::gpu::{
     MemoryKind, Recorder, StorageImage, TexelFormat, TimestampQueries,
 };
 use crate::photon::radix::{GpuSort, SortKey};
-use crate::photon::{sort_photon_map, Grid, Photon};
+use crate::photon::{sort_photon_map, Grid, Photon, MAX_ROWS_PER_PHOTON};
 use crate::scene::{GpuScene, Scene};
 use crate::shaders;
 use params::{
@@ -293,12 +293,23 @@ impl Settings {
         self.validate()?;
         let info = ctx.info();
         let limit = storage_limit(ctx);
-        let max_side = max_photon_map_side(ctx);
+        // The grid gather's sorted map files each photon up to
+        // MAX_ROWS_PER_PHOTON times.
+        let (entries, hint) = match self.gather {
+            GatherMode::Grid => (
+                MAX_ROWS_PER_PHOTON,
+                "; the grid gather files each photon in up to 4 rows of cells, so --gather \
+                 sorted holds 4× as many",
+            ),
+            _ => (1, ""),
+        };
+        let max_side = max_photon_map_side_for(ctx, entries);
         let side = self.photon_map_side;
         if side > max_side {
             return Err(Error::PhotonMapTooLarge {
                 side,
-                bytes: side as u64 * side as u64 * PHOTON_BYTES,
+                hint,
+                bytes: side as u64 * side as u64 * PHOTON_BYTES * entries as u64,
                 device: info.name.clone(),
                 limit,
                 max_side,
@@ -337,9 +348,16 @@ fn storage_limit(ctx: &Context) -> u64 {
 /// storage buffer and in one texel view, two texels a photon, and N / 8
 /// workgroups per axis).
 pub fn max_photon_map_side(ctx: &Context) -> u32 {
+    max_photon_map_side_for(ctx, 1)
+}
+
+/// The largest side N whose map, `entries` slots a photon, this device can
+/// hold.
+fn max_photon_map_side_for(ctx: &Context, entries: u32) -> u32 {
     let info = ctx.info();
     let groups_limit = info.max_workgroup_count[0].min(info.max_workgroup_count[1]) as u64;
-    let photons = (storage_limit(ctx) / PHOTON_BYTES).min(info.max_texel_buffer_elements / 2);
+    let slots = (storage_limit(ctx) / PHOTON_BYTES).min(info.max_texel_buffer_elements / 2);
+    let photons = slots / entries as u64;
     let max_side = (photons as f64).sqrt().floor() as u64;
     max_side
         .min(groups_limit * WORKGROUP_SIDE as u64)
@@ -421,6 +439,13 @@ impl Renderer {
     pub fn new(ctx: &Arc<Context>, scene: &Scene, settings: &Settings) -> Result<Self> {
         settings.validate_for(ctx)?;
         let map_bytes = settings.photon_count() * PHOTON_BYTES;
+        // The sorted map's entries: a photon's, or up to MAX_ROWS_PER_PHOTON
+        // of them for the grid gather.
+        let entries_per_photon = match settings.gather {
+            GatherMode::Grid => MAX_ROWS_PER_PHOTON,
+            _ => 1,
+        };
+        let sorted_bytes = map_bytes * entries_per_photon as u64;
         let image = StorageImage::new(ctx, "radiance", settings.width, settings.height)?;
         let pixel_count = settings.width as u64 * settings.height as u64;
         let storage = BufferUsage::STORAGE;
@@ -455,7 +480,7 @@ impl Renderer {
         }
         let rgba32 = TexelFormat::Rgba32Uint;
         let gpu_sort = (settings.sort == SortMode::Gpu)
-            .then(|| GpuSort::new(ctx, settings.photon_count() as u32))
+            .then(|| GpuSort::new(ctx, settings.photon_count() as u32 * entries_per_photon))
             .transpose()?;
         let gather_constants = GatherConstants {
             scene_features: gpu_scene.features(),
@@ -525,12 +550,12 @@ impl Renderer {
             // texels (glsl/photon_gather.glsl).
             photons: Buffer::with_texel_view(ctx, "photons", map_bytes, storage | src, rgba32)?,
             photon_download: buffer("photon download", map_bytes, dst, MemoryKind::Readback)?,
-            photon_upload: buffer("photon upload", map_bytes, src, MemoryKind::Upload)?,
+            photon_upload: buffer("photon upload", sorted_bytes, src, MemoryKind::Upload)?,
             // TRANSFER_SRC: `sorted_map` copies it out for inspection.
             sorted_photons: Buffer::with_texel_view(
                 ctx,
                 "sorted photons",
-                map_bytes,
+                sorted_bytes,
                 storage | src | dst,
                 rgba32,
             )?,
@@ -785,6 +810,7 @@ impl Renderer {
             band_first_row: 0,
             band_rows: s.height,
             grid_min: self.grid.min.into(),
+            grid_reach: self.grid.reach,
             cell_size: self.grid.cell_size.into(),
             inv_cell_size: self.grid.inv_cell_size.into(),
             grid_dims: self.grid.dims.into(),

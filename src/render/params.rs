@@ -39,7 +39,8 @@ pub struct GatherParams {
     pub band_rows: u32,
     /// Grid gather: the cell grid (see `photon::Grid`).
     pub grid_min: [f32; 3],
-    pub _pad0: u32,
+    /// The margin photons are filed in rows with (`Grid::reach`).
+    pub grid_reach: f32,
     pub cell_size: [f32; 3],
     pub _pad1: u32,
     pub inv_cell_size: [f32; 3],
@@ -141,15 +142,23 @@ impl GatherConstants {
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct SortParams {
     pub grid_min: [f32; 3],
-    pub count: u32,
+    /// Slots of the photon map sorted.
+    pub photon_count: u32,
     pub inv_cell_size: [f32; 3],
     pub key_kind: u32,
     pub grid_dims: [u32; 3],
     pub sort_axis: u32,
     pub shift: u32,
+    /// Blocks of `RADIX_BLOCK` entries the sort's capacity spans.
     pub block_count: u32,
-    pub sentinel_key: u32,
+    pub cell_count: u32,
+    /// The margin a photon is filed in rows with (`Grid::reach`).
+    pub grid_reach: f32,
+    /// The scan pass: the words it scans.
+    pub scan_length: u32,
     pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// The probe loop's iteration count (`loop_probe` in both passes' push
