@@ -15,7 +15,7 @@
 layout(local_size_x = 256) in;
 
 layout(std430, binding = 0) buffer CellStarts { uint cell_starts[]; };
-layout(std430, binding = 1) readonly buffer SortCount { uint entry_count; };
+layout(std430, binding = 1) readonly buffer Count { SortCount count; };
 
 shared uint minima[SCAN_THREADS];
 
@@ -25,14 +25,14 @@ void main() {
     uint segment = (len + SCAN_THREADS - 1u) / SCAN_THREADS;
     uint begin = min(len, t * segment);
     uint end = min(len, begin + segment);
-    uint m = entry_count;
+    uint m = count.entries;
     for (uint i = begin; i < end; ++i) {
         m = min(m, cell_starts[i]);
     }
     minima[t] = m;
     barrier();
     if (t == 0u) {
-        uint running = entry_count;
+        uint running = count.entries;
         for (uint s = SCAN_THREADS; s > 0u; --s) {
             uint v = minima[s - 1u];
             minima[s - 1u] = running;  // the minimum of the segments after s - 1

@@ -284,13 +284,23 @@ struct SortParams {
     uvec3 grid_dims;
     uint sort_axis;
     uint shift;         // the digit's lowest bit in this pass
-    uint block_count;   // blocks of RADIX_BLOCK entries the sort's capacity spans
     uint cell_count;    // cell gather: the table holds cells 0 ..= cell_count
     float grid_reach;   // cell gather: a photon is filed in the rows within this (grid_rows_of)
-    uint scan_length;   // the scan pass: the words it scans
-    uint _pad0;
-    uint _pad1;
-    uint _pad2;
+    uint scan_length;   // the scan pass: the words it scans (0: a radix pass's histogram)
+};
+
+// How many entries the GPU sort holds and what walking them takes: their
+// blocks of RADIX_BLOCK, and the workgroups for one invocation a block and
+// for one invocation an entry (the arguments of indirect dispatches).
+struct SortCount {
+    uint entries;
+    uint blocks;
+    uint block_groups_x;
+    uint block_groups_y;
+    uint block_groups_z;
+    uint entry_groups_x;
+    uint entry_groups_y;
+    uint entry_groups_z;
 };
 
 // A float as a uint in the same order (negative floats flip entirely,

@@ -16,11 +16,11 @@ layout(std430, binding = 1) readonly buffer Keys { uint keys[]; };
 layout(std430, binding = 2) readonly buffer Values { uint values[]; };
 layout(std430, binding = 3) writeonly buffer Sorted { Photon sorted_photons[]; };
 layout(std430, binding = 4) writeonly buffer CellStarts { uint cell_starts[]; };
-layout(std430, binding = 5) readonly buffer SortCount { uint entry_count; };
+layout(std430, binding = 5) readonly buffer Count { SortCount count; };
 
 void main() {
     uint i = linear_invocation();
-    if (i >= entry_count) {
+    if (i >= count.entries) {
         if (params.key_kind != SORT_KEY_CELL && i < params.photon_count) {
             sorted_photons[i] = Photon(vec3(SENTINEL_COORD), PHOTON_ESCAPED, vec3(0.0), 0u);
         }

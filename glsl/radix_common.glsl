@@ -5,8 +5,8 @@
 // in order, so the scatter is stable without relying on any subgroup size or
 // shared-memory layout; digit-major block histograms, scanned, give every
 // (digit, block) its output offset. How many entries there are is known only
-// on the device: the passes read it from `SortCount`, and blocks past it are
-// empty.
+// on the device: the entries' scan writes a SortCount, and the passes after
+// it are dispatched indirectly from it and read it.
 
 #ifndef CAUSTICS_RADIX_COMMON_GLSL
 #define CAUSTICS_RADIX_COMMON_GLSL
@@ -18,6 +18,21 @@
 #define RADIX_BLOCK 64u
 
 layout(push_constant) uniform Push { SortParams params; };
+
+// Workgroups of 64 for `invocations` (2-D past 65535 groups; see
+// linear_invocation): `groups_for` in src/photon/radix.rs.
+uvec3 groups_for(uint invocations) {
+    uint groups = max(1u, (invocations + 63u) / 64u);
+    return uvec3(min(groups, 65535u), (groups + 65534u) / 65535u, 1u);
+}
+
+// `SortCount::of` in src/photon/radix.rs.
+SortCount sort_count_of(uint entries) {
+    uint blocks = (entries + RADIX_BLOCK - 1u) / RADIX_BLOCK;
+    uvec3 b = groups_for(blocks);
+    uvec3 e = groups_for(entries);
+    return SortCount(entries, blocks, b.x, b.y, b.z, e.x, e.y, e.z);
+}
 
 // The index of this invocation's block (or slot) in a 2-D grid of 64-wide
 // workgroups (more than 65535 groups fit).

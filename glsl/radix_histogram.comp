@@ -1,7 +1,6 @@
 #version 460
 // Pass 1 of a radix pass: per block, how many keys have each digit, stored
-// digit-major: histogram[digit * block_count + block]. Blocks past the
-// entries are empty.
+// digit-major: histogram[digit * blocks + block], over the entries' blocks.
 
 #include "radix_common.glsl"
 
@@ -9,21 +8,22 @@ layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Keys { uint keys[]; };
 layout(std430, binding = 1) writeonly buffer Histogram { uint histogram[]; };
-layout(std430, binding = 2) readonly buffer SortCount { uint entry_count; };
+layout(std430, binding = 2) readonly buffer Count { SortCount count; };
 
 void main() {
     uint block = linear_invocation();
-    if (block >= params.block_count) {
+    uint blocks = count.blocks;
+    if (block >= blocks) {
         return;
     }
     uint counts[RADIX_BUCKETS];
     for (uint d = 0u; d < RADIX_BUCKETS; ++d) {
         counts[d] = 0u;
     }
-    for (uint i = block_begin(block); i < block_end(block, entry_count); ++i) {
+    for (uint i = block_begin(block); i < block_end(block, count.entries); ++i) {
         counts[digit_of(keys[i])] += 1u;
     }
     for (uint d = 0u; d < RADIX_BUCKETS; ++d) {
-        histogram[d * params.block_count + block] = counts[d];
+        histogram[d * blocks + block] = counts[d];
     }
 }

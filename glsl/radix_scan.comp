@@ -1,8 +1,10 @@
 #version 460
-// The sort's scan: exclusive prefix sum over scan_length words, in place, by
-// one workgroup, and their total (the block entries' scan: how many entries
-// the sort holds). Each invocation sums a contiguous segment, the segment
-// totals are scanned, and each segment is rewritten with its base.
+// The sort's scan: exclusive prefix sum over a run of words, in place, by one
+// workgroup, and their total as a SortCount (the block entries' scan: how
+// many entries the sort holds). The run is scan_length words, or with 0 a
+// radix pass's histogram: RADIX_BUCKETS words a block of the entries. Each
+// invocation sums a contiguous segment, the segment totals are scanned, and
+// each segment is rewritten with its base.
 
 #include "radix_common.glsl"
 
@@ -11,13 +13,14 @@
 layout(local_size_x = 256) in;
 
 layout(std430, binding = 0) buffer Words { uint words[]; };
-layout(std430, binding = 1) writeonly buffer Total { uint total; };
+layout(std430, binding = 1) writeonly buffer Total { SortCount total; };
+layout(std430, binding = 2) readonly buffer Entries { SortCount entries; };
 
 shared uint totals[SCAN_THREADS];
 
 void main() {
     uint t = gl_LocalInvocationID.x;
-    uint len = params.scan_length;
+    uint len = params.scan_length != 0u ? params.scan_length : entries.blocks * RADIX_BUCKETS;
     uint segment = (len + SCAN_THREADS - 1u) / SCAN_THREADS;
     uint begin = min(len, t * segment);
     uint end = min(len, begin + segment);
@@ -34,7 +37,7 @@ void main() {
             totals[i] = running;
             running += v;
         }
-        total = running;
+        total = sort_count_of(running);
     }
     barrier();
     uint running = totals[t];

@@ -12,18 +12,19 @@ layout(std430, binding = 1) readonly buffer ValuesIn { uint values_in[]; };
 layout(std430, binding = 2) writeonly buffer KeysOut { uint keys_out[]; };
 layout(std430, binding = 3) writeonly buffer ValuesOut { uint values_out[]; };
 layout(std430, binding = 4) readonly buffer Histogram { uint offsets[]; };
-layout(std430, binding = 5) readonly buffer SortCount { uint entry_count; };
+layout(std430, binding = 5) readonly buffer Count { SortCount count; };
 
 void main() {
     uint block = linear_invocation();
-    if (block >= params.block_count) {
+    uint blocks = count.blocks;
+    if (block >= blocks) {
         return;
     }
     uint next[RADIX_BUCKETS];
     for (uint d = 0u; d < RADIX_BUCKETS; ++d) {
-        next[d] = offsets[d * params.block_count + block];
+        next[d] = offsets[d * blocks + block];
     }
-    for (uint i = block_begin(block); i < block_end(block, entry_count); ++i) {
+    for (uint i = block_begin(block); i < block_end(block, count.entries); ++i) {
         uint key = keys_in[i];
         uint d = digit_of(key);
         uint slot = next[d];

@@ -6,7 +6,7 @@
 use caustics::photon::Photon;
 use caustics::render::params::{
     DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue, PhotonPassParams,
-    PixelPath, ShadingPoint, SortParams,
+    PixelPath, ShadingPoint, SortCount, SortParams,
 };
 use caustics::scene::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
 use caustics::shaders;
@@ -427,6 +427,20 @@ fn push_constants_match_glsl() {
             }),
         );
     }
+    check(
+        &Module::parse(shaders::RADIX_SCAN),
+        "SortCount",
+        rust_layout!(SortCount {
+            entries,
+            blocks,
+            block_groups_x,
+            block_groups_y,
+            block_groups_z,
+            entry_groups_x,
+            entry_groups_y,
+            entry_groups_z
+        }),
+    );
     for spirv in [
         shaders::RADIX_KEYS,
         shaders::RADIX_HISTOGRAM,
@@ -445,13 +459,9 @@ fn push_constants_match_glsl() {
                 grid_dims,
                 sort_axis,
                 shift,
-                block_count,
                 cell_count,
                 grid_reach,
                 scan_length,
-                _pad0,
-                _pad1,
-                _pad2,
             }),
         );
     }

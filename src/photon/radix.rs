@@ -7,9 +7,10 @@
 //! behind an explicit barrier.
 //!
 //! Only stored photons are sorted (in the pool most slots are sentinels):
-//! how many entries there are is known only on the device, so the radix
-//! passes are dispatched for the sort's capacity and read the count from a
-//! buffer; blocks past it are empty and cost little.
+//! how many entries there are is known only on the device, so the entries'
+//! scan writes a [`SortCount`] and the passes after it are dispatched
+//! indirectly from it and read it: their work follows the entries, not the
+//! map's size.
 //!
 //! The scatter is stable because each invocation walks one block of
 //! consecutive elements in order (`glsl/radix_common.glsl`); nothing depends
@@ -20,7 +21,7 @@ use crate::gpu::{
     Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context, GpuError,
     MemoryKind, Recorder,
 };
-use crate::render::params::{SortParams, SORT_KEY_CELL, SORT_KEY_COORD};
+use crate::render::params::{SortCount, SortParams, SORT_KEY_CELL, SORT_KEY_COORD};
 use crate::shaders;
 use std::sync::Arc;
 
@@ -61,20 +62,45 @@ pub struct GpuSort {
     /// Per block of photon slots: its entries, then (scanned) its offset.
     block_entries: Buffer,
     histogram: Buffer,
-    /// How many entries the sort holds (one u32, written on the device).
+    /// How many entries the sort holds (a `SortCount`, written on the
+    /// device; indirect dispatch arguments).
     entry_count: Buffer,
-    /// Where the histogram scans put their totals (unused).
+    /// Where the histograms' scans put their totals (unused).
     scan_total: Buffer,
     capacity: u32,
     ctx: Arc<Context>,
 }
 
 /// A 1-D dispatch of `n` invocations as a 2-D grid of 64-wide groups, so
-/// that more than 65535 groups fit.
+/// that more than 65535 groups fit (`groups_for` in glsl/radix_common.glsl).
 fn groups_for(n: u32) -> (u32, u32) {
     let groups = n.div_ceil(GROUP).max(1);
     (groups.min(65535), groups.div_ceil(65535))
 }
+
+impl SortCount {
+    /// What `entries` entries take (`sort_count_of` in
+    /// glsl/radix_common.glsl).
+    pub fn of(entries: u32) -> Self {
+        let blocks = entries.div_ceil(RADIX_BLOCK);
+        let (b, e) = (groups_for(blocks), groups_for(entries));
+        Self {
+            entries,
+            blocks,
+            block_groups_x: b.0,
+            block_groups_y: b.1,
+            block_groups_z: 1,
+            entry_groups_x: e.0,
+            entry_groups_y: e.1,
+            entry_groups_z: 1,
+        }
+    }
+}
+
+/// Where the indirect dispatches' arguments lie in a `SortCount`.
+const BLOCK_GROUPS: u64 = std::mem::offset_of!(SortCount, block_groups_x) as u64;
+const ENTRY_GROUPS: u64 = std::mem::offset_of!(SortCount, entry_groups_x) as u64;
+const SORT_COUNT_BYTES: u64 = std::mem::size_of::<SortCount>() as u64;
 
 impl GpuSort {
     /// Pipelines and scratch for sorting up to `capacity` entries.
@@ -98,7 +124,7 @@ impl GpuSort {
         let blocks = capacity.div_ceil(RADIX_BLOCK) as u64;
         Ok(Self {
             count_pass: pipeline("radix count", shaders::RADIX_COUNT, 2)?,
-            scan_pass: pipeline("radix scan", shaders::RADIX_SCAN, 2)?,
+            scan_pass: pipeline("radix scan", shaders::RADIX_SCAN, 3)?,
             keys_pass: pipeline("radix keys", shaders::RADIX_KEYS, 4)?,
             histogram_pass: pipeline("radix histogram", shaders::RADIX_HISTOGRAM, 3)?,
             scatter_pass: pipeline("radix scatter", shaders::RADIX_SCATTER, 6)?,
@@ -114,8 +140,20 @@ impl GpuSort {
             ],
             block_entries: scratch("sort block entries", blocks)?,
             histogram: scratch("sort histogram", blocks * RADIX_BUCKETS)?,
-            entry_count: scratch("sort entry count", 1)?,
-            scan_total: scratch("sort scan total", 1)?,
+            entry_count: Buffer::new(
+                ctx,
+                "sort entry count",
+                SORT_COUNT_BYTES,
+                usage | BufferUsage::INDIRECT,
+                MemoryKind::DeviceLocal,
+            )?,
+            scan_total: Buffer::new(
+                ctx,
+                "sort scan total",
+                SORT_COUNT_BYTES,
+                usage,
+                MemoryKind::DeviceLocal,
+            )?,
             capacity,
             ctx: ctx.clone(),
         })
@@ -128,10 +166,8 @@ impl GpuSort {
 
     /// The push constants for sorting `photon_count` slots' entries by `key`.
     fn params(photon_count: u32, key: &SortKey) -> SortParams {
-        let capacity = photon_count * key.max_entries_per_photon();
         let mut p = SortParams {
             photon_count,
-            block_count: capacity.div_ceil(RADIX_BLOCK),
             ..Default::default()
         };
         match key {
@@ -160,8 +196,9 @@ impl GpuSort {
         }
     }
 
-    /// Records the scan of `words` (their first `length`) into exclusive
-    /// prefix sums in place, their total into `total`.
+    /// Records the scan of `words` into exclusive prefix sums in place, and
+    /// of their total into `total` (a `SortCount`): the first `length`
+    /// words, or with 0 a radix pass's histogram over `entry_count`'s blocks.
     fn record_scan(
         &self,
         rec: &mut Recorder<'_>,
@@ -174,9 +211,18 @@ impl GpuSort {
             scan_length: length,
             ..params
         };
+        let entries = if length == 0 {
+            &self.entry_count
+        } else {
+            &self.scan_total // not read
+        };
         rec.bind(
             &self.scan_pass,
-            &[Binding::Buffer(words), Binding::Buffer(total)],
+            &[
+                Binding::Buffer(words),
+                Binding::Buffer(total),
+                Binding::Buffer(entries),
+            ],
             bytemuck::bytes_of(&p),
         );
         rec.dispatch(1, 1, 1);
@@ -187,7 +233,6 @@ impl GpuSort {
     /// the result.
     fn record_passes(&self, rec: &mut Recorder<'_>, params: SortParams, bits: u32) -> usize {
         let passes = bits.div_ceil(RADIX_BITS).max(1);
-        let blocks = groups_for(params.block_count);
         let mut src = 0;
         for pass in 0..passes {
             let p = SortParams {
@@ -205,14 +250,13 @@ impl GpuSort {
                 ],
                 bytes,
             );
-            rec.dispatch(blocks.0, blocks.1, 1);
+            rec.dispatch_indirect(&self.entry_count, BLOCK_GROUPS);
             rec.barrier(&[Barrier::buffer(
                 &self.histogram,
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderWrite,
             )]);
-            let length = params.block_count * RADIX_BUCKETS as u32;
-            self.record_scan(rec, p, &self.histogram, length, &self.scan_total);
+            self.record_scan(rec, p, &self.histogram, 0, &self.scan_total);
             rec.barrier(&[Barrier::buffer(
                 &self.histogram,
                 Access::ComputeShaderWrite,
@@ -230,7 +274,7 @@ impl GpuSort {
                 ],
                 bytes,
             );
-            rec.dispatch(blocks.0, blocks.1, 1);
+            rec.dispatch_indirect(&self.entry_count, BLOCK_GROUPS);
             // The next pass reads what this one wrote, and overwrites what
             // this one read (the histogram included).
             rec.barrier(&[Barrier::memory(
@@ -256,7 +300,6 @@ impl GpuSort {
         cell_starts: &Buffer,
     ) {
         let params = Self::params(photon_count, key);
-        let capacity = params.block_count * RADIX_BLOCK;
         assert!(
             photon_count * key.max_entries_per_photon() <= self.capacity,
             "sort of {photon_count} photons' entries > capacity {}",
@@ -279,7 +322,14 @@ impl GpuSort {
         rec.barrier(&[compute_to_compute]);
         let blocks = photon_count.div_ceil(RADIX_BLOCK);
         self.record_scan(rec, params, &self.block_entries, blocks, &self.entry_count);
-        rec.barrier(&[compute_to_compute]);
+        rec.barrier(&[
+            compute_to_compute,
+            Barrier::buffer(
+                &self.entry_count,
+                Access::ComputeShaderWrite,
+                Access::IndirectCommandRead,
+            ),
+        ]);
         rec.bind(
             &self.keys_pass,
             &[
@@ -322,8 +372,13 @@ impl GpuSort {
             ],
             bytes,
         );
-        let g = groups_for(capacity);
-        rec.dispatch(g.0, g.1, 1);
+        if cells {
+            rec.dispatch_indirect(&self.entry_count, ENTRY_GROUPS);
+        } else {
+            // Every slot: the entries, then sentinels.
+            let g = groups_for(photon_count);
+            rec.dispatch(g.0, g.1, 1);
+        }
         if cells {
             rec.barrier(&[Barrier::buffer(
                 cell_starts,
@@ -355,14 +410,14 @@ impl GpuSort {
         let mut upload = Buffer::new(
             &self.ctx,
             "sort test upload",
-            bytes * 2 + 4,
+            bytes * 2 + SORT_COUNT_BYTES,
             BufferUsage::TRANSFER_SRC,
             MemoryKind::Upload,
         )?;
         let indices: Vec<u32> = (0..count).collect();
         let mut staged = keys.to_vec();
         staged.extend_from_slice(&indices);
-        staged.push(count);
+        staged.extend_from_slice(bytemuck::cast_slice(&[SortCount::of(count)]));
         upload.write(&staged)?;
         let download = |name: &str| {
             Buffer::new(
@@ -374,18 +429,19 @@ impl GpuSort {
             )
         };
         let (keys_out, values_out) = (download("sort test keys")?, download("sort test values")?);
-        let params = SortParams {
-            block_count: count.div_ceil(RADIX_BLOCK),
-            ..Default::default()
-        };
+        let params = SortParams::default();
         self.ctx.submit_and_wait(|rec| {
             rec.copy_buffer_region(&upload, 0, &self.keys[0], 0, bytes);
             rec.copy_buffer_region(&upload, bytes, &self.values[0], 0, bytes);
-            rec.copy_buffer_region(&upload, 2 * bytes, &self.entry_count, 0, 4);
-            rec.barrier(&[Barrier::memory(
-                Access::TransferWrite,
-                Access::ComputeShaderWrite,
-            )]);
+            rec.copy_buffer_region(&upload, 2 * bytes, &self.entry_count, 0, SORT_COUNT_BYTES);
+            rec.barrier(&[
+                Barrier::memory(Access::TransferWrite, Access::ComputeShaderWrite),
+                Barrier::buffer(
+                    &self.entry_count,
+                    Access::TransferWrite,
+                    Access::IndirectCommandRead,
+                ),
+            ]);
             let result = self.record_passes(rec, params, 32);
             rec.barrier(&[Barrier::memory(
                 Access::ComputeShaderWrite,

@@ -149,16 +149,28 @@ pub struct SortParams {
     pub grid_dims: [u32; 3],
     pub sort_axis: u32,
     pub shift: u32,
-    /// Blocks of `RADIX_BLOCK` entries the sort's capacity spans.
-    pub block_count: u32,
     pub cell_count: u32,
     /// The margin a photon is filed in rows with (`Grid::reach`).
     pub grid_reach: f32,
-    /// The scan pass: the words it scans.
+    /// The scan pass: the words it scans (0: a radix pass's histogram, as
+    /// long as the entries' `SortCount` says).
     pub scan_length: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+}
+
+/// How many entries the GPU sort holds, written on the device by its
+/// entries' scan (`SortCount` in glsl/common.glsl), and the indirect
+/// dispatches over their blocks and over the entries.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct SortCount {
+    pub entries: u32,
+    pub blocks: u32,
+    pub block_groups_x: u32,
+    pub block_groups_y: u32,
+    pub block_groups_z: u32,
+    pub entry_groups_x: u32,
+    pub entry_groups_y: u32,
+    pub entry_groups_z: u32,
 }
 
 /// The probe loop's iteration count (`loop_probe` in both passes' push
