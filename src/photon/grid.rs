@@ -18,16 +18,19 @@ pub const MAX_CELLS: u64 = 1 << 22;
 pub const MAX_ROWS_PER_PHOTON: u32 = 4;
 
 /// Cell side along the rows (x) over the gather radius: short, so that the
-/// range of a row the ball spans overshoots it by little.
+/// range of a row the ball spans overshoots it by little (at ε/5 the pool
+/// visited 3.1 photons per photon within ε, over the bound of 3 the tests
+/// hold it to; at ε/10, 3.0, at the same speed).
 pub const ALONG_PER_RADIUS: f32 = 0.1;
 
 /// Cell side across the rows (y, z) over the reach: just over 2, so that a
 /// photon is filed in at most two rows a side. A query reads one range of
 /// the map, its own row's; on a SIMD device each range costs the vector its
-/// busiest lane's photons, so one range a query is the fewest there can be.
-/// On the pool the row's span (its width plus the reach on each side, 4ε)
-/// visits 2.8 photons per photon within ε, as many as rows of 2ε without
-/// filing did with 1–4 ranges a query.
+/// busiest lane's photons, so one range a query is the fewest there can be
+/// (rows of 2ε without filing took 1–4, and the grid's ε-gather was a third
+/// slower). A row's span is its width plus the reach on each side, 4ε: a
+/// floor query visits 4ε × 2.1ε for the πε² within ε (2.7×), a query on a
+/// wall across the rows 4ε × 4ε.
 pub const ACROSS_PER_REACH: f32 = 2.002;
 
 /// The margin the grid files photons with, for a gather radius: a little
