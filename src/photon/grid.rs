@@ -27,8 +27,8 @@ pub const ALONG_PER_RADIUS: f32 = 0.1;
 /// photon is filed in at most two rows a side. A query reads one range of
 /// the map, its own row's; on a SIMD device each range costs the vector its
 /// busiest lane's photons, so one range a query is the fewest there can be
-/// (rows of 2ε without filing took 1–4, and the grid's ε-gather was a third
-/// slower). A row's span is its width plus the reach on each side, 4ε: a
+/// (rows of 2ε without filing took 1–4, and the grid's ε-gather 1.5× as
+/// long). A row's span is its width plus the reach on each side, 4ε: a
 /// floor query visits 4ε × 2.1ε for the πε² within ε (2.7×), a query on a
 /// wall across the rows 4ε × 4ε.
 pub const ACROSS_PER_REACH: f32 = 2.002;
