@@ -382,6 +382,10 @@ uint pcg_hash(uint v) {
     return (word >> 22u) ^ word;
 }
 
+// Mixed into the seed for the emission grid's per-light shift, so that its
+// stream is not a photon's.
+#define EMISSION_SHIFT_SALT 0x9E3779B9u
+
 uint rng_init(uint seed, uint index) {
     return pcg_hash(index ^ pcg_hash(seed));
 }

@@ -33,16 +33,48 @@ vec3 cosine_hemisphere(vec3 n, float u, float v) {
     return normalize(r * cos(a) * t + r * sin(a) * b + sqrt(max(0.0, 1.0 - u)) * n);
 }
 
-// Aimed emission: a direction uniform over the light's marked cells.
-vec3 aimed_direction(Light light, inout uint rng) {
-    uint k = min(uint(rng_next(rng) * float(light.emit_cell_count)), light.emit_cell_count - 1u);
+// Aimed emission: a direction uniform over the light's marked cells, the
+// cell picked by u.x and placed in it by a random z and by u.y.
+vec3 aimed_direction(Light light, vec2 u, inout uint rng) {
+    uint k = min(uint(u.x * float(light.emit_cell_count)), light.emit_cell_count - 1u);
     uint cell = emit_cells[light.emit_cell_offset + k];
     uint iz = cell / EMIT_PHI_CELLS;
     uint iphi = cell % EMIT_PHI_CELLS;
     float z = 1.0 - 2.0 * (float(iz) + rng_next(rng)) / float(EMIT_Z_CELLS);
-    float phi = 2.0 * PI * (float(iphi) + rng_next(rng)) / float(EMIT_PHI_CELLS);
+    float phi = 2.0 * PI * (float(iphi) + u.y) / float(EMIT_PHI_CELLS);
     float r = sqrt(max(0.0, 1.0 - z * z));
     return vec3(r * cos(phi), r * sin(phi), z);
+}
+
+// ceil(sqrt(n)), exactly.
+uint ceil_sqrt(uint n) {
+    uint w = uint(sqrt(float(n)));
+    if (w * w < n) {
+        w += 1u;
+    }
+    if (w > 0u && (w - 1u) * (w - 1u) >= n) {
+        w -= 1u;
+    }
+    return w;
+}
+
+// The two numbers in [0, 1)^2 that pick the direction of photon `index`
+// from light `j`: a jittered grid over the light's photons, ceil(sqrt(count))
+// a row, so that neighbouring photons (a SIMD vector's lanes) leave in
+// neighbouring directions and take the same paths through the scene; the
+// grid is shifted by one random offset per light and seed (a
+// Cranley–Patterson rotation, modulo 1), which keeps every photon uniform on
+// its own, even where the grid's last row is short. `emission_pair` in
+// src/reference/mod.rs.
+vec2 emission_pair(Light light, uint j, uint index, inout uint rng) {
+    uint count = light.photon_end - light.photon_begin;
+    uint k = index - light.photon_begin;
+    uint w = ceil_sqrt(count);
+    uint h = (count + w - 1u) / w;
+    vec2 jitter = vec2(rng_next(rng), rng_next(rng));
+    uint shift_rng = rng_init(params.seed ^ EMISSION_SHIFT_SALT, j);
+    vec2 shift = vec2(rng_next(shift_rng), rng_next(shift_rng));
+    return fract((vec2(k % w, k / w) + jitter) / vec2(w, h) + shift);
 }
 
 void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {
@@ -78,17 +110,19 @@ void main() {
     uint index = id.y * side + id.x;
     uint rng = rng_init(params.seed, index);
 
-    Light light = scene.lights[light_of(index)];
+    uint j = light_of(index);
+    Light light = scene.lights[j];
     vec3 origin;
     vec3 dir;
     vec3 power = light.photon_power;
     bool aimed = scene_has(FEATURE_AIMED) && light.emit_cell_count > 0u;
-    float u0 = rng_next(rng);
-    float u1 = rng_next(rng);
     if (scene_has(FEATURE_LIGHT(LIGHT_RECT)) && light.kind == LIGHT_RECT) {
+        float u0 = rng_next(rng);
+        float u1 = rng_next(rng);
         origin = light.position + (u0 - 0.5) * light.edge_u + (u1 - 0.5) * light.edge_v;
+        vec2 u = emission_pair(light, j, index, rng);
         if (aimed) {
-            dir = aimed_direction(light, rng);
+            dir = aimed_direction(light, u, rng);
             float cos_theta = dot(dir, light.normal);
             if (cos_theta <= 0.0) {
                 finish(index, PHOTON_ESCAPED, origin, dir, power);  // behind a one-sided light
@@ -96,13 +130,12 @@ void main() {
             }
             power *= cos_theta;
         } else {
-            float u2 = rng_next(rng);
-            float u3 = rng_next(rng);
-            dir = cosine_hemisphere(light.normal, u2, u3);
+            dir = cosine_hemisphere(light.normal, u.x, u.y);
         }
     } else {
         origin = light.position;
-        dir = aimed ? aimed_direction(light, rng) : uniform_sphere(u0, u1);
+        vec2 u = emission_pair(light, j, index, rng);
+        dir = aimed ? aimed_direction(light, u, rng) : uniform_sphere(u.x, u.y);
     }
 
     bool specular = false;

@@ -442,16 +442,48 @@ fn uniform_sphere(u: f32, v: f32) -> Vec3 {
 }
 
 /// `aimed_direction` in glsl/photon_trace.comp.
-fn aimed_direction(light: &GpuLight, emit_cells: &[u32], rng: &mut Rng) -> Vec3 {
+fn aimed_direction(light: &GpuLight, emit_cells: &[u32], u: Vec2, rng: &mut Rng) -> Vec3 {
     use crate::scene::emission::{PHI_CELLS, Z_CELLS};
     let count = light.emit_cell_count;
-    let k = ((rng.next_f32() * count as f32) as u32).min(count - 1);
+    let k = ((u.x * count as f32) as u32).min(count - 1);
     let cell = emit_cells[(light.emit_cell_offset + k) as usize];
     let (iz, iphi) = (cell / PHI_CELLS, cell % PHI_CELLS);
     let z = 1.0 - 2.0 * (iz as f32 + rng.next_f32()) / Z_CELLS as f32;
-    let phi = 2.0 * PI * (iphi as f32 + rng.next_f32()) / PHI_CELLS as f32;
+    let phi = 2.0 * PI * (iphi as f32 + u.y) / PHI_CELLS as f32;
     let r = (1.0 - z * z).max(0.0).sqrt();
     Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// Mixed into the seed for the emission grid's shifts
+/// (`EMISSION_SHIFT_SALT` in glsl/common.glsl).
+const EMISSION_SHIFT_SALT: u32 = 0x9E37_79B9;
+
+/// `ceil_sqrt` in glsl/photon_trace.comp.
+fn ceil_sqrt(n: u32) -> u32 {
+    let mut w = (n as f32).sqrt() as u32;
+    if w * w < n {
+        w += 1;
+    }
+    if w > 0 && (w - 1) * (w - 1) >= n {
+        w -= 1;
+    }
+    w
+}
+
+/// `emission_pair` in glsl/photon_trace.comp: the two numbers that pick
+/// photon `index`'s direction from light `j`, a jittered grid over the
+/// light's photons shifted by a random offset per light and seed.
+fn emission_pair(light: &GpuLight, j: u32, index: u32, seed: u32, rng: &mut Rng) -> Vec2 {
+    let count = light.photon_end - light.photon_begin;
+    let k = index - light.photon_begin;
+    let w = ceil_sqrt(count);
+    let h = count.div_ceil(w);
+    let jitter = Vec2::new(rng.next_f32(), rng.next_f32());
+    let mut shift_rng = Rng::new(seed ^ EMISSION_SHIFT_SALT, j);
+    let shift = Vec2::new(shift_rng.next_f32(), shift_rng.next_f32());
+    let x = (Vec2::new((k % w) as f32, (k / w) as f32) + jitter) / Vec2::new(w as f32, h as f32)
+        + shift;
+    x - x.floor()
 }
 
 /// Photon `index` of pass 1, as the GPU traces it; `emit_cells` is the
@@ -465,18 +497,20 @@ pub fn trace_photon(
     let tracer = SceneTracer::new(scene);
     let mut rng = Rng::new(params.seed, index);
     let lights = scene.lights();
-    let light = lights
+    let j = lights
         .iter()
         .position(|l| index < l.photon_end)
-        .map_or(&lights[lights.len() - 1], |j| &lights[j]);
+        .unwrap_or(lights.len() - 1);
+    let light = &lights[j];
     let mut power = v3(light.photon_power);
     let aimed = light.emit_cell_count > 0;
-    let (u0, u1) = (rng.next_f32(), rng.next_f32());
     let (mut origin, mut dir) = if light.kind == LIGHT_RECT {
+        let (u0, u1) = (rng.next_f32(), rng.next_f32());
         let origin =
             v3(light.position) + (u0 - 0.5) * v3(light.edge_u) + (u1 - 0.5) * v3(light.edge_v);
+        let u = emission_pair(light, j as u32, index, params.seed, &mut rng);
         if aimed {
-            let dir = aimed_direction(light, emit_cells, &mut rng);
+            let dir = aimed_direction(light, emit_cells, u, &mut rng);
             let cos_theta = dir.dot(v3(light.normal));
             if cos_theta <= 0.0 {
                 return Photon {
@@ -489,16 +523,16 @@ pub fn trace_photon(
             power *= cos_theta;
             (origin, dir)
         } else {
-            let (u2, u3) = (rng.next_f32(), rng.next_f32());
-            (origin, cosine_hemisphere(v3(light.normal), u2, u3))
+            (origin, cosine_hemisphere(v3(light.normal), u.x, u.y))
         }
-    } else if aimed {
-        (
-            v3(light.position),
-            aimed_direction(light, emit_cells, &mut rng),
-        )
     } else {
-        (v3(light.position), uniform_sphere(u0, u1))
+        let u = emission_pair(light, j as u32, index, params.seed, &mut rng);
+        let dir = if aimed {
+            aimed_direction(light, emit_cells, u, &mut rng)
+        } else {
+            uniform_sphere(u.x, u.y)
+        };
+        (v3(light.position), dir)
     };
     let finish = |fate: PhotonFate, position: Vec3, direction: Vec3, power: Vec3| {
         let stored = fate == PhotonFate::Stored;
