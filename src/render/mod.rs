@@ -293,15 +293,12 @@ impl Settings {
         self.validate()?;
         let info = ctx.info();
         let limit = storage_limit(ctx);
-        // The grid gather's sorted map files each photon up to
-        // MAX_ROWS_PER_PHOTON times.
-        let (entries, hint) = match self.gather {
-            GatherMode::Grid => (
-                MAX_ROWS_PER_PHOTON,
-                "; the grid gather files each photon in up to 4 rows of cells, so --gather \
-                 sorted holds 4× as many",
-            ),
-            _ => (1, ""),
+        let entries = self.sorted_slots_per_photon();
+        let hint = if entries > 1 {
+            "; the grid gather files each photon in up to 4 rows of cells, so --gather sorted \
+             holds 4× as many"
+        } else {
+            ""
         };
         let max_side = max_photon_map_side_for(ctx, entries);
         let side = self.photon_map_side;
@@ -330,6 +327,16 @@ impl Settings {
             )));
         }
         Ok(())
+    }
+
+    /// Slots the sorted map has for each photon: one, or for the grid
+    /// gather, which files a photon in every row of cells within reach of
+    /// it, up to `MAX_ROWS_PER_PHOTON`.
+    pub fn sorted_slots_per_photon(&self) -> u32 {
+        match self.gather {
+            GatherMode::Grid => MAX_ROWS_PER_PHOTON,
+            _ => 1,
+        }
     }
 
     pub fn photon_count(&self) -> u64 {
@@ -439,12 +446,7 @@ impl Renderer {
     pub fn new(ctx: &Arc<Context>, scene: &Scene, settings: &Settings) -> Result<Self> {
         settings.validate_for(ctx)?;
         let map_bytes = settings.photon_count() * PHOTON_BYTES;
-        // The sorted map's entries: a photon's, or up to MAX_ROWS_PER_PHOTON
-        // of them for the grid gather.
-        let entries_per_photon = match settings.gather {
-            GatherMode::Grid => MAX_ROWS_PER_PHOTON,
-            _ => 1,
-        };
+        let entries_per_photon = settings.sorted_slots_per_photon();
         let sorted_bytes = map_bytes * entries_per_photon as u64;
         let image = StorageImage::new(ctx, "radiance", settings.width, settings.height)?;
         let pixel_count = settings.width as u64 * settings.height as u64;
