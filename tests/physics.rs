@@ -302,4 +302,10 @@ fn more_photons_and_a_smaller_radius_reduce_the_error() {
     let fine = rms_error(1024, 0.05);
     println!("rms error: 256² photons, ε 0.1 m: {coarse:.4}; 1024², ε 0.05 m: {fine:.4}");
     assert!(fine < 0.75 * coarse, "coarse {coarse}, fine {fine}");
+    // Stratified emission (photon_trace.comp's emission_pair) took the
+    // coarse error from 0.146 with independent directions to 0.047.
+    assert!(
+        coarse < 0.1,
+        "coarse {coarse}: is the emission still stratified?"
+    );
 }
