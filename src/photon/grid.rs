@@ -151,6 +151,8 @@ impl Grid {
     pub fn sort_into_cells(&self, map: &[Photon]) -> (Vec<Photon>, Vec<u32>) {
         let cells = self.cell_count() as usize;
         let mut starts = vec![0u32; cells + 1];
+        // The rows are worked out twice, here and below, as on the GPU:
+        // cheaper than collecting the entries (measured).
         for photon in map {
             for k in self.cells_of(photon) {
                 starts[k as usize + 1] += 1;
