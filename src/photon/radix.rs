@@ -306,7 +306,8 @@ impl GpuSort {
             self.capacity
         );
         let bytes = bytemuck::bytes_of(&params);
-        let photon_blocks = groups_for(photon_count.div_ceil(RADIX_BLOCK));
+        let blocks = photon_count.div_ceil(RADIX_BLOCK);
+        let photon_blocks = groups_for(blocks);
         let compute_to_compute =
             Barrier::memory(Access::ComputeShaderWrite, Access::ComputeShaderWrite);
         rec.barrier(&[compute_to_compute]);
@@ -320,7 +321,6 @@ impl GpuSort {
         );
         rec.dispatch(photon_blocks.0, photon_blocks.1, 1);
         rec.barrier(&[compute_to_compute]);
-        let blocks = photon_count.div_ceil(RADIX_BLOCK);
         self.record_scan(rec, params, &self.block_entries, blocks, &self.entry_count);
         rec.barrier(&[
             compute_to_compute,
@@ -373,13 +373,8 @@ impl GpuSort {
             bytes,
         );
         if cells {
+            // The entries; then the table's suffix minimum.
             rec.dispatch_indirect(&self.entry_count, ENTRY_GROUPS);
-        } else {
-            // Every slot: the entries, then sentinels.
-            let g = groups_for(photon_count);
-            rec.dispatch(g.0, g.1, 1);
-        }
-        if cells {
             rec.barrier(&[Barrier::buffer(
                 cell_starts,
                 Access::ComputeShaderWrite,
@@ -394,6 +389,10 @@ impl GpuSort {
                 bytes,
             );
             rec.dispatch(1, 1, 1);
+        } else {
+            // Every slot: the entries, then sentinels.
+            let g = groups_for(photon_count);
+            rec.dispatch(g.0, g.1, 1);
         }
     }
 
