@@ -8,10 +8,14 @@
 #include "scene.glsl"
 #include "gather_stages.glsl"
 
-// Sized by the trace depth, because on lavapipe a larger private array costs
-// every invocation: the walk's stack never holds more than TRACE_DEPTH + 1
-// nodes (each level leaves at most one sibling waiting).
-const int STACK_SIZE = int(TRACE_DEPTH) + 1;
+// The walk follows one ray in registers and keeps only the siblings it has
+// not yet followed on a stack: at a dielectric it goes on along the
+// refracted ray and leaves the reflected one waiting (the order a stack of
+// both children would pop them in). On lavapipe each stack access is a
+// lane-by-lane loop over the node's members, so fewer of them is faster.
+// A node at level L leaves at most L siblings waiting, so TRACE_DEPTH slots
+// always suffice.
+const int STACK_SIZE = int(TRACE_DEPTH);
 #define MIN_PATH_WEIGHT 1.0e-4
 
 struct PathNode {
@@ -45,51 +49,60 @@ void add_diffuse_hit(vec3 position, vec3 normal, vec3 weight) {
 // are followed, weighted by Fresnel; a diffuse hit ends its branch. Returns
 // the sky's share.
 vec3 walk_radiance(vec3 origin, vec3 dir) {
-    PathNode stack[STACK_SIZE];
-    int top = 0;
-    stack[0] = PathNode(origin, 0u, dir, vec3(1.0));
+    PathNode waiting[STACK_SIZE];
+    int top = -1;
+    PathNode node = PathNode(origin, 0u, dir, vec3(1.0));
     vec3 sky = vec3(0.0);
-    while (top >= 0) {
-        PathNode node = stack[top--];
+    bool walking = true;
+    while (walking) {
         Hit hit = intersect_scene(node.origin, node.dir, INF);
+        bool followed = false;  // node is now one of its children
         if (hit.material == HIT_NONE) {
             sky += node.weight * scene.sky_radiance;
-            continue;
-        }
-        uint kind = material_kind(hit.material);
-        if (kind != MATERIAL_DIFFUSE && node.level >= TRACE_DEPTH) {
-            continue;  // trace depth exhausted
-        }
-        if (is_material(MATERIAL_MIRROR, kind)) {
-            vec3 n = facing_normal(node.dir, hit.normal);
-            vec3 rw = node.weight * scene.materials[hit.material].color;
-            if (worth_tracing(rw) && top + 1 < STACK_SIZE) {
-                stack[++top] = PathNode(hit.position + SURFACE_EPSILON * n, node.level + 1u,
-                                        reflect(node.dir, n), rw);
-            }
-            continue;
-        }
-        if (is_material(MATERIAL_DIELECTRIC, kind)) {
-            Interface f = dielectric_interface(node.dir, hit);
-            float reflected = f.reflectance;
-            vec3 rw = node.weight * reflected;
-            if (worth_tracing(rw) && top + 1 < STACK_SIZE) {
-                stack[++top] = PathNode(hit.position + SURFACE_EPSILON * f.normal, node.level + 1u,
-                                        reflect(node.dir, f.normal), rw);
-            }
-            if (reflected < 1.0) {
+        } else {
+            uint kind = material_kind(hit.material);
+            if (kind != MATERIAL_DIFFUSE && node.level >= TRACE_DEPTH) {
+                // trace depth exhausted
+            } else if (is_material(MATERIAL_MIRROR, kind)) {
+                vec3 n = facing_normal(node.dir, hit.normal);
+                vec3 rw = node.weight * scene.materials[hit.material].color;
+                if (worth_tracing(rw)) {
+                    node = PathNode(hit.position + SURFACE_EPSILON * n, node.level + 1u,
+                                    reflect(node.dir, n), rw);
+                    followed = true;
+                }
+            } else if (is_material(MATERIAL_DIELECTRIC, kind)) {
+                Interface f = dielectric_interface(node.dir, hit);
+                float reflected = f.reflectance;
+                PathNode r = PathNode(hit.position + SURFACE_EPSILON * f.normal, node.level + 1u,
+                                      reflect(node.dir, f.normal), node.weight * reflected);
+                bool follow_r = worth_tracing(r.weight);
                 // Radiance crossing into the camera's medium scales by
                 // (n_camera / n_other)^2 = eta^2.
                 vec3 tw = node.weight * (1.0 - reflected) * f.eta * f.eta;
-                if (worth_tracing(tw) && top + 1 < STACK_SIZE) {
-                    stack[++top] = PathNode(hit.position - SURFACE_EPSILON * f.normal, node.level + 1u,
-                                            normalize(refract(node.dir, f.normal, f.eta)), tw);
+                if (reflected < 1.0 && worth_tracing(tw)) {
+                    if (follow_r && top + 1 < STACK_SIZE) {
+                        waiting[++top] = r;
+                    }
+                    node = PathNode(hit.position - SURFACE_EPSILON * f.normal, node.level + 1u,
+                                    normalize(refract(node.dir, f.normal, f.eta)), tw);
+                    followed = true;
+                } else if (follow_r) {
+                    node = r;
+                    followed = true;
                 }
+            } else {
+                add_diffuse_hit(hit.position, facing_normal(node.dir, hit.normal),
+                                node.weight * diffuse_albedo(hit) / PI);
             }
-            continue;
         }
-        add_diffuse_hit(hit.position, facing_normal(node.dir, hit.normal),
-                        node.weight * diffuse_albedo(hit) / PI);
+        if (!followed) {
+            if (top >= 0) {
+                node = waiting[top--];
+            } else {
+                walking = false;
+            }
+        }
     }
     return sky;
 }

@@ -145,8 +145,8 @@ struct Scene {
     float water_slope_bound;    // sum |A| |k|: bound on |grad h|
     uint wave_count;
     uint has_water;
-    uint _pad0;
-    uint _pad1;
+    uint primitives_texel;      // where primitives and waves start in the
+    uint waves_texel;           // scene's texel view (scene.glsl)
     Light lights[MAX_LIGHTS];
     Material materials[MAX_MATERIALS];
     Primitive primitives[MAX_PRIMITIVES];

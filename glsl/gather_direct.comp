@@ -3,6 +3,7 @@
 // rays to the lights. Anything specular blocks them: light through the
 // water or off a mirror arrives as photons.
 
+#define SCENE_TEXELS_BINDING 4
 #include "shading.glsl"
 
 layout(local_size_x = HIT_GROUP_SIZE) in;

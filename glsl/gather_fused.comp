@@ -6,6 +6,7 @@
 // bit for bit; no queue, and on a SIMD CPU device it is the faster of the
 // two (see src/render/gather_pass.rs).
 
+#define SCENE_TEXELS_BINDING 5
 #include "camera_walk.glsl"
 #include "shading.glsl"
 #define PHOTON_MAP_BINDING 1

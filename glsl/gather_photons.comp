@@ -4,6 +4,7 @@
 // range of the ε-slab, or in the grid cells the ε-ball overlaps; and with
 // the hit's direct light, what the hit sends along its path.
 
+#define SCENE_TEXELS_BINDING 7
 #include "gather_stages.glsl"
 
 layout(local_size_x = HIT_GROUP_SIZE) in;

@@ -4,6 +4,7 @@
 // ends in is queued for the shading stages (gather_direct, gather_photons),
 // and the pixel remembers which queue slots are its own.
 
+#define SCENE_TEXELS_BINDING 4
 #include "camera_walk.glsl"
 
 #extension GL_KHR_shader_subgroup_arithmetic : require

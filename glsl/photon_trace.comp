@@ -4,6 +4,7 @@
 // (at least one specular event before the diffuse hit) are stored;
 // everything else leaves a sentinel.
 
+#define SCENE_TEXELS_BINDING 4
 #include "scene.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;

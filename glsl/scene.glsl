@@ -28,6 +28,27 @@ bool is_shape(Primitive prim, uint shape) {
 // which tests/layout.rs checks).
 layout(std140, binding = 0) uniform SceneBuffer { Scene scene; };
 
+// The same buffer as texels, for the arrays that loops walk. A loop's
+// counter is a different value in every SIMD lane as far as lavapipe knows,
+// so `scene.waves[i]` would be a load per lane and member; a texel fetch is
+// one vector gather. Each kernel that includes this file names the binding.
+layout(binding = SCENE_TEXELS_BINDING) uniform usamplerBuffer scene_texels;
+
+Wave wave_at(uint i) {
+    vec4 w = uintBitsToFloat(texelFetch(scene_texels, int(scene.waves_texel + i)));
+    return Wave(w.x, w.y, w.z, w.w);
+}
+
+Primitive primitive_at(uint i) {
+    int at = int(scene.primitives_texel + 4u * i);
+    uvec4 a = texelFetch(scene_texels, at);
+    uvec4 b = texelFetch(scene_texels, at + 1);
+    uvec4 c = texelFetch(scene_texels, at + 2);
+    uvec4 n = texelFetch(scene_texels, at + 3);
+    return Primitive(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w,
+                     uintBitsToFloat(c.xyz), uintBitsToFloat(c.w), uintBitsToFloat(n.xyz), n.w);
+}
+
 // Hit.material: an index into scene.materials, or one of these.
 #define HIT_NONE 0xffffffffu
 #define HIT_WATER 0xfffffffeu
@@ -36,8 +57,6 @@ layout(std140, binding = 0) uniform SceneBuffer { Scene scene; };
 #define SURFACE_EPSILON 1.0e-4
 #define MARCH_STEPS 160
 #define MARCH_MIN_STEP 1.0e-3
-// The root is refined by the Illinois variant of regula falsi (superlinear,
-// keeps the bracket) until |phi| < ROOT_TOLERANCE, at most REFINE_STEPS times.
 #define REFINE_STEPS 12
 #define ROOT_TOLERANCE 1.0e-6
 
@@ -51,7 +70,7 @@ struct Hit {
 float water_height(vec2 p) {
     float h = scene.water_rest_height;
     [[dont_unroll]] for (uint i = 0u; i < scene.wave_count; ++i) {
-        Wave w = scene.waves[i];
+        Wave w = wave_at(i);
         h += w.amplitude * sin(w.kx * p.x + w.ky * p.y + w.phase);
     }
     return h;
@@ -60,7 +79,7 @@ float water_height(vec2 p) {
 vec2 water_gradient(vec2 p) {
     vec2 g = vec2(0.0);
     [[dont_unroll]] for (uint i = 0u; i < scene.wave_count; ++i) {
-        Wave w = scene.waves[i];
+        Wave w = wave_at(i);
         g += w.amplitude * cos(w.kx * p.x + w.ky * p.y + w.phase) * vec2(w.kx, w.ky);
     }
     return g;
@@ -95,72 +114,85 @@ vec2 water_span(vec3 o, vec3 d, float t_max) {
     return vec2(max(span.x, 0.0), min(span.y, t_max));
 }
 
-// The root of phi along the ray in [t0, t1], where f0 and f1 have opposite
-// signs.
-float refine_root(vec3 o, vec3 d, float t0, float f0, float t1, float f1) {
-    int side = 0;
-    float t = t0;
-    [[dont_unroll]] for (int j = 0; j < REFINE_STEPS; ++j) {
-        t = (t0 * f1 - t1 * f0) / (f1 - f0);
-        float f = phi(o + t * d);
-        if (abs(f) < ROOT_TOLERANCE) {
-            break;
-        }
-        if ((f > 0.0) == (f1 > 0.0)) {
-            t1 = t;
-            f1 = f;
-            if (side == -1) {
-                f0 *= 0.5;
-            }
-            side = -1;
-        } else {
-            t0 = t;
-            f0 = f;
-            if (side == 1) {
-                f1 *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    return t;
-}
-
-// The first stretch [t0, t1] of the ray's part `span` in the water's slab
-// where phi changes sign, as (t0, f0, t1, f1); false if phi keeps its sign.
-// A ray steeper than the surface can slope crosses it at most once in the
-// slab (phi' = d.z - grad h . d.xy keeps the sign of d.z), so its first step
-// goes straight to the slab's far side. So does the first step of
-// `any_crossing`, which asks only whether the ray crosses the surface at all
-// (a shadow ray): opposite signs at the two ends settle it. Any other ray is
-// marched: the step |phi|/L never jumps over a root because phi is
-// L-Lipschitz along the ray with L = |d.z| + slope_bound * |d.xy|.
-// One loop serves every case, so a SIMD device runs one copy of the march.
-bool water_bracket(vec3 o, vec3 d, vec2 span, bool any_crossing, out vec4 bracket) {
-    bracket = vec4(0.0);
-    float t0 = span.x;
+// The water along the ray's part `span` in the water's slab: whether phi
+// changes sign there and, unless `any_crossing` (a shadow ray, which asks
+// only that), the first root.
+//
+// The first stretch where phi changes sign is found by marching: a ray
+// steeper than the surface can slope crosses it at most once in the slab
+// (phi' = d.z - grad h . d.xy keeps the sign of d.z), so its first step goes
+// straight to the slab's far side. So does the first step of a shadow ray:
+// opposite signs at the two ends settle it. Any other ray is marched: the
+// step |phi|/L never jumps over a root because phi is L-Lipschitz along the
+// ray with L = |d.z| + slope_bound * |d.xy|. The root is then refined by the
+// Illinois variant of regula falsi (superlinear, keeps the bracket) until
+// |phi| < ROOT_TOLERANCE, at most REFINE_STEPS times.
+//
+// One loop with one evaluation of phi an iteration serves the start, the
+// march and the refinement: on a SIMD device each call site of phi is its
+// own copy of the wave sum, and lanes that are marching and lanes that are
+// refining share every iteration instead of waiting for each other.
+bool water_root(vec3 o, vec3 d, vec2 span, bool any_crossing, out float t_root) {
+    const int START = 0, MARCH = 1, REFINE = 2;
+    t_root = 0.0;
     float t_end = span.y;
     float slope = scene.water_slope_bound * length(d.xy);
     bool monotonic = abs(d.z) > slope;
     float lipschitz = abs(d.z) + slope;
-    float f0 = phi(o + t0 * d);
     bool to_end = monotonic || any_crossing;
-    [[dont_unroll]] for (int i = 0; i < MARCH_STEPS; ++i) {
-        float t1 = to_end ? t_end : min(t0 + max(abs(f0) / lipschitz, MARCH_MIN_STEP), t_end);
-        float f1 = phi(o + t1 * d);
-        if ((f0 > 0.0) != (f1 > 0.0)) {
-            bracket = vec4(t0, f0, t1, f1);
-            return true;
+    int phase = START;
+    int side = 0;   // the Illinois method's last retained end
+    float t0 = span.x, f0 = 0.0, t1 = 0.0, f1 = 0.0;
+    [[dont_unroll]] for (int i = 0; i < 1 + MARCH_STEPS + REFINE_STEPS; ++i) {
+        float t = phase == START ? t0
+                : phase == MARCH ? (to_end ? t_end : min(t0 + max(abs(f0) / lipschitz, MARCH_MIN_STEP), t_end))
+                                 : (t0 * f1 - t1 * f0) / (f1 - f0);
+        float f = phi(o + t * d);
+        if (phase == START) {
+            f0 = f;
+            phase = MARCH;
+        } else if (phase == MARCH) {
+            if ((f0 > 0.0) != (f > 0.0)) {
+                if (any_crossing) {
+                    return true;
+                }
+                t1 = t;
+                f1 = f;
+                phase = REFINE;
+                side = 0;
+                i = MARCH_STEPS;  // REFINE_STEPS evaluations left
+            } else if (monotonic || (t >= t_end && !to_end) || i == MARCH_STEPS) {
+                return false;
+            } else {
+                if (!to_end) {
+                    t0 = t;
+                    f0 = f;
+                }
+                to_end = false;  // the ends agree: march from the start
+            }
+        } else {
+            t_root = t;
+            if (abs(f) < ROOT_TOLERANCE) {
+                return true;
+            }
+            if ((f > 0.0) == (f1 > 0.0)) {
+                t1 = t;
+                f1 = f;
+                if (side == -1) {
+                    f0 *= 0.5;
+                }
+                side = -1;
+            } else {
+                t0 = t;
+                f0 = f;
+                if (side == 1) {
+                    f1 *= 0.5;
+                }
+                side = 1;
+            }
         }
-        if (monotonic || (t1 >= t_end && !to_end)) {
-            return false;
-        }
-        if (!to_end) {
-            t0 = t1;
-            f0 = f1;
-        }
-        to_end = false;  // the ends agree: march from the start
     }
-    return false;
+    return phase == REFINE;
 }
 
 bool has_water() {
@@ -174,11 +206,10 @@ bool intersect_water(vec3 o, vec3 d, float t_max, out float t_hit) {
         return false;
     }
     vec2 span = water_span(o, d, t_max);
-    vec4 b;
-    if (span.x >= span.y || !water_bracket(o, d, span, false, b)) {
+    if (span.x >= span.y || !water_root(o, d, span, false, t_hit)) {
+        t_hit = t_max;
         return false;
     }
-    t_hit = refine_root(o, d, b.x, b.y, b.z, b.w);
     return t_hit > 0.0;
 }
 
@@ -256,7 +287,7 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
     hit.position = vec3(0.0);
     hit.normal = vec3(0.0, 0.0, 1.0);
     [[dont_unroll]] for (uint i = 0u; i < scene.primitive_count; ++i) {
-        Primitive prim = scene.primitives[i];
+        Primitive prim = primitive_at(i);
         float t;
         vec3 n;
         if (intersect_primitive(prim, o, d, hit.t, t, n)) {
@@ -301,8 +332,8 @@ bool water_occludes(vec3 o, vec3 d, float t_max) {
     if (min(z0, z1) <= bottom && max(z0, z1) >= top) {
         return true;
     }
-    vec4 bracket;
-    return water_bracket(o, d, span, true, bracket);
+    float t_root;
+    return water_root(o, d, span, true, t_root);
 }
 
 // Whether anything lies on the segment from `from` to `to` (a shadow ray).
@@ -317,7 +348,7 @@ bool occluded(vec3 from, vec3 to) {
     [[dont_unroll]] for (uint i = 0u; i < scene.primitive_count; ++i) {
         float t;
         vec3 n;
-        if (intersect_primitive(scene.primitives[i], from, d, t_max, t, n)) {
+        if (intersect_primitive(primitive_at(i), from, d, t_max, t, n)) {
             return true;
         }
     }

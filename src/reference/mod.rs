@@ -108,7 +108,9 @@ impl<'a> SceneTracer<'a> {
         (enter.max(0.0), exit.min(t_max))
     }
 
-    /// `refine_root` in glsl/scene.glsl: Illinois regula falsi.
+    /// The refinement of `water_root` in glsl/scene.glsl: Illinois regula
+    /// falsi. (The shader runs the march and the refinement in one loop; the
+    /// phi it evaluates, and in what order, are the same.)
     fn refine_root(
         &self,
         o: Vec3,
@@ -145,8 +147,8 @@ impl<'a> SceneTracer<'a> {
         t
     }
 
-    /// `water_bracket` in glsl/scene.glsl: the first stretch of `span` where
-    /// phi changes sign, as (t0, f0, t1, f1).
+    /// The march of `water_root` in glsl/scene.glsl: the first stretch of
+    /// `span` where phi changes sign, as (t0, f0, t1, f1).
     fn water_bracket(
         &self,
         o: Vec3,
@@ -667,7 +669,9 @@ pub fn render_image(
         }
         e
     };
-    // As in the shader: the stack never holds more than depth + 1 nodes.
+    // The stack never holds more than depth + 1 nodes. The shader follows the
+    // refracted child at once and keeps only the reflected one waiting; the
+    // order of the hits is the same as popping both from here.
     let stack_size = modes.trace_depth as usize + 1;
     let trace_radiance = |origin: Vec3, dir: Vec3| -> Vec3 {
         let mut stack = vec![(origin, dir, Vec3::ONE, 0u32)];
@@ -700,7 +704,8 @@ pub fn render_image(
                 let f = tracer.dielectric_interface(d, &hit);
                 let reflected = f.reflectance;
                 let rw = weight * reflected;
-                // Same stack discipline as the shader: reflection pushed first.
+                // Reflection pushed first, so the refracted branch is walked
+                // first, as in the shader.
                 if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
                     stack.push((
                         hit.position + SURFACE_EPSILON * f.normal,

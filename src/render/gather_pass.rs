@@ -114,7 +114,7 @@ impl GatherPass {
             Pass2::Fused => Kernels::Fused(pipeline(
                 "gather_fused",
                 shaders::GATHER_FUSED,
-                &[U, T, T, I, S],
+                &[U, T, T, I, S, T],
             )?),
             Pass2::Staged => {
                 let max_hits = 1u64 << constants.trace_depth;
@@ -134,14 +134,16 @@ impl GatherPass {
                     )));
                 }
                 Kernels::Staged(Box::new(Stages {
-                    walk: pipeline("gather_walk", shaders::GATHER_WALK, &[U, S, S, S])?,
+                    walk: pipeline("gather_walk", shaders::GATHER_WALK, &[U, S, S, S, T])?,
                     direct: (constants.direct_from_photons == 0)
-                        .then(|| pipeline("gather_direct", shaders::GATHER_DIRECT, &[U, T, S, S]))
+                        .then(|| {
+                            pipeline("gather_direct", shaders::GATHER_DIRECT, &[U, T, S, S, T])
+                        })
                         .transpose()?,
                     photons: pipeline(
                         "gather_photons",
                         shaders::GATHER_PHOTONS,
-                        &[U, T, T, T, S, T, S],
+                        &[U, T, T, T, S, T, S, T],
                     )?,
                     resolve: pipeline("gather_resolve", shaders::GATHER_RESOLVE, &[T, T, I, S])?,
                     pixel_paths: records::<PixelPath>(ctx, "pixel paths", band_pixels)?,
@@ -203,6 +205,7 @@ impl GatherPass {
                         Binding::Texels(targets.cell_starts),
                         Binding::Image(targets.image),
                         Binding::Buffer(targets.gather_counts),
+                        Binding::Texels(targets.scene),
                     ],
                     bytemuck::bytes_of(params),
                 );
@@ -306,6 +309,7 @@ impl Stages {
                     Binding::Buffer(&self.pixel_paths),
                     Binding::Buffer(&self.hits),
                     Binding::Buffer(&self.queue),
+                    Binding::Texels(targets.scene),
                 ],
                 push,
             );
@@ -328,6 +332,7 @@ impl Stages {
                         Binding::Texels(&self.hits),
                         Binding::Buffer(&self.queue),
                         Binding::Buffer(&self.direct_results),
+                        Binding::Texels(targets.scene),
                     ],
                     push,
                 );
@@ -349,6 +354,7 @@ impl Stages {
                     Binding::Buffer(&self.queue),
                     Binding::Texels(&self.direct_results),
                     Binding::Buffer(&self.gather_results),
+                    Binding::Texels(targets.scene),
                 ],
                 push,
             );

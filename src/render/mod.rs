@@ -528,6 +528,7 @@ impl Renderer {
                     BindingKind::StorageBuffer,
                     BindingKind::StorageBuffer,
                     BindingKind::StorageBuffer,
+                    BindingKind::UniformTexelBuffer,
                 ],
                 std::mem::size_of::<PhotonPassParams>() as u32,
                 &[gather_constants.scene_features],
@@ -535,11 +536,14 @@ impl Renderer {
             gather_pass,
             gather_constants,
             gpu_sort,
-            scene_buffer: buffer(
+            // A uniform block, and texels for the arrays the shaders loop
+            // over (glsl/scene.glsl).
+            scene_buffer: Buffer::with_texel_view(
+                ctx,
                 "scene",
                 std::mem::size_of::<GpuScene>() as u64,
                 BufferUsage::UNIFORM | dst,
-                MemoryKind::DeviceLocal,
+                rgba32,
             )?,
             emit_buffer: buffer(
                 "emission cells",
@@ -897,6 +901,7 @@ impl Renderer {
                 Binding::Buffer(&self.photons),
                 Binding::Buffer(&self.counters),
                 Binding::Buffer(&self.emit_buffer),
+                Binding::Texels(&self.scene_buffer),
             ],
             bytemuck::bytes_of(&params),
         );
