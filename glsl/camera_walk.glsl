@@ -65,7 +65,7 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
                 // trace depth exhausted
             } else if (is_material(MATERIAL_MIRROR, kind)) {
                 vec3 n = facing_normal(node.dir, hit.normal);
-                vec3 rw = node.weight * scene.materials[hit.material].color;
+                vec3 rw = node.weight * material_at(hit.material).color;
                 if (worth_tracing(rw)) {
                     node = PathNode(hit.position + SURFACE_EPSILON * n, node.level + 1u,
                                     reflect(node.dir, n), rw);

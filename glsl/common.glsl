@@ -129,6 +129,17 @@ struct Wave {
     float phase;    // phase - omega(k) * t, evaluated on the CPU for the frame's time
 };
 
+// Where Scene's arrays start in the scene buffer's texel view (16 bytes a
+// texel; scene.glsl reads them so), and their elements' sizes in texels.
+// tests/layout.rs checks them against the Rust struct.
+#define SCENE_LIGHTS_TEXEL 10u
+#define SCENE_MATERIALS_TEXEL 58u
+#define SCENE_PRIMITIVES_TEXEL 122u
+#define SCENE_WAVES_TEXEL 378u
+#define LIGHT_TEXELS 6u
+#define MATERIAL_TEXELS 4u
+#define PRIMITIVE_TEXELS 4u
+
 struct Scene {
     Camera camera;
     vec3 bounds_min;            // where photons can land
@@ -145,8 +156,8 @@ struct Scene {
     float water_slope_bound;    // sum |A| |k|: bound on |grad h|
     uint wave_count;
     uint has_water;
-    uint primitives_texel;      // where primitives and waves start in the
-    uint waves_texel;           // scene's texel view (scene.glsl)
+    uint _pad0;
+    uint _pad1;
     Light lights[MAX_LIGHTS];
     Material materials[MAX_MATERIALS];
     Primitive primitives[MAX_PRIMITIVES];

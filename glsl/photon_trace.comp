@@ -96,7 +96,7 @@ void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {
 // map, sized by its share of the total power.
 uint light_of(uint index) {
     uint j = 0u;
-    [[dont_unroll]] while (j + 1u < scene.light_count && index >= scene.lights[j].photon_end) {
+    [[dont_unroll]] while (j + 1u < light_count() && index >= light_at(j).photon_end) {
         ++j;
     }
     return j;
@@ -112,7 +112,7 @@ void main() {
     uint rng = rng_init(params.seed, index);
 
     uint j = light_of(index);
-    Light light = scene.lights[j];
+    Light light = light_at(j);
     vec3 origin;
     vec3 dir;
     vec3 power = light.photon_power;
@@ -163,7 +163,7 @@ void main() {
         }
         if (is_material(MATERIAL_MIRROR, kind)) {
             vec3 n = facing_normal(dir, hit.normal);
-            power *= scene.materials[hit.material].color;
+            power *= material_at(hit.material).color;
             dir = reflect(dir, n);
             origin = hit.position + SURFACE_EPSILON * n;
             specular = true;

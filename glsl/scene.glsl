@@ -19,6 +19,14 @@ bool scene_has(uint feature) {
     return (SCENE_FEATURES & feature) != 0u;
 }
 
+// The scene's counts, fixed the same way, so that the loops over lights,
+// primitives and waves have constant bounds: lavapipe loads a scene value
+// that a loop reads once per SIMD lane on every iteration. ~0u, the default
+// (right for any scene): the scene's own count.
+layout(constant_id = 6) const uint LIGHT_COUNT = ~0u;
+layout(constant_id = 7) const uint PRIMITIVE_COUNT = ~0u;
+layout(constant_id = 8) const uint WAVE_COUNT = ~0u;
+
 bool is_shape(Primitive prim, uint shape) {
     return scene_has(FEATURE_SHAPE(shape)) && prim.shape == shape;
 }
@@ -28,19 +36,58 @@ bool is_shape(Primitive prim, uint shape) {
 // which tests/layout.rs checks).
 layout(std140, binding = 0) uniform SceneBuffer { Scene scene; };
 
-// The same buffer as texels, for the arrays that loops walk. A loop's
-// counter is a different value in every SIMD lane as far as lavapipe knows,
-// so `scene.waves[i]` would be a load per lane and member; a texel fetch is
-// one vector gather. Each kernel that includes this file names the binding.
+uint light_count() {
+    return LIGHT_COUNT != ~0u ? LIGHT_COUNT : scene.light_count;
+}
+
+uint primitive_count() {
+    return PRIMITIVE_COUNT != ~0u ? PRIMITIVE_COUNT : scene.primitive_count;
+}
+
+uint wave_count() {
+    return WAVE_COUNT != ~0u ? WAVE_COUNT : scene.wave_count;
+}
+
+// The same buffer as texels, for the arrays: on lavapipe an index that is
+// not a constant (a loop's counter, a hit's material) is a different value
+// in every SIMD lane as far as the compiler knows, so `scene.waves[i]`
+// would be a load per lane and member; a texel fetch is one vector gather.
+// Each kernel that includes this file names the binding.
 layout(binding = SCENE_TEXELS_BINDING) uniform usamplerBuffer scene_texels;
 
+vec4 scene_texel(uint at) {
+    return uintBitsToFloat(texelFetch(scene_texels, int(at)));
+}
+
+Light light_at(uint l) {
+    uint at = SCENE_LIGHTS_TEXEL + LIGHT_TEXELS * l;
+    uvec4 a = texelFetch(scene_texels, int(at));
+    uvec4 b = texelFetch(scene_texels, int(at + 1u));
+    uvec4 c = texelFetch(scene_texels, int(at + 2u));
+    vec4 n = scene_texel(at + 3u);
+    uvec4 e = texelFetch(scene_texels, int(at + 4u));
+    uvec4 p = texelFetch(scene_texels, int(at + 5u));
+    return Light(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w, uintBitsToFloat(c.xyz),
+                 c.w, n.xyz, n.w, uintBitsToFloat(e.xyz), e.w, uintBitsToFloat(p.xyz), p.w);
+}
+
+Material material_at(uint m) {
+    uint at = SCENE_MATERIALS_TEXEL + MATERIAL_TEXELS * m;
+    uvec4 a = texelFetch(scene_texels, int(at));
+    vec4 b = scene_texel(at + 1u);
+    vec4 c = scene_texel(at + 2u);
+    uvec4 d = texelFetch(scene_texels, int(at + 3u));
+    return Material(uintBitsToFloat(a.xyz), a.w, b.xyz, b.w, c.xyz, c.w, uintBitsToFloat(d.x),
+                    d.y, d.z, d.w);
+}
+
 Wave wave_at(uint i) {
-    vec4 w = uintBitsToFloat(texelFetch(scene_texels, int(scene.waves_texel + i)));
+    vec4 w = scene_texel(SCENE_WAVES_TEXEL + i);
     return Wave(w.x, w.y, w.z, w.w);
 }
 
 Primitive primitive_at(uint i) {
-    int at = int(scene.primitives_texel + 4u * i);
+    int at = int(SCENE_PRIMITIVES_TEXEL + PRIMITIVE_TEXELS * i);
     uvec4 a = texelFetch(scene_texels, at);
     uvec4 b = texelFetch(scene_texels, at + 1);
     uvec4 c = texelFetch(scene_texels, at + 2);
@@ -69,7 +116,7 @@ struct Hit {
 
 float water_height(vec2 p) {
     float h = scene.water_rest_height;
-    [[dont_unroll]] for (uint i = 0u; i < scene.wave_count; ++i) {
+    [[dont_unroll]] for (uint i = 0u; i < wave_count(); ++i) {
         Wave w = wave_at(i);
         h += w.amplitude * sin(w.kx * p.x + w.ky * p.y + w.phase);
     }
@@ -78,7 +125,7 @@ float water_height(vec2 p) {
 
 vec2 water_gradient(vec2 p) {
     vec2 g = vec2(0.0);
-    [[dont_unroll]] for (uint i = 0u; i < scene.wave_count; ++i) {
+    [[dont_unroll]] for (uint i = 0u; i < wave_count(); ++i) {
         Wave w = wave_at(i);
         g += w.amplitude * cos(w.kx * p.x + w.ky * p.y + w.phase) * vec2(w.kx, w.ky);
     }
@@ -149,6 +196,9 @@ bool water_root(vec3 o, vec3 d, vec2 span, bool any_crossing, out float t_root) 
                                  : (t0 * f1 - t1 * f0) / (f1 - f0);
         float f = phi(o + t * d);
         if (phase == START) {
+            if (monotonic && (f > 0.0) == (d.z > 0.0)) {
+                return false;  // phi only moves away from zero (a ray leaving the surface)
+            }
             f0 = f;
             phase = MARCH;
         } else if (phase == MARCH) {
@@ -286,7 +336,7 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
     hit.material = HIT_NONE;
     hit.position = vec3(0.0);
     hit.normal = vec3(0.0, 0.0, 1.0);
-    [[dont_unroll]] for (uint i = 0u; i < scene.primitive_count; ++i) {
+    [[dont_unroll]] for (uint i = 0u; i < primitive_count(); ++i) {
         Primitive prim = primitive_at(i);
         float t;
         vec3 n;
@@ -345,7 +395,7 @@ bool occluded(vec3 from, vec3 to) {
     if (water_occludes(from, d, t_max)) {
         return true;
     }
-    [[dont_unroll]] for (uint i = 0u; i < scene.primitive_count; ++i) {
+    [[dont_unroll]] for (uint i = 0u; i < primitive_count(); ++i) {
         float t;
         vec3 n;
         if (intersect_primitive(primitive_at(i), from, d, t_max, t, n)) {
@@ -356,7 +406,7 @@ bool occluded(vec3 from, vec3 to) {
 }
 
 uint material_kind(uint material) {
-    return material == HIT_WATER ? MATERIAL_DIELECTRIC : scene.materials[material].kind;
+    return material == HIT_WATER ? MATERIAL_DIELECTRIC : material_at(material).kind;
 }
 
 // Whether a hit's material is of `kind` (never, if the scene has none).
@@ -387,7 +437,7 @@ struct Interface {
 };
 
 Interface dielectric_interface(vec3 d, Hit hit) {
-    float ior = hit.material == HIT_WATER ? scene.water_ior : scene.materials[hit.material].ior;
+    float ior = hit.material == HIT_WATER ? scene.water_ior : material_at(hit.material).ior;
     Interface f;
     bool entering = dot(d, hit.normal) < 0.0;
     f.normal = entering ? hit.normal : -hit.normal;
@@ -403,7 +453,7 @@ vec3 facing_normal(vec3 d, vec3 n) {
 }
 
 vec3 diffuse_albedo(Hit hit) {
-    Material m = scene.materials[hit.material];
+    Material m = material_at(hit.material);
     if (!scene_has(FEATURE_TILES) || m.tile_size <= 0.0) {
         return m.color;
     }

@@ -15,8 +15,8 @@
 vec3 direct_irradiance(vec3 p, vec3 n) {
     vec3 e = vec3(0.0);
     vec3 from = p + SURFACE_EPSILON * n;
-    [[dont_unroll]] for (uint l = 0u; l < scene.light_count; ++l) {
-        Light light = scene.lights[l];
+    [[dont_unroll]] for (uint l = 0u; l < light_count(); ++l) {
+        Light light = light_at(l);
         if (scene_has(FEATURE_LIGHT(LIGHT_POINT)) && light.kind == LIGHT_POINT) {
             vec3 to_light = light.position - p;
             float r2 = dot(to_light, to_light);

@@ -8,7 +8,9 @@ use caustics::render::params::{
     DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue, PhotonPassParams,
     PixelPath, ShadingPoint, SortCount, SortParams,
 };
-use caustics::scene::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
+use caustics::scene::{
+    GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave, SCENE_TEXEL_BYTES,
+};
 use caustics::shaders;
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
@@ -287,8 +289,8 @@ fn scene_structs_match_glsl() {
                 water_slope_bound,
                 wave_count,
                 has_water,
-                primitives_texel,
-                waves_texel,
+                _pad0,
+                _pad1,
                 lights,
                 materials,
                 primitives,
@@ -502,6 +504,15 @@ fn specialization_constants_match_gather_constants() {
             "TRACE_DEPTH",
             word(offset_of!(GatherConstants, trace_depth)),
         ),
+        (
+            "LIGHT_COUNT",
+            word(offset_of!(GatherConstants, light_count)),
+        ),
+        (
+            "PRIMITIVE_COUNT",
+            word(offset_of!(GatherConstants, primitive_count)),
+        ),
+        ("WAVE_COUNT", word(offset_of!(GatherConstants, wave_count))),
     ]
     .into_iter()
     .map(|(n, i)| (n.to_string(), i))
@@ -521,7 +532,57 @@ fn specialization_constants_match_gather_constants() {
         4 * expected.len(),
         "every field is one constant"
     );
-    // The photon pass shares the scene's features, and nothing else.
+    // The photon pass shares the scene's constants, and nothing else.
     let photon = spec_constants(&Module::parse(shaders::PHOTON_TRACE));
-    assert_eq!(photon, HashMap::from([("SCENE_FEATURES".to_string(), 0)]));
+    let scene: HashMap<String, u32> = [
+        "SCENE_FEATURES",
+        "LIGHT_COUNT",
+        "PRIMITIVE_COUNT",
+        "WAVE_COUNT",
+    ]
+    .into_iter()
+    .map(|n| (n.to_string(), expected[n]))
+    .collect();
+    assert_eq!(photon, scene);
+}
+
+/// `#define NAME VALUEu` in glsl/common.glsl.
+fn glsl_define(name: &str) -> usize {
+    let common = include_str!("../glsl/common.glsl");
+    let line = common
+        .lines()
+        .find(|l| l.split_whitespace().take(2).eq(["#define", name]))
+        .unwrap_or_else(|| panic!("glsl/common.glsl defines {name}"));
+    let value = line.split_whitespace().nth(2).unwrap();
+    value.trim_end_matches('u').parse().unwrap()
+}
+
+#[test]
+fn the_scene_texels_the_shaders_read_are_where_the_arrays_lie() {
+    let texel = |offset: usize| {
+        assert!(offset.is_multiple_of(SCENE_TEXEL_BYTES));
+        offset / SCENE_TEXEL_BYTES
+    };
+    for (name, offset) in [
+        ("SCENE_LIGHTS_TEXEL", offset_of!(GpuScene, lights)),
+        ("SCENE_MATERIALS_TEXEL", offset_of!(GpuScene, materials)),
+        ("SCENE_PRIMITIVES_TEXEL", offset_of!(GpuScene, primitives)),
+        ("SCENE_WAVES_TEXEL", offset_of!(GpuScene, waves)),
+    ] {
+        assert_eq!(glsl_define(name), texel(offset), "{name}");
+    }
+    for (name, size) in [
+        ("LIGHT_TEXELS", size_of::<GpuLight>()),
+        ("MATERIAL_TEXELS", size_of::<GpuMaterial>()),
+        ("PRIMITIVE_TEXELS", size_of::<GpuPrimitive>()),
+    ] {
+        assert_eq!(glsl_define(name), texel(size), "{name}");
+    }
+    assert_eq!(
+        size_of::<GpuWave>(),
+        SCENE_TEXEL_BYTES,
+        "a wave is one texel"
+    );
+    // The texel view covers the whole struct.
+    assert!(size_of::<GpuScene>().is_multiple_of(SCENE_TEXEL_BYTES));
 }

@@ -501,6 +501,9 @@ impl Renderer {
             },
             direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
             trace_depth: settings.trace_depth,
+            light_count: gpu_scene.light_count,
+            primitive_count: gpu_scene.primitive_count,
+            wave_count: gpu_scene.wave_count,
         };
         let gather_pass = GatherPass::new(
             ctx,
@@ -531,7 +534,7 @@ impl Renderer {
                     BindingKind::UniformTexelBuffer,
                 ],
                 std::mem::size_of::<PhotonPassParams>() as u32,
-                &[gather_constants.scene_features],
+                &gather_constants.words(),
             )?,
             gather_pass,
             gather_constants,

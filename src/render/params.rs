@@ -113,8 +113,9 @@ impl HitQueue {
     };
 }
 
-/// The gather pass's modes, fixed when its pipeline is made: field i is
-/// `constant_id = i`, so only the chosen paths are compiled.
+/// The pipelines' specialization constants, fixed when they are made: field
+/// i is `constant_id = i`, so only the chosen paths are compiled. Pass 2
+/// takes them all; pass 1 the scene's (its features and counts).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct GatherConstants {
@@ -127,11 +128,16 @@ pub struct GatherConstants {
     pub direct_from_photons: u32,
     /// Specular bounces followed along a camera path, 1 to 4.
     pub trace_depth: u32,
+    /// The scene's lights, primitives and waves: the loops over them get
+    /// constant bounds (glsl/scene.glsl).
+    pub light_count: u32,
+    pub primitive_count: u32,
+    pub wave_count: u32,
 }
 
 impl GatherConstants {
     /// The constants as `ComputePipeline::new` takes them.
-    pub fn words(&self) -> [u32; 6] {
+    pub fn words(&self) -> [u32; 9] {
         bytemuck::cast(*self)
     }
 }

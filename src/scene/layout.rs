@@ -5,13 +5,15 @@
 use super::{Camera, Light, Material, Scene, Shape};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use std::mem::offset_of;
 
 pub const MAX_WAVES: usize = 16;
 pub const MAX_LIGHTS: usize = 8;
 pub const MAX_MATERIALS: usize = 16;
 pub const MAX_PRIMITIVES: usize = 64;
-/// One texel of the scene buffer's texel view: four 32-bit words.
+/// One texel of the scene buffer's texel view: four 32-bit words. The
+/// shaders read the scene's arrays as texels (glsl/scene.glsl), from the
+/// texels `SCENE_*_TEXEL` in glsl/common.glsl (tests/layout.rs checks them
+/// against `offset_of!`).
 pub const SCENE_TEXEL_BYTES: usize = 16;
 
 pub const LIGHT_POINT: u32 = 0;
@@ -125,23 +127,13 @@ pub struct GpuScene {
     pub water_slope_bound: f32,
     pub wave_count: u32,
     pub has_water: u32,
-    /// Where `primitives` and `waves` start in the scene buffer's texel view
-    /// (`SCENE_TEXEL_BYTES` a texel), for the loops that read them.
-    pub primitives_texel: u32,
-    pub waves_texel: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
     pub lights: [GpuLight; MAX_LIGHTS],
     pub materials: [GpuMaterial; MAX_MATERIALS],
     pub primitives: [GpuPrimitive; MAX_PRIMITIVES],
     pub waves: [GpuWave; MAX_WAVES],
 }
-
-// The texel view covers the whole struct, and the arrays it is read for
-// start on a texel.
-const _: () = assert!(size_of::<GpuScene>().is_multiple_of(SCENE_TEXEL_BYTES));
-const _: () = assert!(offset_of!(GpuScene, primitives).is_multiple_of(SCENE_TEXEL_BYTES));
-const _: () = assert!(offset_of!(GpuScene, waves).is_multiple_of(SCENE_TEXEL_BYTES));
-const _: () = assert!(size_of::<GpuPrimitive>() == 4 * SCENE_TEXEL_BYTES);
-const _: () = assert!(size_of::<GpuWave>() == SCENE_TEXEL_BYTES);
 
 /// A scene beyond what `GpuScene` holds.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -192,8 +184,6 @@ impl GpuScene {
         check("waves", waves_in.len(), MAX_WAVES)?;
 
         let mut gpu = GpuScene::zeroed();
-        gpu.primitives_texel = (offset_of!(GpuScene, primitives) / SCENE_TEXEL_BYTES) as u32;
-        gpu.waves_texel = (offset_of!(GpuScene, waves) / SCENE_TEXEL_BYTES) as u32;
         gpu.camera = camera(&scene.camera, aspect);
         let (lo, hi) = scene.bounds();
         gpu.bounds_min = lo.into();

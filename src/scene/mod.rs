@@ -9,7 +9,7 @@ pub mod layout;
 mod waves;
 
 pub use layout::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
-pub use layout::{MAX_LIGHTS, MAX_MATERIALS, MAX_PRIMITIVES, MAX_WAVES};
+pub use layout::{MAX_LIGHTS, MAX_MATERIALS, MAX_PRIMITIVES, MAX_WAVES, SCENE_TEXEL_BYTES};
 pub use waves::{angular_frequency, Wave, GRAVITY};
 
 use glam::{Vec2, Vec3};
