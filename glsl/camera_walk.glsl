@@ -36,13 +36,31 @@ struct DiffuseHit {
     vec3 normal;
     vec3 weight;
 };
+// The private arrays here are indexed only by constants, each access a
+// select over every slot: on lavapipe an index that differs between SIMD
+// lanes (as a stack top or a count does) makes every access a loop over the
+// lanes and the members.
 DiffuseHit diffuse[MAX_DIFFUSE_HITS];
 uint diffuse_count = 0u;
 
 void add_diffuse_hit(vec3 position, vec3 normal, vec3 weight) {
-    if (diffuse_count < MAX_DIFFUSE_HITS) {
-        diffuse[diffuse_count++] = DiffuseHit(position, normal, weight);
+    DiffuseHit hit = DiffuseHit(position, normal, weight);
+    [[unroll]] for (uint k = 0u; k < MAX_DIFFUSE_HITS; ++k) {
+        if (k == diffuse_count) {
+            diffuse[k] = hit;
+        }
     }
+    diffuse_count = min(diffuse_count + 1u, MAX_DIFFUSE_HITS);
+}
+
+DiffuseHit diffuse_hit(uint i) {
+    DiffuseHit hit = diffuse[0];
+    [[unroll]] for (uint k = 1u; k < MAX_DIFFUSE_HITS; ++k) {
+        if (k == i) {
+            hit = diffuse[k];
+        }
+    }
+    return hit;
 }
 
 // Radiance paths: at a dielectric both the reflected and the refracted ray
@@ -82,7 +100,12 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
                 vec3 tw = node.weight * (1.0 - reflected) * f.eta * f.eta;
                 if (reflected < 1.0 && worth_tracing(tw)) {
                     if (follow_r && top + 1 < STACK_SIZE) {
-                        waiting[++top] = r;
+                        ++top;
+                        [[unroll]] for (int k = 0; k < STACK_SIZE; ++k) {
+                            if (k == top) {
+                                waiting[k] = r;
+                            }
+                        }
                     }
                     node = PathNode(hit.position - SURFACE_EPSILON * f.normal, node.level + 1u,
                                     normalize(refract(node.dir, f.normal, f.eta)), tw);
@@ -98,7 +121,12 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
         }
         if (!followed) {
             if (top >= 0) {
-                node = waiting[top--];
+                [[unroll]] for (int k = 0; k < STACK_SIZE; ++k) {
+                    if (k == top) {
+                        node = waiting[k];
+                    }
+                }
+                --top;
             } else {
                 walking = false;
             }

@@ -27,7 +27,7 @@ void main() {
     }
     vec3 value = walk_camera_path(pixel);
     for (uint i = 0u; i < diffuse_count; ++i) {
-        DiffuseHit d = diffuse[i];
+        DiffuseHit d = diffuse_hit(i);
         vec3 irradiance = gather_photons(d.position, d.normal);
         if (DIRECT_FROM_PHOTONS == 0u) {
             irradiance = direct_irradiance(d.position, d.normal) + irradiance;

@@ -48,7 +48,7 @@ void main() {
         first_hit = 0u;
     }
     for (uint i = 0u; i < diffuse_count; ++i) {
-        DiffuseHit d = diffuse[i];
+        DiffuseHit d = diffuse_hit(i);
         hits[first_hit + i] = ShadingPoint(d.position, 0u, d.normal, 0u, d.weight, 0u);
     }
     pixel_paths[band_slot(pixel)] = PixelPath(sky, first_hit, diffuse_count, cut_short, 0u, 0u);
