@@ -103,6 +103,7 @@ uint light_of(uint index) {
 }
 
 void main() {
+    load_waves();
     uvec2 id = gl_GlobalInvocationID.xy;
     uint side = params.map_side;
     if (id.x >= side || id.y >= side) {

@@ -114,10 +114,34 @@ struct Hit {
     uint material;
 };
 
+// When the pipeline knows the wave count, every invocation copies the waves
+// into private memory once (load_waves, which each kernel that includes
+// this file calls first), and the loops over them are unrolled: the wave
+// sum is then arithmetic only, where a texel fetch per wave and evaluation
+// of phi was about a third of the camera walk on lavapipe. Otherwise (the
+// default count) they are read from the scene at every evaluation.
+const uint WAVE_SLOTS = (WAVE_COUNT == ~0u || WAVE_COUNT == 0u) ? 1u : WAVE_COUNT;
+Wave local_waves[WAVE_SLOTS];
+
+void load_waves() {
+    if (WAVE_COUNT != ~0u) {
+        [[unroll]] for (uint i = 0u; i < WAVE_COUNT; ++i) {
+            local_waves[i] = wave_at(i);
+        }
+    }
+}
+
+Wave wave(uint i) {
+    if (WAVE_COUNT != ~0u) {
+        return local_waves[i];
+    }
+    return wave_at(i);
+}
+
 float water_height(vec2 p) {
     float h = scene.water_rest_height;
-    [[dont_unroll]] for (uint i = 0u; i < wave_count(); ++i) {
-        Wave w = wave_at(i);
+    [[unroll]] for (uint i = 0u; i < wave_count(); ++i) {
+        Wave w = wave(i);
         h += w.amplitude * sin(w.kx * p.x + w.ky * p.y + w.phase);
     }
     return h;
@@ -125,8 +149,8 @@ float water_height(vec2 p) {
 
 vec2 water_gradient(vec2 p) {
     vec2 g = vec2(0.0);
-    [[dont_unroll]] for (uint i = 0u; i < wave_count(); ++i) {
-        Wave w = wave_at(i);
+    [[unroll]] for (uint i = 0u; i < wave_count(); ++i) {
+        Wave w = wave(i);
         g += w.amplitude * cos(w.kx * p.x + w.ky * p.y + w.phase) * vec2(w.kx, w.ky);
     }
     return g;
