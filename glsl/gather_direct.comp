@@ -13,7 +13,7 @@ layout(std430, binding = 2) readonly buffer Queue { HitQueue queue; };
 layout(std430, binding = 3) writeonly buffer DirectResults { DirectResult direct_results[]; };
 
 void main() {
-    load_waves();
+    load_scene_arrays();
     uint i = gl_GlobalInvocationID.x;
     if (i >= queue.count) {
         return;

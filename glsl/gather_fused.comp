@@ -21,7 +21,7 @@ layout(binding = 3, rgba32f) uniform writeonly image2D radiance_image;
 layout(std430, binding = 4) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
 
 void main() {
-    load_waves();
+    load_scene_arrays();
     uvec2 pixel = band_pixel();
     if (!in_band(pixel)) {
         return;

@@ -20,7 +20,7 @@ layout(binding = 5) uniform usamplerBuffer direct_results;
 layout(std430, binding = 6) writeonly buffer GatherResults { GatherResult gather_results[]; };
 
 void main() {
-    load_waves();
+    load_scene_arrays();
     uint i = gl_GlobalInvocationID.x;
     if (i >= queue.count) {
         return;

@@ -32,7 +32,7 @@ uint queue_slots(uint count) {
 }
 
 void main() {
-    load_waves();
+    load_scene_arrays();
     uvec2 pixel = band_pixel();
     bool inside = in_band(pixel);
     vec3 sky = vec3(0.0);

@@ -103,7 +103,7 @@ uint light_of(uint index) {
 }
 
 void main() {
-    load_waves();
+    load_scene_arrays();
     uvec2 id = gl_GlobalInvocationID.xy;
     uint side = params.map_side;
     if (id.x >= side || id.y >= side) {

@@ -115,20 +115,37 @@ struct Hit {
 };
 
 // When the pipeline knows the wave count, every invocation copies the waves
-// into private memory once (load_waves, which each kernel that includes
-// this file calls first), and the loops over them are unrolled: the wave
-// sum is then arithmetic only, where a texel fetch per wave and evaluation
-// of phi was about a third of the camera walk on lavapipe. Otherwise (the
-// default count) they are read from the scene at every evaluation.
+// into private memory once (load_scene_arrays, which each kernel that
+// includes this file calls first), and the loops over them are unrolled:
+// the wave sum is then arithmetic only, where a texel fetch per wave and
+// evaluation of phi cost the camera walk about a tenth on lavapipe.
+// Otherwise (the default count) they are read from the scene at every
+// evaluation.
 const uint WAVE_SLOTS = (WAVE_COUNT == ~0u || WAVE_COUNT == 0u) ? 1u : WAVE_COUNT;
 Wave local_waves[WAVE_SLOTS];
+// The same for the primitives (each ray's tests: another 8 % of the walk).
+const uint PRIMITIVE_SLOTS =
+    (PRIMITIVE_COUNT == ~0u || PRIMITIVE_COUNT == 0u) ? 1u : PRIMITIVE_COUNT;
+Primitive local_primitives[PRIMITIVE_SLOTS];
 
-void load_waves() {
+void load_scene_arrays() {
     if (WAVE_COUNT != ~0u) {
         [[unroll]] for (uint i = 0u; i < WAVE_COUNT; ++i) {
             local_waves[i] = wave_at(i);
         }
     }
+    if (PRIMITIVE_COUNT != ~0u) {
+        [[unroll]] for (uint i = 0u; i < PRIMITIVE_COUNT; ++i) {
+            local_primitives[i] = primitive_at(i);
+        }
+    }
+}
+
+Primitive primitive(uint i) {
+    if (PRIMITIVE_COUNT != ~0u) {
+        return local_primitives[i];
+    }
+    return primitive_at(i);
 }
 
 Wave wave(uint i) {
@@ -360,8 +377,8 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
     hit.material = HIT_NONE;
     hit.position = vec3(0.0);
     hit.normal = vec3(0.0, 0.0, 1.0);
-    [[dont_unroll]] for (uint i = 0u; i < primitive_count(); ++i) {
-        Primitive prim = primitive_at(i);
+    [[unroll]] for (uint i = 0u; i < primitive_count(); ++i) {
+        Primitive prim = primitive(i);
         float t;
         vec3 n;
         if (intersect_primitive(prim, o, d, hit.t, t, n)) {
@@ -419,10 +436,10 @@ bool occluded(vec3 from, vec3 to) {
     if (water_occludes(from, d, t_max)) {
         return true;
     }
-    [[dont_unroll]] for (uint i = 0u; i < primitive_count(); ++i) {
+    [[unroll]] for (uint i = 0u; i < primitive_count(); ++i) {
         float t;
         vec3 n;
-        if (intersect_primitive(primitive_at(i), from, d, t_max, t, n)) {
+        if (intersect_primitive(primitive(i), from, d, t_max, t, n)) {
             return true;
         }
     }
