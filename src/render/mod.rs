@@ -1018,9 +1018,14 @@ impl Renderer {
     /// the device's loop limit cut any photon's trace short.
     fn read_counters(&self) -> Result<[u32; 4]> {
         let c = self.counters_readback.read_vec::<u32>()?;
+        // Every photon ends with exactly one fate. One with none was cut off
+        // before it could say so, which the shader's own probe cannot see
+        // (llvmpipe may leave the rest of the invocation masked off).
+        let fates: u64 = c[..4].iter().map(|&n| n as u64).sum();
+        let missing = self.settings.photon_count().saturating_sub(fates);
         self.check_loop_limit(
             "photon",
-            c[PHOTON_COUNTERS - 1] as usize,
+            c[PHOTON_COUNTERS - 1] as usize + missing as usize,
             "use fewer bounces or fewer waves",
         )?;
         Ok([c[0], c[1], c[2], c[3]])
