@@ -377,6 +377,11 @@ bool arrives_against(uint bits, vec3 n) {
 // results are then silently wrong. 1 if that happened to this invocation: a
 // last loop of `probe` iterations (a push constant, 2, so the compiler
 // cannot unroll it) then stops after its first.
+// The last word of a pixel's gather counts: written, and whether the loop
+// limit cut its work short (0: never written).
+#define PIXEL_DONE 1u
+#define PIXEL_CUT_SHORT 2u
+
 uint loop_limit_reached(uint probe) {
     uint n = 0u;
     for (uint k = 0u; k < probe; ++k) {

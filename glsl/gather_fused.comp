@@ -17,7 +17,8 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(binding = 3, rgba32f) uniform writeonly image2D radiance_image;
 // Per pixel: (photons tested, gather queries, photons within the radius,
-// 1 if the loop limit was reached).
+// PIXEL_DONE, or PIXEL_CUT_SHORT if the loop limit was reached). The host
+// clears it first, so a pixel that never got here (cut off) reads 0.
 layout(std430, binding = 4) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
 
 void main() {
@@ -37,5 +38,6 @@ void main() {
     }
     imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
     gather_counts[pixel.y * params.width + pixel.x] =
-        uvec4(visited, diffuse_count, contributing, loop_limit_reached(params.loop_probe));
+        uvec4(visited, diffuse_count, contributing,
+              PIXEL_DONE + loop_limit_reached(params.loop_probe));
 }

@@ -11,7 +11,8 @@ layout(binding = 0) uniform usamplerBuffer pixel_paths;
 layout(binding = 1) uniform usamplerBuffer gather_results;
 layout(binding = 2, rgba32f) uniform writeonly image2D radiance_image;
 // Per pixel: (photons tested, gather queries, photons within the radius,
-// 1 if the loop limit cut a stage short).
+// PIXEL_DONE, or PIXEL_CUT_SHORT if the loop limit cut a stage short). The
+// host clears it first, so a pixel that never got here reads 0.
 layout(std430, binding = 3) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
 
 void main() {
@@ -31,5 +32,6 @@ void main() {
         counts.w |= g.loop_limit;
     }
     imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
+    counts.w = PIXEL_DONE + counts.w;
     gather_counts[pixel.y * params.width + pixel.x] = counts;
 }

@@ -231,6 +231,9 @@ const PHOTON_BYTES: u64 = std::mem::size_of::<Photon>() as u64;
 const MAX_IMAGE_SIDE: u32 = 16384;
 /// Per pixel: photons visited, queries, photons contributing, padding.
 const GATHER_COUNT_BYTES: u64 = 16;
+/// A pixel's last gather count when pass 2 finished it within the loop limit
+/// (`PIXEL_DONE` in glsl/common.glsl).
+const PIXEL_DONE: u32 = 1;
 
 impl Settings {
     /// Checks what needs no device.
@@ -598,7 +601,7 @@ impl Renderer {
             gather_counts: buffer(
                 "gather counts",
                 pixel_count * GATHER_COUNT_BYTES,
-                storage | src,
+                storage | src | dst,
                 MemoryKind::DeviceLocal,
             )?,
             gather_counts_readback: buffer(
@@ -665,7 +668,9 @@ impl Renderer {
             counts.iter().fold((0u64, 0u64, 0u64), |(v, q, c), n| {
                 (v + n[0] as u64, q + n[1] as u64, c + n[2] as u64)
             });
-        let cut_short = counts.iter().filter(|n| n[3] != 0).count();
+        // A pixel the pass never finished reads 0 (the buffer is cleared
+        // first): cut off, like one whose probe saw the limit.
+        let cut_short = counts.iter().filter(|n| n[3] != PIXEL_DONE).count();
         self.check_loop_limit(
             "gather",
             cut_short,
@@ -940,11 +945,15 @@ impl Renderer {
     /// have been written just before.
     fn record_gather(&self, rec: &mut Recorder<'_>, map: &Buffer, photon_count: u32, first: u32) {
         let q = &self.timestamps;
-        rec.barrier(&[Barrier::image(
-            &self.image,
-            Access::Nothing,
-            Access::ComputeShaderWrite,
-        )]);
+        rec.fill_buffer(&self.gather_counts, 0);
+        rec.barrier(&[
+            Barrier::image(&self.image, Access::Nothing, Access::ComputeShaderWrite),
+            Barrier::buffer(
+                &self.gather_counts,
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            ),
+        ]);
         let targets = GatherTargets {
             scene: &self.scene_buffer,
             map,
