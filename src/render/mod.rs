@@ -20,8 +20,8 @@ use crate::photon::{sort_photon_map, Grid, Photon, MAX_ROWS_PER_PHOTON};
 use crate::scene::{GpuScene, Scene};
 use crate::shaders;
 use params::{
-    GatherConstants, GatherParams, PhotonPassParams, GATHER_GRID, GATHER_NAIVE, GATHER_SORTED,
-    KERNEL_BOX, KERNEL_CONE, LOOP_PROBE, OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
+    GatherConstants, GatherParams, PhotonPassParams, COUNT_FROM_SCENE, GATHER_GRID, GATHER_NAIVE,
+    GATHER_SORTED, KERNEL_BOX, KERNEL_CONE, LOOP_PROBE, OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -202,6 +202,14 @@ pub struct Settings {
     pub time: f32,
     /// Specular events after which a photon is dropped.
     pub max_bounces: u32,
+    /// Compile the scene's counts of lights, primitives and waves into the
+    /// pipelines (glsl/scene.glsl): the loops over them get constant bounds
+    /// and the waves and primitives are copied into private memory once per
+    /// invocation, which is what a SIMD CPU device wants. Off, the shaders
+    /// read the counts and the arrays from the scene as they go (a GPU, whose
+    /// uniform loads are cheap, may prefer that to the registers the copies
+    /// take). The same image either way.
+    pub specialize_scene_counts: bool,
 }
 
 impl Default for Settings {
@@ -222,6 +230,7 @@ impl Default for Settings {
             seed: 1,
             time: 0.0,
             max_bounces: 8,
+            specialize_scene_counts: true,
         }
     }
 }
@@ -487,6 +496,13 @@ impl Renderer {
         let gpu_sort = (settings.sort == SortMode::Gpu)
             .then(|| GpuSort::new(ctx, settings.photon_count() as u32 * entries_per_photon))
             .transpose()?;
+        let scene_count = |count: u32| {
+            if settings.specialize_scene_counts {
+                count
+            } else {
+                COUNT_FROM_SCENE
+            }
+        };
         let gather_constants = GatherConstants {
             scene_features: gpu_scene.features(),
             gather_mode: match settings.gather {
@@ -504,9 +520,9 @@ impl Renderer {
             },
             direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
             trace_depth: settings.trace_depth,
-            light_count: gpu_scene.light_count,
-            primitive_count: gpu_scene.primitive_count,
-            wave_count: gpu_scene.wave_count,
+            light_count: scene_count(gpu_scene.light_count),
+            primitive_count: scene_count(gpu_scene.primitive_count),
+            wave_count: scene_count(gpu_scene.wave_count),
         };
         let gather_pass = GatherPass::new(
             ctx,

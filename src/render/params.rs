@@ -142,6 +142,9 @@ impl GatherConstants {
     }
 }
 
+/// A count constant's default: the shaders read the count from the scene.
+pub const COUNT_FROM_SCENE: u32 = u32::MAX;
+
 /// Push constants of the GPU sort's passes (`SortParams` in
 /// glsl/common.glsl).
 #[repr(C)]
