@@ -11,10 +11,9 @@
 // The walk follows one ray in registers and keeps only the siblings it has
 // not yet followed on a stack: at a dielectric it goes on along the
 // refracted ray and leaves the reflected one waiting (the order a stack of
-// both children would pop them in). On lavapipe each stack access is a
-// lane-by-lane loop over the node's members, so fewer of them is faster.
-// A node at level L leaves at most L siblings waiting, so TRACE_DEPTH slots
-// always suffice.
+// both children would pop them in), a third of the stack traffic. A node
+// at level L leaves at most L siblings waiting, so TRACE_DEPTH slots always
+// suffice.
 const int STACK_SIZE = int(TRACE_DEPTH);
 #define MIN_PATH_WEIGHT 1.0e-4
 

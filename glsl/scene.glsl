@@ -31,9 +31,10 @@ bool is_shape(Primitive prim, uint shape) {
     return scene_has(FEATURE_SHAPE(shape)) && prim.shape == shape;
 }
 
-// A uniform block: every invocation reads the same scene, and uniform loads
-// are what drivers serve fastest (std140 and std430 agree on Scene's layout,
-// which tests/layout.rs checks).
+// A uniform block for the scalars, read outside the hot loops: on a GPU the
+// fastest loads, but on lavapipe every read is a bounds-checked load per
+// SIMD lane, constant offset or not (std140 and std430 agree on Scene's
+// layout, which tests/layout.rs checks).
 layout(std140, binding = 0) uniform SceneBuffer { Scene scene; };
 
 uint light_count() {
@@ -51,8 +52,8 @@ uint wave_count() {
 // The same buffer as texels, for the arrays: on lavapipe an index that is
 // not a constant (a loop's counter, a hit's material) is a different value
 // in every SIMD lane as far as the compiler knows, so `scene.waves[i]`
-// would be a load per lane and member; a texel fetch is one vector gather.
-// Each kernel that includes this file names the binding.
+// would be a load per lane and member; a texel fetch loads each lane's 16
+// bytes whole. Each kernel that includes this file names the binding.
 layout(binding = SCENE_TEXELS_BINDING) uniform usamplerBuffer scene_texels;
 
 vec4 scene_texel(uint at) {
