@@ -238,7 +238,8 @@ impl Default for Settings {
 const WORKGROUP_SIDE: u32 = 8;
 const PHOTON_BYTES: u64 = std::mem::size_of::<Photon>() as u64;
 const MAX_IMAGE_SIDE: u32 = 16384;
-/// Per pixel: photons visited, queries, photons contributing, padding.
+/// Per pixel: photons visited, queries, photons contributing, and the mark
+/// its pass writes when it finishes the pixel.
 const GATHER_COUNT_BYTES: u64 = 16;
 /// A pixel's last gather count when pass 2 finished it within the loop limit
 /// (`PIXEL_DONE` in glsl/common.glsl).
