@@ -372,16 +372,16 @@ bool arrives_against(uint bits, vec3 n) {
     return dot(d, n) < 0.0;
 }
 
-// lavapipe (llvmpipe) ends every loop of an invocation once its loops have
-// run 65535 iterations in all (a guard against endless shaders), and the
-// results are then silently wrong. 1 if that happened to this invocation: a
-// last loop of `probe` iterations (a push constant, 2, so the compiler
-// cannot unroll it) then stops after its first.
 // The last word of a pixel's gather counts: written, and whether the loop
 // limit cut its work short (0: never written).
 #define PIXEL_DONE 1u
 #define PIXEL_CUT_SHORT 2u
 
+// lavapipe (llvmpipe) ends every loop of an invocation once its loops have
+// run 65535 iterations in all (a guard against endless shaders), and the
+// results are then silently wrong. 1 if that happened to this invocation: a
+// last loop of `probe` iterations (a push constant, 2, so the compiler
+// cannot unroll it) then stops after its first.
 uint loop_limit_reached(uint probe) {
     uint n = 0u;
     for (uint k = 0u; k < probe; ++k) {

@@ -110,7 +110,7 @@ impl<'a> SceneTracer<'a> {
 
     /// The refinement of `water_root` in glsl/scene.glsl: Illinois regula
     /// falsi. (The shader runs the march and the refinement in one loop; the
-    /// phi it evaluates, and in what order, are the same.)
+    /// phi it evaluates, and in what order, are the same as here.)
     fn refine_root(
         &self,
         o: Vec3,
@@ -160,6 +160,9 @@ impl<'a> SceneTracer<'a> {
         let monotonic = d.z.abs() > slope;
         let lipschitz = d.z.abs() + slope;
         let mut f0 = self.phi(o + t0 * d);
+        if monotonic && (f0 > 0.0) == (d.z > 0.0) {
+            return None; // phi only moves away from zero (a ray leaving the surface)
+        }
         let mut to_end = monotonic || any_crossing;
         for _ in 0..MARCH_STEPS {
             let t1 = if to_end {
