@@ -165,11 +165,22 @@ void walk_irradiance(vec3 origin, vec3 dir) {
     }
 }
 
+// Where in the pixel this pass's camera ray goes through: the centre in
+// pass 0 (a one-pass render is today's frame), then the pixel's own
+// Owen-scrambled Sobol sequence over the passes, so the average over passes
+// is the pixel's box-filtered value and its edges are anti-aliased.
+vec2 pixel_sample(uvec2 pixel) {
+    if (params.pass_index == 0u) {
+        return vec2(0.5);
+    }
+    return sobol_2d(params.pass_index - 1u, rng_init(params.seed, pixel.y * params.width + pixel.x));
+}
+
 // The camera path through a pixel: fills `diffuse` and returns the sky's
 // share of its radiance (0 for the irradiance output).
 vec3 walk_camera_path(uvec2 pixel) {
     Camera cam = scene.camera;
-    vec2 ndc = (vec2(pixel) + 0.5) / vec2(params.width, params.height) * 2.0 - 1.0;
+    vec2 ndc = (vec2(pixel) + pixel_sample(pixel)) / vec2(params.width, params.height) * 2.0 - 1.0;
     vec3 offset = ndc.x * cam.half_width * cam.right - ndc.y * cam.half_height * cam.up;
     vec3 origin = cam.origin;
     vec3 dir = cam.forward;

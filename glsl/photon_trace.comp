@@ -47,35 +47,15 @@ vec3 aimed_direction(Light light, vec2 u, inout uint rng) {
     return vec3(r * cos(phi), r * sin(phi), z);
 }
 
-// ceil(sqrt(n)), exactly.
-uint ceil_sqrt(uint n) {
-    uint w = uint(sqrt(float(n)));
-    if (w * w < n) {
-        w += 1u;
-    }
-    if (w > 0u && (w - 1u) * (w - 1u) >= n) {
-        w -= 1u;
-    }
-    return w;
-}
-
 // The two numbers in [0, 1)^2 that pick the direction of photon `index`
-// from light `j`: a jittered grid over the light's photons, ceil(sqrt(count))
-// a row, so that neighbouring photons (a SIMD vector's lanes) leave in
-// neighbouring directions and take the same paths through the scene; the
-// grid is shifted by one random offset per light and seed (a
-// Cranley–Patterson rotation, modulo 1), which keeps every photon uniform on
-// its own, even where the grid's last row is short. `emission_pair` in
-// src/reference/mod.rs.
-vec2 emission_pair(Light light, uint j, uint index, inout uint rng) {
-    uint count = light.photon_end - light.photon_begin;
-    uint k = index - light.photon_begin;
-    uint w = ceil_sqrt(count);
-    uint h = (count + w - 1u) / w;
-    vec2 jitter = vec2(rng_next(rng), rng_next(rng));
-    uint shift_rng = rng_init(params.seed ^ EMISSION_SHIFT_SALT, j);
-    vec2 shift = vec2(rng_next(shift_rng), rng_next(shift_rng));
-    return fract((vec2(k % w, k / w) + jitter) / vec2(w, h) + shift);
+// from light `j` (and, with `stream` 1, a rect light's point of emission):
+// the light's photons are the first points of an Owen-scrambled Sobol
+// sequence keyed by the pass's seed, the light and the stream, so each light
+// is stratified over its own photons whatever their count, and passes are
+// independent. `emission_pair` in src/reference/mod.rs.
+vec2 emission_pair(Light light, uint j, uint index, uint stream) {
+    uint seed = rng_init(params.seed ^ EMISSION_SALT, 2u * j + stream);
+    return sobol_2d(index - light.photon_begin, seed);
 }
 
 void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {
@@ -119,10 +99,9 @@ void main() {
     vec3 power = light.photon_power;
     bool aimed = scene_has(FEATURE_AIMED) && light.emit_cell_count > 0u;
     if (scene_has(FEATURE_LIGHT(LIGHT_RECT)) && light.kind == LIGHT_RECT) {
-        float u0 = rng_next(rng);
-        float u1 = rng_next(rng);
-        origin = light.position + (u0 - 0.5) * light.edge_u + (u1 - 0.5) * light.edge_v;
-        vec2 u = emission_pair(light, j, index, rng);
+        vec2 at = emission_pair(light, j, index, 1u);
+        origin = light.position + (at.x - 0.5) * light.edge_u + (at.y - 0.5) * light.edge_v;
+        vec2 u = emission_pair(light, j, index, 0u);
         if (aimed) {
             dir = aimed_direction(light, u, rng);
             float cos_theta = dot(dir, light.normal);
@@ -136,7 +115,7 @@ void main() {
         }
     } else {
         origin = light.position;
-        vec2 u = emission_pair(light, j, index, rng);
+        vec2 u = emission_pair(light, j, index, 0u);
         dir = aimed ? aimed_direction(light, u, rng) : uniform_sphere(u.x, u.y);
     }
 

@@ -9,12 +9,20 @@
 #include "scene.glsl"
 #include "gather_stages.glsl"
 
-#define RECT_LIGHT_SAMPLES 4  // per edge: a fixed 4x4 grid, so images are noise-free
+#define RECT_LIGHT_SAMPLES 4  // per edge: a 4x4 grid of strata
+
+// The random numbers of a shading point's shadow rays: keyed by the point
+// itself, so the fused and the staged pass 2 draw the same ones.
+uint shading_rng(vec3 p) {
+    uvec3 b = floatBitsToUint(p);
+    return rng_init(params.pass_seed, b.x ^ pcg_hash(b.y ^ pcg_hash(b.z)));
+}
 
 // Direct irradiance from the lights (W/m^2 per channel).
 vec3 direct_irradiance(vec3 p, vec3 n) {
     vec3 e = vec3(0.0);
     vec3 from = p + SURFACE_EPSILON * n;
+    uint rng = shading_rng(p);
     [[dont_unroll]] for (uint l = 0u; l < light_count(); ++l) {
         Light light = light_at(l);
         if (scene_has(FEATURE_LIGHT(LIGHT_POINT)) && light.kind == LIGHT_POINT) {
@@ -29,12 +37,19 @@ vec3 direct_irradiance(vec3 p, vec3 n) {
         if (!scene_has(FEATURE_LIGHT(LIGHT_RECT))) {
             continue;
         }
-        // A one-sided Lambertian rectangle, on a fixed grid of samples so
-        // images are noise-free.
+        // A one-sided Lambertian rectangle, one sample in each cell of a
+        // grid: the cells' centres in pass 0 (noise-free), a random point
+        // of each cell in later passes, so the average over passes
+        // integrates the light's area.
         float sum = 0.0;
+        bool jitter = params.pass_index != 0u;
         [[dont_unroll]] for (int i = 0; i < RECT_LIGHT_SAMPLES; ++i) {
             [[dont_unroll]] for (int j = 0; j < RECT_LIGHT_SAMPLES; ++j) {
-                vec2 s = (vec2(i, j) + 0.5) / float(RECT_LIGHT_SAMPLES) - 0.5;
+                vec2 u = vec2(0.5);
+                if (jitter) {
+                    u = vec2(rng_next(rng), rng_next(rng));
+                }
+                vec2 s = (vec2(i, j) + u) / float(RECT_LIGHT_SAMPLES) - 0.5;
                 vec3 q = light.position + s.x * light.edge_u + s.y * light.edge_v;
                 vec3 w = q - p;
                 float r2 = dot(w, w);

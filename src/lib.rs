@@ -12,12 +12,13 @@ pub mod output;
 pub mod photon;
 pub mod reference;
 pub mod render;
+pub mod sampling;
 pub mod scene;
 pub mod shaders;
 
 pub use error::{Error, Result};
 pub use render::{
-    DirectLight, Emission, Frame, GatherMode, Kernel, Output, Pass2, Renderer, Settings, SortMode,
-    Stats,
+    Budget, DirectLight, Emission, Frame, GatherMode, Kernel, Output, Pass2, Renderer, Settings,
+    SortMode, Stats,
 };
 pub use scene::{LightChoice, Scene};

@@ -104,6 +104,12 @@ impl PendingOutput {
         &self.target
     }
 
+    /// The temporary file the output is written to before it is renamed
+    /// over the target.
+    pub fn temporary_path(&self) -> &Path {
+        &self.temporary
+    }
+
     /// Writes `bytes`, syncs, and renames over the target.
     pub fn commit(mut self, bytes: &[u8]) -> Result<()> {
         let io_error = |source| Error::Output {

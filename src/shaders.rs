@@ -25,3 +25,5 @@ pub const CELL_TABLE_SCAN: &[u8] = spirv!("cell_table_scan.comp");
 /// storage-image pattern (tests).
 pub const TEST_FILL: &[u8] = spirv!("test_fill.comp");
 pub const TEST_IMAGE: &[u8] = spirv!("test_image.comp");
+/// Progressive rendering: a pass added into the sums over passes.
+pub const ACCUMULATE: &[u8] = spirv!("accumulate.comp");

@@ -129,7 +129,9 @@ fn validate_reports_zero_messages_for_every_mode() {
                 let (out, stats) = render_small_validated(
                     &dir,
                     &name,
-                    &["--gather", gather, "--light", light, "--depth", depth],
+                    &[
+                        "--gather", gather, "--sort", "cpu", "--light", light, "--depth", depth,
+                    ],
                 );
                 let png = image::open(&out).expect("a PNG");
                 assert_eq!((png.width(), png.height()), (24, 16));

@@ -150,7 +150,7 @@ fn naive_scans_a_map_past_the_devices_loop_limit() {
         width: 16,
         height: 16,
         trace_depth: 2,
-        ..Settings::default()
+        ..Settings::paper()
     };
     let naive = render_validated(&scene, &settings(GatherMode::Naive));
     let sorted = render_validated(&scene, &settings(GatherMode::Sorted));
@@ -188,7 +188,7 @@ fn a_gather_cut_short_by_the_loop_limit_is_an_error() {
         width: 8,
         height: 8,
         trace_depth: 1,
-        ..Settings::default()
+        ..Settings::paper()
     };
     for pass2 in [Pass2::Fused, Pass2::Staged] {
         assert_refused_by_the_loop_limit(
@@ -219,7 +219,7 @@ fn a_photon_trace_cut_short_by_the_loop_limit_is_an_error() {
         width: 8,
         height: 8,
         max_bounces: 100_000,
-        ..Settings::default()
+        ..Settings::paper()
     };
     assert_refused_by_the_loop_limit(&scene, &settings, "photon pass");
 }

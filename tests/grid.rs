@@ -83,7 +83,7 @@ fn grid_visits_close_to_the_geometric_limit_at_default_settings() {
         gather,
         width: 96,
         height: 96,
-        ..Settings::default()
+        ..Settings::paper()
     };
     let grid = render_validated(&scene, &settings(GatherMode::Grid));
     let sorted = render_validated(&scene, &settings(GatherMode::Sorted));
@@ -109,7 +109,7 @@ fn aimed_emission_keeps_the_floor_irradiance_and_stores_more() {
             width: 16,
             height: 16,
             emit,
-            ..Settings::default()
+            ..Settings::paper()
         };
         common::validated(|ctx| {
             let mut renderer = caustics::Renderer::new(ctx, &scene, &settings).unwrap();

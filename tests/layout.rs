@@ -421,11 +421,11 @@ fn push_constants_match_glsl() {
                 grid_min,
                 grid_reach,
                 cell_size,
-                _pad1,
+                pass_index,
                 inv_cell_size,
-                _pad2,
+                pass_seed,
                 grid_dims,
-                _pad3,
+                seed,
             }),
         );
     }

@@ -70,7 +70,7 @@ fn settings(scene: &Scene, photon_side: u32, epsilon_m: f32, kernel: Kernel) -> 
         gather_radius_fraction: epsilon_m / scene.size(),
         kernel,
         output: Output::Irradiance,
-        ..Settings::default()
+        ..Settings::paper()
     }
 }
 

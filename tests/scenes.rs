@@ -48,7 +48,7 @@ fn every_shipped_scene_renders_validation_clean() {
             height: 20,
             trace_depth: loaded.render.depth.unwrap_or(2),
             gather_radius_fraction: 0.05,
-            ..Settings::default()
+            ..Settings::paper()
         };
         let frame = common::validated(|ctx| {
             Renderer::new(ctx, &loaded.scene, &settings)
@@ -176,7 +176,7 @@ fn render_section_sets_defaults_that_flags_override() {
     let pool = std::fs::read_to_string(scene_path("pool.toml")).unwrap();
     let small = pool
         .replace("size = 512", "size = [10, 6]")
-        .replace("photons = 256", "photons = 8");
+        .replace("photons = 1024", "photons = 8");
     let scene = dir.join("small.toml");
     std::fs::write(&scene, small).unwrap();
     let render = |extra: &[&str], out: &str| {

@@ -6,11 +6,12 @@
 //!
 //! [`transfer`] is the bus round trip in isolation.
 
+pub mod converge;
 mod plot;
 mod report;
 pub mod transfer;
 
-pub use plot::write_plot;
+pub use plot::{write_converge_plot, write_plot};
 
 use crate::error::{Error, Result};
 use crate::gpu::Context;

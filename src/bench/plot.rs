@@ -126,3 +126,95 @@ fn draw(
     root.present()?;
     Ok(())
 }
+
+/// `--converge --plot`: relative L1 and RMSE against wall time, both axes
+/// logarithmic.
+pub fn write_converge_plot(
+    report: &super::converge::ConvergeReport,
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>> {
+    let mut pixels = vec![255u8; width as usize * height as usize * 3];
+    draw_converge(report, &mut pixels, width, height).map_err(|e| {
+        Error::InvalidSettings(format!(
+            "cannot draw the plot ({e}); it needs a TrueType font through fontconfig: \
+             install fonts-dejavu-core"
+        ))
+    })?;
+    Ok(pixels)
+}
+
+fn draw_converge(
+    report: &super::converge::ConvergeReport,
+    pixels: &mut [u8],
+    width: u32,
+    height: u32,
+) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    let root = BitMapBackend::with_buffer(pixels, (width, height)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let points = &report.points;
+    if points.is_empty() {
+        return Err("no points".into());
+    }
+    let (t_min, t_max) = points.iter().fold((f64::MAX, 0.0f64), |(lo, hi), p| {
+        (lo.min(p.wall_s), hi.max(p.wall_s))
+    });
+    let (e_min, e_max) = points.iter().fold((f64::MAX, 0.0f64), |(lo, hi), p| {
+        (
+            lo.min(p.error.relative_l1),
+            hi.max(p.error.relative_rmse.max(p.error.relative_l1)),
+        )
+    });
+    let m = &report.machine;
+    let title = format!(
+        "error against the exact answer: {} ({}² photons a pass, {} gather)",
+        report.scene, report.photon_map_side, report.gather
+    );
+    let subtitle = format!(
+        "{}, {}; CPU: {} ({} cores)",
+        m.device, m.driver, m.cpu, m.cpu_cores
+    );
+    let (header, body) = root.split_vertically(52);
+    header.draw(&Text::new(title, (16, 10), ("sans-serif", 18).into_font()))?;
+    header.draw(&Text::new(
+        subtitle,
+        (16, 32),
+        ("sans-serif", 12).into_font().color(&BLACK.mix(0.7)),
+    ))?;
+    let mut chart = ChartBuilder::on(&body)
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(
+            ((t_min / 1.5)..(t_max * 1.5)).log_scale(),
+            ((e_min / 1.5)..(e_max * 1.5)).log_scale(),
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time, s (log scale)")
+        .y_desc("error relative to the mean (log scale)")
+        .y_label_formatter(&|e| format!("{:.1} %", e * 100.0))
+        .draw()?;
+    type Metric = fn(&super::converge::ImageError) -> f64;
+    let series: [(&str, Metric, &RGBColor); 2] = [
+        ("relative L1", |e| e.relative_l1, &BLUE),
+        ("relative RMSE", |e| e.relative_rmse, &RED),
+    ];
+    for (label, value, color) in series {
+        let line: Vec<(f64, f64)> = points.iter().map(|p| (p.wall_s, value(&p.error))).collect();
+        let style = color.stroke_width(2);
+        chart
+            .draw_series(LineSeries::new(line.clone(), style))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        chart.draw_series(line.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -3,11 +3,12 @@
 //! CSV and a plot on request; a progress bar on stderr.
 
 use super::render::{load_scene, parse_epsilon, LightArg};
+use caustics::bench::converge::{run_converge, ReferenceImage};
 use caustics::bench::transfer::{run_transfer, TransferConfig};
-use caustics::bench::{run_sweep, write_plot, SweepConfig};
+use caustics::bench::{run_sweep, write_converge_plot, write_plot, SweepConfig};
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
-use caustics::{Emission, GatherMode, Settings, SortMode};
+use caustics::{Budget, Emission, GatherMode, Settings, SortMode};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -43,7 +44,7 @@ pub struct BenchArgs {
     /// The built-in pool's light (not with --scene).
     #[arg(long, value_enum, conflicts_with = "scene")]
     light: Option<LightArg>,
-    /// Gather radius ε as a fraction of the scene size [default: 0.015].
+    /// Gather radius ε as a fraction of the scene size [default: 0.008].
     #[arg(long, allow_negative_numbers = true, value_parser = parse_epsilon)]
     epsilon: Option<f32>,
     /// Timed frames per cell, after the warm-up frames.
@@ -60,15 +61,38 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     repeats: u32,
     /// The bus round trip in isolation instead of the sweep.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "converge")]
     transfer: bool,
+    /// A progressive render's error against --reference as it converges
+    /// (instead of the sweep), with the settings `caustics render` uses for
+    /// the scene and its irradiance output.
+    #[arg(long, requires = "reference")]
+    converge: bool,
+    /// --converge: the exact irradiance of the scene (EXR), at the render's
+    /// size or an integer multiple of it.
+    #[arg(long, requires = "converge")]
+    reference: Option<PathBuf>,
+    /// --converge: stop before a pass would end after this many seconds
+    /// [default: 60].
+    #[arg(long, requires = "converge", value_parser = super::render::parse_seconds)]
+    seconds: Option<f64>,
+    /// --converge: stop after this many passes.
+    #[arg(long, requires = "converge", value_parser = clap::value_parser!(u32).range(1..))]
+    passes: Option<u32>,
+    /// --converge: progressive rendering's α [default: 0.667].
+    #[arg(long, requires = "converge", value_parser = super::render::parse_alpha)]
+    alpha: Option<f32>,
+    /// --converge: photon-map side of each pass [default: the scene's, or 256].
+    #[arg(long, requires = "converge", value_parser = clap::value_parser!(u32).range(1..))]
+    photons: Option<u32>,
     /// Write every figure as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Write one row per cell as CSV (the sweep).
+    /// Write one row per cell (or per point of --converge) as CSV.
     #[arg(long, conflicts_with = "transfer")]
     csv: Option<PathBuf>,
-    /// Plot fps against photon-map size, log scale, to a PNG (the sweep).
+    /// Plot fps against photon-map size (or --converge: the error against
+    /// time), log scales, to a PNG.
     #[arg(long, conflicts_with = "transfer")]
     plot: Option<PathBuf>,
     /// Run under the validation layer (slower; for checking, not timing).
@@ -186,7 +210,53 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         b.set_message(label.to_string());
     };
 
-    if args.transfer {
+    if args.converge {
+        let reference_path = args.reference.as_deref().expect("clap requires it");
+        let reference = ReferenceImage::load(reference_path)?;
+        let settings = Settings {
+            photon_map_side: args
+                .photons
+                .unwrap_or(super::render::file_settings(&file).photon_map_side),
+            gather_radius_fraction: base.gather_radius_fraction,
+            alpha: args.alpha.unwrap_or(base.alpha),
+            ..super::render::file_settings(&file)
+        };
+        let budget = Budget {
+            passes: args.passes,
+            seconds: Some(args.seconds.unwrap_or(60.0)),
+        };
+        let scene_name = args
+            .scene
+            .as_deref()
+            .map_or("the built-in pool".to_string(), |p| p.display().to_string());
+        let names = (scene_name.as_str(), &*reference_path.to_string_lossy());
+        let report = run_converge(&ctx, &scene, &settings, &reference, budget, names, |p| {
+            progress(
+                0,
+                1,
+                &format!(
+                    "{} passes, {:.1} s, rel. L1 {:.2} %",
+                    p.passes,
+                    p.wall_s,
+                    100.0 * p.error.relative_l1
+                ),
+            );
+        })?;
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        print!("{}", report.markdown());
+        if let Some(out) = json_out {
+            out.commit(&serde_json::to_vec_pretty(&report)?)?;
+        }
+        if let Some(out) = csv_out {
+            out.commit(report.csv().as_bytes())?;
+        }
+        if let Some(out) = plot_out {
+            let (w, h) = (900, 600);
+            out.commit_png(w, h, &write_converge_plot(&report, w, h)?)?;
+        }
+    } else if args.transfer {
         let config = TransferConfig {
             sizes: args
                 .sizes

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod devices;
+pub mod interrupt;
 pub mod render;
 
 use caustics::gpu::ValidationLog;

@@ -1,16 +1,18 @@
 //! `caustics render`: a scene (built in or a file) and settings (flags over
 //! the file's `[render]` section over the defaults) to one image.
 
+use super::interrupt;
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
 use caustics::scene::file::RenderDefaults;
 use caustics::{
-    DirectLight, Emission, GatherMode, Kernel, LightChoice, Output, Pass2, Renderer, Scene,
+    Budget, DirectLight, Emission, GatherMode, Kernel, LightChoice, Output, Pass2, Renderer, Scene,
     Settings, SortMode,
 };
 use clap::ValueEnum;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
@@ -20,7 +22,7 @@ pub struct RenderArgs {
     /// Scene file (TOML, see scenes/README.md); without it, the built-in pool.
     #[arg(long)]
     scene: Option<PathBuf>,
-    /// Photon-map side N: N×N photons are emitted [default: 256].
+    /// Photon-map side N: N×N photons are emitted (a pass) [default: 1024].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     photons: Option<u32>,
     /// Image size, W (square) or WxH [default: 512].
@@ -29,21 +31,23 @@ pub struct RenderArgs {
     /// Trace depth: specular bounces followed along a camera path, 1 to 4 [default: 2].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4))]
     depth: Option<u32>,
-    /// Gather radius ε as a fraction of the scene size, > 0 [default: 0.015].
+    /// Gather radius ε as a fraction of the scene size, > 0; the first pass's radius [default: 0.008].
     #[arg(long, allow_negative_numbers = true, value_parser = parse_epsilon)]
     epsilon: Option<f32>,
     /// naive: scan every photon; sorted: binary-search the sorted map for the
-    /// ε-slab; grid: visit the grid cells the ε-ball overlaps.
-    #[arg(long, value_enum, default_value_t = GatherArg::Sorted)]
-    gather: GatherArg,
+    /// ε-slab (the paper's); grid: visit the grid cells the ε-ball overlaps
+    /// [default: grid].
+    #[arg(long, value_enum)]
+    gather: Option<GatherArg>,
     /// Where the map is sorted: cpu (download, sort, upload: the paper's) or
-    /// gpu (a radix sort on the device, no bus round trip).
-    #[arg(long, value_enum, default_value_t = SortArg::Cpu)]
-    sort: SortArg,
+    /// gpu (a radix sort on the device, no bus round trip) [default: gpu].
+    #[arg(long, value_enum)]
+    sort: Option<SortArg>,
     /// uniform: the lights emit everywhere (the paper's); aimed: only toward
-    /// the specular objects, photons weighted by the share they stand for.
-    #[arg(long, value_enum, default_value_t = EmitArg::Uniform)]
-    emit: EmitArg,
+    /// the specular objects, photons weighted by the share they stand for
+    /// [default: aimed].
+    #[arg(long, value_enum)]
+    emit: Option<EmitArg>,
     /// Density-estimation kernel [default: box].
     #[arg(long, value_enum)]
     kernel: Option<KernelArg>,
@@ -77,6 +81,25 @@ pub struct RenderArgs {
     /// Write the frame's statistics and timings as JSON.
     #[arg(long)]
     stats: Option<PathBuf>,
+    /// Progressive rendering: the number of passes, each a fresh photon map
+    /// and camera sample per pixel, gathered with a shrinking radius; the
+    /// image is their mean [default: 1, or as many as --seconds allows].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    passes: Option<u32>,
+    /// Progressive rendering: stop before a pass would end later than this
+    /// many seconds after the start (with --passes: whichever comes first).
+    #[arg(long, value_parser = parse_seconds)]
+    seconds: Option<f64>,
+    /// Progressive rendering's α in (0, 1): pass i + 1 gathers with
+    /// r² = r_i² (i + α) / (i + 1) [default: 0.667].
+    #[arg(long, value_parser = parse_alpha)]
+    alpha: Option<f32>,
+    /// Rewrite the output every this many seconds while passes go on.
+    #[arg(long, value_parser = parse_seconds)]
+    snapshot_every: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -192,6 +215,24 @@ pub fn parse_epsilon(s: &str) -> Result<f32, String> {
     }
 }
 
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        _ => Err(format!(
+            "{s:?} is not a duration; use a positive number of seconds"
+        )),
+    }
+}
+
+pub fn parse_alpha(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(a) if a > 0.0 && a < 1.0 => Ok(a),
+        _ => Err(format!(
+            "{s:?} is not a valid alpha; use a number between 0 and 1 (exclusive), e.g. 0.667"
+        )),
+    }
+}
+
 pub fn parse_time(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
         Ok(t) if t.is_finite() => Ok(t),
@@ -221,66 +262,136 @@ pub fn load_scene(
 
 /// The scene and the settings: flags over the scene file's `[render]`
 /// section over the defaults.
-fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
-    let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
+/// The settings a scene file's `[render]` section asks for, over the
+/// defaults.
+pub fn file_settings(file: &RenderDefaults) -> Settings {
     let defaults = Settings::default();
-    let (width, height) = args
-        .size
-        .or(file.size)
-        .unwrap_or((defaults.width, defaults.height));
-    let kernel = match args.kernel {
-        Some(KernelArg::Box) => Kernel::Box,
-        Some(KernelArg::Cone) => Kernel::Cone,
-        None if file.kernel.as_deref() == Some("cone") => Kernel::Cone,
-        None => Kernel::Box,
-    };
-    let settings = Settings {
-        photon_map_side: args
-            .photons
-            .or(file.photons)
-            .unwrap_or(defaults.photon_map_side),
+    let (width, height) = file.size.unwrap_or((defaults.width, defaults.height));
+    Settings {
+        photon_map_side: file.photons.unwrap_or(defaults.photon_map_side),
         width,
         height,
-        trace_depth: args.depth.or(file.depth).unwrap_or(defaults.trace_depth),
-        gather_radius_fraction: args
-            .epsilon
-            .or(file.epsilon)
-            .unwrap_or(defaults.gather_radius_fraction),
-        gather: args.gather.mode(),
-        sort: args.sort.mode(),
-        emit: args.emit.mode(),
-        kernel,
+        trace_depth: file.depth.unwrap_or(defaults.trace_depth),
+        gather_radius_fraction: file.epsilon.unwrap_or(defaults.gather_radius_fraction),
+        kernel: match file.kernel.as_deref() {
+            Some("cone") => Kernel::Cone,
+            _ => Kernel::Box,
+        },
+        seed: file.seed.unwrap_or(defaults.seed),
+        time: file.time.unwrap_or(defaults.time),
+        ..defaults
+    }
+}
+
+/// The scene and the settings: flags over the scene file's `[render]`
+/// section over the defaults.
+fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
+    let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
+    let base = file_settings(&file);
+    let (width, height) = args.size.unwrap_or((base.width, base.height));
+    let gather = args.gather.map_or(base.gather, GatherArg::mode);
+    let direct = match args.direct {
+        DirectArg::Rays => DirectLight::ShadowRays,
+        DirectArg::Photons => DirectLight::Photons,
+    };
+    // Defaults that the chosen modes leave without meaning give way: the
+    // naive gather sorts nothing, and a map holding direct light needs
+    // photons everywhere.
+    let sort = match (args.sort, gather) {
+        (Some(sort), _) => sort.mode(),
+        (None, GatherMode::Naive) => SortMode::Cpu,
+        (None, _) => base.sort,
+    };
+    let emit = match (args.emit, direct) {
+        (Some(emit), _) => emit.mode(),
+        (None, DirectLight::Photons) => Emission::Uniform,
+        (None, _) => base.emit,
+    };
+    let settings = Settings {
+        photon_map_side: args.photons.unwrap_or(base.photon_map_side),
+        width,
+        height,
+        trace_depth: args.depth.unwrap_or(base.trace_depth),
+        gather_radius_fraction: args.epsilon.unwrap_or(base.gather_radius_fraction),
+        gather,
+        sort,
+        emit,
+        kernel: match args.kernel {
+            Some(KernelArg::Box) => Kernel::Box,
+            Some(KernelArg::Cone) => Kernel::Cone,
+            None => base.kernel,
+        },
         output: match args.aov {
             AovArg::Radiance => Output::Radiance,
             AovArg::Irradiance => Output::Irradiance,
         },
-        direct: match args.direct {
-            DirectArg::Rays => DirectLight::ShadowRays,
-            DirectArg::Photons => DirectLight::Photons,
-        },
+        direct,
         pass2: args.pass2.form(),
-        seed: args.seed.or(file.seed).unwrap_or(defaults.seed),
-        time: args.time.or(file.time).unwrap_or(defaults.time),
-        ..defaults
+        seed: args.seed.unwrap_or(base.seed),
+        alpha: args.alpha.unwrap_or(base.alpha),
+        time: args.time.unwrap_or(base.time),
+        ..base
     };
     settings.validate()?;
     Ok((scene, settings))
 }
 
 pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
+    let start = Instant::now();
     let (scene, settings) = scene_and_settings(args)?;
+    let budget = Budget {
+        passes: args.passes.or(args.seconds.is_none().then_some(1)),
+        seconds: args.seconds,
+    };
+    interrupt::install();
     // Claim the outputs first: an unwritable path fails now, not after the render.
-    let (image_out, format) = PendingOutput::image(&args.out)?;
+    let (mut image_out, format) = PendingOutput::image(&args.out)?;
+    interrupt::remove_on_exit(image_out.temporary_path());
     let stats_out = args.stats.as_deref().map(PendingOutput::new).transpose()?;
+    if let Some(out) = &stats_out {
+        interrupt::remove_on_exit(out.temporary_path());
+    }
 
     let ctx = Context::new(&ContextOptions {
         validation: args.validate,
         device_name: None,
     })?;
     let log = ctx.validation_log();
+    let mut interrupted = false;
     let frame = {
         let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
-        renderer.render()?
+        let bar = ProgressBar::new(&budget, settings.photon_count(), args.quiet);
+        let mut last_snapshot = Instant::now();
+        renderer.reset();
+        while budget.allows_another(
+            renderer.passes(),
+            start.elapsed().as_secs_f64(),
+            renderer.mean_pass_seconds(),
+        ) {
+            let report = renderer.add_pass()?;
+            bar.update(&report, start.elapsed().as_secs_f64());
+            if interrupt::requested() {
+                interrupted = true;
+                break;
+            }
+            if args
+                .snapshot_every
+                .is_some_and(|s| last_snapshot.elapsed().as_secs_f64() >= s)
+            {
+                let snapshot = renderer.frame()?;
+                image_out.commit_image(
+                    format,
+                    snapshot.width,
+                    snapshot.height,
+                    &snapshot.radiance,
+                    args.exposure,
+                )?;
+                image_out = PendingOutput::new(&args.out)?;
+                last_snapshot = Instant::now();
+            }
+        }
+        bar.finish();
+        renderer.frame()?
     };
     drop(ctx); // Destroy the device now, so leak reports are counted below.
 
@@ -296,6 +407,81 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         stats_out.commit(&json)?;
     }
     eprintln!("{}", frame.stats);
+    let passes = frame.stats.progressive.passes;
+    if interrupted {
+        eprintln!(
+            "interrupted: wrote {} ({passes} pass{})",
+            args.out.display(),
+            if passes == 1 { "" } else { "es" }
+        );
+        return Ok(ExitCode::from(130));
+    }
     eprintln!("wrote {}", args.out.display());
     Ok(super::validation_verdict(args.validate, &log))
+}
+
+/// Passes done, photons traced, their rate, elapsed and remaining time, on
+/// stderr (indicatif draws nothing where stderr is not a terminal).
+struct ProgressBar {
+    bar: indicatif::ProgressBar,
+    budget: Budget,
+    photons_per_pass: u64,
+}
+
+impl ProgressBar {
+    fn new(budget: &Budget, photons_per_pass: u64, quiet: bool) -> Self {
+        // The bar's length: passes, or with a time budget alone, tenths of
+        // a second.
+        let length = match (budget.passes, budget.seconds) {
+            (Some(n), _) => n as u64,
+            (None, Some(s)) => (s * 10.0).ceil() as u64,
+            (None, None) => 1,
+        };
+        let bar = if quiet {
+            indicatif::ProgressBar::hidden()
+        } else {
+            indicatif::ProgressBar::with_draw_target(
+                Some(length),
+                indicatif::ProgressDrawTarget::stderr(),
+            )
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {msg}").expect("a valid template"),
+        );
+        Self {
+            bar,
+            budget: *budget,
+            photons_per_pass,
+        }
+    }
+
+    fn update(&self, report: &caustics::render::PassReport, elapsed_s: f64) {
+        let pass_s = report.elapsed_ms / 1e3 / report.passes as f64;
+        let remaining_s = match (self.budget.passes, self.budget.seconds) {
+            (Some(n), seconds) => {
+                let by_passes = n.saturating_sub(report.passes) as f64 * pass_s;
+                seconds.map_or(by_passes, |s| by_passes.min((s - elapsed_s).max(0.0)))
+            }
+            (None, Some(s)) => (s - elapsed_s).max(0.0),
+            (None, None) => 0.0,
+        };
+        let position = match (self.budget.passes, self.budget.seconds) {
+            (Some(_), _) => report.passes as u64,
+            _ => (elapsed_s * 10.0) as u64,
+        };
+        self.bar.set_position(position);
+        let photons = report.photons_emitted;
+        self.bar.set_message(format!(
+            "{} passes, {:.1} M photons, {:.1} M photons/s, {:.1} s elapsed, {:.1} s left",
+            report.passes,
+            photons as f64 / 1e6,
+            self.photons_per_pass as f64 / pass_s.max(1e-9) / 1e6,
+            elapsed_s,
+            remaining_s
+        ));
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
 }

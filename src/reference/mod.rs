@@ -17,29 +17,8 @@ const MARCH_MIN_STEP: f32 = 1.0e-3;
 const REFINE_STEPS: usize = 12;
 const ROOT_TOLERANCE: f32 = 1.0e-6;
 
-/// The PCG stream of `glsl/common.glsl`.
-pub struct Rng(u32);
-
-fn pcg_hash(v: u32) -> u32 {
-    let state = v.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
-    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
-    (word >> 22) ^ word
-}
-
-impl Rng {
-    pub fn new(seed: u32, index: u32) -> Self {
-        Rng(pcg_hash(index ^ pcg_hash(seed)))
-    }
-
-    /// Uniform in [0, 1), 24 bits.
-    pub fn next_f32(&mut self) -> f32 {
-        self.0 = self.0.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
-        let state = self.0;
-        let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
-        let word = (word >> 22) ^ word;
-        (word >> 8) as f32 * (1.0 / 16_777_216.0)
-    }
-}
+pub use crate::sampling::Rng;
+use crate::sampling::{rng_init, sobol_2d};
 
 /// What a ray hit: a material of the scene, or the water.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -459,36 +438,17 @@ fn aimed_direction(light: &GpuLight, emit_cells: &[u32], u: Vec2, rng: &mut Rng)
     Vec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
-/// Mixed into the seed for the emission grid's shifts
-/// (`EMISSION_SHIFT_SALT` in glsl/common.glsl).
-const EMISSION_SHIFT_SALT: u32 = 0x9E37_79B9;
-
-/// `ceil_sqrt` in glsl/photon_trace.comp.
-fn ceil_sqrt(n: u32) -> u32 {
-    let mut w = (n as f32).sqrt() as u32;
-    if w * w < n {
-        w += 1;
-    }
-    if w > 0 && (w - 1) * (w - 1) >= n {
-        w -= 1;
-    }
-    w
-}
+/// Mixed into the seed of each light's emission points (`EMISSION_SALT`
+/// in glsl/common.glsl).
+const EMISSION_SALT: u32 = 0x9E37_79B9;
 
 /// `emission_pair` in glsl/photon_trace.comp: the two numbers that pick
-/// photon `index`'s direction from light `j`, a jittered grid over the
-/// light's photons shifted by a random offset per light and seed.
-fn emission_pair(light: &GpuLight, j: u32, index: u32, seed: u32, rng: &mut Rng) -> Vec2 {
-    let count = light.photon_end - light.photon_begin;
-    let k = index - light.photon_begin;
-    let w = ceil_sqrt(count);
-    let h = count.div_ceil(w);
-    let jitter = Vec2::new(rng.next_f32(), rng.next_f32());
-    let mut shift_rng = Rng::new(seed ^ EMISSION_SHIFT_SALT, j);
-    let shift = Vec2::new(shift_rng.next_f32(), shift_rng.next_f32());
-    let x = (Vec2::new((k % w) as f32, (k / w) as f32) + jitter) / Vec2::new(w as f32, h as f32)
-        + shift;
-    x - x.floor()
+/// photon `index`'s direction from light `j` (stream 0) or a rect light's
+/// point of emission (stream 1), from the light's Owen-scrambled Sobol
+/// sequence.
+fn emission_pair(light: &GpuLight, j: u32, index: u32, seed: u32, stream: u32) -> Vec2 {
+    let seed = rng_init(seed ^ EMISSION_SALT, 2 * j + stream);
+    Vec2::from(sobol_2d(index - light.photon_begin, seed))
 }
 
 /// Photon `index` of pass 1, as the GPU traces it; `emit_cells` is the
@@ -510,10 +470,10 @@ pub fn trace_photon(
     let mut power = v3(light.photon_power);
     let aimed = light.emit_cell_count > 0;
     let (mut origin, mut dir) = if light.kind == LIGHT_RECT {
-        let (u0, u1) = (rng.next_f32(), rng.next_f32());
+        let at = emission_pair(light, j as u32, index, params.seed, 1);
         let origin =
-            v3(light.position) + (u0 - 0.5) * v3(light.edge_u) + (u1 - 0.5) * v3(light.edge_v);
-        let u = emission_pair(light, j as u32, index, params.seed, &mut rng);
+            v3(light.position) + (at.x - 0.5) * v3(light.edge_u) + (at.y - 0.5) * v3(light.edge_v);
+        let u = emission_pair(light, j as u32, index, params.seed, 0);
         if aimed {
             let dir = aimed_direction(light, emit_cells, u, &mut rng);
             let cos_theta = dir.dot(v3(light.normal));
@@ -531,7 +491,7 @@ pub fn trace_photon(
             (origin, cosine_hemisphere(v3(light.normal), u.x, u.y))
         }
     } else {
-        let u = emission_pair(light, j as u32, index, params.seed, &mut rng);
+        let u = emission_pair(light, j as u32, index, params.seed, 0);
         let dir = if aimed {
             aimed_direction(light, emit_cells, u, &mut rng)
         } else {

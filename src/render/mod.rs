@@ -4,11 +4,17 @@
 
 mod gather_pass;
 pub mod params;
+pub mod progressive;
 mod stats;
 
 use gather_pass::{GatherPass, GatherTargets, StageTimes};
 
-pub use stats::{GatherStats, PhotonStats, SettingsStats, Stats, Timings, TransferStats};
+pub use progressive::{Budget, DEFAULT_ALPHA};
+pub use stats::{
+    GatherStats, PhotonStats, ProgressiveStats, SettingsStats, Stats, Timings, TransferStats,
+};
+
+use progressive::{pass_radius, pass_seed, PassTotals};
 
 use crate::error::{Error, Result};
 use crate::gpu::{
@@ -20,8 +26,9 @@ use crate::photon::{sort_photon_map, Grid, Photon, MAX_ROWS_PER_PHOTON};
 use crate::scene::{GpuScene, Scene};
 use crate::shaders;
 use params::{
-    GatherConstants, GatherParams, PhotonPassParams, COUNT_FROM_SCENE, GATHER_GRID, GATHER_NAIVE,
-    GATHER_SORTED, KERNEL_BOX, KERNEL_CONE, LOOP_PROBE, OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
+    AccumulateParams, GatherConstants, GatherParams, PhotonPassParams, COUNT_FROM_SCENE,
+    GATHER_GRID, GATHER_NAIVE, GATHER_SORTED, KERNEL_BOX, KERNEL_CONE, LOOP_PROBE,
+    OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -198,6 +205,9 @@ pub struct Settings {
     pub direct: DirectLight,
     pub pass2: Pass2,
     pub seed: u32,
+    /// Progressive rendering's α (Knaus & Zwicker 2011): pass i + 1
+    /// gathers with r_{i+1}² = r_i² (i + α) / (i + 1), in (0, 1).
+    pub alpha: f32,
     /// Time of the water simulation, s.
     pub time: f32,
     /// Specular events after which a photon is dropped.
@@ -215,22 +225,41 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            photon_map_side: 256,
+            photon_map_side: 1024,
             width: 512,
             height: 512,
             trace_depth: 2,
-            gather_radius_fraction: 0.015,
-            gather: GatherMode::Sorted,
-            sort: SortMode::Cpu,
-            emit: Emission::Uniform,
+            gather_radius_fraction: 0.008,
+            gather: GatherMode::Grid,
+            sort: SortMode::Gpu,
+            emit: Emission::Aimed,
             kernel: Kernel::Box,
             output: Output::Radiance,
             direct: DirectLight::ShadowRays,
             pass2: Pass2::Fused,
             seed: 1,
+            alpha: DEFAULT_ALPHA,
             time: 0.0,
             max_bounces: 8,
             specialize_scene_counts: true,
+        }
+    }
+}
+
+impl Settings {
+    /// The paper's settings: a 256×256 map emitted everywhere, sorted on
+    /// the CPU through staging, the ε-slab of the sorted range, ε = 1.5 %
+    /// of the scene. The defaults differ only in what makes a progressive
+    /// render converge faster here (more photons a pass, aimed emission,
+    /// the grid gather, the GPU sort, a smaller first radius).
+    pub fn paper() -> Self {
+        Self {
+            photon_map_side: 256,
+            gather_radius_fraction: 0.015,
+            gather: GatherMode::Sorted,
+            sort: SortMode::Cpu,
+            emit: Emission::Uniform,
+            ..Self::default()
         }
     }
 }
@@ -291,6 +320,12 @@ impl Settings {
                  hold direct light; use --direct rays with --emit aimed"
                     .into(),
             );
+        }
+        if !(self.alpha > 0.0 && self.alpha < 1.0) {
+            return invalid(format!(
+                "alpha {} is out of range; use a number between 0 and 1 (exclusive), e.g. 0.667",
+                self.alpha
+            ));
         }
         if !self.time.is_finite() {
             return invalid(format!(
@@ -425,8 +460,32 @@ pub struct Renderer {
     image_readback: Buffer,
     gather_counts: Buffer,
     gather_counts_readback: Buffer,
+    /// Progressive rendering: the sums over passes of the image and of the
+    /// gather counts (device-local), and what adds a pass into them.
+    accumulate: ComputePipeline,
+    radiance_sum: Buffer,
+    count_sum: Buffer,
+    /// Passes added into the sums since `reset`, and what they add up to.
+    passes: u32,
+    /// The pass in progress, or the last one run.
+    pass_index: u32,
+    totals: PassTotals,
     timestamps: TimestampQueries,
     ctx: Arc<Context>,
+}
+
+/// What one pass of a progressive render reports as it ends.
+#[derive(Clone, Debug)]
+pub struct PassReport {
+    /// Passes done, this one included.
+    pub passes: u32,
+    /// Photons emitted in all passes so far.
+    pub photons_emitted: u64,
+    /// The radius this pass gathered with, scene units.
+    pub gather_radius: f32,
+    /// The passes' own time so far (not the setup), ms.
+    pub elapsed_ms: f64,
+    pub timings: Timings,
 }
 
 /// Pass 1's results as the host sees them.
@@ -450,9 +509,8 @@ struct Gathered {
     upload_ms: f64,
     gather_ms: f64,
     stages: StageTimes,
-    readback_ms: f64,
+    accumulate_ms: f64,
     upload_bytes: u64,
-    readback_bytes: u64,
 }
 
 impl Renderer {
@@ -462,6 +520,7 @@ impl Renderer {
         let entries_per_photon = settings.sorted_slots_per_photon();
         let sorted_bytes = map_bytes * entries_per_photon as u64;
         let image = StorageImage::new(ctx, "radiance", settings.width, settings.height)?;
+        let image_bytes = image.byte_size();
         let pixel_count = settings.width as u64 * settings.height as u64;
         let storage = BufferUsage::STORAGE;
         let (src, dst) = (BufferUsage::TRANSFER_SRC, BufferUsage::TRANSFER_DST);
@@ -627,6 +686,34 @@ impl Renderer {
                 dst,
                 MemoryKind::Readback,
             )?,
+            accumulate: ComputePipeline::new(
+                ctx,
+                "accumulate",
+                shaders::ACCUMULATE,
+                &[
+                    BindingKind::StorageImage,
+                    BindingKind::StorageBuffer,
+                    BindingKind::StorageBuffer,
+                    BindingKind::StorageBuffer,
+                ],
+                std::mem::size_of::<AccumulateParams>() as u32,
+                &[],
+            )?,
+            radiance_sum: buffer(
+                "radiance sum",
+                image_bytes,
+                storage | src,
+                MemoryKind::DeviceLocal,
+            )?,
+            count_sum: buffer(
+                "gather count sum",
+                pixel_count * GATHER_COUNT_BYTES,
+                storage | src,
+                MemoryKind::DeviceLocal,
+            )?,
+            passes: 0,
+            pass_index: 0,
+            totals: PassTotals::default(),
             timestamps: TimestampQueries::new(ctx, timestamp_count)?,
             ctx: ctx.clone(),
         };
@@ -657,9 +744,57 @@ impl Renderer {
         &self.grid
     }
 
-    /// Renders one frame, reading like the method.
+    /// Renders one frame, reading like the method: a one-pass image.
     pub fn render(&mut self) -> Result<Frame> {
-        let frame_start = Instant::now();
+        self.render_passes(Budget::passes(1), |_| true)
+    }
+
+    /// A progressive render: passes until `budget` is spent or `on_pass`
+    /// (told of each pass as it ends) returns false; the image is their
+    /// mean.
+    pub fn render_passes(
+        &mut self,
+        budget: Budget,
+        mut on_pass: impl FnMut(&PassReport) -> bool,
+    ) -> Result<Frame> {
+        let start = Instant::now();
+        self.reset();
+        loop {
+            let elapsed_s = start.elapsed().as_secs_f64();
+            if !budget.allows_another(self.passes, elapsed_s, self.mean_pass_seconds()) {
+                break;
+            }
+            let report = self.add_pass()?;
+            if !on_pass(&report) {
+                break;
+            }
+        }
+        self.frame()
+    }
+
+    /// Starts a new progressive image: the next pass is pass 0.
+    pub fn reset(&mut self) {
+        self.passes = 0;
+        self.pass_index = 0;
+        self.totals = PassTotals::default();
+    }
+
+    /// Passes added since `reset`.
+    pub fn passes(&self) -> u32 {
+        self.passes
+    }
+
+    /// The mean wall time of the passes since `reset`, s (0 before any).
+    pub fn mean_pass_seconds(&self) -> f64 {
+        self.totals.timings.total / 1e3 / self.passes.max(1) as f64
+    }
+
+    /// Runs the next pass (a fresh photon map, a fresh camera sample in
+    /// every pixel, the next radius) and adds it into the sums on the
+    /// device; nothing is read back but the photon counters.
+    pub fn add_pass(&mut self) -> Result<PassReport> {
+        let pass_start = Instant::now();
+        self.pass_index = self.passes;
         let s = self.settings.clone();
         let (traced, sorted, gathered) = match (s.gather, s.sort) {
             (GatherMode::Naive, _) => {
@@ -677,25 +812,93 @@ impl Renderer {
                 (traced, Some(sorted), gathered)
             }
         };
-        let radiance = self.image_readback.read_vec::<[f32; 4]>()?;
-        let counts = self.gather_counts_readback.read_vec::<[u32; 4]>()?;
-        let total_ms = ms_since(frame_start);
+        let timings = Timings {
+            photon_pass: traced.photon_pass_ms,
+            download: traced.download_ms,
+            sort: sorted.as_ref().map_or(0.0, |s| s.sort_ms),
+            host_copy: sorted.as_ref().map_or(0.0, |s| s.host_copy_ms),
+            gpu_sort: sorted.as_ref().map_or(0.0, |s| s.gpu_sort_ms),
+            upload: gathered.upload_ms,
+            gather: gathered.gather_ms,
+            gather_walk: gathered.stages.walk,
+            gather_direct: gathered.stages.direct,
+            gather_photons: gathered.stages.photons,
+            gather_resolve: gathered.stages.resolve,
+            accumulate: gathered.accumulate_ms,
+            readback: 0.0,
+            total: ms_since(pass_start),
+        };
+        let t = &mut self.totals;
+        for (total, &n) in t.fates.iter_mut().zip(&traced.counts) {
+            *total += n as u64;
+        }
+        t.timings = t.timings.plus(&timings);
+        t.download_bytes += traced.download_bytes;
+        t.upload_bytes += gathered.upload_bytes;
+        let elapsed_ms = t.timings.total;
+        self.passes += 1;
+        Ok(PassReport {
+            passes: self.passes,
+            photons_emitted: self.passes as u64 * s.photon_count(),
+            gather_radius: self.pass_gather_radius(),
+            elapsed_ms,
+            timings,
+        })
+    }
 
+    /// The mean of the passes so far (at least one), read back from the
+    /// sums on the device, with what they cost.
+    pub fn frame(&self) -> Result<Frame> {
+        assert!(self.passes > 0, "Renderer::frame before any pass");
+        let start = Instant::now();
+        let readback_ms = self.read_back_sums()?;
+        let sums = self.image_readback.read_vec::<[f32; 4]>()?;
+        let counts = self.gather_counts_readback.read_vec::<[u32; 4]>()?;
+        let passes = self.passes;
+        let inverse = 1.0 / passes as f32;
+        let radiance = if passes == 1 {
+            sums
+        } else {
+            sums.iter().map(|p| p.map(|c| c * inverse)).collect()
+        };
         let (visited, queries, contributing) =
             counts.iter().fold((0u64, 0u64, 0u64), |(v, q, c), n| {
                 (v + n[0] as u64, q + n[1] as u64, c + n[2] as u64)
             });
-        // A pixel the pass never finished reads 0 (the buffer is cleared
-        // first): cut off, like one whose probe saw the limit.
-        let cut_short = counts.iter().filter(|n| n[3] != PIXEL_DONE).count();
+        // Every pass marks each pixel it finishes PIXEL_DONE, so a pixel
+        // whose marks do not add up to the passes was cut short in one (or
+        // never reached: its pass left 0).
+        let cut_short = counts
+            .iter()
+            .filter(|n| n[3] != PIXEL_DONE * passes)
+            .count();
         self.check_loop_limit(
             "gather",
             cut_short,
             "use a smaller photon map, a lower --depth, or --gather sorted/grid instead of naive",
         )?;
-        let info = self.ctx.info();
+        let mut total = self.totals.timings.clone();
+        total.readback = readback_ms;
+        total.total += ms_since(start);
+        let mut mean = total.scaled(1.0 / passes as f64);
+        mean.readback = readback_ms;
+        Ok(Frame {
+            width: self.settings.width,
+            height: self.settings.height,
+            radiance,
+            stats: self.stats(mean, total, (visited, queries, contributing)),
+        })
+    }
+
+    /// What the passes so far report.
+    fn stats(&self, mean: Timings, total: Timings, gather: (u64, u64, u64)) -> Stats {
+        let s = &self.settings;
+        let (visited, queries, contributing) = gather;
         let per_query = |n: u64| n as f64 / queries.max(1) as f64;
-        let stats = Stats {
+        let emitted = self.passes as u64 * s.photon_count();
+        let fates = self.totals.fates;
+        let info = self.ctx.info();
+        Stats {
             device: info.name.clone(),
             driver: info.driver.clone(),
             settings: SettingsStats {
@@ -718,13 +921,13 @@ impl Renderer {
                 time: s.time,
             },
             photons: PhotonStats {
-                emitted: s.photon_count(),
-                stored: traced.counts[0] as u64,
-                escaped: traced.counts[1] as u64,
-                direct: traced.counts[2] as u64,
-                exhausted: traced.counts[3] as u64,
+                emitted,
+                stored: fates[0],
+                escaped: fates[1],
+                direct: fates[2],
+                exhausted: fates[3],
                 emitted_power: self.emitted_power,
-                stored_fraction: traced.counts[0] as f64 / s.photon_count() as f64,
+                stored_fraction: fates[0] as f64 / emitted as f64,
             },
             gather: GatherStats {
                 mode: s.gather.name().into(),
@@ -735,32 +938,59 @@ impl Renderer {
                 contributing_per_query_mean: per_query(contributing),
             },
             transfer: TransferStats {
-                download_bytes: traced.download_bytes,
-                upload_bytes: gathered.upload_bytes,
-                readback_bytes: gathered.readback_bytes,
+                download_bytes: self.totals.download_bytes,
+                upload_bytes: self.totals.upload_bytes,
+                readback_bytes: self.radiance_sum.size() + self.count_sum.size(),
             },
-            timings_ms: Timings {
-                photon_pass: traced.photon_pass_ms,
-                download: traced.download_ms,
-                sort: sorted.as_ref().map_or(0.0, |s| s.sort_ms),
-                host_copy: sorted.as_ref().map_or(0.0, |s| s.host_copy_ms),
-                gpu_sort: sorted.as_ref().map_or(0.0, |s| s.gpu_sort_ms),
-                upload: gathered.upload_ms,
-                gather: gathered.gather_ms,
-                gather_walk: gathered.stages.walk,
-                gather_direct: gathered.stages.direct,
-                gather_photons: gathered.stages.photons,
-                gather_resolve: gathered.stages.resolve,
-                readback: gathered.readback_ms,
-                total: total_ms,
+            progressive: ProgressiveStats {
+                passes: self.passes,
+                alpha: s.alpha,
+                final_gather_radius: self.pass_gather_radius(),
             },
-        };
-        Ok(Frame {
-            width: s.width,
-            height: s.height,
-            radiance,
-            stats,
-        })
+            timings_ms: mean,
+            timings_total_ms: total,
+        }
+    }
+
+    /// The gather radius of the pass in progress (or the last one run).
+    pub fn pass_gather_radius(&self) -> f32 {
+        pass_radius(self.gather_radius, self.settings.alpha, self.pass_index)
+    }
+
+    /// The sums over passes into readback staging; returns its GPU time.
+    fn read_back_sums(&self) -> Result<f64> {
+        let q = &self.timestamps;
+        self.ctx.submit_and_wait(|rec| {
+            rec.reset_queries(q);
+            rec.timestamp(q, 0);
+            rec.barrier(&[
+                Barrier::buffer(
+                    &self.radiance_sum,
+                    Access::ComputeShaderWrite,
+                    Access::TransferRead,
+                ),
+                Barrier::buffer(
+                    &self.count_sum,
+                    Access::ComputeShaderWrite,
+                    Access::TransferRead,
+                ),
+            ]);
+            rec.copy_buffer(
+                &self.radiance_sum,
+                &self.image_readback,
+                self.radiance_sum.size(),
+            );
+            rec.copy_buffer(
+                &self.count_sum,
+                &self.gather_counts_readback,
+                self.count_sum.size(),
+            );
+            rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
+            rec.timestamp(q, 1);
+            Ok(())
+        })?;
+        let ticks = q.read_ticks(2)?;
+        Ok(q.elapsed_ms(ticks[0], ticks[1]))
     }
 
     /// The unsorted photon map as pass 1 of the last frame left it (for
@@ -818,7 +1048,7 @@ impl Renderer {
     pub fn photon_pass_params(&self) -> PhotonPassParams {
         PhotonPassParams {
             map_side: self.settings.photon_map_side,
-            seed: self.settings.seed,
+            seed: pass_seed(self.settings.seed, self.pass_index),
             max_bounces: self.settings.max_bounces,
             store_direct: (self.settings.direct == DirectLight::Photons) as u32,
             loop_probe: LOOP_PROBE,
@@ -836,7 +1066,7 @@ impl Renderer {
             height: s.height,
             photon_count,
             sort_axis: self.sort_axis,
-            gather_radius: self.gather_radius,
+            gather_radius: self.pass_gather_radius(),
             loop_probe: LOOP_PROBE,
             band_first_row: 0,
             band_rows: s.height,
@@ -845,7 +1075,9 @@ impl Renderer {
             cell_size: self.grid.cell_size.into(),
             inv_cell_size: self.grid.inv_cell_size.into(),
             grid_dims: self.grid.dims.into(),
-            ..Default::default()
+            pass_index: self.pass_index,
+            pass_seed: pass_seed(s.seed, self.pass_index),
+            seed: s.seed,
         }
     }
 
@@ -956,10 +1188,10 @@ impl Renderer {
         rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
     }
 
-    /// Pass 2 over `map` and the copies of its outputs into readback staging.
-    /// Timestamps `first ..` (after each stage of each band, see
-    /// `GatherPass::record`) and one after the readback; `first - 1` must
-    /// have been written just before.
+    /// Pass 2 over `map`, and its image and gather counts added into the
+    /// sums over passes. Timestamps `first ..` (after each stage of each
+    /// band, see `GatherPass::record`) and one after the sums; `first - 1`
+    /// must have been written just before.
     fn record_gather(&self, rec: &mut Recorder<'_>, map: &Buffer, photon_count: u32, first: u32) {
         let q = &self.timestamps;
         rec.fill_buffer(&self.gather_counts, 0);
@@ -980,38 +1212,74 @@ impl Renderer {
         };
         self.gather_pass
             .record(rec, &targets, &self.gather_params(photon_count), q, first);
-        let readback = first + self.gather_pass.timestamp_count();
+        let accumulated = first + self.gather_pass.timestamp_count();
         rec.barrier(&[
             Barrier::image(
                 &self.image,
                 Access::ComputeShaderWrite,
-                Access::TransferRead,
+                Access::ComputeShaderRead,
             ),
             Barrier::buffer(
                 &self.gather_counts,
                 Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            ),
+            // The last pass's sums (or a snapshot's copy of them) first.
+            Barrier::buffer(
+                &self.radiance_sum,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            ),
+            Barrier::buffer(
+                &self.count_sum,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            ),
+            Barrier::buffer(
+                &self.radiance_sum,
                 Access::TransferRead,
+                Access::ComputeShaderWrite,
+            ),
+            Barrier::buffer(
+                &self.count_sum,
+                Access::TransferRead,
+                Access::ComputeShaderWrite,
             ),
         ]);
-        rec.copy_image_to_buffer(&self.image, &self.image_readback);
-        rec.copy_buffer(
-            &self.gather_counts,
-            &self.gather_counts_readback,
-            self.gather_counts.size(),
+        let (width, height) = (self.settings.width, self.settings.height);
+        let params = AccumulateParams {
+            width,
+            height,
+            first_pass: (self.passes == 0) as u32,
+            _pad0: 0,
+        };
+        rec.bind(
+            &self.accumulate,
+            &[
+                Binding::Image(&self.image),
+                Binding::Buffer(&self.gather_counts),
+                Binding::Buffer(&self.radiance_sum),
+                Binding::Buffer(&self.count_sum),
+            ],
+            bytemuck::bytes_of(&params),
         );
-        rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
-        rec.timestamp(q, readback);
+        rec.dispatch(
+            width.div_ceil(WORKGROUP_SIDE),
+            height.div_ceil(WORKGROUP_SIDE),
+            1,
+        );
+        rec.timestamp(q, accumulated);
     }
 
     /// Pass 2's times from the ticks of a frame whose gather stamps start at
     /// `first`.
     fn gathered_times(&self, ticks: &[u64], first: u32) -> (f64, StageTimes, f64) {
         let q = &self.timestamps;
-        let readback = (first + self.gather_pass.timestamp_count()) as usize;
+        let accumulated = (first + self.gather_pass.timestamp_count()) as usize;
         let stages = self.gather_pass.stage_times(q, ticks, first);
-        let gather_ms = q.elapsed_ms(ticks[first as usize - 1], ticks[readback - 1]);
-        let readback_ms = q.elapsed_ms(ticks[readback - 1], ticks[readback]);
-        (gather_ms, stages, readback_ms)
+        let gather_ms = q.elapsed_ms(ticks[first as usize - 1], ticks[accumulated - 1]);
+        let accumulate_ms = q.elapsed_ms(ticks[accumulated - 1], ticks[accumulated]);
+        (gather_ms, stages, accumulate_ms)
     }
 
     /// Pass 1, then the download of the counters (and of the map, for the
@@ -1150,14 +1418,13 @@ impl Renderer {
             Ok(())
         })?;
         let ticks = q.read_ticks(2 + self.gather_pass.timestamp_count() + 1)?;
-        let (gather_ms, stages, readback_ms) = self.gathered_times(&ticks, 2);
+        let (gather_ms, stages, accumulate_ms) = self.gathered_times(&ticks, 2);
         Ok(Gathered {
             upload_ms: q.elapsed_ms(ticks[0], ticks[1]),
             gather_ms,
             stages,
-            readback_ms,
+            accumulate_ms,
             upload_bytes: photon_bytes + table_bytes,
-            readback_bytes: self.image.byte_size() + self.gather_counts.size(),
         })
     }
 
@@ -1198,7 +1465,7 @@ impl Renderer {
             Ok(())
         })?;
         let ticks = q.read_ticks(3 + self.gather_pass.timestamp_count() + 1)?;
-        let (gather_ms, stages, readback_ms) = self.gathered_times(&ticks, 3);
+        let (gather_ms, stages, accumulate_ms) = self.gathered_times(&ticks, 3);
         Ok((
             Traced {
                 counts: self.read_counters()?,
@@ -1216,9 +1483,8 @@ impl Renderer {
                 upload_ms: 0.0,
                 gather_ms,
                 stages,
-                readback_ms,
+                accumulate_ms,
                 upload_bytes: 0,
-                readback_bytes: self.image.byte_size() + self.gather_counts.size(),
             },
         ))
     }

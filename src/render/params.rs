@@ -42,11 +42,27 @@ pub struct GatherParams {
     /// The margin photons are filed in rows with (`Grid::reach`).
     pub grid_reach: f32,
     pub cell_size: [f32; 3],
-    pub _pad1: u32,
+    /// Progressive rendering: the pass, from 0 (which samples pixel
+    /// centres and the rect lights' cell centres).
+    pub pass_index: u32,
     pub inv_cell_size: [f32; 3],
-    pub _pad2: u32,
+    /// `progressive::pass_seed(seed, pass_index)`.
+    pub pass_seed: u32,
     pub grid_dims: [u32; 3],
-    pub _pad3: u32,
+    /// The render's seed, the same in every pass (each pixel's sequence
+    /// of camera samples is keyed by it).
+    pub seed: u32,
+}
+
+/// Push constants of glsl/accumulate.comp.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct AccumulateParams {
+    pub width: u32,
+    pub height: u32,
+    /// 1: the sums are set to this pass, not added to.
+    pub first_pass: u32,
+    pub _pad0: u32,
 }
 
 /// Per pixel of a band: the sky its camera walk saw and its queued hits.

@@ -11,7 +11,21 @@ pub struct Stats {
     pub photons: PhotonStats,
     pub gather: GatherStats,
     pub transfer: TransferStats,
+    pub progressive: ProgressiveStats,
+    /// The mean over passes of each stage (the readback: once an image).
     pub timings_ms: Timings,
+    /// Each stage summed over all passes.
+    pub timings_total_ms: Timings,
+}
+
+/// The passes an image is the mean of.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ProgressiveStats {
+    pub passes: u32,
+    /// Knaus and Zwicker's α: r_{i+1}² = r_i² (i + α) / (i + 1).
+    pub alpha: f32,
+    /// The gather radius of the last pass, scene units (the first: ε).
+    pub final_gather_radius: f32,
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -101,10 +115,50 @@ pub struct Timings {
     pub gather_photons: f64,
     /// and each pixel's sum.
     pub gather_resolve: f64,
-    /// GPU timestamps: image (and gather counts) → readback staging.
+    /// GPU timestamps: the pass's image and gather counts added into the
+    /// sums over passes.
+    pub accumulate: f64,
+    /// GPU timestamps: the sums (image and gather counts) → readback
+    /// staging, once an image.
     pub readback: f64,
     /// CPU clock: the whole frame, submits and waits included.
     pub total: f64,
+}
+
+/// Applies `f` to every field of `Timings`, named once here.
+macro_rules! each_timing {
+    ($f:ident, $($a:ident),+) => {
+        Timings {
+            photon_pass: $f($($a.photon_pass),+),
+            download: $f($($a.download),+),
+            sort: $f($($a.sort),+),
+            host_copy: $f($($a.host_copy),+),
+            gpu_sort: $f($($a.gpu_sort),+),
+            upload: $f($($a.upload),+),
+            gather: $f($($a.gather),+),
+            gather_walk: $f($($a.gather_walk),+),
+            gather_direct: $f($($a.gather_direct),+),
+            gather_photons: $f($($a.gather_photons),+),
+            gather_resolve: $f($($a.gather_resolve),+),
+            accumulate: $f($($a.accumulate),+),
+            readback: $f($($a.readback),+),
+            total: $f($($a.total),+),
+        }
+    };
+}
+
+impl Timings {
+    /// Stage by stage, `self + other`.
+    pub fn plus(&self, other: &Timings) -> Timings {
+        let add = |a: f64, b: f64| a + b;
+        each_timing!(add, self, other)
+    }
+
+    /// Stage by stage, `self × k`.
+    pub fn scaled(&self, k: f64) -> Timings {
+        let scale = |a: f64| a * k;
+        each_timing!(scale, self)
+    }
 }
 
 impl std::fmt::Display for Stats {
@@ -112,6 +166,18 @@ impl std::fmt::Display for Stats {
         let p = &self.photons;
         let t = &self.timings_ms;
         writeln!(f, "device: {} ({})", self.device, self.driver)?;
+        if self.progressive.passes > 1 {
+            writeln!(
+                f,
+                "passes: {} (radius {:.4} → {:.4}, α {:.3}), {:.0} ms a pass, {:.2} s in all",
+                self.progressive.passes,
+                self.settings.gather_radius,
+                self.progressive.final_gather_radius,
+                self.progressive.alpha,
+                t.total,
+                self.timings_total_ms.total / 1e3
+            )?;
+        }
         writeln!(
             f,
             "photons: {} emitted, {} stored ({:.1} %), {} escaped, {} direct, {} out of bounces",

@@ -269,15 +269,20 @@ impl Scene {
                 color: light_color,
             },
         };
-        // Directional waves (amplitude m, wave vector rad/m, phase rad),
-        // wavelengths 0.2 – 0.6 m: capillary-gravity ripples a pool shows.
+        // Directional ripples (amplitude m, wave vector rad/m, phase rad),
+        // wavelengths 0.12 – 0.18 m from eight directions, steep enough to
+        // focus: a wave of amplitude A and wavenumber k focuses at about
+        // n / ((n − 1) A k²), here 0.73 m each and, summed, about
+        // 0.36 m, so the floor 0.5 m down shows the caustic network of a pool.
         let waves = [
-            (0.0065, Vec2::new(11.0, 3.0), 0.0),
-            (0.0050, Vec2::new(-4.0, 13.5), 1.3),
-            (0.0036, Vec2::new(17.0, -9.0), 2.1),
-            (0.0030, Vec2::new(-14.0, -18.0), 4.0),
-            (0.0024, Vec2::new(25.0, 11.0), 0.7),
-            (0.0018, Vec2::new(-6.0, 29.0), 5.2),
+            (0.0048, Vec2::new(33.5, 5.9), 0.0),
+            (0.0038, Vec2::new(20.1, 32.2), 1.3),
+            (0.0031, Vec2::new(-9.4, 40.9), 2.1),
+            (0.0026, Vec2::new(-38.6, 25.1), 4.0),
+            (0.0034, Vec2::new(-38.5, -11.0), 0.7),
+            (0.0022, Vec2::new(-26.5, -42.4), 5.2),
+            (0.0042, Vec2::new(9.3, -34.8), 3.3),
+            (0.0019, Vec2::new(47.2, -26.2), 2.6),
         ]
         .into_iter()
         .map(|(amplitude, k, phase)| Wave {
@@ -288,11 +293,11 @@ impl Scene {
         .collect();
         let (min, max) = (Vec2::splat(-1.0), Vec2::splat(1.0));
         let tiles = Material::Diffuse {
-            albedo: Vec3::new(0.55, 0.78, 0.85),
+            albedo: Vec3::new(0.38, 0.68, 0.82),
             tiles: Some(Tiles {
                 size: 0.2,
                 grout_width: 0.012,
-                albedo_b: Vec3::new(0.72, 0.88, 0.92),
+                albedo_b: Vec3::new(0.5, 0.78, 0.88),
                 grout_albedo: Vec3::new(0.12, 0.2, 0.26),
             }),
         };

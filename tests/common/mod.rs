@@ -46,7 +46,8 @@ pub fn assert_clean(messages: &[ValidationMessage]) {
     }
 }
 
-/// Small settings for tests: a tiny map and image, everything else default.
+/// Small settings for tests: a tiny map and image, everything else the
+/// paper's.
 pub fn small_settings() -> caustics::Settings {
     caustics::Settings {
         photon_map_side: 48,
@@ -54,7 +55,7 @@ pub fn small_settings() -> caustics::Settings {
         height: 40,
         // A larger radius keeps enough photons per query at this map size.
         gather_radius_fraction: 0.05,
-        ..Default::default()
+        ..caustics::Settings::paper()
     }
 }
 
@@ -98,4 +99,32 @@ pub fn closed_pool(light_z: f32) -> caustics::Scene {
         material: scene.surfaces[0].material,
     });
     scene
+}
+
+/// The `caustics` binary with no log filter from the environment.
+pub fn caustics_command() -> std::process::Command {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_caustics"));
+    command.env_remove("RUST_LOG");
+    command
+}
+
+/// An empty folder of its own under the system's temporary folder.
+pub fn scratch_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("caustics-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The exact-answer scene of `shared/refs` (beside the repository), and its
+/// reference irradiance.
+pub fn shared_refs() -> (std::path::PathBuf, std::path::PathBuf) {
+    let refs = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("shared")
+        .join("refs");
+    (
+        refs.join("pool-floor.toml"),
+        refs.join("pool-floor_E_512.exr"),
+    )
 }

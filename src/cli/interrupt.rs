@@ -1,0 +1,83 @@
+//! Ctrl-C and termination signals during a render. The first SIGINT asks
+//! the render to stop after the pass in progress (it then writes the image
+//! of the passes done); a second SIGINT, or SIGTERM or SIGHUP, exits at
+//! once, removing the temporary files of outputs not yet committed, so no
+//! partial file is left behind.
+
+use std::ffi::CString;
+use std::path::Path;
+use std::sync::atomic::{AtomicPtr, AtomicU32, Ordering};
+
+static INTERRUPTS: AtomicU32 = AtomicU32::new(0);
+
+/// The temporaries the handler removes: C strings leaked on purpose, since
+/// a signal handler may read them at any time.
+const SLOTS: usize = 8;
+static TEMPORARIES: [AtomicPtr<libc::c_char>; SLOTS] =
+    [const { AtomicPtr::new(std::ptr::null_mut()) }; SLOTS];
+
+extern "C" fn on_signal(signal: libc::c_int) {
+    let count = INTERRUPTS.fetch_add(1, Ordering::SeqCst) + 1;
+    if signal == libc::SIGINT && count == 1 {
+        return;
+    }
+    // Only async-signal-safe calls from here on.
+    for slot in &TEMPORARIES {
+        let path = slot.load(Ordering::SeqCst);
+        if !path.is_null() {
+            unsafe { libc::unlink(path) };
+        }
+    }
+    let message = b"interrupted: stopped at once, no output written\n";
+    unsafe {
+        libc::write(2, message.as_ptr().cast(), message.len());
+        libc::_exit(128 + signal);
+    }
+}
+
+/// Installs the handler for SIGINT, SIGTERM and SIGHUP.
+pub fn install() {
+    for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+        unsafe {
+            let mut action: libc::sigaction = std::mem::zeroed();
+            action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as usize;
+            libc::sigemptyset(&mut action.sa_mask);
+            libc::sigaction(signal, &action, std::ptr::null_mut());
+        }
+    }
+}
+
+/// Whether a first Ctrl-C asked the render to stop.
+pub fn requested() -> bool {
+    INTERRUPTS.load(Ordering::SeqCst) > 0
+}
+
+/// Has the handler remove `path` if the process is stopped at once. The
+/// same path registered again takes no second slot.
+pub fn remove_on_exit(path: &Path) {
+    let Ok(c_path) = CString::new(path.as_os_str().as_encoded_bytes()) else {
+        return;
+    };
+    for slot in &TEMPORARIES {
+        let current = slot.load(Ordering::SeqCst);
+        if !current.is_null() && unsafe { std::ffi::CStr::from_ptr(current) } == c_path.as_c_str() {
+            return;
+        }
+    }
+    let raw = c_path.into_raw();
+    for slot in &TEMPORARIES {
+        if slot
+            .compare_exchange(
+                std::ptr::null_mut(),
+                raw,
+                Ordering::SeqCst,
+                Ordering::SeqCst,
+            )
+            .is_ok()
+        {
+            return;
+        }
+    }
+    // All slots taken: free it again (the outputs of one command are few).
+    drop(unsafe { CString::from_raw(raw) });
+}
