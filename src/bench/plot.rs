@@ -193,6 +193,7 @@ fn draw_converge(
         .configure_mesh()
         .x_desc("wall time, s (log scale)")
         .y_desc("error relative to the mean (log scale)")
+        .y_labels(12)
         .y_label_formatter(&|e| format!("{:.1} %", e * 100.0))
         .draw()?;
     type Metric = fn(&super::converge::ImageError) -> f64;

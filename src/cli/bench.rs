@@ -225,11 +225,16 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             passes: args.passes,
             seconds: Some(args.seconds.unwrap_or(60.0)),
         };
+        let file_name = |p: &std::path::Path| {
+            p.file_name()
+                .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into())
+        };
         let scene_name = args
             .scene
             .as_deref()
-            .map_or("the built-in pool".to_string(), |p| p.display().to_string());
-        let names = (scene_name.as_str(), &*reference_path.to_string_lossy());
+            .map_or("the built-in pool".to_string(), file_name);
+        let names = (scene_name.as_str(), file_name(reference_path));
+        let names = (names.0, names.1.as_str());
         let report = run_converge(&ctx, &scene, &settings, &reference, budget, names, |p| {
             progress(
                 0,

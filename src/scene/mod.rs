@@ -257,7 +257,7 @@ impl Scene {
         let light = match light {
             LightChoice::Point => Light::Point {
                 position: Vec3::new(0.35, -0.25, 1.6),
-                intensity: 9.5,
+                intensity: 13.0,
                 color: light_color,
             },
             LightChoice::Rect => Light::Rect {
@@ -265,7 +265,7 @@ impl Scene {
                 centre: Vec3::new(0.35, -0.25, 1.6),
                 edge_u: Vec3::new(0.0, 0.3, 0.0),
                 edge_v: Vec3::new(0.3, 0.0, 0.0),
-                radiance: 210.0,
+                radiance: 290.0,
                 color: light_color,
             },
         };
