@@ -12,8 +12,9 @@ pub enum Error {
     InvalidSettings(String),
     #[error(transparent)]
     Scene(#[from] crate::scene::file::SceneError),
+    /// Not a `source`: its message is already in this one's.
     #[error("{0}; simplify the scene")]
-    SceneTooLarge(#[from] crate::scene::layout::TooMany),
+    SceneTooLarge(crate::scene::layout::TooMany),
     #[error(
         "a photon map of {side}×{side} photons needs {bytes} bytes, more than {device} can hold in one \
          storage buffer ({limit} bytes); use --photons {max_side} or less{hint}"
@@ -37,20 +38,12 @@ pub enum Error {
         invocations: usize,
         fix: &'static str,
     },
-    #[error("cannot write {}: {source}; check that the folder exists and is writable", path.display())]
-    Output {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error("cannot write {}: {message}", path.display())]
+    Output { path: PathBuf, message: String },
     #[error("cannot write {}: unsupported format; the output file must end in .png (tone-mapped) or .exr (linear float)", path.display())]
     OutputFormat { path: PathBuf },
-    #[error("encoding {}: {source}", path.display())]
-    Encode {
-        path: PathBuf,
-        #[source]
-        source: image::ImageError,
-    },
+    #[error("encoding {}: {message}", path.display())]
+    Encode { path: PathBuf, message: String },
 }
 
 impl Error {
@@ -67,6 +60,12 @@ impl Error {
                 | Error::Output { .. }
                 | Error::OutputFormat { .. }
         )
+    }
+}
+
+impl From<crate::scene::layout::TooMany> for Error {
+    fn from(e: crate::scene::layout::TooMany) -> Self {
+        Error::SceneTooLarge(e)
     }
 }
 

@@ -35,20 +35,13 @@ fn main() -> ExitCode {
         )
         .with_writer(std::io::stderr)
         .init();
+    // clap's own errors whole: the argument, the suggestion, the possible
+    // values and the usage line (exit code 2); --help and --version exit 0.
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) if !e.use_stderr() => e.exit(),
         Err(e) => {
-            // One line naming the problem; clap's usage block is noise here.
-            let rendered = e.to_string();
-            eprintln!(
-                "{}",
-                rendered
-                    .lines()
-                    .next()
-                    .unwrap_or("error: invalid arguments")
-            );
-            eprintln!("(see `caustics --help`)");
+            eprint!("{}", clip_quoted_values(&e.render().to_string()));
             return ExitCode::from(2);
         }
     };
@@ -65,4 +58,26 @@ fn main() -> ExitCode {
         eprintln!("error: {e:#}");
         ExitCode::from(code)
     })
+}
+
+/// clap quotes a rejected value whole ("invalid value '…' for"): past 40
+/// characters, only its start.
+fn clip_quoted_values(message: &str) -> String {
+    const MARK: &str = "invalid value '";
+    let Some(start) = message.find(MARK).map(|i| i + MARK.len()) else {
+        return message.to_string();
+    };
+    let Some(length) = message[start..].find("' for ") else {
+        return message.to_string();
+    };
+    let value = &message[start..start + length];
+    if value.chars().count() <= 40 {
+        return message.to_string();
+    }
+    let clipped: String = value.chars().take(40).collect();
+    format!(
+        "{}{clipped}…{}",
+        &message[..start],
+        &message[start + length..]
+    )
 }

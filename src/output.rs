@@ -55,13 +55,24 @@ impl ImageFormat {
     }
 }
 
-/// An output file claimed before the work that produces it: the temporary
-/// file is created up front (so an unwritable path fails before minutes of
-/// rendering) and removed again unless `commit` renames it into place.
+/// Distinguishes the temporaries of one process's outputs.
+static TEMPORARY_COUNT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
+/// An output file claimed before the work that produces it: the target is
+/// resolved (a symbolic link is written through, to the file it names), it
+/// must not be a folder, and a temporary file of its own is created beside
+/// it up front (so an unwritable path fails before minutes of rendering).
+/// The bytes go to the temporary (`write`), which `commit` renames over the
+/// target; dropped uncommitted, the temporary is removed and the target is
+/// left as it was.
 pub struct PendingOutput {
+    /// As the user named it (for messages).
     target: PathBuf,
+    /// Where it lands: the target, or the file its symbolic link names.
+    resolved: PathBuf,
     temporary: PathBuf,
     file: Option<std::fs::File>,
+    written: bool,
 }
 
 impl PendingOutput {
@@ -71,32 +82,57 @@ impl PendingOutput {
         Ok((Self::new(target)?, format))
     }
 
+    /// Claims an output that must be a PNG (a plot).
     pub fn png(target: &Path) -> Result<Self> {
-        match Self::image(target)? {
-            (pending, ImageFormat::Png) => Ok(pending),
-            _ => Err(Error::OutputFormat {
-                path: target.to_path_buf(),
-            }),
+        match ImageFormat::from_path(target) {
+            Ok(ImageFormat::Png) => Self::new(target),
+            _ => Err(Error::InvalidSettings(format!(
+                "{} must end in .png (the plot is a PNG)",
+                target.display()
+            ))),
         }
     }
 
     pub fn new(target: &Path) -> Result<Self> {
-        let name = target
-            .file_name()
-            .ok_or_else(|| Error::Output {
-                path: target.to_path_buf(),
-                source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"),
-            })?
-            .to_string_lossy();
-        let temporary = target.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-        let file = std::fs::File::create(&temporary).map_err(|source| Error::Output {
+        let fail = |message: String| Error::Output {
             path: target.to_path_buf(),
-            source,
-        })?;
+            message,
+        };
+        if target.file_name().is_none() {
+            return Err(fail("it names no file; give a file name".into()));
+        }
+        // Through a symbolic link to the file it names, as a plain write
+        // would go; a dangling link lands where it points.
+        let resolved = match std::fs::read_link(target) {
+            Ok(link) => target.parent().unwrap_or(Path::new("")).join(link),
+            Err(_) => target.to_path_buf(),
+        };
+        if resolved.is_dir() {
+            return Err(fail("it is a folder; give a file name".into()));
+        }
+        let folder = match resolved.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if !folder.is_dir() {
+            return Err(fail(format!(
+                "the folder {} does not exist; create it first",
+                folder.display()
+            )));
+        }
+        let n = TEMPORARY_COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let temporary = folder.join(format!(".caustics-{}-{n}.tmp", std::process::id()));
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temporary)
+            .map_err(|e| fail(format!("{e}; check that the folder is writable")))?;
         Ok(Self {
             target: target.to_path_buf(),
+            resolved,
             temporary,
             file: Some(file),
+            written: false,
         })
     }
 
@@ -110,23 +146,63 @@ impl PendingOutput {
         &self.temporary
     }
 
-    /// Writes `bytes`, syncs, and renames over the target.
-    pub fn commit(mut self, bytes: &[u8]) -> Result<()> {
-        let io_error = |source| Error::Output {
-            path: self.target.clone(),
-            source,
+    /// Fails unless every output names a file of its own (after links
+    /// are followed): two outputs on one path would overwrite each other.
+    pub fn check_distinct(outputs: &[&PendingOutput]) -> Result<()> {
+        let key = |o: &PendingOutput| {
+            let folder = o
+                .temporary
+                .parent()
+                .map(|p| p.canonicalize().unwrap_or(p.into()));
+            (folder, o.resolved.file_name().map(|n| n.to_os_string()))
         };
-        let mut file = self.file.take().expect("committed once");
-        file.write_all(bytes).map_err(io_error)?;
-        file.sync_all().map_err(io_error)?;
-        drop(file);
-        std::fs::rename(&self.temporary, &self.target).map_err(io_error)?;
+        for (i, a) in outputs.iter().enumerate() {
+            if let Some(b) = outputs[..i].iter().find(|b| key(b) == key(a)) {
+                return Err(Error::InvalidSettings(format!(
+                    "{} and {} are the same file; give each output its own name",
+                    b.target.display(),
+                    a.target.display()
+                )));
+            }
+        }
         Ok(())
     }
 
-    /// Encodes an 8-bit RGB image as PNG and commits it.
-    pub fn commit_png(self, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
-        self.encode_and_commit(
+    /// Writes `bytes` into the temporary and syncs it; the target is
+    /// untouched until `commit`.
+    pub fn write(&mut self, bytes: &[u8]) -> Result<()> {
+        let fail = |e: std::io::Error| Error::Output {
+            path: self.target.clone(),
+            message: format!("{e}; check the free space and the folder's permissions"),
+        };
+        let file = self.file.as_mut().expect("written once");
+        file.write_all(bytes).map_err(fail)?;
+        file.sync_all().map_err(fail)?;
+        self.file = None;
+        self.written = true;
+        Ok(())
+    }
+
+    /// Renames the written temporary over the target.
+    pub fn commit(mut self) -> Result<()> {
+        assert!(self.written, "PendingOutput::commit before write");
+        std::fs::rename(&self.temporary, &self.resolved).map_err(|e| Error::Output {
+            path: self.target.clone(),
+            message: e.to_string(),
+        })?;
+        self.written = false;
+        Ok(())
+    }
+
+    /// `write` and `commit` in one.
+    pub fn commit_bytes(mut self, bytes: &[u8]) -> Result<()> {
+        self.write(bytes)?;
+        self.commit()
+    }
+
+    /// Encodes an 8-bit RGB image as PNG into the temporary.
+    pub fn write_png(&mut self, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
+        self.encode(
             width,
             height,
             rgb,
@@ -135,10 +211,11 @@ impl PendingOutput {
         )
     }
 
-    /// Writes linear float RGB (the alpha channel dropped) as OpenEXR.
-    pub fn commit_exr(self, width: u32, height: u32, rgba: &[[f32; 4]]) -> Result<()> {
+    /// Writes linear float RGB (the alpha channel dropped) as OpenEXR into
+    /// the temporary.
+    pub fn write_exr(&mut self, width: u32, height: u32, rgba: &[[f32; 4]]) -> Result<()> {
         let rgb: Vec<f32> = rgba.iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
-        self.encode_and_commit(
+        self.encode(
             width,
             height,
             bytemuck::cast_slice(&rgb),
@@ -147,10 +224,10 @@ impl PendingOutput {
         )
     }
 
-    /// Writes `values` in `format`: PNG tone-mapped with `exposure`, EXR as
-    /// linear floats.
-    pub fn commit_image(
-        self,
+    /// Writes `values` in `format` into the temporary: PNG tone-mapped with
+    /// `exposure`, EXR as linear floats.
+    pub fn write_image(
+        &mut self,
         format: ImageFormat,
         width: u32,
         height: u32,
@@ -158,13 +235,32 @@ impl PendingOutput {
         exposure: f32,
     ) -> Result<()> {
         match format {
-            ImageFormat::Png => self.commit_png(width, height, &tone_map(values, exposure)),
-            ImageFormat::Exr => self.commit_exr(width, height, values),
+            ImageFormat::Png => self.write_png(width, height, &tone_map(values, exposure)),
+            ImageFormat::Exr => self.write_exr(width, height, values),
         }
     }
 
-    fn encode_and_commit(
-        self,
+    /// `write_image` and `commit` in one.
+    pub fn commit_image(
+        mut self,
+        format: ImageFormat,
+        width: u32,
+        height: u32,
+        values: &[[f32; 4]],
+        exposure: f32,
+    ) -> Result<()> {
+        self.write_image(format, width, height, values, exposure)?;
+        self.commit()
+    }
+
+    /// `write_png` and `commit` in one.
+    pub fn commit_png(mut self, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
+        self.write_png(width, height, rgb)?;
+        self.commit()
+    }
+
+    fn encode(
+        &mut self,
         width: u32,
         height: u32,
         bytes: &[u8],
@@ -180,17 +276,18 @@ impl PendingOutput {
             color,
             format,
         )
-        .map_err(|source| Error::Encode {
+        .map_err(|e| Error::Encode {
             path: self.target.clone(),
-            source,
+            message: e.to_string(),
         })?;
-        self.commit(&encoded)
+        self.write(&encoded)
     }
 }
 
 impl Drop for PendingOutput {
     fn drop(&mut self) {
-        if self.file.take().is_some() || self.temporary.exists() {
+        self.file = None;
+        if self.temporary.exists() {
             let _ = std::fs::remove_file(&self.temporary);
         }
     }

@@ -284,6 +284,15 @@ pub fn run_transfer(
             "the size list must hold photon-map sides ≥ 1, e.g. --sizes 64,256".into(),
         ));
     }
+    // Every size up front: one the device cannot hold is the request's
+    // fault (exit 2, with the limit), not a device failure halfway through.
+    let max_side = crate::render::max_photon_map_side(ctx);
+    if let Some(&side) = config.sizes.iter().find(|&&side| side > max_side) {
+        return Err(crate::Error::InvalidSettings(format!(
+            "a {side}×{side} photon map is more than {} holds in one buffer; use --sizes up to {max_side}",
+            ctx.info().name
+        )));
+    }
     let fill = ComputePipeline::new(
         ctx,
         "transfer fill",

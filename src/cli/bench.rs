@@ -194,9 +194,18 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         ..defaults
     };
     // Claim the outputs first: an unwritable path fails before minutes of work.
-    let json_out = args.json.as_deref().map(PendingOutput::new).transpose()?;
-    let csv_out = args.csv.as_deref().map(PendingOutput::new).transpose()?;
-    let plot_out = args.plot.as_deref().map(PendingOutput::png).transpose()?;
+    let mut json_out = args.json.as_deref().map(PendingOutput::new).transpose()?;
+    let mut csv_out = args.csv.as_deref().map(PendingOutput::new).transpose()?;
+    let mut plot_out = args.plot.as_deref().map(PendingOutput::png).transpose()?;
+    let claimed: Vec<&PendingOutput> = [&json_out, &csv_out, &plot_out]
+        .into_iter()
+        .flatten()
+        .collect();
+    PendingOutput::check_distinct(&claimed)?;
+    for out in &claimed {
+        super::interrupt::remove_on_exit(out.temporary_path());
+    }
+    super::interrupt::install(false);
 
     let ctx = Context::new(&ContextOptions {
         validation: args.validate,
@@ -251,15 +260,15 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             b.finish_and_clear();
         }
         print!("{}", report.markdown());
-        if let Some(out) = json_out {
-            out.commit(&serde_json::to_vec_pretty(&report)?)?;
+        if let Some(out) = json_out.as_mut() {
+            out.write(&serde_json::to_vec_pretty(&report)?)?;
         }
-        if let Some(out) = csv_out {
-            out.commit(report.csv().as_bytes())?;
+        if let Some(out) = csv_out.as_mut() {
+            out.write(report.csv().as_bytes())?;
         }
-        if let Some(out) = plot_out {
+        if let Some(out) = plot_out.as_mut() {
             let (w, h) = (900, 600);
-            out.commit_png(w, h, &write_converge_plot(&report, w, h)?)?;
+            out.write_png(w, h, &write_converge_plot(&report, w, h)?)?;
         }
     } else if args.transfer {
         let config = TransferConfig {
@@ -277,8 +286,8 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             b.finish_and_clear();
         }
         print!("{}", report.markdown());
-        if let Some(out) = json_out {
-            out.commit(&serde_json::to_vec_pretty(&report)?)?;
+        if let Some(out) = json_out.as_mut() {
+            out.write(&serde_json::to_vec_pretty(&report)?)?;
         }
     } else {
         let config = SweepConfig {
@@ -304,17 +313,21 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             b.finish_and_clear();
         }
         print!("{}", report.markdown());
-        if let Some(out) = json_out {
-            out.commit(&serde_json::to_vec_pretty(&report)?)?;
+        if let Some(out) = json_out.as_mut() {
+            out.write(&serde_json::to_vec_pretty(&report)?)?;
         }
-        if let Some(out) = csv_out {
-            out.commit(report.csv().as_bytes())?;
+        if let Some(out) = csv_out.as_mut() {
+            out.write(report.csv().as_bytes())?;
         }
-        if let Some(out) = plot_out {
+        if let Some(out) = plot_out.as_mut() {
             let (w, h) = (900, 600);
-            out.commit_png(w, h, &write_plot(&report, w, h)?)?;
+            out.write_png(w, h, &write_plot(&report, w, h)?)?;
         }
     }
     drop(ctx);
+    // Every output only once all of them are written.
+    for out in [json_out, csv_out, plot_out].into_iter().flatten() {
+        out.commit()?;
+    }
     Ok(super::validation_verdict(args.validate, &log))
 }

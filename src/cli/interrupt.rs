@@ -6,9 +6,11 @@
 
 use std::ffi::CString;
 use std::path::Path;
-use std::sync::atomic::{AtomicPtr, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU32, Ordering};
 
 static INTERRUPTS: AtomicU32 = AtomicU32::new(0);
+/// Whether a first SIGINT only asks the work to stop (a render's passes).
+static GRACEFUL: AtomicBool = AtomicBool::new(false);
 
 /// The temporaries the handler removes: C strings leaked on purpose, since
 /// a signal handler may read them at any time.
@@ -18,7 +20,7 @@ static TEMPORARIES: [AtomicPtr<libc::c_char>; SLOTS] =
 
 extern "C" fn on_signal(signal: libc::c_int) {
     let count = INTERRUPTS.fetch_add(1, Ordering::SeqCst) + 1;
-    if signal == libc::SIGINT && count == 1 {
+    if signal == libc::SIGINT && count == 1 && GRACEFUL.load(Ordering::SeqCst) {
         return;
     }
     // Only async-signal-safe calls from here on.
@@ -35,8 +37,10 @@ extern "C" fn on_signal(signal: libc::c_int) {
     }
 }
 
-/// Installs the handler for SIGINT, SIGTERM and SIGHUP.
-pub fn install() {
+/// Installs the handler for SIGINT, SIGTERM and SIGHUP; with `graceful`,
+/// a first SIGINT only sets `requested`.
+pub fn install(graceful: bool) {
+    GRACEFUL.store(graceful, Ordering::SeqCst);
     for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
         unsafe {
             let mut action: libc::sigaction = std::mem::zeroed();
@@ -80,4 +84,28 @@ pub fn remove_on_exit(path: &Path) {
     }
     // All slots taken: free it again (the outputs of one command are few).
     drop(unsafe { CString::from_raw(raw) });
+}
+
+/// The handler no longer removes `path` (it was renamed into place).
+pub fn forget(path: &Path) {
+    let Ok(c_path) = CString::new(path.as_os_str().as_encoded_bytes()) else {
+        return;
+    };
+    for slot in &TEMPORARIES {
+        let current = slot.load(Ordering::SeqCst);
+        if !current.is_null()
+            && unsafe { std::ffi::CStr::from_ptr(current) } == c_path.as_c_str()
+            && slot
+                .compare_exchange(
+                    current,
+                    std::ptr::null_mut(),
+                    Ordering::SeqCst,
+                    Ordering::SeqCst,
+                )
+                .is_ok()
+        {
+            // Left allocated: the handler may be reading it right now.
+            return;
+        }
+    }
 }

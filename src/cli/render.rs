@@ -4,6 +4,9 @@
 use super::interrupt;
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
+use caustics::render::{
+    MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
+};
 use caustics::scene::file::RenderDefaults;
 use caustics::{
     Budget, DirectLight, Emission, GatherMode, Kernel, LightChoice, Output, Pass2, Renderer, Scene,
@@ -71,8 +74,8 @@ pub struct RenderArgs {
     /// Time of the water simulation, s [default: 0].
     #[arg(long, allow_negative_numbers = true, value_parser = parse_time)]
     time: Option<f32>,
-    /// Exposure applied before tone mapping (PNG only).
-    #[arg(long, default_value_t = 1.0)]
+    /// Exposure applied before tone mapping (PNG only), > 0.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = parse_exposure)]
     exposure: f32,
     /// Run with the validation layer and synchronization validation; print
     /// the number of messages and fail if there was any.
@@ -193,10 +196,11 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
         v.trim()
             .parse::<u32>()
             .ok()
-            .filter(|&n| n > 0)
+            .filter(|n| (1..=MAX_IMAGE_SIDE).contains(n))
             .ok_or_else(|| {
                 format!(
-                    "{s:?} is not a size; use W or WxH with positive integers, e.g. 512 or 640x480"
+                    "{} is not a size; use W or WxH, 1 to {MAX_IMAGE_SIDE} a side, e.g. 512 or 640x480",
+                    quoted(s)
                 )
             })
     };
@@ -206,20 +210,42 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     }
 }
 
+/// A flag's value as an error message quotes it: at most 24 characters.
+pub fn quoted(s: &str) -> String {
+    if s.chars().count() <= 24 {
+        format!("{s:?}")
+    } else {
+        format!("{:?}…", s.chars().take(24).collect::<String>())
+    }
+}
+
 pub fn parse_epsilon(s: &str) -> Result<f32, String> {
+    let range = MIN_GATHER_RADIUS_FRACTION..=MAX_GATHER_RADIUS_FRACTION;
     match s.parse::<f32>() {
-        Ok(e) if e.is_finite() && e > 0.0 => Ok(e),
+        Ok(e) if range.contains(&e) => Ok(e),
         _ => Err(format!(
-            "{s:?} is not a valid gather radius; use a positive number, e.g. 0.015 (1.5 % of the scene size)"
+            "{} is not a valid gather radius; use 0.00001 to 1 (a fraction of the scene size, e.g. 0.008)",
+            quoted(s)
+        )),
+    }
+}
+
+pub fn parse_exposure(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(x) if x > 0.0 && x <= 1.0e6 => Ok(x),
+        _ => Err(format!(
+            "{} is not a valid exposure; use a positive number up to 1000000, e.g. 1.5",
+            quoted(s)
         )),
     }
 }
 
 pub fn parse_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        Ok(t) if t > 0.0 && t <= 1.0e9 => Ok(t),
         _ => Err(format!(
-            "{s:?} is not a duration; use a positive number of seconds"
+            "{} is not a duration; use a positive number of seconds",
+            quoted(s)
         )),
     }
 }
@@ -228,15 +254,19 @@ pub fn parse_alpha(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
         Ok(a) if a > 0.0 && a < 1.0 => Ok(a),
         _ => Err(format!(
-            "{s:?} is not a valid alpha; use a number between 0 and 1 (exclusive), e.g. 0.667"
+            "{} is not a valid alpha; use a number between 0 and 1 (exclusive), e.g. 0.667",
+            quoted(s)
         )),
     }
 }
 
 pub fn parse_time(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
-        Ok(t) if t.is_finite() => Ok(t),
-        _ => Err(format!("{s:?} is not a time; use a number of seconds")),
+        Ok(t) if t.abs() <= MAX_TIME => Ok(t),
+        _ => Err(format!(
+            "{} is not a valid time; use -1000000 to 1000000 s",
+            quoted(s)
+        )),
     }
 }
 
@@ -343,12 +373,13 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         passes: args.passes.or(args.seconds.is_none().then_some(1)),
         seconds: args.seconds,
     };
-    interrupt::install();
+    interrupt::install(true);
     // Claim the outputs first: an unwritable path fails now, not after the render.
     let (mut image_out, format) = PendingOutput::image(&args.out)?;
-    interrupt::remove_on_exit(image_out.temporary_path());
-    let stats_out = args.stats.as_deref().map(PendingOutput::new).transpose()?;
-    if let Some(out) = &stats_out {
+    let mut stats_out = args.stats.as_deref().map(PendingOutput::new).transpose()?;
+    let claimed: Vec<&PendingOutput> = std::iter::once(&image_out).chain(&stats_out).collect();
+    PendingOutput::check_distinct(&claimed)?;
+    for out in claimed {
         interrupt::remove_on_exit(out.temporary_path());
     }
 
@@ -379,6 +410,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
                 .is_some_and(|s| last_snapshot.elapsed().as_secs_f64() >= s)
             {
                 let snapshot = renderer.frame()?;
+                let temporary = image_out.temporary_path().to_path_buf();
                 image_out.commit_image(
                     format,
                     snapshot.width,
@@ -386,7 +418,10 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
                     &snapshot.radiance,
                     args.exposure,
                 )?;
+                // Renamed away: a late signal finds nothing to remove there.
+                interrupt::forget(&temporary);
                 image_out = PendingOutput::new(&args.out)?;
+                interrupt::remove_on_exit(image_out.temporary_path());
                 last_snapshot = Instant::now();
             }
         }
@@ -394,17 +429,34 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         renderer.frame()?
     };
     drop(ctx); // Destroy the device now, so leak reports are counted below.
+    let non_finite = frame
+        .radiance
+        .iter()
+        .filter(|p| !p.iter().all(|c| c.is_finite()))
+        .count();
+    if non_finite > 0 {
+        // Every accepted input should render finite values: this is a bug,
+        // and no file is better than one with holes.
+        anyhow::bail!(
+            "the render has {non_finite} pixel(s) that are not finite numbers, so nothing was \
+             written; please report this with the scene and flags"
+        );
+    }
 
-    image_out.commit_image(
+    // Both outputs written before either lands.
+    image_out.write_image(
         format,
         frame.width,
         frame.height,
         &frame.radiance,
         args.exposure,
     )?;
-    if let Some(stats_out) = stats_out {
-        let json = serde_json::to_vec_pretty(&frame.stats)?;
-        stats_out.commit(&json)?;
+    if let Some(out) = stats_out.as_mut() {
+        out.write(&serde_json::to_vec_pretty(&frame.stats)?)?;
+    }
+    image_out.commit()?;
+    if let Some(out) = stats_out {
+        out.commit()?;
     }
     eprintln!("{}", frame.stats);
     let passes = frame.stats.progressive.passes;

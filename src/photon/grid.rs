@@ -86,7 +86,14 @@ impl Grid {
                     reach,
                 };
             }
-            cell *= 1.25;
+            // Grow the cells; where a step would not change them (sizes
+            // near f32's limits), one cell spans the extent.
+            let grown = cell * 1.25;
+            cell = if grown == cell || !grown.is_finite() {
+                extent.max(Vec3::splat(f32::MIN_POSITIVE))
+            } else {
+                grown
+            };
         }
     }
 

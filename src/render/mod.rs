@@ -266,7 +266,16 @@ impl Settings {
 
 const WORKGROUP_SIDE: u32 = 8;
 const PHOTON_BYTES: u64 = std::mem::size_of::<Photon>() as u64;
-const MAX_IMAGE_SIDE: u32 = 16384;
+/// The largest image side.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+/// The gather radius ε as a fraction of the scene size: below the least,
+/// ε² and the grid's cells near f32's smallest normal numbers; above the
+/// most, a disc larger than the scene.
+pub const MIN_GATHER_RADIUS_FRACTION: f32 = 1.0e-5;
+pub const MAX_GATHER_RADIUS_FRACTION: f32 = 1.0;
+/// The largest |time| of the water, s: the waves' phases ω t stay exact
+/// enough in f32 well below it.
+pub const MAX_TIME: f32 = 1.0e6;
 /// Per pixel: photons visited, queries, photons contributing, and the mark
 /// its pass writes when it finishes the pixel.
 const GATHER_COUNT_BYTES: u64 = 16;
@@ -284,10 +293,13 @@ impl Settings {
                 self.trace_depth
             ));
         }
-        if !(self.gather_radius_fraction.is_finite() && self.gather_radius_fraction > 0.0) {
+        if !(MIN_GATHER_RADIUS_FRACTION..=MAX_GATHER_RADIUS_FRACTION)
+            .contains(&self.gather_radius_fraction)
+        {
             return invalid(format!(
-                "gather radius (epsilon) {} must be a positive number, e.g. 0.015 (1.5 % of the scene size)",
-                self.gather_radius_fraction
+                "gather radius (epsilon) {} is out of range; use 0.00001 to 1 (a fraction of the \
+                 scene size, e.g. 0.008)",
+                crate::scene::file::shown(self.gather_radius_fraction as f64)
             ));
         }
         if self.photon_map_side == 0 {
@@ -327,10 +339,10 @@ impl Settings {
                 self.alpha
             ));
         }
-        if !self.time.is_finite() {
+        if !(-MAX_TIME..=MAX_TIME).contains(&self.time) {
             return invalid(format!(
-                "time {} must be a finite number of seconds",
-                self.time
+                "time {} is out of range; use -1000000 to 1000000 s",
+                crate::scene::file::shown(self.time as f64)
             ));
         }
         Ok(())
@@ -516,6 +528,7 @@ struct Gathered {
 impl Renderer {
     pub fn new(ctx: &Arc<Context>, scene: &Scene, settings: &Settings) -> Result<Self> {
         settings.validate_for(ctx)?;
+        check_scene_ranges(scene)?;
         let map_bytes = settings.photon_count() * PHOTON_BYTES;
         let entries_per_photon = settings.sorted_slots_per_photon();
         let sorted_bytes = map_bytes * entries_per_photon as u64;
@@ -1488,6 +1501,26 @@ impl Renderer {
             },
         ))
     }
+}
+
+/// What the renderer derives from a scene stays within f32: its extent,
+/// and the power its lights emit.
+fn check_scene_ranges(scene: &Scene) -> Result<()> {
+    let (lo, hi) = scene.bounds();
+    let size = scene.size();
+    if !(lo.is_finite() && hi.is_finite() && (1.0e-5..=1.0e6).contains(&size)) {
+        return Err(Error::InvalidSettings(format!(
+            "the scene spans {}; keep its objects within 0.00001 to 1000000 m (coordinates within ±100000)",
+            crate::scene::file::shown(size as f64)
+        )));
+    }
+    let power = scene.emitted_power();
+    if !(power.is_finite() && power.min_element() >= 0.0 && power.max_element() < 1.0e30) {
+        return Err(Error::InvalidSettings(
+            "the lights' total power is out of range; give them powers up to 100000 W".into(),
+        ));
+    }
+    Ok(())
 }
 
 fn ms_since(start: Instant) -> f64 {

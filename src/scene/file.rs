@@ -143,20 +143,38 @@ impl de::Visitor<'_> for NumberVisitor {
     }
 }
 
+/// The largest magnitude of any number in a scene file (metres, W, …):
+/// beyond it, the products the renderer forms (areas, powers, squared
+/// distances) would leave f32's range.
+pub const MAX_MAGNITUDE: f32 = 1.0e5;
+/// The smallest positive length or value a scene file takes: below it,
+/// squares and reciprocals would underflow or overflow.
+pub const MIN_POSITIVE: f32 = 1.0e-5;
+
+/// A value as an error message shows it: short, whatever its size.
+pub fn shown(v: f64) -> String {
+    if v.is_finite() && (v == 0.0 || (1e-4..1e6).contains(&v.abs())) {
+        format!("{}", v as f32)
+    } else {
+        format!("{:.3e}", v)
+    }
+}
+
 macro_rules! checked_number {
     ($name:ident, $what:literal, $ok:expr) => {
         #[derive(Clone, Copy, Debug, PartialEq)]
         struct $name(f32);
         impl<'de> Deserialize<'de> for $name {
             fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-                let v = d.deserialize_any(NumberVisitor)? as f32;
+                let wide = d.deserialize_any(NumberVisitor)?;
+                let v = wide as f32;
                 let ok: fn(f32) -> bool = $ok;
                 if v.is_finite() && ok(v) {
                     Ok($name(v))
                 } else {
                     Err(de::Error::custom(format!(
                         concat!("expected ", $what, ", got {}"),
-                        v
+                        shown(wide)
                     )))
                 }
             }
@@ -164,14 +182,44 @@ macro_rules! checked_number {
     };
 }
 
-checked_number!(Finite, "a finite number", |_| true);
-checked_number!(Positive, "a positive number", |v| v > 0.0);
-checked_number!(NonNegative, "a number ≥ 0", |v| v >= 0.0);
+checked_number!(Finite, "a number within ±100000", |v| v.abs()
+    <= MAX_MAGNITUDE);
+checked_number!(Positive, "a positive number from 0.00001 to 100000", |v| {
+    (MIN_POSITIVE..=MAX_MAGNITUDE).contains(&v)
+});
+checked_number!(NonNegative, "a number from 0 to 100000", |v| (0.0
+    ..=MAX_MAGNITUDE)
+    .contains(&v));
 checked_number!(
     Ior,
-    "an index of refraction ≥ 1 (water 1.33, glass 1.5)",
-    |v| v >= 1.0
+    "an index of refraction from 1 to 10 (water 1.33, glass 1.5)",
+    |v| (1.0..=10.0).contains(&v)
 );
+checked_number!(
+    Epsilon,
+    "a gather radius from 0.00001 to 1 (a fraction of the scene size, e.g. 0.008)",
+    |v| (crate::render::MIN_GATHER_RADIUS_FRACTION..=crate::render::MAX_GATHER_RADIUS_FRACTION)
+        .contains(&v)
+);
+checked_number!(Time, "a time from -1000000 to 1000000 s", |v| v.abs()
+    <= crate::render::MAX_TIME);
+
+/// A count within `LO..=HI`, with the range in the message.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Count<const LO: u32, const HI: u32>(u32);
+impl<'de, const LO: u32, const HI: u32> Deserialize<'de> for Count<LO, HI> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = d.deserialize_any(NumberVisitor)?;
+        if v.fract() == 0.0 && (LO as f64..=HI as f64).contains(&v) {
+            Ok(Count(v as u32))
+        } else {
+            Err(de::Error::custom(format!(
+                "expected a whole number from {LO} to {HI}, got {}",
+                shown(v)
+            )))
+        }
+    }
+}
 
 /// `[x, y, z]`, finite.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -210,10 +258,10 @@ impl<'de> Deserialize<'de> for Rgb {
             Either::Grey(g) => Vec3::splat(g as f32),
             Either::Rgb([r, g, b]) => Vec3::new(r as f32, g as f32, b as f32),
         };
-        if !v.is_finite() || v.min_element() < 0.0 {
-            return Err(de::Error::custom(format!(
-                "expected colour channels ≥ 0, got {v}"
-            )));
+        if !v.is_finite() || v.min_element() < 0.0 || v.max_element() > MAX_MAGNITUDE {
+            return Err(de::Error::custom(
+                "expected colour channels from 0 to 100000",
+            ));
         }
         Ok(Rgb(v))
     }
@@ -246,12 +294,18 @@ impl<'de> Deserialize<'de> for Size {
             Square(u32),
             Pair([u32; 2]),
         }
-        let err = || de::Error::custom("expected a positive size: 512 or [640, 480]");
+        let err = || {
+            de::Error::custom(format!(
+                "expected a size of 1 to {} a side: 512 or [640, 480]",
+                crate::render::MAX_IMAGE_SIDE
+            ))
+        };
         let (w, h) = match Either::deserialize(d).map_err(|_| err())? {
             Either::Square(s) => (s, s),
             Either::Pair([w, h]) => (w, h),
         };
-        if w == 0 || h == 0 {
+        let side = 1..=crate::render::MAX_IMAGE_SIDE;
+        if !side.contains(&w) || !side.contains(&h) {
             return Err(err());
         }
         Ok(Size(w, h))
@@ -315,11 +369,11 @@ struct SceneSpec {
 #[serde(deny_unknown_fields)]
 struct RenderSpec {
     size: Option<Size>,
-    photons: Option<u32>,
-    epsilon: Option<Positive>,
-    depth: Option<u32>,
+    photons: Option<Count<1, 65535>>,
+    epsilon: Option<Epsilon>,
+    depth: Option<Count<1, 4>>,
     seed: Option<u32>,
-    time: Option<Finite>,
+    time: Option<Time>,
     kernel: Option<KernelKind>,
 }
 
@@ -469,9 +523,9 @@ impl Fields<'_> {
 fn build(spec: SceneSpec) -> Built<SceneFile> {
     let render = RenderDefaults {
         size: spec.render.size.map(|s| (s.0, s.1)),
-        photons: spec.render.photons,
+        photons: spec.render.photons.map(|n| n.0),
         epsilon: spec.render.epsilon.map(|e| e.0),
-        depth: spec.render.depth,
+        depth: spec.render.depth.map(|n| n.0),
         seed: spec.render.seed,
         time: spec.render.time.map(|t| t.0),
         kernel: spec.render.kernel.map(|k| k.name().to_string()),
@@ -506,6 +560,24 @@ fn build(spec: SceneSpec) -> Built<SceneFile> {
             })
     };
 
+    // The floor and the walls are open rectangles: a dielectric needs a
+    // closed surface to enclose its medium.
+    let open_surface_material = |name: &str, span: Range<usize>, field: String| {
+        let index = material_index(name, span.clone(), field.clone())?;
+        if spec.materials[names[index]].get_ref().kind == MaterialKind::Dielectric {
+            let part = field.split('.').next().unwrap_or("surface").to_string();
+            return Err(Invalid {
+                span,
+                field,
+                message: format!(
+                    "material `{name}` is a dielectric, which needs a closed surface (a box or \
+                     sphere [[surface]]) to enclose its medium; give the {part} a diffuse or \
+                     mirror material"
+                ),
+            });
+        }
+        Ok(index)
+    };
     let mut surfaces = Vec::new();
     let mut floor_extent = None;
     if let Some(floor) = &spec.floor {
@@ -519,7 +591,7 @@ fn build(spec: SceneSpec) -> Built<SceneFile> {
             });
         }
         let z = f.height.map_or(0.0, |h| h.0);
-        let material = material_index(&f.material, floor.span(), "floor.material".into())?;
+        let material = open_surface_material(&f.material, floor.span(), "floor.material".into())?;
         surfaces.push(Surface {
             shape: pool::floor(min, max, z),
             material,
@@ -535,7 +607,7 @@ fn build(spec: SceneSpec) -> Built<SceneFile> {
                 message: "walls stand on the floor's edges: add a [floor]".into(),
             });
         };
-        let material = material_index(&w.material, walls.span(), "walls.material".into())?;
+        let material = open_surface_material(&w.material, walls.span(), "walls.material".into())?;
         surfaces.extend(
             pool::walls(min, max, z, w.height.0)
                 .into_iter()

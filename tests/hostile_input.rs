@@ -1,0 +1,422 @@
+//! Hostile input: every case issue 18 found, kept as a regression test, and
+//! property tests over scene files and flags that hold the promises for any
+//! input: no panic, no hang, exit code 2 for bad input with one line naming
+//! it, no output file (nor temporary) left by a failure, finite values in
+//! every image written.
+
+mod common;
+
+use common::{caustics_command, scene_path, scratch_dir, validated};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestRunner};
+use std::path::Path;
+
+fn run(args: &[&str]) -> std::process::Output {
+    caustics_command()
+        .args(args)
+        .output()
+        .expect("run caustics")
+}
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// Exit code 2, a first line starting "error:" that mentions `mentions`, no
+/// panic, and nothing left in `dir` but `keep`.
+fn assert_refused(dir: &Path, args: &[&str], mentions: &str, keep: &[&str]) {
+    let out = run(args);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    let first = err.lines().next().unwrap_or_default();
+    assert!(first.starts_with("error:"), "{args:?}: {err}");
+    assert!(
+        first.contains(mentions),
+        "{args:?}: {mentions:?} not in {first:?}"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    assert_eq!(names_in(dir), keep, "{args:?}");
+}
+
+#[test]
+fn extreme_gather_radii_are_refused_up_front() {
+    let dir = scratch_dir("hostile-epsilon");
+    let out = dir.join("a.exr");
+    let out = out.to_str().unwrap();
+    for epsilon in ["1e38", "1e-45", "1e-20", "0", "-1", "nan", "inf", "2"] {
+        let args = ["render", "--epsilon", epsilon, "--out", out, "--size", "8"];
+        assert_refused(&dir, &args, "gather radius", &[]);
+    }
+    let huge = "1".repeat(400);
+    let args = ["render", "--epsilon", &huge, "--out", out];
+    let err = stderr(&run(&args));
+    assert!(err.len() < 600, "the value is echoed whole: {err}");
+    for (scene_epsilon, bench) in [("1e-45", false), ("1e38", false), ("1e-45", true)] {
+        let text = std::fs::read_to_string(scene_path("pool.toml"))
+            .unwrap()
+            .replace("epsilon = 0.008", &format!("epsilon = {scene_epsilon}"));
+        let scene = dir.join("scene.toml");
+        std::fs::write(&scene, text).unwrap();
+        let scene = scene.to_str().unwrap();
+        let args: Vec<&str> = if bench {
+            vec!["bench", "--scene", scene, "--sizes", "8", "--depths", "1"]
+        } else {
+            vec!["render", "--scene", scene, "--out", out]
+        };
+        assert_refused(&dir, &args, "render.epsilon", &["scene.toml"]);
+        std::fs::remove_file(dir.join("scene.toml")).unwrap();
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn outputs_never_collide_or_land_half_written() {
+    let dir = scratch_dir("hostile-outputs");
+    let image = dir.join("x.png");
+    std::fs::write(&image, b"precious").unwrap();
+    let x = image.to_str().unwrap();
+    let small = ["--size", "8", "--photons", "8"];
+    let with = |extra: &[&'static str]| {
+        let mut v = vec!["render", "--out", x];
+        v.extend_from_slice(&small);
+        v.extend_from_slice(extra);
+        v
+    };
+    let same = with(&[])
+        .into_iter()
+        .chain(["--stats", x])
+        .collect::<Vec<_>>();
+    assert_refused(&dir, &same, "same file", &["x.png"]);
+    let through_dot = format!("{}/./x.png", dir.display());
+    let same = with(&[])
+        .into_iter()
+        .chain(["--stats", &through_dot])
+        .collect::<Vec<_>>();
+    assert_refused(&dir, &same, "same file", &["x.png"]);
+    let folder = dir.to_str().unwrap();
+    let to_folder = with(&[])
+        .into_iter()
+        .chain(["--stats", folder])
+        .collect::<Vec<_>>();
+    assert_refused(&dir, &to_folder, "is a folder", &["x.png"]);
+    let missing = format!("{}/no/such/folder.json", dir.display());
+    let to_missing = with(&[])
+        .into_iter()
+        .chain(["--stats", &missing])
+        .collect::<Vec<_>>();
+    assert_refused(&dir, &to_missing, "does not exist", &["x.png"]);
+    assert_eq!(std::fs::read(&image).unwrap(), b"precious");
+    let b = dir.join("b.json");
+    let b = b.to_str().unwrap();
+    let bench = [
+        "bench", "--sizes", "8", "--depths", "1", "--json", b, "--csv", b,
+    ];
+    assert_refused(&dir, &bench, "same file", &["x.png"]);
+    let plot = dir.join("p.exr");
+    let plot = ["bench", "--plot", plot.to_str().unwrap()];
+    assert_refused(&dir, &plot, "must end in .png", &["x.png"]);
+
+    // A name at the 255-byte limit, and an output through a symbolic link
+    // (the link stays, the file it names is written).
+    let long = dir.join(format!("{}.png", "a".repeat(251)));
+    let out = run(&[&["render", "--out", long.to_str().unwrap()][..], &small].concat());
+    assert!(out.status.success(), "{}", stderr(&out));
+    std::os::unix::fs::symlink("real.png", dir.join("link.png")).unwrap();
+    let link = dir.join("link.png");
+    let out = run(&[&["render", "--out", link.to_str().unwrap()][..], &small].concat());
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    image::open(dir.join("real.png")).expect("the link's file, a PNG");
+    assert_eq!(names_in(&dir).len(), 4, "{:?}", names_in(&dir));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn requests_the_device_cannot_hold_exit_2_with_the_limit() {
+    let dir = scratch_dir("hostile-limits");
+    let args = ["bench", "--transfer", "--sizes", "10000"];
+    assert_refused(&dir, &args, "use --sizes up to", &[]);
+    let out = dir.join("a.png");
+    let args = [
+        "render",
+        "--photons",
+        "60000",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    assert_refused(&dir, &args, "use --photons", &[]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn accepted_but_wrong_inputs_are_refused() {
+    let dir = scratch_dir("hostile-values");
+    let out = dir.join("a.png");
+    let out = out.to_str().unwrap();
+    for exposure in ["nan", "-1", "0", "inf"] {
+        let args = ["render", "--exposure", exposure, "--out", out];
+        assert_refused(&dir, &args, "exposure", &[]);
+    }
+    let pool = std::fs::read_to_string(scene_path("pool.toml")).unwrap();
+    let glass = "[materials.glass]\nkind = \"dielectric\"\nior = 1.5\n\n[materials.wall]";
+    let cases: [(&str, String, &str); 6] = [
+        (
+            "glass floor",
+            pool.replace("material = \"tiles\"", "material = \"glass\"")
+                .replace("[materials.wall]", glass),
+            "floor.material",
+        ),
+        (
+            "depth",
+            pool.replace("depth = 2", "depth = 0"),
+            "render.depth",
+        ),
+        (
+            "photons",
+            pool.replace("photons = 1024", "photons = 100000"),
+            "render.photons",
+        ),
+        (
+            "size",
+            pool.replace("size = 512", "size = [100000, 100000]"),
+            "render.size",
+        ),
+        (
+            "huge floor",
+            pool.replace("min = [-1.0, -1.0]", "min = [-3e38, -3e38]"),
+            "floor.min",
+        ),
+        (
+            "huge light",
+            pool.replace("intensity = 13.0", "intensity = 1e38"),
+            "light[0].intensity",
+        ),
+    ];
+    for (name, text, field) in cases {
+        let scene = dir.join("scene.toml");
+        std::fs::write(&scene, text).unwrap();
+        let args = ["render", "--scene", scene.to_str().unwrap(), "--out", out];
+        let err = stderr(&run(&args));
+        assert!(err.contains(":"), "{name}: {err}");
+        assert_refused(&dir, &args, field, &["scene.toml"]);
+        assert!(err.contains("scene.toml:"), "{name}: no file:line in {err}");
+        std::fs::remove_file(&scene).unwrap();
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn messages_say_it_once_and_keep_clap_suggestions() {
+    let dir = scratch_dir("hostile-messages");
+    let pool = std::fs::read_to_string(scene_path("pool.toml")).unwrap();
+    let extra: String = (0..10)
+        .map(|i| format!("    {{ amplitude = 0.001, k = [{}.0, 3.0] }},\n", 10 + i))
+        .collect();
+    let scene = dir.join("waves.toml");
+    std::fs::write(
+        &scene,
+        pool.replace("waves = [\n", &format!("waves = [\n{extra}")),
+    )
+    .unwrap();
+    let out = dir.join("a.png");
+    let args = [
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let err = stderr(&run(&args));
+    assert_eq!(err.matches("at most 16").count(), 1, "{err}");
+    let err = stderr(&run(&["render", "--gather", "gird", "--out", "a.png"]));
+    assert!(
+        err.contains("possible values: naive, sorted, grid"),
+        "{err}"
+    );
+    let err = stderr(&run(&["render"]));
+    assert!(err.contains("--out"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A value picked to break something: extremes of f32, its edges, signs,
+/// zero, and ordinary ones.
+fn hostile_number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("0".to_string()),
+        Just("-0.0".to_string()),
+        Just("1e-45".to_string()),
+        Just("1e-20".to_string()),
+        Just("1e-6".to_string()),
+        Just("1e38".to_string()),
+        Just("-3e38".to_string()),
+        Just("1e300".to_string()),
+        Just("99999".to_string()),
+        Just("-1".to_string()),
+        Just("4294967296".to_string()),
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        (-10.0f64..10.0).prop_map(|v| format!("{v}")),
+    ]
+}
+
+/// Scene files with one to three numbers replaced by hostile ones: parsing
+/// never panics, and a scene that is accepted renders finite values (or is
+/// refused as bad input) under validation.
+#[test]
+fn fuzzed_scene_files_parse_or_refuse_and_render_finite() {
+    let texts: Vec<String> = ["pool.toml", "glass.toml", "mirror.toml", "pool-rect.toml"]
+        .iter()
+        .map(|f| std::fs::read_to_string(scene_path(f)).unwrap())
+        .collect();
+    let number = regex_lite_numbers();
+    let strategy = (
+        0..texts.len(),
+        proptest::collection::vec((any::<prop::sample::Index>(), hostile_number()), 1..4),
+    );
+    let rendered = std::cell::Cell::new(0);
+    validated(|ctx| {
+        let mut runner = TestRunner::new(Config {
+            cases: 160,
+            failure_persistence: None,
+            ..Config::default()
+        });
+        runner
+            .run(&strategy, |(file, edits)| {
+                let mut text = texts[file].clone();
+                for (at, value) in &edits {
+                    let spans = number(&text);
+                    let (start, end) = spans[at.index(spans.len())];
+                    text.replace_range(start..end, value);
+                }
+                let parsed = caustics::scene::file::parse(&text, Path::new("fuzz.toml"));
+                let Ok(loaded) = parsed else {
+                    let message = parsed.unwrap_err().to_string();
+                    prop_assert!(!message.contains('\n'), "{message}");
+                    return Ok(());
+                };
+                // Rendering every accepted case would take minutes: a few.
+                if rendered.get() >= 24 {
+                    return Ok(());
+                }
+                rendered.set(rendered.get() + 1);
+                let settings = caustics::Settings {
+                    photon_map_side: 16,
+                    width: 12,
+                    height: 10,
+                    ..caustics::Settings::default()
+                };
+                match caustics::Renderer::new(ctx, &loaded.scene, &settings)
+                    .and_then(|mut r| r.render_passes(caustics::Budget::passes(2), |_| true))
+                {
+                    Ok(frame) => prop_assert!(
+                        frame
+                            .radiance
+                            .iter()
+                            .all(|p| p.iter().all(|c| c.is_finite())),
+                        "non-finite image from {edits:?}"
+                    ),
+                    Err(e) => prop_assert!(e.is_usage_error(), "{e}"),
+                }
+                Ok(())
+            })
+            .unwrap();
+    });
+}
+
+/// The byte ranges of the numbers in a TOML text (outside comments).
+fn regex_lite_numbers() -> impl Fn(&str) -> Vec<(usize, usize)> {
+    |text: &str| {
+        let mut spans = Vec::new();
+        let mut offset = 0;
+        for line in text.split_inclusive('\n') {
+            let code = line.split('#').next().unwrap_or("");
+            let bytes = code.as_bytes();
+            let mut i = 0;
+            while i < bytes.len() {
+                let starts = bytes[i].is_ascii_digit()
+                    || (bytes[i] == b'-' && bytes.get(i + 1).is_some_and(u8::is_ascii_digit));
+                let inside_word =
+                    i > 0 && (bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_');
+                if starts && !inside_word {
+                    let mut j = i + 1;
+                    while j < bytes.len()
+                        && (bytes[j].is_ascii_digit() || b".eE-+".contains(&bytes[j]))
+                    {
+                        j += 1;
+                    }
+                    spans.push((offset + i, offset + j));
+                    i = j;
+                } else {
+                    i += 1;
+                }
+            }
+            offset += line.len();
+        }
+        spans
+    }
+}
+
+/// Flags with hostile values through the binary: exit 0 with a finite
+/// image, or 2 with one line; never a panic, and no temporary left.
+#[test]
+fn fuzzed_flags_exit_0_or_2_and_leave_no_temporary() {
+    let dir = scratch_dir("hostile-flags");
+    let flags = [
+        "--epsilon",
+        "--exposure",
+        "--time",
+        "--alpha",
+        "--seed",
+        "--photons",
+        "--depth",
+        "--passes",
+        "--size",
+    ];
+    let strategy = (0..flags.len(), hostile_number(), any::<bool>());
+    let mut runner = TestRunner::new(Config {
+        cases: 24,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    runner
+        .run(&strategy, |(flag, value, exr)| {
+            let out = dir.join(if exr { "a.exr" } else { "a.png" });
+            let mut args = vec!["render", "--out", out.to_str().unwrap()];
+            for (f, v) in [("--size", "8"), ("--photons", "8"), ("--passes", "2")] {
+                if f != flags[flag] {
+                    args.extend([f, v]);
+                }
+            }
+            args.extend([flags[flag], value.as_str()]);
+            let result = run(&args);
+            let err = stderr(&result);
+            prop_assert!(!err.contains("panicked"), "{args:?}: {err}");
+            match result.status.code() {
+                Some(0) => {
+                    if exr {
+                        let image = image::open(&out).unwrap().into_rgb32f();
+                        prop_assert!(image.as_raw().iter().all(|v| v.is_finite()), "{args:?}");
+                    }
+                    std::fs::remove_file(&out).unwrap();
+                }
+                Some(2) => prop_assert!(err.starts_with("error:"), "{args:?}: {err}"),
+                code => prop_assert!(false, "{args:?}: exit {code:?}: {err}"),
+            }
+            prop_assert!(names_in(&dir).is_empty(), "{args:?}: {:?}", names_in(&dir));
+            Ok(())
+        })
+        .unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
