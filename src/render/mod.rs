@@ -381,9 +381,14 @@ impl Settings {
         }
         let count_bytes = self.width as u64 * self.height as u64 * GATHER_COUNT_BYTES;
         if count_bytes > limit {
+            let side = ((limit / GATHER_COUNT_BYTES) as f64).sqrt() as u64;
             return Err(Error::InvalidSettings(format!(
-                "image {}x{} is too large for this device's storage buffers",
-                self.width, self.height
+                "image {}x{} needs {count_bytes} bytes of per-pixel counts, more than {} holds in \
+                 one storage buffer ({limit} bytes); use at most {} pixels, e.g. --size {side}",
+                self.width,
+                self.height,
+                info.name,
+                limit / GATHER_COUNT_BYTES
             )));
         }
         Ok(())
