@@ -103,7 +103,11 @@ fn a_first_interrupt_keeps_the_passes_done() {
 /// A second SIGINT (or a SIGTERM) exits at once and leaves nothing behind.
 #[test]
 fn a_second_interrupt_or_a_terminate_leaves_no_file() {
-    for signals in [&[libc::SIGINT, libc::SIGINT][..], &[libc::SIGTERM][..]] {
+    for signals in [
+        &[libc::SIGINT, libc::SIGINT][..],
+        &[libc::SIGTERM],
+        &[libc::SIGHUP],
+    ] {
         let dir = scratch_dir("interrupt-twice");
         let out = dir.join("pool.exr");
         let child = spawn_render(&out, &["--passes", "1000000"]);
