@@ -91,7 +91,8 @@ fn sweep_writes_json_csv_and_plot_with_every_field() {
     }
 
     let csv = std::fs::read_to_string(&csv).unwrap();
-    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
+    assert!(csv.starts_with("size,"), "the header comes first: {csv}");
+    let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     for column in [
         "size",

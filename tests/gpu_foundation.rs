@@ -68,7 +68,11 @@ fn fill_and_download(ctx: &Arc<Context>, with_barrier: bool) -> Vec<u32> {
     })
     .unwrap();
     let ticks = queries.read_ticks(2).unwrap();
-    assert!(queries.elapsed_ms(ticks[0], ticks[1]) >= 0.0);
+    // Both stamps were written and a dispatch and a copy lie between them:
+    // a later tick, and a time that is not absurd.
+    assert!(ticks[1] > ticks[0], "{ticks:?}");
+    let ms = queries.elapsed_ms(ticks[0], ticks[1]);
+    assert!(ms > 0.0 && ms < 10_000.0, "{ms} ms");
     staging.read_vec::<u32>().unwrap()
 }
 

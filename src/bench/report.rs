@@ -219,7 +219,9 @@ impl Report {
 
     /// One row per cell; the machine in a leading comment line.
     pub fn csv(&self) -> String {
-        let mut out = format!("# {}\n", self.machine_line().replace(',', ";"));
+        // The header first, as CSV readers take it; the machine is in the
+        // device, driver and cpu columns.
+        let mut out = String::new();
         out.push_str(
             "size,depth,gather,sort,emit,status,frames,photon_pass_ms,download_ms,sort_ms,qsort_ms,\
              upload_ms,gpu_sort_ms,gather_ms,walk_ms,direct_ms,photon_gather_ms,resolve_ms,readback_ms,frame_ms,fps,visited_per_query,\
