@@ -6,15 +6,27 @@ use crate::error::{Error, Result};
 use crate::render::{Emission, GatherMode, SortMode};
 use plotters::prelude::*;
 
+/// The plots' one font, embedded (src/bench/fonts/LICENSE).
+const FONT: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
+
+/// Makes the embedded font plotters' "sans-serif", once.
+fn register_font() -> std::result::Result<(), Box<dyn std::error::Error>> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err("the embedded font does not load".into())
+    }
+}
+
 /// Draws the sweep into an 8-bit RGB image (width × height × 3 bytes).
 pub fn write_plot(report: &Report, width: u32, height: u32) -> Result<Vec<u8>> {
     let mut pixels = vec![255u8; width as usize * height as usize * 3];
-    draw(report, &mut pixels, width, height).map_err(|e| {
-        Error::InvalidSettings(format!(
-            "cannot draw the plot ({e}); it needs a TrueType font through fontconfig: \
-             install fonts-dejavu-core"
-        ))
-    })?;
+    draw(report, &mut pixels, width, height)
+        .map_err(|e| Error::InvalidSettings(format!("cannot draw the plot: {e}")))?;
     Ok(pixels)
 }
 
@@ -24,6 +36,7 @@ fn draw(
     width: u32,
     height: u32,
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    register_font()?;
     let root = BitMapBackend::with_buffer(pixels, (width, height)).into_drawing_area();
     root.fill(&WHITE)?;
     let measured = || {
@@ -135,12 +148,8 @@ pub fn write_converge_plot(
     height: u32,
 ) -> Result<Vec<u8>> {
     let mut pixels = vec![255u8; width as usize * height as usize * 3];
-    draw_converge(report, &mut pixels, width, height).map_err(|e| {
-        Error::InvalidSettings(format!(
-            "cannot draw the plot ({e}); it needs a TrueType font through fontconfig: \
-             install fonts-dejavu-core"
-        ))
-    })?;
+    draw_converge(report, &mut pixels, width, height)
+        .map_err(|e| Error::InvalidSettings(format!("cannot draw the plot: {e}")))?;
     Ok(pixels)
 }
 
@@ -150,6 +159,7 @@ fn draw_converge(
     width: u32,
     height: u32,
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    register_font()?;
     let root = BitMapBackend::with_buffer(pixels, (width, height)).into_drawing_area();
     root.fill(&WHITE)?;
     let points = &report.points;
