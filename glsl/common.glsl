@@ -1,70 +1,22 @@
 // Structs shared with Rust (src/scene/layout.rs, src/photon/mod.rs,
-// src/render/params.rs), std430. One definition per side; tests/layout.rs
-// checks every offset against this file's compiled SPIR-V.
+// src/render/params.rs), std430: tests/layout.rs checks every offset against
+// this file's compiled SPIR-V. The shared constants come from src/abi.rs,
+// through the abi.glsl build.rs generates.
 
 #ifndef CAUSTICS_COMMON_GLSL
 #define CAUSTICS_COMMON_GLSL
 
 #extension GL_EXT_control_flow_attributes : require
 
-#define MAX_WAVES 16
+#include "abi.glsl"
+
 #define PI 3.14159265358979
 #define INF 1.0e30
 
-// Photon flags: 0 is a stored caustic photon; the rest are sentinels.
-#define PHOTON_STORED 0u
-#define PHOTON_ESCAPED 1u
-#define PHOTON_DIRECT 2u
-#define PHOTON_EXHAUSTED 3u
-// Sentinel coordinate: far outside any scene, so it sorts last on every axis
-// and no gather point is ever within epsilon of it.
-#define SENTINEL_COORD 1.0e30
-
-#define LIGHT_POINT 0u
-#define LIGHT_RECT 1u
-
-#define CAMERA_PINHOLE 0u
-#define CAMERA_ORTHOGRAPHIC 1u
-
-#define MATERIAL_DIFFUSE 0u
-#define MATERIAL_MIRROR 1u
-#define MATERIAL_DIELECTRIC 2u
-
-#define SHAPE_RECT 0u
-#define SHAPE_PLANE 1u
-#define SHAPE_BOX 2u
-#define SHAPE_SPHERE 3u
-
-#define MAX_LIGHTS 8
-
-// Aimed emission's projection map: equal-area cells in z = cos(theta) and phi.
-#define EMIT_Z_CELLS 128u
-#define EMIT_PHI_CELLS 256u
-#define MAX_MATERIALS 16
-#define MAX_PRIMITIVES 64
-
-// Scene features (`SCENE_FEATURES`, src/scene/layout.rs `features`): a bit
-// per shape, light kind and material kind the scene holds (the water counts
-// as a dielectric), and a few more.
-#define FEATURE_SHAPE(shape) (1u << (shape))
-#define FEATURE_LIGHT(kind) (16u << (kind))
-#define FEATURE_MATERIAL(kind) (256u << (kind))
-#define FEATURE_WATER 4096u
-#define FEATURE_TILES 8192u
-#define FEATURE_AIMED 16384u
-
-#define GATHER_NAIVE 0u
-#define GATHER_SORTED 1u
-#define GATHER_GRID 2u
-
-#define SORT_KEY_COORD 0u
-#define SORT_KEY_CELL 1u
-
-#define KERNEL_BOX 0u
-#define KERNEL_CONE 1u
-
-#define OUTPUT_RADIANCE 0u
-#define OUTPUT_IRRADIANCE 1u
+// Scene features (src/scene/layout.rs `features`; the bases in abi.glsl).
+#define FEATURE_SHAPE(shape) (FEATURE_SHAPE_BASE << (shape))
+#define FEATURE_LIGHT(kind) (FEATURE_LIGHT_BASE << (kind))
+#define FEATURE_MATERIAL(kind) (FEATURE_MATERIAL_BASE << (kind))
 
 // Rays start at origin + (right, up) * ndc * half extent; a pinhole camera's
 // half extents are tan(fov / 2) (times the aspect ratio) at unit distance.
@@ -374,10 +326,6 @@ bool arrives_against(uint bits, vec3 n) {
     return dot(d, n) < 0.0;
 }
 
-// The last word of a pixel's gather counts: written, and whether the loop
-// limit cut its work short (0: never written).
-#define PIXEL_DONE 1u
-#define PIXEL_CUT_SHORT 2u
 
 // lavapipe (llvmpipe) ends every loop of an invocation once its loops have
 // run 65535 iterations in all (a guard against endless shaders), and the
@@ -400,9 +348,6 @@ uint pcg_hash(uint v) {
     return (word >> 22u) ^ word;
 }
 
-// Mixed into the seed for each light's emission points, so that their
-// scramble is not a photon's stream.
-#define EMISSION_SALT 0x9E3779B9u
 
 uint rng_init(uint seed, uint index) {
     return pcg_hash(index ^ pcg_hash(seed));

@@ -13,10 +13,6 @@
 
 #include "common.glsl"
 
-#define RADIX_BITS 4u
-#define RADIX_BUCKETS 16u
-#define RADIX_BLOCK 64u
-
 layout(push_constant) uniform Push { SortParams params; };
 
 // Workgroups of 64 for `invocations` (2-D past 65535 groups; see

@@ -101,13 +101,6 @@ Primitive primitive_at(uint i) {
 #define HIT_NONE 0xffffffffu
 #define HIT_WATER 0xfffffffeu
 
-// Offset along the normal when a ray leaves a surface, in scene units.
-#define SURFACE_EPSILON 1.0e-4
-#define MARCH_STEPS 160
-#define MARCH_MIN_STEP 1.0e-3
-#define REFINE_STEPS 12
-#define ROOT_TOLERANCE 1.0e-6
-
 struct Hit {
     float t;
     vec3 position;

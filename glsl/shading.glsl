@@ -9,7 +9,6 @@
 #include "scene.glsl"
 #include "gather_stages.glsl"
 
-#define RECT_LIGHT_SAMPLES 4  // per edge: a 4x4 grid of strata
 
 // The random numbers of a shading point's shadow rays: keyed by the point
 // itself, so the fused and the staged pass 2 draw the same ones.

@@ -5,6 +5,7 @@
 //! gather → readback), [`output`] (tone mapping, files). [`gpu`] is the only
 //! module that calls Vulkan.
 
+pub mod abi;
 pub mod bench;
 pub mod error;
 pub mod gpu;

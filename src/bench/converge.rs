@@ -9,6 +9,7 @@
 use super::Machine;
 use crate::error::{Error, Result};
 use crate::gpu::Context;
+use crate::render::ModeName;
 use crate::render::{Budget, Output, Renderer, Settings};
 use crate::scene::Scene;
 use serde::Serialize;
@@ -197,9 +198,9 @@ pub fn run_converge(
         photon_map_side: settings.photon_map_side,
         width: settings.width,
         height: settings.height,
-        gather: settings.gather.name().into(),
-        sort: settings.sort.name().into(),
-        emit: settings.emit.name().into(),
+        gather: settings.gather.name(),
+        sort: settings.sort.name(),
+        emit: settings.emit.name(),
         epsilon: settings.gather_radius_fraction,
         alpha: settings.alpha,
         points,

@@ -16,6 +16,7 @@ pub use plot::{write_converge_plot, write_plot};
 use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::photon::{qsort_photon_map, sort_photon_map};
+use crate::render::ModeName;
 use crate::render::{Emission, GatherMode, Pass2, Renderer, Settings, SortMode};
 use crate::scene::Scene;
 use serde::Serialize;
@@ -315,9 +316,9 @@ fn skipped(s: &Settings) -> Cell {
     Cell {
         size: s.photon_map_side,
         depth: s.trace_depth,
-        gather: s.gather.name().into(),
-        sort: s.sort.name().into(),
-        emit: s.emit.name().into(),
+        gather: s.gather.name(),
+        sort: s.sort.name(),
+        emit: s.emit.name(),
         status: CellStatus::Skipped,
         frames: 0,
         photon_pass_ms: 0.0,
@@ -369,9 +370,9 @@ fn measure_cell(
     let cell = Cell {
         size: s.photon_map_side,
         depth: s.trace_depth,
-        gather: s.gather.name().into(),
-        sort: s.sort.name().into(),
-        emit: s.emit.name().into(),
+        gather: s.gather.name(),
+        sort: s.sort.name(),
+        emit: s.emit.name(),
         status: if over_budget {
             CellStatus::OverBudget
         } else {

@@ -3,6 +3,7 @@
 
 use super::{CellStatus, Report};
 use crate::error::{Error, Result};
+use crate::render::ModeName;
 use crate::render::{Emission, GatherMode, SortMode};
 use plotters::prelude::*;
 

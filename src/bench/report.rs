@@ -2,6 +2,7 @@
 //! one row per cell, JSON with everything.
 
 use super::{variants, Cell, CellStatus, Report};
+use crate::render::ModeName;
 use crate::render::{Emission, GatherMode, SortMode};
 use std::fmt::Write;
 

@@ -2,13 +2,13 @@
 //! `--transfer` the bus round trip in isolation. Markdown to stdout; JSON,
 //! CSV and a plot on request; a progress bar on stderr.
 
-use super::render::{load_scene, parse_epsilon, LightArg};
+use super::render::{load_scene, parse_epsilon};
 use caustics::bench::converge::{run_converge, ReferenceImage};
 use caustics::bench::transfer::{run_transfer, TransferConfig};
 use caustics::bench::{run_sweep, write_converge_plot, write_plot, SweepConfig};
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
-use caustics::{Budget, Emission, GatherMode, Settings, SortMode};
+use caustics::{Budget, Emission, GatherMode, LightChoice, Pass2, Settings, SortMode};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,8 +33,8 @@ pub struct BenchArgs {
     emits: List<Emission>,
     /// Pass 2 as one kernel (fused) or as four stages, each timed (staged:
     /// Table 2, the photon gather alone).
-    #[arg(long, value_enum, default_value_t = super::render::Pass2Arg::Fused)]
-    pass2: super::render::Pass2Arg,
+    #[arg(long, value_enum, default_value_t = Pass2::Fused)]
+    pass2: Pass2,
     /// Image size, W (square) or WxH.
     #[arg(long, default_value = "512", value_parser = super::render::parse_size)]
     size: (u32, u32),
@@ -43,7 +43,7 @@ pub struct BenchArgs {
     scene: Option<PathBuf>,
     /// The built-in pool's light (not with --scene).
     #[arg(long, value_enum, conflicts_with = "scene")]
-    light: Option<LightArg>,
+    light: Option<LightChoice>,
     /// Gather radius ε as a fraction of the scene size [default: 0.008].
     #[arg(long, allow_negative_numbers = true, value_parser = parse_epsilon)]
     epsilon: Option<f32>,
@@ -137,29 +137,21 @@ fn parse_depths(s: &str) -> Result<List<u32>, String> {
     })
 }
 
+/// A list of a mode, by the names its `ValueEnum` gives it.
+fn parse_modes<T: clap::ValueEnum>(s: &str, what: &str, example: &str) -> Result<List<T>, String> {
+    parse_list(s, what, example, |p| T::from_str(p, true).ok())
+}
+
 fn parse_gathers(s: &str) -> Result<List<GatherMode>, String> {
-    parse_list(s, "gather", "naive,sorted,grid", |p| match p {
-        "naive" => Some(GatherMode::Naive),
-        "sorted" => Some(GatherMode::Sorted),
-        "grid" => Some(GatherMode::Grid),
-        _ => None,
-    })
+    parse_modes(s, "gather", "naive,sorted,grid")
 }
 
 fn parse_sorts(s: &str) -> Result<List<SortMode>, String> {
-    parse_list(s, "sort", "cpu,gpu", |p| match p {
-        "cpu" => Some(SortMode::Cpu),
-        "gpu" => Some(SortMode::Gpu),
-        _ => None,
-    })
+    parse_modes(s, "sort", "cpu,gpu")
 }
 
 fn parse_emits(s: &str) -> Result<List<Emission>, String> {
-    parse_list(s, "emission", "uniform,aimed", |p| match p {
-        "uniform" => Some(Emission::Uniform),
-        "aimed" => Some(Emission::Aimed),
-        _ => None,
-    })
+    parse_modes(s, "emission", "uniform,aimed")
 }
 
 fn parse_budget(s: &str) -> Result<f64, String> {
@@ -299,7 +291,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             gathers: args.gathers.0.clone(),
             sorts: args.sorts.0.clone(),
             emits: args.emits.0.clone(),
-            pass2: args.pass2.form(),
+            pass2: args.pass2,
             base,
             width: args.size.0,
             height: args.size.1,

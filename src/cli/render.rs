@@ -12,7 +12,6 @@ use caustics::{
     Budget, DirectLight, Emission, GatherMode, Kernel, LightChoice, Output, Pass2, Renderer, Scene,
     Settings, SortMode,
 };
-use clap::ValueEnum;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -41,33 +40,33 @@ pub struct RenderArgs {
     /// ε-slab (the paper's); grid: visit the grid cells the ε-ball overlaps
     /// [default: grid].
     #[arg(long, value_enum)]
-    gather: Option<GatherArg>,
+    gather: Option<GatherMode>,
     /// Where the map is sorted: cpu (download, sort, upload: the paper's) or
     /// gpu (a radix sort on the device, no bus round trip) [default: gpu].
     #[arg(long, value_enum)]
-    sort: Option<SortArg>,
+    sort: Option<SortMode>,
     /// uniform: the lights emit everywhere (the paper's); aimed: only toward
     /// the specular objects, photons weighted by the share they stand for
     /// [default: aimed].
     #[arg(long, value_enum)]
-    emit: Option<EmitArg>,
+    emit: Option<Emission>,
     /// Density-estimation kernel [default: box].
     #[arg(long, value_enum)]
-    kernel: Option<KernelArg>,
+    kernel: Option<Kernel>,
     /// What to write: radiance, or the irradiance E (W/m²) at the first
     /// diffuse surface each camera ray reaches.
-    #[arg(long, value_enum, default_value_t = AovArg::Radiance)]
-    aov: AovArg,
+    #[arg(long, value_enum, default_value_t = Output::Radiance)]
+    aov: Output,
     /// Direct light by shadow rays, or by photons stored at direct hits.
-    #[arg(long, value_enum, default_value_t = DirectArg::Rays)]
-    direct: DirectArg,
+    #[arg(long, value_enum, default_value_t = DirectLight::ShadowRays)]
+    direct: DirectLight,
     /// Pass 2 as one kernel (fused, the faster here), or as four timed
     /// stages over a queue of diffuse hits (staged); the same image.
-    #[arg(long, value_enum, default_value_t = Pass2Arg::Fused)]
-    pass2: Pass2Arg,
+    #[arg(long, value_enum, default_value_t = Pass2::Fused)]
+    pass2: Pass2,
     /// The built-in pool's light (not with --scene).
     #[arg(long, value_enum, conflicts_with = "scene")]
-    light: Option<LightArg>,
+    light: Option<LightChoice>,
     /// Seed of every random number [default: 1].
     #[arg(long)]
     seed: Option<u32>,
@@ -103,92 +102,6 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum GatherArg {
-    Naive,
-    Sorted,
-    Grid,
-}
-
-impl GatherArg {
-    pub fn mode(self) -> GatherMode {
-        match self {
-            GatherArg::Naive => GatherMode::Naive,
-            GatherArg::Sorted => GatherMode::Sorted,
-            GatherArg::Grid => GatherMode::Grid,
-        }
-    }
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum Pass2Arg {
-    Fused,
-    Staged,
-}
-
-impl Pass2Arg {
-    pub fn form(self) -> Pass2 {
-        match self {
-            Pass2Arg::Fused => Pass2::Fused,
-            Pass2Arg::Staged => Pass2::Staged,
-        }
-    }
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum SortArg {
-    Cpu,
-    Gpu,
-}
-
-impl SortArg {
-    pub fn mode(self) -> SortMode {
-        match self {
-            SortArg::Cpu => SortMode::Cpu,
-            SortArg::Gpu => SortMode::Gpu,
-        }
-    }
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum EmitArg {
-    Uniform,
-    Aimed,
-}
-
-impl EmitArg {
-    pub fn mode(self) -> Emission {
-        match self {
-            EmitArg::Uniform => Emission::Uniform,
-            EmitArg::Aimed => Emission::Aimed,
-        }
-    }
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum KernelArg {
-    Box,
-    Cone,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum AovArg {
-    Radiance,
-    Irradiance,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum DirectArg {
-    Rays,
-    Photons,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum LightArg {
-    Point,
-    Rect,
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -273,7 +186,7 @@ pub fn parse_time(s: &str) -> Result<f32, String> {
 /// A scene file, or the built-in pool under the chosen light.
 pub fn load_scene(
     path: Option<&Path>,
-    light: Option<LightArg>,
+    light: Option<LightChoice>,
 ) -> Result<(Scene, RenderDefaults), caustics::Error> {
     Ok(match path {
         Some(path) => {
@@ -281,10 +194,7 @@ pub fn load_scene(
             (loaded.scene, loaded.render)
         }
         None => (
-            Scene::pool(match light {
-                Some(LightArg::Rect) => LightChoice::Rect,
-                _ => LightChoice::Point,
-            }),
+            Scene::pool(light.unwrap_or_default()),
             RenderDefaults::default(),
         ),
     })
@@ -303,10 +213,10 @@ pub fn file_settings(file: &RenderDefaults) -> Settings {
         height,
         trace_depth: file.depth.unwrap_or(defaults.trace_depth),
         gather_radius_fraction: file.epsilon.unwrap_or(defaults.gather_radius_fraction),
-        kernel: match file.kernel.as_deref() {
-            Some("cone") => Kernel::Cone,
-            _ => Kernel::Box,
-        },
+        kernel: file.kernel.unwrap_or(defaults.kernel),
+        gather: file.gather.unwrap_or(defaults.gather),
+        sort: file.sort.unwrap_or(defaults.sort),
+        emit: file.emit.unwrap_or(defaults.emit),
         seed: file.seed.unwrap_or(defaults.seed),
         time: file.time.unwrap_or(defaults.time),
         ..defaults
@@ -319,21 +229,18 @@ fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
     let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
     let base = file_settings(&file);
     let (width, height) = args.size.unwrap_or((base.width, base.height));
-    let gather = args.gather.map_or(base.gather, GatherArg::mode);
-    let direct = match args.direct {
-        DirectArg::Rays => DirectLight::ShadowRays,
-        DirectArg::Photons => DirectLight::Photons,
-    };
+    let gather = args.gather.unwrap_or(base.gather);
+    let direct = args.direct;
     // Defaults that the chosen modes leave without meaning give way: the
     // naive gather sorts nothing, and a map holding direct light needs
     // photons everywhere.
     let sort = match (args.sort, gather) {
-        (Some(sort), _) => sort.mode(),
+        (Some(sort), _) => sort,
         (None, GatherMode::Naive) => SortMode::Cpu,
         (None, _) => base.sort,
     };
     let emit = match (args.emit, direct) {
-        (Some(emit), _) => emit.mode(),
+        (Some(emit), _) => emit,
         (None, DirectLight::Photons) => Emission::Uniform,
         (None, _) => base.emit,
     };
@@ -346,17 +253,10 @@ fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
         gather,
         sort,
         emit,
-        kernel: match args.kernel {
-            Some(KernelArg::Box) => Kernel::Box,
-            Some(KernelArg::Cone) => Kernel::Cone,
-            None => base.kernel,
-        },
-        output: match args.aov {
-            AovArg::Radiance => Output::Radiance,
-            AovArg::Irradiance => Output::Irradiance,
-        },
+        kernel: args.kernel.unwrap_or(base.kernel),
+        output: args.aov,
         direct,
-        pass2: args.pass2.form(),
+        pass2: args.pass2,
         seed: args.seed.unwrap_or(base.seed),
         alpha: args.alpha.unwrap_or(base.alpha),
         time: args.time.unwrap_or(base.time),

@@ -28,20 +28,20 @@ pub struct Photon {
 
 /// The coordinate every sentinel slot holds: beyond any scene, so it sorts
 /// last on every axis and is never within ε of a gather point.
-pub const SENTINEL_COORD: f32 = 1.0e30;
+pub const SENTINEL_COORD: f32 = crate::abi::SENTINEL_COORD;
 
 /// What became of a photon; only `Stored` slots are photons the gather counts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u32)]
 pub enum PhotonFate {
     /// Landed on a diffuse surface after at least one specular event.
-    Stored = 0,
+    Stored = crate::abi::PHOTON_STORED,
     /// Left the scene.
-    Escaped = 1,
+    Escaped = crate::abi::PHOTON_ESCAPED,
     /// Hit a diffuse surface straight from the light: pass 2's direct light.
-    Direct = 2,
+    Direct = crate::abi::PHOTON_DIRECT,
     /// Ran out of bounces.
-    Exhausted = 3,
+    Exhausted = crate::abi::PHOTON_EXHAUSTED,
 }
 
 impl PhotonFate {

@@ -25,9 +25,8 @@ use crate::render::params::{SortCount, SortParams, SORT_KEY_CELL, SORT_KEY_COORD
 use crate::shaders;
 use std::sync::Arc;
 
-const RADIX_BITS: u32 = 4;
-const RADIX_BUCKETS: u64 = 16;
-const RADIX_BLOCK: u32 = 64;
+use crate::abi::{RADIX_BITS, RADIX_BLOCK};
+const RADIX_BUCKETS: u64 = crate::abi::RADIX_BUCKETS as u64;
 const GROUP: u32 = 64;
 
 /// What photons are sorted by.

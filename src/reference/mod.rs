@@ -11,11 +11,9 @@ use crate::scene::layout::*;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-const SURFACE_EPSILON: f32 = 1.0e-4;
-const MARCH_STEPS: usize = 160;
-const MARCH_MIN_STEP: f32 = 1.0e-3;
-const REFINE_STEPS: usize = 12;
-const ROOT_TOLERANCE: f32 = 1.0e-6;
+use crate::abi::{MARCH_MIN_STEP, ROOT_TOLERANCE, SURFACE_EPSILON};
+const MARCH_STEPS: usize = crate::abi::MARCH_STEPS as usize;
+const REFINE_STEPS: usize = crate::abi::REFINE_STEPS as usize;
 
 pub use crate::sampling::Rng;
 use crate::sampling::{rng_init, sobol_2d};
@@ -438,9 +436,7 @@ fn aimed_direction(light: &GpuLight, emit_cells: &[u32], u: Vec2, rng: &mut Rng)
     Vec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
-/// Mixed into the seed of each light's emission points (`EMISSION_SALT`
-/// in glsl/common.glsl).
-const EMISSION_SALT: u32 = 0x9E37_79B9;
+use crate::abi::EMISSION_SALT;
 
 /// `emission_pair` in glsl/photon_trace.comp: the two numbers that pick
 /// photon `index`'s direction from light `j` (stream 0) or a rect light's
@@ -754,7 +750,7 @@ pub fn camera_ray(scene: &GpuScene, x: u32, y: u32, width: u32, height: u32) -> 
     }
 }
 
-const RECT_LIGHT_SAMPLES: u32 = 4;
+const RECT_LIGHT_SAMPLES: u32 = crate::abi::RECT_LIGHT_SAMPLES as u32;
 const MIN_PATH_WEIGHT: f32 = 1.0e-4;
 
 #[cfg(test)]

@@ -26,9 +26,7 @@ use crate::photon::{sort_photon_map, Grid, Photon, MAX_ROWS_PER_PHOTON};
 use crate::scene::{GpuScene, Scene};
 use crate::shaders;
 use params::{
-    AccumulateParams, GatherConstants, GatherParams, PhotonPassParams, COUNT_FROM_SCENE,
-    GATHER_GRID, GATHER_NAIVE, GATHER_SORTED, KERNEL_BOX, KERNEL_CONE, LOOP_PROBE,
-    OUTPUT_IRRADIANCE, OUTPUT_RADIANCE,
+    AccumulateParams, GatherConstants, GatherParams, PhotonPassParams, COUNT_FROM_SCENE, LOOP_PROBE,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -38,76 +36,103 @@ use std::time::Instant;
 const PHOTON_COUNTERS: usize = 5;
 const COUNTER_BYTES: u64 = PHOTON_COUNTERS as u64 * 4;
 
-/// How pass 2 finds the photons near a point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum GatherMode {
-    /// The paper's simple approach: every slot of the unsorted map, no round trip.
-    Naive,
-    /// The paper's improvement: the map sorted on the CPU, binary search for
-    /// the ε-slab, scan only that range.
-    #[default]
-    Sorted,
-    /// Beyond the paper: the map sorted by the cell of a uniform grid (cells
-    /// of side ε), a cell → range table, and only the cells the ε-ball
-    /// overlaps visited.
-    Grid,
+/// A mode's name, as the command line, the scene file and the stats spell it
+/// (from its `clap::ValueEnum` derive: no table of names to keep).
+pub trait ModeName {
+    fn name(&self) -> String;
 }
 
-impl GatherMode {
-    pub fn name(self) -> &'static str {
-        match self {
-            GatherMode::Naive => "naive",
-            GatherMode::Sorted => "sorted",
-            GatherMode::Grid => "grid",
-        }
+impl<T: clap::ValueEnum> ModeName for T {
+    fn name(&self) -> String {
+        self.to_possible_value()
+            .map_or_else(String::new, |v| v.get_name().to_string())
     }
 }
 
+/// How pass 2 finds the photons near a point.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+#[repr(u32)]
+pub enum GatherMode {
+    /// The paper's simple approach: every slot of the unsorted map, no round trip.
+    Naive = abi::GATHER_NAIVE,
+    /// The paper's improvement: the map sorted on the CPU, binary search for
+    /// the ε-slab, scan only that range.
+    Sorted = abi::GATHER_SORTED,
+    /// Beyond the paper: the map sorted by the cells of a grid whose rows
+    /// are more than twice the gather's reach across; each photon filed in
+    /// every row within reach, so a query reads one contiguous range
+    /// (`photon::Grid`).
+    #[default]
+    Grid = abi::GATHER_GRID,
+}
+
 /// Where photons are sent.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Emission {
     /// The paper's: a point light over the whole sphere, a rectangle over its
     /// cosine-weighted hemisphere.
-    #[default]
     Uniform,
     /// Only toward the bounds of the specular objects, each photon carrying
     /// the share of the emission it stands for (`scene::emission`).
+    #[default]
     Aimed,
 }
 
-impl Emission {
-    pub fn name(self) -> &'static str {
-        match self {
-            Emission::Uniform => "uniform",
-            Emission::Aimed => "aimed",
-        }
-    }
-}
-
 /// Where the map is sorted between the passes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum SortMode {
     /// The paper's: download through staging, sort on the CPU, upload.
-    #[default]
     Cpu,
     /// A radix sort on the device: the frame never crosses the bus.
+    #[default]
     Gpu,
 }
 
-impl SortMode {
-    pub fn name(self) -> &'static str {
-        match self {
-            SortMode::Cpu => "cpu",
-            SortMode::Gpu => "gpu",
-        }
-    }
-}
-
 /// How pass 2 is run (see `gather_pass`): the same image either way.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Pass2 {
     /// One kernel per pixel: walk, shade, write. The faster on lavapipe.
@@ -118,73 +143,74 @@ pub enum Pass2 {
     Staged,
 }
 
-impl Pass2 {
-    pub fn name(self) -> &'static str {
-        match self {
-            Pass2::Fused => "fused",
-            Pass2::Staged => "staged",
-        }
-    }
-}
-
 /// The density-estimation kernel of the gather.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+#[repr(u32)]
 pub enum Kernel {
     /// The paper's count: every photon within ε weighs the same.
     #[default]
-    Box,
+    Box = abi::KERNEL_BOX,
     /// Jensen's cone filter, weight 1 − d/ε, normalised.
-    Cone,
-}
-
-impl Kernel {
-    pub fn name(self) -> &'static str {
-        match self {
-            Kernel::Box => "box",
-            Kernel::Cone => "cone",
-        }
-    }
+    Cone = abi::KERNEL_CONE,
 }
 
 /// What pass 2 writes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+#[repr(u32)]
 pub enum Output {
     /// Radiance toward the camera, W/(m²·sr).
     #[default]
-    Radiance,
+    Radiance = abi::OUTPUT_RADIANCE,
     /// Irradiance E, W/m², at the first diffuse surface each camera ray
     /// reaches (through dielectrics and mirrors).
-    Irradiance,
-}
-
-impl Output {
-    pub fn name(self) -> &'static str {
-        match self {
-            Output::Radiance => "radiance",
-            Output::Irradiance => "irradiance",
-        }
-    }
+    Irradiance = abi::OUTPUT_IRRADIANCE,
 }
 
 /// Where direct light comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum DirectLight {
     /// Shadow rays to the lights in pass 2; the photon map holds only
     /// caustic photons (the paper's split).
     #[default]
+    #[value(name = "rays")]
+    #[serde(rename = "rays")]
     ShadowRays,
     /// Photons stored at direct hits too: the map holds all light that
     /// reaches a diffuse surface (and pass 2 casts no shadow rays).
     Photons,
-}
-
-impl DirectLight {
-    pub fn name(self) -> &'static str {
-        match self {
-            DirectLight::ShadowRays => "rays",
-            DirectLight::Photons => "photons",
-        }
-    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -279,9 +305,7 @@ pub const MAX_TIME: f32 = 1.0e6;
 /// Per pixel: photons visited, queries, photons contributing, and the mark
 /// its pass writes when it finishes the pixel.
 const GATHER_COUNT_BYTES: u64 = 16;
-/// A pixel's last gather count when pass 2 finished it within the loop limit
-/// (`PIXEL_DONE` in glsl/common.glsl).
-const PIXEL_DONE: u32 = 1;
+use crate::abi::{self, PIXEL_DONE};
 
 impl Settings {
     /// Checks what needs no device.
@@ -583,19 +607,9 @@ impl Renderer {
         };
         let gather_constants = GatherConstants {
             scene_features: gpu_scene.features(),
-            gather_mode: match settings.gather {
-                GatherMode::Naive => GATHER_NAIVE,
-                GatherMode::Sorted => GATHER_SORTED,
-                GatherMode::Grid => GATHER_GRID,
-            },
-            kernel: match settings.kernel {
-                Kernel::Box => KERNEL_BOX,
-                Kernel::Cone => KERNEL_CONE,
-            },
-            output_kind: match settings.output {
-                Output::Radiance => OUTPUT_RADIANCE,
-                Output::Irradiance => OUTPUT_IRRADIANCE,
-            },
+            gather_mode: settings.gather as u32,
+            kernel: settings.kernel as u32,
+            output_kind: settings.output as u32,
             direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
             trace_depth: settings.trace_depth,
             light_count: scene_count(gpu_scene.light_count),
@@ -924,13 +938,13 @@ impl Renderer {
                 width: s.width,
                 height: s.height,
                 trace_depth: s.trace_depth,
-                gather: s.gather.name().into(),
-                sort: s.sort.name().into(),
-                emit: s.emit.name().into(),
-                kernel: s.kernel.name().into(),
-                output: s.output.name().into(),
-                direct: s.direct.name().into(),
-                pass2: s.pass2.name().into(),
+                gather: s.gather.name(),
+                sort: s.sort.name(),
+                emit: s.emit.name(),
+                kernel: s.kernel.name(),
+                output: s.output.name(),
+                direct: s.direct.name(),
+                pass2: s.pass2.name(),
                 gather_radius: self.gather_radius,
                 gather_radius_fraction: s.gather_radius_fraction,
                 sort_axis: self.sort_axis,
@@ -948,7 +962,7 @@ impl Renderer {
                 stored_fraction: fates[0] as f64 / emitted as f64,
             },
             gather: GatherStats {
-                mode: s.gather.name().into(),
+                mode: s.gather.name(),
                 queries,
                 visited,
                 contributing,

@@ -201,12 +201,7 @@ pub struct SortCount {
 /// The probe loop's iteration count (`loop_probe` in both passes' push
 /// constants): any count the compiler cannot see; 2 costs least.
 pub const LOOP_PROBE: u32 = 2;
-pub const GATHER_NAIVE: u32 = 0;
-pub const GATHER_SORTED: u32 = 1;
-pub const GATHER_GRID: u32 = 2;
-pub const SORT_KEY_COORD: u32 = 0;
-pub const SORT_KEY_CELL: u32 = 1;
-pub const KERNEL_BOX: u32 = 0;
-pub const KERNEL_CONE: u32 = 1;
-pub const OUTPUT_RADIANCE: u32 = 0;
-pub const OUTPUT_IRRADIANCE: u32 = 1;
+pub use crate::abi::{
+    GATHER_GRID, GATHER_NAIVE, GATHER_SORTED, KERNEL_BOX, KERNEL_CONE, OUTPUT_IRRADIANCE,
+    OUTPUT_RADIANCE, SORT_KEY_CELL, SORT_KEY_COORD,
+};

@@ -17,8 +17,8 @@ use glam::Vec3;
 use std::f32::consts::PI;
 
 /// Cells in z (= cos θ, from +1 down to −1) and in φ.
-pub const Z_CELLS: u32 = 128;
-pub const PHI_CELLS: u32 = 256;
+pub const Z_CELLS: u32 = crate::abi::EMIT_Z_CELLS;
+pub const PHI_CELLS: u32 = crate::abi::EMIT_PHI_CELLS;
 pub const CELL_COUNT: u32 = Z_CELLS * PHI_CELLS;
 /// Test directions per cell and axis.
 const SUBSAMPLES: u32 = 4;

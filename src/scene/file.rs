@@ -24,7 +24,10 @@ pub struct RenderDefaults {
     pub depth: Option<u32>,
     pub seed: Option<u32>,
     pub time: Option<f32>,
-    pub kernel: Option<String>,
+    pub kernel: Option<crate::render::Kernel>,
+    pub gather: Option<crate::render::GatherMode>,
+    pub sort: Option<crate::render::SortMode>,
+    pub emit: Option<crate::render::Emission>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -342,7 +345,6 @@ kind_enum!(CameraKind { Pinhole = "pinhole", Orthographic = "orthographic" });
 kind_enum!(LightKind { Point = "point", Rect = "rect" });
 kind_enum!(MaterialKind { Diffuse = "diffuse", Mirror = "mirror", Dielectric = "dielectric" });
 kind_enum!(ShapeKind { Rect = "rect", Plane = "plane", Box = "box", Sphere = "sphere" });
-kind_enum!(KernelKind { Box = "box", Cone = "cone" });
 
 // ---- The file's structure --------------------------------------------------
 
@@ -374,7 +376,10 @@ struct RenderSpec {
     depth: Option<Count<1, 4>>,
     seed: Option<u32>,
     time: Option<Time>,
-    kernel: Option<KernelKind>,
+    kernel: Option<crate::render::Kernel>,
+    gather: Option<crate::render::GatherMode>,
+    sort: Option<crate::render::SortMode>,
+    emit: Option<crate::render::Emission>,
 }
 
 #[derive(Deserialize)]
@@ -528,7 +533,10 @@ fn build(spec: SceneSpec) -> Built<SceneFile> {
         depth: spec.render.depth.map(|n| n.0),
         seed: spec.render.seed,
         time: spec.render.time.map(|t| t.0),
-        kernel: spec.render.kernel.map(|k| k.name().to_string()),
+        kernel: spec.render.kernel,
+        gather: spec.render.gather,
+        sort: spec.render.sort,
+        emit: spec.render.emit,
     };
     let camera = build_camera(&spec.camera)?;
 

@@ -6,41 +6,34 @@ use super::{Camera, Light, Material, Scene, Shape};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-pub const MAX_WAVES: usize = 16;
-pub const MAX_LIGHTS: usize = 8;
-pub const MAX_MATERIALS: usize = 16;
-pub const MAX_PRIMITIVES: usize = 64;
+use crate::abi;
+
+pub const MAX_WAVES: usize = abi::MAX_WAVES as usize;
+pub const MAX_LIGHTS: usize = abi::MAX_LIGHTS as usize;
+pub const MAX_MATERIALS: usize = abi::MAX_MATERIALS as usize;
+pub const MAX_PRIMITIVES: usize = abi::MAX_PRIMITIVES as usize;
 /// One texel of the scene buffer's texel view: four 32-bit words. The
 /// shaders read the scene's arrays as texels (glsl/scene.glsl), from the
 /// texels `SCENE_*_TEXEL` in glsl/common.glsl (tests/layout.rs checks them
 /// against `offset_of!`).
 pub const SCENE_TEXEL_BYTES: usize = 16;
 
-pub const LIGHT_POINT: u32 = 0;
-pub const LIGHT_RECT: u32 = 1;
-pub const CAMERA_PINHOLE: u32 = 0;
-pub const CAMERA_ORTHOGRAPHIC: u32 = 1;
-pub const MATERIAL_DIFFUSE: u32 = 0;
-pub const MATERIAL_MIRROR: u32 = 1;
-pub const MATERIAL_DIELECTRIC: u32 = 2;
-pub const SHAPE_RECT: u32 = 0;
-pub const SHAPE_PLANE: u32 = 1;
-pub const SHAPE_BOX: u32 = 2;
-pub const SHAPE_SPHERE: u32 = 3;
+pub use abi::{
+    CAMERA_ORTHOGRAPHIC, CAMERA_PINHOLE, FEATURE_AIMED, FEATURE_TILES, FEATURE_WATER, LIGHT_POINT,
+    LIGHT_RECT, MATERIAL_DIELECTRIC, MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_PLANE,
+    SHAPE_RECT, SHAPE_SPHERE,
+};
 
 // `GpuScene::features` bits (FEATURE_* in glsl/common.glsl).
 pub const fn feature_shape(shape: u32) -> u32 {
-    1 << shape
+    abi::FEATURE_SHAPE_BASE << shape
 }
 pub const fn feature_light(kind: u32) -> u32 {
-    16 << kind
+    abi::FEATURE_LIGHT_BASE << kind
 }
 pub const fn feature_material(kind: u32) -> u32 {
-    256 << kind
+    abi::FEATURE_MATERIAL_BASE << kind
 }
-pub const FEATURE_WATER: u32 = 4096;
-pub const FEATURE_TILES: u32 = 8192;
-pub const FEATURE_AIMED: u32 = 16384;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

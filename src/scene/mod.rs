@@ -79,7 +79,7 @@ impl Light {
 }
 
 /// Which light the built-in pool uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum LightChoice {
     #[default]
     Point,
