@@ -7,6 +7,7 @@
 //! exact answer with no limit on the photons traced in all.
 
 use super::stats::Timings;
+use super::*;
 use crate::sampling::pcg_hash;
 
 /// Knaus and Zwicker's α: how much of the radius each pass keeps; 2/3 is
@@ -76,4 +77,193 @@ pub(super) struct PassTotals {
     pub timings: Timings,
     pub download_bytes: u64,
     pub upload_bytes: u64,
+}
+
+impl Renderer {
+    /// Renders one frame, reading like the method: a one-pass image.
+    pub fn render(&mut self) -> Result<Frame> {
+        self.render_passes(Budget::passes(1), |_| true)
+    }
+
+    /// A progressive render: passes until `budget` is spent or `on_pass`
+    /// (told of each pass as it ends) returns false; the image is their
+    /// mean.
+    pub fn render_passes(
+        &mut self,
+        budget: Budget,
+        mut on_pass: impl FnMut(&PassReport) -> bool,
+    ) -> Result<Frame> {
+        let start = Instant::now();
+        self.reset();
+        loop {
+            let elapsed_s = start.elapsed().as_secs_f64();
+            if !budget.allows_another(self.passes, elapsed_s, self.mean_pass_seconds()) {
+                break;
+            }
+            let report = self.add_pass()?;
+            if !on_pass(&report) {
+                break;
+            }
+        }
+        self.frame()
+    }
+
+    /// Starts a new progressive image: the next pass is pass 0.
+    pub fn reset(&mut self) {
+        self.passes = 0;
+        self.pass_index = 0;
+        self.totals = PassTotals::default();
+    }
+
+    /// Passes added since `reset`.
+    pub fn passes(&self) -> u32 {
+        self.passes
+    }
+
+    /// The mean wall time of the passes since `reset`, s (0 before any).
+    pub fn mean_pass_seconds(&self) -> f64 {
+        self.totals.timings.total / 1e3 / self.passes.max(1) as f64
+    }
+
+    /// Runs the next pass (a fresh photon map, a fresh camera sample in
+    /// every pixel, the next radius) and adds it into the sums on the
+    /// device; nothing is read back but the photon counters.
+    pub fn add_pass(&mut self) -> Result<PassReport> {
+        let pass_start = Instant::now();
+        self.pass_index = self.passes;
+        let s = self.settings.clone();
+        let (traced, sorted, gathered) = match (s.gather, s.sort) {
+            (GatherMode::Naive, _) => {
+                let traced = self.trace_photons(false)?;
+                (traced, None, self.gather(None)?)
+            }
+            (_, SortMode::Cpu) => {
+                let traced = self.trace_photons(true)?;
+                let sorted = self.sort_on_cpu()?;
+                let gathered = self.gather(Some(&sorted))?;
+                (traced, Some(sorted), gathered)
+            }
+            (_, SortMode::Gpu) => {
+                let (traced, sorted, gathered) = self.frame_on_device()?;
+                (traced, Some(sorted), gathered)
+            }
+        };
+        let timings = Timings {
+            photon_pass: traced.photon_pass_ms,
+            download: traced.download_ms,
+            sort: sorted.as_ref().map_or(0.0, |s| s.sort_ms),
+            host_copy: sorted.as_ref().map_or(0.0, |s| s.host_copy_ms),
+            gpu_sort: sorted.as_ref().map_or(0.0, |s| s.gpu_sort_ms),
+            upload: gathered.upload_ms,
+            gather: gathered.gather_ms,
+            gather_walk: gathered.stages.walk,
+            gather_direct: gathered.stages.direct,
+            gather_photons: gathered.stages.photons,
+            gather_resolve: gathered.stages.resolve,
+            accumulate: gathered.accumulate_ms,
+            readback: 0.0,
+            total: ms_since(pass_start),
+        };
+        let t = &mut self.totals;
+        for (total, &n) in t.fates.iter_mut().zip(&traced.counts) {
+            *total += n as u64;
+        }
+        t.timings = t.timings.plus(&timings);
+        t.download_bytes += traced.download_bytes;
+        t.upload_bytes += gathered.upload_bytes;
+        let elapsed_ms = t.timings.total;
+        self.passes += 1;
+        Ok(PassReport {
+            passes: self.passes,
+            photons_emitted: self.passes as u64 * s.photon_count(),
+            gather_radius: self.pass_gather_radius(),
+            elapsed_ms,
+            timings,
+        })
+    }
+
+    /// The mean of the passes so far (at least one), read back from the
+    /// sums on the device, with what they cost.
+    pub fn frame(&self) -> Result<Frame> {
+        assert!(self.passes > 0, "Renderer::frame before any pass");
+        let start = Instant::now();
+        let readback_ms = self.read_back_sums()?;
+        let sums = self.image_readback.read_vec::<[f32; 4]>()?;
+        let counts = self.gather_counts_readback.read_vec::<[u32; 4]>()?;
+        let passes = self.passes;
+        let inverse = 1.0 / passes as f32;
+        let radiance = if passes == 1 {
+            sums
+        } else {
+            sums.iter().map(|p| p.map(|c| c * inverse)).collect()
+        };
+        let (visited, queries, contributing) =
+            counts.iter().fold((0u64, 0u64, 0u64), |(v, q, c), n| {
+                (v + n[0] as u64, q + n[1] as u64, c + n[2] as u64)
+            });
+        // Every pass marks each pixel it finishes PIXEL_DONE, so a pixel
+        // whose marks do not add up to the passes was cut short in one (or
+        // never reached: its pass left 0).
+        let cut_short = counts
+            .iter()
+            .filter(|n| n[3] != PIXEL_DONE * passes)
+            .count();
+        self.check_loop_limit(
+            "gather",
+            cut_short,
+            "use a smaller photon map, a lower --depth, or --gather sorted/grid instead of naive",
+        )?;
+        let mut total = self.totals.timings.clone();
+        total.readback = readback_ms;
+        total.total += ms_since(start);
+        let mut mean = total.scaled(1.0 / passes as f64);
+        mean.readback = readback_ms;
+        Ok(Frame {
+            width: self.settings.width,
+            height: self.settings.height,
+            radiance,
+            stats: self.stats(mean, total, (visited, queries, contributing)),
+        })
+    }
+
+    /// The gather radius of the pass in progress (or the last one run).
+    pub fn pass_gather_radius(&self) -> f32 {
+        pass_radius(self.gather_radius, self.settings.alpha, self.pass_index)
+    }
+
+    /// The sums over passes into readback staging; returns its GPU time.
+    pub(super) fn read_back_sums(&self) -> Result<f64> {
+        let q = &self.timestamps;
+        self.ctx.submit_and_wait(|rec| {
+            rec.reset_queries(q);
+            rec.timestamp(q, 0);
+            rec.barrier(&[
+                Barrier::buffer(
+                    &self.radiance_sum,
+                    Access::ComputeShaderWrite,
+                    Access::TransferRead,
+                ),
+                Barrier::buffer(
+                    &self.count_sum,
+                    Access::ComputeShaderWrite,
+                    Access::TransferRead,
+                ),
+            ]);
+            rec.copy_buffer(
+                &self.radiance_sum,
+                &self.image_readback,
+                self.radiance_sum.size(),
+            );
+            rec.copy_buffer(
+                &self.count_sum,
+                &self.gather_counts_readback,
+                self.count_sum.size(),
+            );
+            rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
+            rec.timestamp(q, 1);
+            Ok(())
+        })?;
+        let ticks = q.read_ticks(2)?;
+        Ok(q.elapsed_ms(ticks[0], ticks[1]))
+    }
 }

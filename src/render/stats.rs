@@ -1,6 +1,7 @@
 //! What a frame reports: photon fates, gather work, bytes moved, and the time
 //! of each stage.
 
+use super::*;
 use serde::Serialize;
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -211,6 +212,70 @@ impl std::fmt::Display for Stats {
                  gather {:.2}, readback {:.2}, total {:.2}",
                 t.photon_pass, t.download, t.sort, t.host_copy, t.upload, t.gather, t.readback, t.total
             )
+        }
+    }
+}
+
+impl Renderer {
+    /// What the passes so far report.
+    pub(super) fn stats(&self, mean: Timings, total: Timings, gather: (u64, u64, u64)) -> Stats {
+        let s = &self.settings;
+        let (visited, queries, contributing) = gather;
+        let per_query = |n: u64| n as f64 / queries.max(1) as f64;
+        let emitted = self.passes as u64 * s.photon_count();
+        let fates = self.totals.fates;
+        let info = self.ctx.info();
+        Stats {
+            device: info.name.clone(),
+            driver: info.driver.clone(),
+            settings: SettingsStats {
+                photon_map_side: s.photon_map_side,
+                width: s.width,
+                height: s.height,
+                trace_depth: s.trace_depth,
+                gather: s.gather.name(),
+                sort: s.sort.name(),
+                emit: s.emit.name(),
+                kernel: s.kernel.name(),
+                output: s.output.name(),
+                direct: s.direct.name(),
+                pass2: s.pass2.name(),
+                gather_radius: self.gather_radius,
+                gather_radius_fraction: s.gather_radius_fraction,
+                sort_axis: self.sort_axis,
+                grid_cells: self.grid.dims.into(),
+                seed: s.seed,
+                time: s.time,
+            },
+            photons: PhotonStats {
+                emitted,
+                stored: fates[0],
+                escaped: fates[1],
+                direct: fates[2],
+                exhausted: fates[3],
+                emitted_power: self.emitted_power,
+                stored_fraction: fates[0] as f64 / emitted as f64,
+            },
+            gather: GatherStats {
+                mode: s.gather.name(),
+                queries,
+                visited,
+                contributing,
+                visited_per_query_mean: per_query(visited),
+                contributing_per_query_mean: per_query(contributing),
+            },
+            transfer: TransferStats {
+                download_bytes: self.totals.download_bytes,
+                upload_bytes: self.totals.upload_bytes,
+                readback_bytes: self.radiance_sum.size() + self.count_sum.size(),
+            },
+            progressive: ProgressiveStats {
+                passes: self.passes,
+                alpha: s.alpha,
+                final_gather_radius: self.pass_gather_radius(),
+            },
+            timings_ms: mean,
+            timings_total_ms: total,
         }
     }
 }

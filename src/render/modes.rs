@@ -1,0 +1,184 @@
+//! The modes a render is made with: how pass 2 finds photons, where they
+//! are sent and sorted, how pass 2 runs, the kernel, the output and the
+//! source of direct light. Each is one enum that the command line (clap),
+//! the scene file and the stats (serde) share; those the shaders branch on
+//! take their discriminants from `abi`.
+
+use crate::abi;
+
+/// A mode's name, as the command line, the scene file and the stats spell it
+/// (from its `clap::ValueEnum` derive: no table of names to keep).
+pub trait ModeName {
+    fn name(&self) -> String;
+}
+
+impl<T: clap::ValueEnum> ModeName for T {
+    fn name(&self) -> String {
+        self.to_possible_value()
+            .map_or_else(String::new, |v| v.get_name().to_string())
+    }
+}
+
+/// How pass 2 finds the photons near a point.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+#[repr(u32)]
+pub enum GatherMode {
+    /// The paper's simple approach: every slot of the unsorted map, no round trip.
+    Naive = abi::GATHER_NAIVE,
+    /// The paper's improvement: the map sorted on the CPU, binary search for
+    /// the ε-slab, scan only that range.
+    Sorted = abi::GATHER_SORTED,
+    /// Beyond the paper: the map sorted by the cells of a grid whose rows
+    /// are more than twice the gather's reach across; each photon filed in
+    /// every row within reach, so a query reads one contiguous range
+    /// (`photon::Grid`).
+    #[default]
+    Grid = abi::GATHER_GRID,
+}
+
+/// Where photons are sent.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Emission {
+    /// The paper's: a point light over the whole sphere, a rectangle over its
+    /// cosine-weighted hemisphere.
+    Uniform,
+    /// Only toward the bounds of the specular objects, each photon carrying
+    /// the share of the emission it stands for (`scene::emission`).
+    #[default]
+    Aimed,
+}
+
+/// Where the map is sorted between the passes.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum SortMode {
+    /// The paper's: download through staging, sort on the CPU, upload.
+    Cpu,
+    /// A radix sort on the device: the frame never crosses the bus.
+    #[default]
+    Gpu,
+}
+
+/// How pass 2 is run (see `gather_pass`): the same image either way.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Pass2 {
+    /// One kernel per pixel: walk, shade, write. The faster on lavapipe.
+    #[default]
+    Fused,
+    /// Four stages over a queue of diffuse hits (walk, shadow rays, photon
+    /// gather, resolve), each timed.
+    Staged,
+}
+
+/// The density-estimation kernel of the gather.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+#[repr(u32)]
+pub enum Kernel {
+    /// The paper's count: every photon within ε weighs the same.
+    #[default]
+    Box = abi::KERNEL_BOX,
+    /// Jensen's cone filter, weight 1 − d/ε, normalised.
+    Cone = abi::KERNEL_CONE,
+}
+
+/// What pass 2 writes.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+#[repr(u32)]
+pub enum Output {
+    /// Radiance toward the camera, W/(m²·sr).
+    #[default]
+    Radiance = abi::OUTPUT_RADIANCE,
+    /// Irradiance E, W/m², at the first diffuse surface each camera ray
+    /// reaches (through dielectrics and mirrors).
+    Irradiance = abi::OUTPUT_IRRADIANCE,
+}
+
+/// Where direct light comes from.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum DirectLight {
+    /// Shadow rays to the lights in pass 2; the photon map holds only
+    /// caustic photons (the paper's split).
+    #[default]
+    #[value(name = "rays")]
+    #[serde(rename = "rays")]
+    ShadowRays,
+    /// Photons stored at direct hits too: the map holds all light that
+    /// reaches a diffuse surface (and pass 2 casts no shadow rays).
+    Photons,
+}

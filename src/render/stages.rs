@@ -1,0 +1,406 @@
+//! One pass's stages as the method has them: pass 1 (trace photons), the
+//! download into staging, the CPU sort, the upload, pass 2 (the gather) and
+//! its sums; or, with the GPU sort, all of it in one submission. Each stage
+//! records its commands and reads its timestamps.
+
+use super::*;
+
+/// Pass 1's results as the host sees them.
+pub(super) struct Traced {
+    pub(super) counts: [u32; 4],
+    pub(super) photon_pass_ms: f64,
+    pub(super) download_ms: f64,
+    pub(super) download_bytes: u64,
+}
+
+pub(super) struct Sorted {
+    /// Slots pass 2 reads: the stored count (CPU sort) or the whole map
+    /// (GPU sort, sentinels last).
+    pub(super) count: u32,
+    pub(super) sort_ms: f64,
+    pub(super) host_copy_ms: f64,
+    pub(super) gpu_sort_ms: f64,
+}
+
+pub(super) struct Gathered {
+    pub(super) upload_ms: f64,
+    pub(super) gather_ms: f64,
+    pub(super) stages: StageTimes,
+    pub(super) accumulate_ms: f64,
+    pub(super) upload_bytes: u64,
+}
+
+impl Renderer {
+    pub(super) fn sort_key(&self) -> SortKey {
+        match self.settings.gather {
+            GatherMode::Grid => SortKey::Cell(self.grid),
+            _ => SortKey::Coordinate {
+                axis: self.sort_axis,
+            },
+        }
+    }
+
+    /// Pass 1: clear the counters, trace, and make the map and the counters
+    /// ready for transfer reads.
+    pub(super) fn record_photon_pass(&self, rec: &mut Recorder<'_>) {
+        let side = self.settings.photon_map_side;
+        let params = self.photon_pass_params();
+        rec.fill_buffer(&self.counters, 0);
+        rec.barrier(&[
+            Barrier::buffer(
+                &self.counters,
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            ),
+            // The previous frame's reads of the map (its copy or its sort)
+            // finish before this frame overwrites it.
+            Barrier::buffer(
+                &self.photons,
+                Access::TransferRead,
+                Access::ComputeShaderWrite,
+            ),
+        ]);
+        rec.bind(
+            &self.photon_pass,
+            &[
+                Binding::Buffer(&self.scene_buffer),
+                Binding::Buffer(&self.photons),
+                Binding::Buffer(&self.counters),
+                Binding::Buffer(&self.emit_buffer),
+                Binding::Texels(&self.scene_buffer),
+            ],
+            bytemuck::bytes_of(&params),
+        );
+        let groups = side.div_ceil(WORKGROUP_SIDE);
+        rec.dispatch(groups, groups, 1);
+    }
+
+    /// The counters (and, for the CPU sort, the map) into host-visible
+    /// staging.
+    pub(super) fn record_download(&self, rec: &mut Recorder<'_>, map: bool) {
+        rec.barrier(&[
+            Barrier::buffer(
+                &self.photons,
+                Access::ComputeShaderWrite,
+                Access::TransferRead,
+            ),
+            Barrier::buffer(
+                &self.counters,
+                Access::ComputeShaderWrite,
+                Access::TransferRead,
+            ),
+        ]);
+        if map {
+            rec.copy_buffer(&self.photons, &self.photon_download, self.photons.size());
+        }
+        rec.copy_buffer(&self.counters, &self.counters_readback, COUNTER_BYTES);
+        rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
+    }
+
+    /// Pass 2 over `map`, and its image and gather counts added into the
+    /// sums over passes. Timestamps `first ..` (after each stage of each
+    /// band, see `GatherPass::record`) and one after the sums; `first - 1`
+    /// must have been written just before.
+    pub(super) fn record_gather(
+        &self,
+        rec: &mut Recorder<'_>,
+        map: &Buffer,
+        photon_count: u32,
+        first: u32,
+    ) {
+        let q = &self.timestamps;
+        rec.fill_buffer(&self.gather_counts, 0);
+        rec.barrier(&[
+            Barrier::image(&self.image, Access::Nothing, Access::ComputeShaderWrite),
+            Barrier::buffer(
+                &self.gather_counts,
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            ),
+        ]);
+        let targets = GatherTargets {
+            scene: &self.scene_buffer,
+            map,
+            cell_starts: &self.cell_starts,
+            image: &self.image,
+            gather_counts: &self.gather_counts,
+        };
+        self.gather_pass
+            .record(rec, &targets, &self.gather_params(photon_count), q, first);
+        let accumulated = first + self.gather_pass.timestamp_count();
+        rec.barrier(&[
+            Barrier::image(
+                &self.image,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            ),
+            Barrier::buffer(
+                &self.gather_counts,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            ),
+            // The last pass's sums (or a snapshot's copy of them) first.
+            Barrier::buffer(
+                &self.radiance_sum,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            ),
+            Barrier::buffer(
+                &self.count_sum,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            ),
+            Barrier::buffer(
+                &self.radiance_sum,
+                Access::TransferRead,
+                Access::ComputeShaderWrite,
+            ),
+            Barrier::buffer(
+                &self.count_sum,
+                Access::TransferRead,
+                Access::ComputeShaderWrite,
+            ),
+        ]);
+        let (width, height) = (self.settings.width, self.settings.height);
+        let params = AccumulateParams {
+            width,
+            height,
+            first_pass: (self.passes == 0) as u32,
+            _pad0: 0,
+        };
+        rec.bind(
+            &self.accumulate,
+            &[
+                Binding::Image(&self.image),
+                Binding::Buffer(&self.gather_counts),
+                Binding::Buffer(&self.radiance_sum),
+                Binding::Buffer(&self.count_sum),
+            ],
+            bytemuck::bytes_of(&params),
+        );
+        rec.dispatch(
+            width.div_ceil(WORKGROUP_SIDE),
+            height.div_ceil(WORKGROUP_SIDE),
+            1,
+        );
+        rec.timestamp(q, accumulated);
+    }
+
+    /// Pass 2's times from the ticks of a frame whose gather stamps start at
+    /// `first`.
+    pub(super) fn gathered_times(&self, ticks: &[u64], first: u32) -> (f64, StageTimes, f64) {
+        let q = &self.timestamps;
+        let accumulated = (first + self.gather_pass.timestamp_count()) as usize;
+        let stages = self.gather_pass.stage_times(q, ticks, first);
+        let gather_ms = q.elapsed_ms(ticks[first as usize - 1], ticks[accumulated - 1]);
+        let accumulate_ms = q.elapsed_ms(ticks[accumulated - 1], ticks[accumulated]);
+        (gather_ms, stages, accumulate_ms)
+    }
+
+    /// Pass 1, then the download of the counters (and of the map, for the
+    /// CPU sort) into host-visible staging. One submission.
+    pub(super) fn trace_photons(&self, download: bool) -> Result<Traced> {
+        let q = &self.timestamps;
+        self.ctx.submit_and_wait(|rec| {
+            rec.reset_queries(q);
+            rec.timestamp(q, 0);
+            self.record_photon_pass(rec);
+            rec.timestamp(q, 1);
+            self.record_download(rec, download);
+            rec.timestamp(q, 2);
+            Ok(())
+        })?;
+        let ticks = q.read_ticks(3)?;
+        Ok(Traced {
+            counts: self.read_counters()?,
+            photon_pass_ms: q.elapsed_ms(ticks[0], ticks[1]),
+            download_ms: if download {
+                q.elapsed_ms(ticks[1], ticks[2])
+            } else {
+                0.0
+            },
+            download_bytes: if download { self.photons.size() } else { 0 },
+        })
+    }
+
+    /// The photon fates [stored, escaped, direct, exhausted]; an error if
+    /// the device's loop limit cut any photon's trace short.
+    pub(super) fn read_counters(&self) -> Result<[u32; 4]> {
+        let c = self.counters_readback.read_vec::<u32>()?;
+        // Every photon ends with exactly one fate. One with none was cut off
+        // before it could say so, which the shader's own probe cannot see
+        // (llvmpipe may leave the rest of the invocation masked off).
+        let fates: u64 = c[..4].iter().map(|&n| n as u64).sum();
+        let missing = self.settings.photon_count().saturating_sub(fates);
+        self.check_loop_limit(
+            "photon",
+            c[PHOTON_COUNTERS - 1] as usize + missing as usize,
+            "use fewer bounces or fewer waves",
+        )?;
+        Ok([c[0], c[1], c[2], c[3]])
+    }
+
+    /// `Error::LoopLimit` if a pass reported invocations whose loops the
+    /// device ended early (see `loop_limit_reached` in the shaders).
+    pub(super) fn check_loop_limit(
+        &self,
+        pass: &'static str,
+        invocations: usize,
+        fix: &'static str,
+    ) -> Result<()> {
+        if invocations == 0 {
+            return Ok(());
+        }
+        Err(Error::LoopLimit {
+            device: self.ctx.info().name.clone(),
+            pass,
+            invocations,
+            fix,
+        })
+    }
+
+    /// The CPU step: read the downloaded map, sort it (by the axis of largest
+    /// extent, or by grid cell), and write the stored photons (and the cell
+    /// table) into upload staging.
+    pub(super) fn sort_on_cpu(&mut self) -> Result<Sorted> {
+        let start = Instant::now();
+        let mut map: Vec<Photon> = self.photon_download.read_vec()?;
+        let copied_out = start.elapsed();
+        let start = Instant::now();
+        let (stored, table) = if self.settings.gather == GatherMode::Grid {
+            let (sorted, starts) = self.grid.sort_into_cells(&map);
+            map = sorted;
+            (map.len(), Some(starts))
+        } else {
+            (sort_photon_map(&mut map, self.sort_axis as usize), None)
+        };
+        let sort_ms = ms_since(start);
+        let start = Instant::now();
+        self.photon_upload.write(&map[..stored])?;
+        if let Some(table) = &table {
+            self.cell_upload.write(table)?;
+        }
+        let host_copy_ms = (copied_out + start.elapsed()).as_secs_f64() * 1e3;
+        Ok(Sorted {
+            count: stored as u32,
+            sort_ms,
+            host_copy_ms,
+            gpu_sort_ms: 0.0,
+        })
+    }
+
+    /// Upload of the CPU-sorted map (if any), pass 2, and the readback of the
+    /// image and the per-pixel gather counts. One submission.
+    pub(super) fn gather(&self, sorted: Option<&Sorted>) -> Result<Gathered> {
+        let (map, photon_count) = match sorted {
+            Some(s) => (&self.sorted_photons, s.count),
+            None => (&self.photons, self.settings.photon_count() as u32),
+        };
+        let grid = self.settings.gather == GatherMode::Grid;
+        let photon_bytes = sorted.map_or(0, |s| s.count as u64 * PHOTON_BYTES);
+        let table_bytes = if grid && sorted.is_some() {
+            self.cell_starts.size()
+        } else {
+            0
+        };
+        let q = &self.timestamps;
+        self.ctx.submit_and_wait(|rec| {
+            rec.reset_queries(q);
+            rec.timestamp(q, 0);
+            if sorted.is_some() {
+                // The previous frame's gather read these; then the upload.
+                rec.barrier(&[Barrier::memory(
+                    Access::ComputeShaderRead,
+                    Access::TransferWrite,
+                )]);
+                rec.copy_buffer(&self.photon_upload, &self.sorted_photons, photon_bytes);
+                if table_bytes > 0 {
+                    rec.copy_buffer(&self.cell_upload, &self.cell_starts, table_bytes);
+                }
+                rec.barrier(&[Barrier::memory(
+                    Access::TransferWrite,
+                    Access::ComputeShaderRead,
+                )]);
+            } else {
+                rec.barrier(&[Barrier::buffer(
+                    &self.photons,
+                    Access::ComputeShaderWrite,
+                    Access::ComputeShaderRead,
+                )]);
+            }
+            rec.timestamp(q, 1);
+            self.record_gather(rec, map, photon_count, 2);
+            Ok(())
+        })?;
+        let ticks = q.read_ticks(2 + self.gather_pass.timestamp_count() + 1)?;
+        let (gather_ms, stages, accumulate_ms) = self.gathered_times(&ticks, 2);
+        Ok(Gathered {
+            upload_ms: q.elapsed_ms(ticks[0], ticks[1]),
+            gather_ms,
+            stages,
+            accumulate_ms,
+            upload_bytes: photon_bytes + table_bytes,
+        })
+    }
+
+    /// The GPU-resident frame: photon pass → radix sort (→ cell table) →
+    /// gather → readback of the image, in one submission; only the counters
+    /// and the image come back.
+    pub(super) fn frame_on_device(&self) -> Result<(Traced, Sorted, Gathered)> {
+        let sort = self.gpu_sort.as_ref().expect("GPU sort pipelines");
+        let count = self.settings.photon_count() as u32;
+        let key = self.sort_key();
+        let q = &self.timestamps;
+        self.ctx.submit_and_wait(|rec| {
+            rec.reset_queries(q);
+            rec.timestamp(q, 0);
+            // The previous frame's gather read the sorted map and the table.
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderRead,
+                Access::ComputeShaderWrite,
+            )]);
+            self.record_photon_pass(rec);
+            rec.timestamp(q, 1);
+            sort.record(
+                rec,
+                &self.photons,
+                count,
+                &key,
+                &self.sorted_photons,
+                &self.cell_starts,
+            );
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            )]);
+            rec.timestamp(q, 2);
+            // Every slot: sentinels sort last and are never within ε.
+            self.record_gather(rec, &self.sorted_photons, count, 3);
+            self.record_download(rec, false);
+            Ok(())
+        })?;
+        let ticks = q.read_ticks(3 + self.gather_pass.timestamp_count() + 1)?;
+        let (gather_ms, stages, accumulate_ms) = self.gathered_times(&ticks, 3);
+        Ok((
+            Traced {
+                counts: self.read_counters()?,
+                photon_pass_ms: q.elapsed_ms(ticks[0], ticks[1]),
+                download_ms: 0.0,
+                download_bytes: 0,
+            },
+            Sorted {
+                count,
+                sort_ms: 0.0,
+                host_copy_ms: 0.0,
+                gpu_sort_ms: q.elapsed_ms(ticks[1], ticks[2]),
+            },
+            Gathered {
+                upload_ms: 0.0,
+                gather_ms,
+                stages,
+                accumulate_ms,
+                upload_bytes: 0,
+            },
+        ))
+    }
+}
