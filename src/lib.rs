@@ -9,6 +9,8 @@ pub mod abi;
 pub mod bench;
 pub mod error;
 pub mod gpu;
+pub mod limits;
+pub mod modes;
 pub mod output;
 pub mod photon;
 pub mod reference;

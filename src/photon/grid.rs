@@ -208,7 +208,7 @@ mod tests {
     fn a_query_finds_every_photon_within_reach_in_its_own_row() {
         let radius = 0.05;
         let grid = Grid::for_radius(Vec3::splat(-1.0), Vec3::splat(1.0), radius);
-        let mut rng = crate::reference::Rng::new(9, 1);
+        let mut rng = crate::sampling::Rng::new(9, 1);
         let mut unit = move || Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
         let mut filed = [0usize; MAX_ROWS_PER_PHOTON as usize + 1];
         for _ in 0..20_000 {

@@ -2,8 +2,8 @@
 //! gather ray trace → add into the sums; or, with the GPU sort, trace → sort
 //! → gather → sums on the device. Each stage is a call, each is timed.
 //!
-//! - `modes`: the enums a render is made with; `settings`: what is asked for
-//!   and its checks against the ranges and the device;
+//! - `settings`: what is asked for and its checks against the ranges
+//!   (`crate::limits`) and the device; the modes are `crate::modes`;
 //! - `Renderer` (here): the pipelines and buffers of one scene and settings;
 //! - `stages`: one pass's stages; `gather_pass`: pass 2, fused or staged;
 //! - `progressive`: passes, their radii and seeds, the sums read back;
@@ -12,7 +12,6 @@
 
 mod gather_pass;
 mod inspect;
-mod modes;
 pub mod params;
 pub mod progressive;
 mod settings;
@@ -22,7 +21,9 @@ mod stats;
 use gather_pass::{GatherPass, GatherTargets, StageTimes};
 
 use crate::abi::PIXEL_DONE;
-pub use modes::{DirectLight, Emission, GatherMode, Kernel, ModeName, Output, Pass2, SortMode};
+pub use crate::modes::{
+    DirectLight, Emission, GatherMode, Kernel, ModeName, Output, Pass2, SortMode,
+};
 pub use progressive::{Budget, DEFAULT_ALPHA};
 use settings::{
     check_scene_ranges, storage_limit, GATHER_COUNT_BYTES, PHOTON_BYTES, WORKGROUP_SIDE,

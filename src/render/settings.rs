@@ -2,10 +2,10 @@
 //! the ranges that work: those that need no device, and those against the
 //! device's limits.
 
-use super::modes::{DirectLight, Emission, GatherMode, Kernel, Output, Pass2, SortMode};
 use super::progressive::DEFAULT_ALPHA;
 use crate::error::{Error, Result};
 use crate::gpu::Context;
+use crate::modes::{DirectLight, Emission, GatherMode, Kernel, Output, Pass2, SortMode};
 use crate::photon::{Photon, MAX_ROWS_PER_PHOTON};
 use crate::scene::Scene;
 
@@ -89,16 +89,9 @@ impl Settings {
 /// The photon pass's workgroups are this many invocations a side.
 pub(super) const WORKGROUP_SIDE: u32 = 8;
 pub(super) const PHOTON_BYTES: u64 = std::mem::size_of::<Photon>() as u64;
-/// The largest image side.
-pub const MAX_IMAGE_SIDE: u32 = 16384;
-/// The gather radius ε as a fraction of the scene size: below the least,
-/// ε² and the grid's cells near f32's smallest normal numbers; above the
-/// most, a disc larger than the scene.
-pub const MIN_GATHER_RADIUS_FRACTION: f32 = 1.0e-5;
-pub const MAX_GATHER_RADIUS_FRACTION: f32 = 1.0;
-/// The largest |time| of the water, s: the waves' phases ω t stay exact
-/// enough in f32 well below it.
-pub const MAX_TIME: f32 = 1.0e6;
+pub use crate::limits::{
+    MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
+};
 /// Per pixel: photons visited, queries, photons contributing, and the mark
 /// its pass writes when it finishes the pixel.
 pub(super) const GATHER_COUNT_BYTES: u64 = 16;
@@ -119,7 +112,7 @@ impl Settings {
             return invalid(format!(
                 "gather radius (epsilon) {} is out of range; use 0.00001 to 1 (a fraction of the \
                  scene size, e.g. 0.008)",
-                crate::scene::file::shown(self.gather_radius_fraction as f64)
+                crate::limits::shown(self.gather_radius_fraction as f64)
             ));
         }
         if self.photon_map_side == 0 {
@@ -162,7 +155,7 @@ impl Settings {
         if !(-MAX_TIME..=MAX_TIME).contains(&self.time) {
             return invalid(format!(
                 "time {} is out of range; use -1000000 to 1000000 s",
-                crate::scene::file::shown(self.time as f64)
+                crate::limits::shown(self.time as f64)
             ));
         }
         Ok(())
@@ -264,7 +257,7 @@ pub(super) fn check_scene_ranges(scene: &Scene) -> Result<()> {
     if !(lo.is_finite() && hi.is_finite() && (1.0e-5..=1.0e6).contains(&size)) {
         return Err(Error::InvalidSettings(format!(
             "the scene spans {}; keep its objects within 0.00001 to 1000000 m (coordinates within ±100000)",
-            crate::scene::file::shown(size as f64)
+            crate::limits::shown(size as f64)
         )));
     }
     let power = scene.emitted_power();

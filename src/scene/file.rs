@@ -24,10 +24,10 @@ pub struct RenderDefaults {
     pub depth: Option<u32>,
     pub seed: Option<u32>,
     pub time: Option<f32>,
-    pub kernel: Option<crate::render::Kernel>,
-    pub gather: Option<crate::render::GatherMode>,
-    pub sort: Option<crate::render::SortMode>,
-    pub emit: Option<crate::render::Emission>,
+    pub kernel: Option<crate::modes::Kernel>,
+    pub gather: Option<crate::modes::GatherMode>,
+    pub sort: Option<crate::modes::SortMode>,
+    pub emit: Option<crate::modes::Emission>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -146,22 +146,7 @@ impl de::Visitor<'_> for NumberVisitor {
     }
 }
 
-/// The largest magnitude of any number in a scene file (metres, W, …):
-/// beyond it, the products the renderer forms (areas, powers, squared
-/// distances) would leave f32's range.
-pub const MAX_MAGNITUDE: f32 = 1.0e5;
-/// The smallest positive length or value a scene file takes: below it,
-/// squares and reciprocals would underflow or overflow.
-pub const MIN_POSITIVE: f32 = 1.0e-5;
-
-/// A value as an error message shows it: short, whatever its size.
-pub fn shown(v: f64) -> String {
-    if v.is_finite() && (v == 0.0 || (1e-4..1e6).contains(&v.abs())) {
-        format!("{}", v as f32)
-    } else {
-        format!("{:.3e}", v)
-    }
-}
+use crate::limits::{shown, MAX_MAGNITUDE, MIN_POSITIVE};
 
 macro_rules! checked_number {
     ($name:ident, $what:literal, $ok:expr) => {
@@ -201,11 +186,11 @@ checked_number!(
 checked_number!(
     Epsilon,
     "a gather radius from 0.00001 to 1 (a fraction of the scene size, e.g. 0.008)",
-    |v| (crate::render::MIN_GATHER_RADIUS_FRACTION..=crate::render::MAX_GATHER_RADIUS_FRACTION)
+    |v| (crate::limits::MIN_GATHER_RADIUS_FRACTION..=crate::limits::MAX_GATHER_RADIUS_FRACTION)
         .contains(&v)
 );
 checked_number!(Time, "a time from -1000000 to 1000000 s", |v| v.abs()
-    <= crate::render::MAX_TIME);
+    <= crate::limits::MAX_TIME);
 
 /// A count within `LO..=HI`, with the range in the message.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -300,14 +285,14 @@ impl<'de> Deserialize<'de> for Size {
         let err = || {
             de::Error::custom(format!(
                 "expected a size of 1 to {} a side: 512 or [640, 480]",
-                crate::render::MAX_IMAGE_SIDE
+                crate::limits::MAX_IMAGE_SIDE
             ))
         };
         let (w, h) = match Either::deserialize(d).map_err(|_| err())? {
             Either::Square(s) => (s, s),
             Either::Pair([w, h]) => (w, h),
         };
-        let side = 1..=crate::render::MAX_IMAGE_SIDE;
+        let side = 1..=crate::limits::MAX_IMAGE_SIDE;
         if !side.contains(&w) || !side.contains(&h) {
             return Err(err());
         }
@@ -376,10 +361,10 @@ struct RenderSpec {
     depth: Option<Count<1, 4>>,
     seed: Option<u32>,
     time: Option<Time>,
-    kernel: Option<crate::render::Kernel>,
-    gather: Option<crate::render::GatherMode>,
-    sort: Option<crate::render::SortMode>,
-    emit: Option<crate::render::Emission>,
+    kernel: Option<crate::modes::Kernel>,
+    gather: Option<crate::modes::GatherMode>,
+    sort: Option<crate::modes::SortMode>,
+    emit: Option<crate::modes::Emission>,
 }
 
 #[derive(Deserialize)]
