@@ -4,8 +4,8 @@
 mod common;
 
 use caustics::gpu::{
-    Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
-    MemoryKind, StorageImage, TimestampQueries,
+    Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind,
+    StorageImage, TimestampQueries,
 };
 use caustics::shaders;
 use common::{run_validated, validated};
@@ -18,15 +18,8 @@ const MULTIPLIER: u32 = 7;
 /// readback buffer, with or without the barrier between the two.
 fn fill_and_download(ctx: &Arc<Context>, with_barrier: bool) -> Vec<u32> {
     let bytes = COUNT as u64 * 4;
-    let pipeline = ComputePipeline::new(
-        ctx,
-        "test_fill",
-        shaders::TEST_FILL,
-        &[BindingKind::StorageBuffer],
-        8,
-        &[],
-    )
-    .unwrap();
+    let pipeline =
+        ComputePipeline::new(ctx, "test_fill", shaders::TEST_FILL, &["Values"], 8, &[]).unwrap();
     let device_buffer = Buffer::new(
         ctx,
         "values",
@@ -50,7 +43,7 @@ fn fill_and_download(ctx: &Arc<Context>, with_barrier: bool) -> Vec<u32> {
         let push: [u32; 2] = [COUNT, MULTIPLIER];
         rec.bind(
             &pipeline,
-            &[Binding::Buffer(&device_buffer)],
+            &[("Values", Binding::Buffer(&device_buffer))],
             bytemuck::bytes_of(&push),
         );
         rec.dispatch(COUNT.div_ceil(64), 1, 1);
@@ -174,15 +167,9 @@ fn upload_staging_round_trip() {
 fn storage_image_is_written_transitioned_and_read_back() {
     let (width, height) = (37u32, 21u32);
     let texels = validated(|ctx| {
-        let pipeline = ComputePipeline::new(
-            ctx,
-            "test_image",
-            shaders::TEST_IMAGE,
-            &[BindingKind::StorageImage],
-            0,
-            &[],
-        )
-        .unwrap();
+        let pipeline =
+            ComputePipeline::new(ctx, "test_image", shaders::TEST_IMAGE, &["target"], 0, &[])
+                .unwrap();
         let image = StorageImage::new(ctx, "target", width, height).unwrap();
         let readback = Buffer::new(
             ctx,
@@ -198,7 +185,7 @@ fn storage_image_is_written_transitioned_and_read_back() {
                 Access::Nothing,
                 Access::ComputeShaderWrite,
             )]);
-            rec.bind(&pipeline, &[Binding::Image(&image)], &[]);
+            rec.bind(&pipeline, &[("target", Binding::Image(&image))], &[]);
             rec.dispatch(width.div_ceil(8), height.div_ceil(8), 1);
             rec.barrier(&[Barrier::image(
                 &image,

@@ -3,6 +3,7 @@
 //! Offset / ArrayStride decorations and compared with the Rust definition;
 //! and the specialization constants' ids against `GatherConstants`.
 
+use caustics::gpu::reflect::{Module, OP_TYPE_RUNTIME_ARRAY};
 use caustics::photon::Photon;
 use caustics::render::params::{
     DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue, PhotonPassParams,
@@ -15,139 +16,8 @@ use caustics::shaders;
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
 
-const OP_NAME: u32 = 5;
-const OP_MEMBER_NAME: u32 = 6;
-const OP_TYPE_INT: u32 = 21;
-const OP_TYPE_FLOAT: u32 = 22;
-const OP_TYPE_VECTOR: u32 = 23;
-const OP_TYPE_ARRAY: u32 = 28;
-const OP_TYPE_RUNTIME_ARRAY: u32 = 29;
-const OP_TYPE_STRUCT: u32 = 30;
-const OP_CONSTANT: u32 = 43;
-const OP_DECORATE: u32 = 71;
-const OP_MEMBER_DECORATE: u32 = 72;
-const DECORATION_ARRAY_STRIDE: u32 = 6;
-const DECORATION_OFFSET: u32 = 35;
-const DECORATION_SPEC_ID: u32 = 1;
-
-/// Just enough of a SPIR-V reader to recover struct layouts.
-#[derive(Default)]
-struct Module {
-    names: HashMap<u32, String>,
-    member_names: HashMap<(u32, u32), String>,
-    member_offsets: HashMap<(u32, u32), u32>,
-    array_strides: HashMap<u32, u32>,
-    types: HashMap<u32, Vec<u32>>, // id -> (opcode, operands after the result id)
-    constants: HashMap<u32, u32>,
-    spec_ids: HashMap<u32, u32>,
-}
-
-fn literal_string(words: &[u32]) -> String {
-    let bytes: Vec<u8> = words
-        .iter()
-        .flat_map(|w| w.to_le_bytes())
-        .take_while(|b| *b != 0)
-        .collect();
-    String::from_utf8(bytes).unwrap()
-}
-
-impl Module {
-    fn parse(bytes: &[u8]) -> Self {
-        let words: Vec<u32> = bytes
-            .chunks_exact(4)
-            .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
-            .collect();
-        assert_eq!(words[0], 0x0723_0203, "SPIR-V magic");
-        let mut m = Module::default();
-        let mut i = 5;
-        while i < words.len() {
-            let count = (words[i] >> 16) as usize;
-            let op = words[i] & 0xffff;
-            let args = &words[i + 1..i + count];
-            match op {
-                OP_NAME => {
-                    m.names.insert(args[0], literal_string(&args[1..]));
-                }
-                OP_MEMBER_NAME => {
-                    m.member_names
-                        .insert((args[0], args[1]), literal_string(&args[2..]));
-                }
-                OP_MEMBER_DECORATE if args[2] == DECORATION_OFFSET => {
-                    m.member_offsets.insert((args[0], args[1]), args[3]);
-                }
-                OP_DECORATE if args[1] == DECORATION_ARRAY_STRIDE => {
-                    m.array_strides.insert(args[0], args[2]);
-                }
-                OP_DECORATE if args[1] == DECORATION_SPEC_ID => {
-                    m.spec_ids.insert(args[0], args[2]);
-                }
-                OP_TYPE_INT
-                | OP_TYPE_FLOAT
-                | OP_TYPE_VECTOR
-                | OP_TYPE_ARRAY
-                | OP_TYPE_RUNTIME_ARRAY
-                | OP_TYPE_STRUCT => {
-                    let mut t = vec![op];
-                    t.extend_from_slice(&args[1..]);
-                    m.types.insert(args[0], t);
-                }
-                OP_CONSTANT => {
-                    m.constants.insert(args[1], args[2]);
-                }
-                _ => {}
-            }
-            i += count;
-        }
-        m
-    }
-
-    /// The explicitly laid-out struct (the one with Offset decorations) named `name`.
-    fn struct_id(&self, name: &str) -> u32 {
-        *self
-            .types
-            .iter()
-            .filter(|(id, t)| {
-                t[0] == OP_TYPE_STRUCT && self.names.get(id).is_some_and(|n| n == name)
-            })
-            .map(|(id, _)| id)
-            .find(|id| self.member_offsets.contains_key(&(**id, 0)))
-            .unwrap_or_else(|| panic!("no laid-out struct {name} in the shader"))
-    }
-
-    fn size_of(&self, id: u32) -> u32 {
-        let t = &self.types[&id];
-        match t[0] {
-            OP_TYPE_INT | OP_TYPE_FLOAT => t[1] / 8,
-            OP_TYPE_VECTOR => t[2] * self.size_of(t[1]),
-            OP_TYPE_ARRAY => self.array_strides[&id] * self.constants[&t[2]],
-            OP_TYPE_STRUCT => {
-                let members = &t[1..];
-                let end = members
-                    .iter()
-                    .enumerate()
-                    .map(|(i, member)| self.member_offsets[&(id, i as u32)] + self.size_of(*member))
-                    .max()
-                    .unwrap_or(0);
-                end.div_ceil(16) * 16
-            }
-            op => panic!("size of type op {op}"),
-        }
-    }
-
-    /// (member name, offset) in declaration order, and the struct's size.
-    fn layout(&self, name: &str) -> (Vec<(String, u32)>, u32) {
-        let id = self.struct_id(name);
-        let members = self.types[&id].len() - 1;
-        let fields = (0..members as u32)
-            .map(|i| {
-                (
-                    self.member_names[&(id, i)].clone(),
-                    self.member_offsets[&(id, i)],
-                )
-            })
-            .collect();
-        (fields, self.size_of(id))
-    }
+fn module(spirv: &[u8]) -> Module {
+    Module::parse(spirv).expect("SPIR-V")
 }
 
 macro_rules! rust_layout {
@@ -170,7 +40,7 @@ fn check(module: &Module, name: &str, rust: (Vec<(String, u32)>, u32)) {
 
 #[test]
 fn photon_matches_glsl() {
-    let module = Module::parse(shaders::PHOTON_TRACE);
+    let module = module(shaders::PHOTON_TRACE);
     check(
         &module,
         "Photon",
@@ -194,10 +64,7 @@ fn photon_matches_glsl() {
 
 #[test]
 fn scene_structs_match_glsl() {
-    for module in [
-        Module::parse(shaders::PHOTON_TRACE),
-        Module::parse(shaders::GATHER_FUSED),
-    ] {
+    for module in [module(shaders::PHOTON_TRACE), module(shaders::GATHER_FUSED)] {
         check(
             &module,
             "Camera",
@@ -313,9 +180,9 @@ const PASS_2: [&[u8]; 5] = [
 fn pass_2_stage_records_match_glsl() {
     // Each record in the stage that writes it (the stages after it read it
     // as uvec4 texels, common.glsl's `*_at`: every record is whole texels).
-    let walk = Module::parse(shaders::GATHER_WALK);
-    let direct = Module::parse(shaders::GATHER_DIRECT);
-    let photons = Module::parse(shaders::GATHER_PHOTONS);
+    let walk = module(shaders::GATHER_WALK);
+    let direct = module(shaders::GATHER_DIRECT);
+    let photons = module(shaders::GATHER_PHOTONS);
     for bytes in [
         size_of::<PixelPath>(),
         size_of::<ShadingPoint>(),
@@ -392,7 +259,7 @@ fn pass_2_stage_records_match_glsl() {
 #[test]
 fn push_constants_match_glsl() {
     check(
-        &Module::parse(shaders::PHOTON_TRACE),
+        &module(shaders::PHOTON_TRACE),
         "PhotonPassParams",
         rust_layout!(PhotonPassParams {
             map_side,
@@ -407,7 +274,7 @@ fn push_constants_match_glsl() {
     );
     for spirv in PASS_2 {
         check(
-            &Module::parse(spirv),
+            &module(spirv),
             "GatherParams",
             rust_layout!(GatherParams {
                 width,
@@ -430,7 +297,7 @@ fn push_constants_match_glsl() {
         );
     }
     check(
-        &Module::parse(shaders::RADIX_SCAN),
+        &module(shaders::RADIX_SCAN),
         "SortCount",
         rust_layout!(SortCount {
             entries,
@@ -451,7 +318,7 @@ fn push_constants_match_glsl() {
         shaders::PHOTON_PERMUTE,
     ] {
         check(
-            &Module::parse(spirv),
+            &module(spirv),
             "SortParams",
             rust_layout!(SortParams {
                 grid_min,
@@ -517,13 +384,10 @@ fn specialization_constants_match_gather_constants() {
     .into_iter()
     .map(|(n, i)| (n.to_string(), i))
     .collect();
-    assert_eq!(
-        spec_constants(&Module::parse(shaders::GATHER_FUSED)),
-        expected
-    );
+    assert_eq!(spec_constants(&module(shaders::GATHER_FUSED)), expected);
     // The stages declare the constants they use, with the same ids.
     for spirv in &PASS_2[1..] {
-        for (name, id) in spec_constants(&Module::parse(spirv)) {
+        for (name, id) in spec_constants(&module(spirv)) {
             assert_eq!(expected.get(&name), Some(&id), "{name}");
         }
     }
@@ -533,7 +397,7 @@ fn specialization_constants_match_gather_constants() {
         "every field is one constant"
     );
     // The photon pass shares the scene's constants, and nothing else.
-    let photon = spec_constants(&Module::parse(shaders::PHOTON_TRACE));
+    let photon = spec_constants(&module(shaders::PHOTON_TRACE));
     let scene: HashMap<String, u32> = [
         "SCENE_FEATURES",
         "LIGHT_COUNT",

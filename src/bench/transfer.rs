@@ -15,8 +15,8 @@
 use super::{median, Machine};
 use crate::error::Result;
 use crate::gpu::{
-    Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
-    MemoryKind, TimestampQueries,
+    Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind,
+    TimestampQueries,
 };
 use crate::photon::Photon;
 use crate::render::{GatherMode, Renderer, Settings};
@@ -248,7 +248,7 @@ impl RoundTrip {
             )]);
             rec.bind(
                 pipeline,
-                &[Binding::Buffer(target)],
+                &[("Values", Binding::Buffer(target))],
                 bytemuck::cast_slice(&push),
             );
             rec.dispatch(gx, gy, 1);
@@ -297,7 +297,7 @@ pub fn run_transfer(
         ctx,
         "transfer fill",
         shaders::TEST_FILL,
-        &[BindingKind::StorageBuffer],
+        &["Values"],
         8,
         &[],
     )?;

@@ -1,6 +1,6 @@
 //! Recording a one-off command buffer, submitting it and waiting on its fence.
 
-use super::pipeline::descriptor_type;
+use super::pipeline::{descriptor_type, BindingKind};
 use super::sync::{lower, Barrier};
 use super::{
     vk_check, Binding, Buffer, ComputePipeline, Context, GpuError, StorageImage, TimestampQueries,
@@ -95,16 +95,53 @@ impl Recorder<'_> {
     }
 
     /// Binds `pipeline`, pushes its descriptors and push constants.
+    /// `bindings` pairs each resource with the name its shader declares it
+    /// by (the names the pipeline was made with, in any order). A name the
+    /// pipeline does not have, one left out, or a resource of the wrong kind
+    /// is a bug in the caller: it panics, naming the shader and the binding.
     pub fn bind(
         &mut self,
         pipeline: &ComputePipeline,
-        bindings: &[Binding<'_>],
+        named: &[(&str, Binding<'_>)],
         push_constants: &[u8],
     ) {
+        let slots = pipeline.bindings();
+        for (name, _) in named {
+            assert!(
+                slots.iter().any(|s| s.name == *name),
+                "{}: no binding `{name}`",
+                pipeline.name()
+            );
+        }
+        let bindings: Vec<Binding<'_>> = slots
+            .iter()
+            .map(|slot| {
+                let (_, binding) = named
+                    .iter()
+                    .find(|(name, _)| *name == slot.name)
+                    .unwrap_or_else(|| panic!("{}: `{}` is not bound", pipeline.name(), slot.name));
+                let fits = matches!(
+                    (binding, slot.kind),
+                    (
+                        Binding::Buffer(_),
+                        BindingKind::UniformBuffer | BindingKind::StorageBuffer
+                    ) | (Binding::Texels(_), BindingKind::UniformTexelBuffer)
+                        | (Binding::Image(_), BindingKind::StorageImage)
+                );
+                assert!(
+                    fits,
+                    "{}: `{}` is a {:?}, not what was bound",
+                    pipeline.name(),
+                    slot.name,
+                    slot.kind
+                );
+                *binding
+            })
+            .collect();
         assert_eq!(
-            bindings.len(),
-            pipeline.bindings().len(),
-            "{}: binding count",
+            named.len(),
+            slots.len(),
+            "{}: a binding named twice",
             pipeline.name()
         );
         assert_eq!(
@@ -146,12 +183,12 @@ impl Recorder<'_> {
             .collect();
         let writes: Vec<vk::WriteDescriptorSet<'_>> = bindings
             .iter()
-            .zip(pipeline.bindings())
+            .zip(slots)
             .enumerate()
-            .map(|(i, (binding, kind))| {
+            .map(|(i, (binding, slot))| {
                 let write = vk::WriteDescriptorSet::default()
-                    .dst_binding(i as u32)
-                    .descriptor_type(descriptor_type(*kind));
+                    .dst_binding(slot.binding)
+                    .descriptor_type(descriptor_type(slot.kind));
                 match binding {
                     Binding::Buffer(_) => write.buffer_info(&buffer_infos[i]),
                     Binding::Image(_) => write.image_info(&image_infos[i]),

@@ -6,6 +6,7 @@ mod commands;
 mod context;
 mod image;
 mod pipeline;
+pub mod reflect;
 pub mod sync;
 mod timing;
 mod validation;
@@ -51,6 +52,14 @@ pub enum GpuError {
     Allocation(#[from] gpu_allocator::AllocationError),
     #[error("invalid SPIR-V for shader {0}")]
     InvalidSpirv(String),
+    /// The host's bindings and the shader's disagree (found when the
+    /// pipeline is made, from the shader's SPIR-V).
+    #[error("shader {shader}: binding `{binding}`: {problem}")]
+    Binding {
+        shader: String,
+        binding: String,
+        problem: String,
+    },
     #[error("buffer {name}: {why}")]
     BufferAccess { name: String, why: String },
 }

@@ -2,11 +2,12 @@
 //! descriptors (VK_KHR_push_descriptor), so there are no descriptor pools or
 //! sets whose lifetimes could dangle past the buffers they point at.
 
+use super::reflect::{Module, ShaderBinding};
 use super::{vk_check, Buffer, Context, GpuError, StorageImage};
 use ash::vk;
 use std::sync::Arc;
 
-/// The kind of each binding of set 0, in binding order.
+/// The kind of a resource a shader binds (set 0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BindingKind {
     UniformBuffer,
@@ -16,7 +17,7 @@ pub enum BindingKind {
     UniformTexelBuffer,
 }
 
-/// A resource bound at the binding of the same position.
+/// A resource, bound by the name its shader gives it (`Recorder::bind`).
 #[derive(Clone, Copy)]
 pub enum Binding<'a> {
     Buffer(&'a Buffer),
@@ -29,7 +30,8 @@ pub struct ComputePipeline {
     raw: vk::Pipeline,
     layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
-    bindings: Vec<BindingKind>,
+    /// The shader's resources, in the order the host named them.
+    bindings: Vec<ShaderBinding>,
     push_constant_bytes: u32,
     name: String,
     ctx: Arc<Context>,
@@ -37,25 +39,37 @@ pub struct ComputePipeline {
 
 impl ComputePipeline {
     /// `spirv` is the compiled module's bytes (as `include_bytes!` gives
-    /// them); `constants[i]` specializes the shader's `constant_id = i`.
+    /// them); `bindings` names every resource the host binds (a buffer
+    /// block's type name, or an image's or texel buffer's variable name),
+    /// and the set layout is read from the shader: a name the shader does
+    /// not declare, or a resource of the shader's that is not named, is an
+    /// error that names both. `constants[i]` specializes `constant_id = i`.
     pub fn new(
         ctx: &Arc<Context>,
         name: &str,
         spirv: &[u8],
-        bindings: &[BindingKind],
+        bindings: &[&str],
         push_constant_bytes: u32,
         constants: &[u32],
     ) -> Result<Self, GpuError> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
             .map_err(|_| GpuError::InvalidSpirv(name.to_string()))?;
+        let declared = Module::parse(spirv)
+            .ok_or_else(|| GpuError::InvalidSpirv(name.to_string()))?
+            .shader_bindings()
+            .map_err(|problem| GpuError::Binding {
+                shader: name.to_string(),
+                binding: String::new(),
+                problem,
+            })?;
+        let bindings = match_bindings(name, &declared, bindings)?;
         let device = &ctx.device;
         let layout_bindings: Vec<_> = bindings
             .iter()
-            .enumerate()
-            .map(|(i, kind)| {
+            .map(|b| {
                 vk::DescriptorSetLayoutBinding::default()
-                    .binding(i as u32)
-                    .descriptor_type(descriptor_type(*kind))
+                    .binding(b.binding)
+                    .descriptor_type(descriptor_type(b.kind))
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
@@ -69,7 +83,7 @@ impl ComputePipeline {
             raw: vk::Pipeline::null(),
             layout: vk::PipelineLayout::null(),
             set_layout: vk::DescriptorSetLayout::null(),
-            bindings: bindings.to_vec(),
+            bindings,
             push_constant_bytes,
             name: name.to_string(),
             ctx: ctx.clone(),
@@ -129,13 +143,55 @@ impl ComputePipeline {
         self.layout
     }
 
-    pub(crate) fn bindings(&self) -> &[BindingKind] {
+    /// The shader's resources, in the order the host named them.
+    pub(crate) fn bindings(&self) -> &[ShaderBinding] {
         &self.bindings
     }
 
     pub(crate) fn push_constant_bytes(&self) -> u32 {
         self.push_constant_bytes
     }
+}
+
+/// The shader's bindings in the order of `names`: each name declared once,
+/// every binding named.
+fn match_bindings(
+    shader: &str,
+    declared: &[ShaderBinding],
+    names: &[&str],
+) -> Result<Vec<ShaderBinding>, GpuError> {
+    let problem = |binding: &str, problem: String| GpuError::Binding {
+        shader: shader.to_string(),
+        binding: binding.to_string(),
+        problem,
+    };
+    let mut ordered = Vec::with_capacity(names.len());
+    for (i, name) in names.iter().enumerate() {
+        if names[..i].contains(name) {
+            return Err(problem(name, "named twice by the host".into()));
+        }
+        let found = declared.iter().find(|b| b.name == *name).ok_or_else(|| {
+            let known: Vec<&str> = declared.iter().map(|b| b.name.as_str()).collect();
+            problem(
+                name,
+                format!(
+                    "the shader declares no such binding; it has {}",
+                    known.join(", ")
+                ),
+            )
+        })?;
+        ordered.push(found.clone());
+    }
+    if let Some(unbound) = declared.iter().find(|b| !names.contains(&b.name.as_str())) {
+        return Err(problem(
+            &unbound.name,
+            format!(
+                "the shader's binding {} ({:?}) is not bound by the host",
+                unbound.binding, unbound.kind
+            ),
+        ));
+    }
+    Ok(ordered)
 }
 
 pub(crate) fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {

@@ -19,8 +19,8 @@
 use super::{Grid, MAX_ROWS_PER_PHOTON};
 use crate::abi::{SORT_KEY_CELL, SORT_KEY_COORD};
 use crate::gpu::{
-    Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context, GpuError,
-    MemoryKind, Recorder,
+    Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, GpuError, MemoryKind,
+    Recorder,
 };
 use crate::shaders;
 use bytemuck::{Pod, Zeroable};
@@ -143,15 +143,8 @@ impl GpuSort {
     /// Pipelines and scratch for sorting up to `capacity` entries.
     pub fn new(ctx: &Arc<Context>, capacity: u32) -> Result<Self, GpuError> {
         let push = std::mem::size_of::<SortParams>() as u32;
-        let pipeline = |name: &str, spirv: &[u8], bindings: usize| {
-            ComputePipeline::new(
-                ctx,
-                name,
-                spirv,
-                &vec![BindingKind::StorageBuffer; bindings],
-                push,
-                &[],
-            )
+        let pipeline = |name: &str, spirv: &[u8], bindings: &[&str]| {
+            ComputePipeline::new(ctx, name, spirv, bindings, push, &[])
         };
         let capacity = capacity.max(1);
         let usage = BufferUsage::STORAGE | BufferUsage::TRANSFER_SRC | BufferUsage::TRANSFER_DST;
@@ -160,13 +153,55 @@ impl GpuSort {
         };
         let blocks = capacity.div_ceil(RADIX_BLOCK) as u64;
         Ok(Self {
-            count_pass: pipeline("radix count", shaders::RADIX_COUNT, 2)?,
-            scan_pass: pipeline("radix scan", shaders::RADIX_SCAN, 3)?,
-            keys_pass: pipeline("radix keys", shaders::RADIX_KEYS, 4)?,
-            histogram_pass: pipeline("radix histogram", shaders::RADIX_HISTOGRAM, 3)?,
-            scatter_pass: pipeline("radix scatter", shaders::RADIX_SCATTER, 6)?,
-            permute_pass: pipeline("photon permute", shaders::PHOTON_PERMUTE, 6)?,
-            cell_scan_pass: pipeline("cell table scan", shaders::CELL_TABLE_SCAN, 2)?,
+            count_pass: pipeline(
+                "radix count",
+                shaders::RADIX_COUNT,
+                &["PhotonMap", "BlockEntries"],
+            )?,
+            scan_pass: pipeline(
+                "radix scan",
+                shaders::RADIX_SCAN,
+                &["Words", "Total", "Entries"],
+            )?,
+            keys_pass: pipeline(
+                "radix keys",
+                shaders::RADIX_KEYS,
+                &["PhotonMap", "BlockOffsets", "Keys", "Values"],
+            )?,
+            histogram_pass: pipeline(
+                "radix histogram",
+                shaders::RADIX_HISTOGRAM,
+                &["Keys", "Histogram", "Count"],
+            )?,
+            scatter_pass: pipeline(
+                "radix scatter",
+                shaders::RADIX_SCATTER,
+                &[
+                    "KeysIn",
+                    "ValuesIn",
+                    "KeysOut",
+                    "ValuesOut",
+                    "Histogram",
+                    "Count",
+                ],
+            )?,
+            permute_pass: pipeline(
+                "photon permute",
+                shaders::PHOTON_PERMUTE,
+                &[
+                    "PhotonMap",
+                    "Keys",
+                    "Values",
+                    "Sorted",
+                    "CellStarts",
+                    "Count",
+                ],
+            )?,
+            cell_scan_pass: pipeline(
+                "cell table scan",
+                shaders::CELL_TABLE_SCAN,
+                &["CellStarts", "Count"],
+            )?,
             keys: [
                 scratch("sort keys A", capacity as u64)?,
                 scratch("sort keys B", capacity as u64)?,
@@ -256,9 +291,9 @@ impl GpuSort {
         rec.bind(
             &self.scan_pass,
             &[
-                Binding::Buffer(words),
-                Binding::Buffer(total),
-                Binding::Buffer(entries),
+                ("Words", Binding::Buffer(words)),
+                ("Total", Binding::Buffer(total)),
+                ("Entries", Binding::Buffer(entries)),
             ],
             bytemuck::bytes_of(&p),
         );
@@ -281,9 +316,9 @@ impl GpuSort {
             rec.bind(
                 &self.histogram_pass,
                 &[
-                    Binding::Buffer(&self.keys[src]),
-                    Binding::Buffer(&self.histogram),
-                    Binding::Buffer(&self.entry_count),
+                    ("Keys", Binding::Buffer(&self.keys[src])),
+                    ("Histogram", Binding::Buffer(&self.histogram)),
+                    ("Count", Binding::Buffer(&self.entry_count)),
                 ],
                 bytes,
             );
@@ -302,12 +337,12 @@ impl GpuSort {
             rec.bind(
                 &self.scatter_pass,
                 &[
-                    Binding::Buffer(&self.keys[src]),
-                    Binding::Buffer(&self.values[src]),
-                    Binding::Buffer(&self.keys[dst]),
-                    Binding::Buffer(&self.values[dst]),
-                    Binding::Buffer(&self.histogram),
-                    Binding::Buffer(&self.entry_count),
+                    ("KeysIn", Binding::Buffer(&self.keys[src])),
+                    ("ValuesIn", Binding::Buffer(&self.values[src])),
+                    ("KeysOut", Binding::Buffer(&self.keys[dst])),
+                    ("ValuesOut", Binding::Buffer(&self.values[dst])),
+                    ("Histogram", Binding::Buffer(&self.histogram)),
+                    ("Count", Binding::Buffer(&self.entry_count)),
                 ],
                 bytes,
             );
@@ -351,8 +386,8 @@ impl GpuSort {
         rec.bind(
             &self.count_pass,
             &[
-                Binding::Buffer(photons),
-                Binding::Buffer(&self.block_entries),
+                ("PhotonMap", Binding::Buffer(photons)),
+                ("BlockEntries", Binding::Buffer(&self.block_entries)),
             ],
             bytes,
         );
@@ -370,10 +405,10 @@ impl GpuSort {
         rec.bind(
             &self.keys_pass,
             &[
-                Binding::Buffer(photons),
-                Binding::Buffer(&self.block_entries),
-                Binding::Buffer(&self.keys[0]),
-                Binding::Buffer(&self.values[0]),
+                ("PhotonMap", Binding::Buffer(photons)),
+                ("BlockOffsets", Binding::Buffer(&self.block_entries)),
+                ("Keys", Binding::Buffer(&self.keys[0])),
+                ("Values", Binding::Buffer(&self.values[0])),
             ],
             bytes,
         );
@@ -400,12 +435,12 @@ impl GpuSort {
         rec.bind(
             &self.permute_pass,
             &[
-                Binding::Buffer(photons),
-                Binding::Buffer(&self.keys[result]),
-                Binding::Buffer(&self.values[result]),
-                Binding::Buffer(sorted),
-                Binding::Buffer(cell_starts),
-                Binding::Buffer(&self.entry_count),
+                ("PhotonMap", Binding::Buffer(photons)),
+                ("Keys", Binding::Buffer(&self.keys[result])),
+                ("Values", Binding::Buffer(&self.values[result])),
+                ("Sorted", Binding::Buffer(sorted)),
+                ("CellStarts", Binding::Buffer(cell_starts)),
+                ("Count", Binding::Buffer(&self.entry_count)),
             ],
             bytes,
         );
@@ -420,8 +455,8 @@ impl GpuSort {
             rec.bind(
                 &self.cell_scan_pass,
                 &[
-                    Binding::Buffer(cell_starts),
-                    Binding::Buffer(&self.entry_count),
+                    ("CellStarts", Binding::Buffer(cell_starts)),
+                    ("Count", Binding::Buffer(&self.entry_count)),
                 ],
                 bytes,
             );

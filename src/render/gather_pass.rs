@@ -30,8 +30,8 @@ use super::params::{
 use super::{Pass2, WORKGROUP_SIDE};
 use crate::error::{Error, Result};
 use crate::gpu::{
-    Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
-    MemoryKind, Recorder, StorageImage, TexelFormat, TimestampQueries,
+    Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind, Recorder,
+    StorageImage, TexelFormat, TimestampQueries,
 };
 use crate::shaders;
 use std::mem::size_of;
@@ -97,7 +97,7 @@ impl GatherPass {
         storage_limit: u64,
     ) -> Result<Self> {
         let words = constants.words();
-        let pipeline = |name: &str, spirv: &[u8], bindings: &[BindingKind]| {
+        let pipeline = |name: &str, spirv: &[u8], bindings: &[&str]| {
             ComputePipeline::new(
                 ctx,
                 name,
@@ -107,14 +107,18 @@ impl GatherPass {
                 &words,
             )
         };
-        use BindingKind::{
-            StorageBuffer as S, StorageImage as I, UniformBuffer as U, UniformTexelBuffer as T,
-        };
         let kernels = match form {
             Pass2::Fused => Kernels::Fused(pipeline(
                 "gather_fused",
                 shaders::GATHER_FUSED,
-                &[U, T, T, I, S, T],
+                &[
+                    "SceneBuffer",
+                    "photon_texels",
+                    "cell_start_texels",
+                    "radiance_image",
+                    "GatherCounts",
+                    "scene_texels",
+                ],
             )?),
             Pass2::Staged => {
                 let max_hits = 1u64 << constants.trace_depth;
@@ -134,18 +138,50 @@ impl GatherPass {
                     )));
                 }
                 Kernels::Staged(Box::new(Stages {
-                    walk: pipeline("gather_walk", shaders::GATHER_WALK, &[U, S, S, S, T])?,
+                    walk: pipeline(
+                        "gather_walk",
+                        shaders::GATHER_WALK,
+                        &["SceneBuffer", "PixelPaths", "Hits", "Queue", "scene_texels"],
+                    )?,
                     direct: (constants.direct_from_photons == 0)
                         .then(|| {
-                            pipeline("gather_direct", shaders::GATHER_DIRECT, &[U, T, S, S, T])
+                            pipeline(
+                                "gather_direct",
+                                shaders::GATHER_DIRECT,
+                                &[
+                                    "SceneBuffer",
+                                    "hits",
+                                    "Queue",
+                                    "DirectResults",
+                                    "scene_texels",
+                                ],
+                            )
                         })
                         .transpose()?,
                     photons: pipeline(
                         "gather_photons",
                         shaders::GATHER_PHOTONS,
-                        &[U, T, T, T, S, T, S, T],
+                        &[
+                            "SceneBuffer",
+                            "photon_texels",
+                            "cell_start_texels",
+                            "hits",
+                            "Queue",
+                            "direct_results",
+                            "GatherResults",
+                            "scene_texels",
+                        ],
                     )?,
-                    resolve: pipeline("gather_resolve", shaders::GATHER_RESOLVE, &[T, T, I, S])?,
+                    resolve: pipeline(
+                        "gather_resolve",
+                        shaders::GATHER_RESOLVE,
+                        &[
+                            "pixel_paths",
+                            "gather_results",
+                            "radiance_image",
+                            "GatherCounts",
+                        ],
+                    )?,
                     pixel_paths: records::<PixelPath>(ctx, "pixel paths", band_pixels)?,
                     hits: records::<ShadingPoint>(ctx, "hit queue", slots)?,
                     direct_results: records::<DirectResult>(ctx, "direct results", slots)?,
@@ -200,12 +236,12 @@ impl GatherPass {
                 rec.bind(
                     kernel,
                     &[
-                        Binding::Buffer(targets.scene),
-                        Binding::Texels(targets.map),
-                        Binding::Texels(targets.cell_starts),
-                        Binding::Image(targets.image),
-                        Binding::Buffer(targets.gather_counts),
-                        Binding::Texels(targets.scene),
+                        ("SceneBuffer", Binding::Buffer(targets.scene)),
+                        ("photon_texels", Binding::Texels(targets.map)),
+                        ("cell_start_texels", Binding::Texels(targets.cell_starts)),
+                        ("radiance_image", Binding::Image(targets.image)),
+                        ("GatherCounts", Binding::Buffer(targets.gather_counts)),
+                        ("scene_texels", Binding::Texels(targets.scene)),
                     ],
                     bytemuck::bytes_of(params),
                 );
@@ -305,11 +341,11 @@ impl Stages {
             rec.bind(
                 &self.walk,
                 &[
-                    Binding::Buffer(targets.scene),
-                    Binding::Buffer(&self.pixel_paths),
-                    Binding::Buffer(&self.hits),
-                    Binding::Buffer(&self.queue),
-                    Binding::Texels(targets.scene),
+                    ("SceneBuffer", Binding::Buffer(targets.scene)),
+                    ("PixelPaths", Binding::Buffer(&self.pixel_paths)),
+                    ("Hits", Binding::Buffer(&self.hits)),
+                    ("Queue", Binding::Buffer(&self.queue)),
+                    ("scene_texels", Binding::Texels(targets.scene)),
                 ],
                 push,
             );
@@ -328,11 +364,11 @@ impl Stages {
                 rec.bind(
                     direct,
                     &[
-                        Binding::Buffer(targets.scene),
-                        Binding::Texels(&self.hits),
-                        Binding::Buffer(&self.queue),
-                        Binding::Buffer(&self.direct_results),
-                        Binding::Texels(targets.scene),
+                        ("SceneBuffer", Binding::Buffer(targets.scene)),
+                        ("hits", Binding::Texels(&self.hits)),
+                        ("Queue", Binding::Buffer(&self.queue)),
+                        ("DirectResults", Binding::Buffer(&self.direct_results)),
+                        ("scene_texels", Binding::Texels(targets.scene)),
                     ],
                     push,
                 );
@@ -347,14 +383,14 @@ impl Stages {
             rec.bind(
                 &self.photons,
                 &[
-                    Binding::Buffer(targets.scene),
-                    Binding::Texels(targets.map),
-                    Binding::Texels(targets.cell_starts),
-                    Binding::Texels(&self.hits),
-                    Binding::Buffer(&self.queue),
-                    Binding::Texels(&self.direct_results),
-                    Binding::Buffer(&self.gather_results),
-                    Binding::Texels(targets.scene),
+                    ("SceneBuffer", Binding::Buffer(targets.scene)),
+                    ("photon_texels", Binding::Texels(targets.map)),
+                    ("cell_start_texels", Binding::Texels(targets.cell_starts)),
+                    ("hits", Binding::Texels(&self.hits)),
+                    ("Queue", Binding::Buffer(&self.queue)),
+                    ("direct_results", Binding::Texels(&self.direct_results)),
+                    ("GatherResults", Binding::Buffer(&self.gather_results)),
+                    ("scene_texels", Binding::Texels(targets.scene)),
                 ],
                 push,
             );
@@ -368,10 +404,10 @@ impl Stages {
             rec.bind(
                 &self.resolve,
                 &[
-                    Binding::Texels(&self.pixel_paths),
-                    Binding::Texels(&self.gather_results),
-                    Binding::Image(targets.image),
-                    Binding::Buffer(targets.gather_counts),
+                    ("pixel_paths", Binding::Texels(&self.pixel_paths)),
+                    ("gather_results", Binding::Texels(&self.gather_results)),
+                    ("radiance_image", Binding::Image(targets.image)),
+                    ("GatherCounts", Binding::Buffer(targets.gather_counts)),
                 ],
                 push,
             );

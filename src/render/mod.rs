@@ -40,8 +40,8 @@ use progressive::{pass_seed, PassTotals};
 
 use crate::error::{Error, Result};
 use crate::gpu::{
-    Access, Barrier, Binding, BindingKind, Buffer, BufferUsage, ComputePipeline, Context,
-    MemoryKind, Recorder, StorageImage, TexelFormat, TimestampQueries,
+    Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind, Recorder,
+    StorageImage, TexelFormat, TimestampQueries,
 };
 use crate::photon::radix::{GpuSort, SortKey};
 use crate::photon::{sort_photon_map, Grid, Photon};
@@ -211,11 +211,11 @@ impl Renderer {
                 "photon_trace",
                 shaders::PHOTON_TRACE,
                 &[
-                    BindingKind::UniformBuffer,
-                    BindingKind::StorageBuffer,
-                    BindingKind::StorageBuffer,
-                    BindingKind::StorageBuffer,
-                    BindingKind::UniformTexelBuffer,
+                    "SceneBuffer",
+                    "PhotonMap",
+                    "PhotonCounters",
+                    "EmitCells",
+                    "scene_texels",
                 ],
                 std::mem::size_of::<PhotonPassParams>() as u32,
                 &gather_constants.words(),
@@ -295,12 +295,7 @@ impl Renderer {
                 ctx,
                 "accumulate",
                 shaders::ACCUMULATE,
-                &[
-                    BindingKind::StorageImage,
-                    BindingKind::StorageBuffer,
-                    BindingKind::StorageBuffer,
-                    BindingKind::StorageBuffer,
-                ],
+                &["pass_image", "PassCounts", "RadianceSum", "CountSum"],
                 std::mem::size_of::<AccumulateParams>() as u32,
                 &[],
             )?,

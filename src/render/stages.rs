@@ -63,11 +63,11 @@ impl Renderer {
         rec.bind(
             &self.photon_pass,
             &[
-                Binding::Buffer(&self.scene_buffer),
-                Binding::Buffer(&self.photons),
-                Binding::Buffer(&self.counters),
-                Binding::Buffer(&self.emit_buffer),
-                Binding::Texels(&self.scene_buffer),
+                ("SceneBuffer", Binding::Buffer(&self.scene_buffer)),
+                ("PhotonMap", Binding::Buffer(&self.photons)),
+                ("PhotonCounters", Binding::Buffer(&self.counters)),
+                ("EmitCells", Binding::Buffer(&self.emit_buffer)),
+                ("scene_texels", Binding::Texels(&self.scene_buffer)),
             ],
             bytemuck::bytes_of(&params),
         );
@@ -171,10 +171,10 @@ impl Renderer {
         rec.bind(
             &self.accumulate,
             &[
-                Binding::Image(&self.image),
-                Binding::Buffer(&self.gather_counts),
-                Binding::Buffer(&self.radiance_sum),
-                Binding::Buffer(&self.count_sum),
+                ("pass_image", Binding::Image(&self.image)),
+                ("PassCounts", Binding::Buffer(&self.gather_counts)),
+                ("RadianceSum", Binding::Buffer(&self.radiance_sum)),
+                ("CountSum", Binding::Buffer(&self.count_sum)),
             ],
             bytemuck::bytes_of(&params),
         );
