@@ -2,21 +2,12 @@
 //! positive timings (small sizes; the figures themselves are benchmarks, not
 //! asserted), the transfer study, and clear errors for bad arguments.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn caustics(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_caustics"))
-        .args(args)
-        .output()
-        .expect("run caustics")
-}
+use common::caustics;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("caustics-bench-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn scratch(name: &str) -> std::path::PathBuf {
+    common::scratch_dir(&format!("bench-{name}"))
 }
 
 #[test]

@@ -1,26 +1,13 @@
 //! The `caustics` binary: bad input gets one clear line and exit code 2 (and
 //! no output file); `--validate` renders every mode with zero messages.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn caustics(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_caustics"))
-        .args(args)
-        .env_remove("RUST_LOG")
-        .output()
-        .expect("run caustics")
-}
+use common::{caustics, stderr};
+use std::path::{Path, PathBuf};
 
 fn scratch_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("caustics-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    common::scratch_dir(&format!("cli-{name}"))
 }
 
 fn assert_rejected(args: &[&str], mentions: &str) {
@@ -258,7 +245,7 @@ fn devices_lists_lavapipe_or_another_device() {
 
 #[test]
 fn no_vulkan_driver_is_a_clear_error() {
-    let out = Command::new(env!("CARGO_BIN_EXE_caustics"))
+    let out = common::caustics_command()
         .arg("devices")
         .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
         .env("VK_DRIVER_FILES", "/nonexistent/icd.json")

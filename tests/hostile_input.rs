@@ -6,30 +6,10 @@
 
 mod common;
 
-use common::{caustics_command, scene_path, scratch_dir, validated};
+use common::{caustics as run, names_in, scene_path, scratch_dir, stderr, validated};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use std::path::Path;
-
-fn run(args: &[&str]) -> std::process::Output {
-    caustics_command()
-        .args(args)
-        .output()
-        .expect("run caustics")
-}
-
-fn stderr(out: &std::process::Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn names_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
 
 /// Exit code 2, a first line starting "error:" that mentions `mentions`, no
 /// panic, and nothing left in `dir` but `keep`.

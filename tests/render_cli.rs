@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{caustics_command, scratch_dir};
+use common::{caustics_command, names_in, scratch_dir};
 use std::path::Path;
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
@@ -41,15 +41,6 @@ fn wait_for(mut done: impl FnMut() -> bool) {
         assert!(start.elapsed() < Duration::from_secs(60), "timed out");
         std::thread::sleep(Duration::from_millis(20));
     }
-}
-
-fn names_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
 }
 
 #[test]

@@ -128,3 +128,26 @@ pub fn shared_refs() -> (std::path::PathBuf, std::path::PathBuf) {
         refs.join("pool-floor_E_512.exr"),
     )
 }
+
+/// Runs the `caustics` binary with `args` to its end.
+pub fn caustics(args: &[&str]) -> std::process::Output {
+    caustics_command()
+        .args(args)
+        .output()
+        .expect("run caustics")
+}
+
+/// What a run printed on stderr.
+pub fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The names in a folder, sorted.
+pub fn names_in(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
