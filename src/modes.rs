@@ -7,30 +7,26 @@
 use crate::abi;
 
 /// A mode's name, as the command line, the scene file and the stats spell it
-/// (from its `clap::ValueEnum` derive: no table of names to keep).
+/// (its serde name, which its clap name equals: no table of names to keep).
 pub trait ModeName {
     fn name(&self) -> String;
 }
 
-impl<T: clap::ValueEnum> ModeName for T {
+impl<T: Mode> ModeName for T {
     fn name(&self) -> String {
-        self.to_possible_value()
-            .map_or_else(String::new, |v| v.get_name().to_string())
+        serde_json::to_value(self)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
     }
 }
 
+/// The mode enums (a unit-variant enum that serde writes as its name).
+pub trait Mode: serde::Serialize {}
+
 /// How pass 2 finds the photons near a point.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 #[repr(u32)]
 pub enum GatherMode {
@@ -48,17 +44,8 @@ pub enum GatherMode {
 }
 
 /// Where photons are sent.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Emission {
     /// The paper's: a point light over the whole sphere, a rectangle over its
@@ -71,17 +58,8 @@ pub enum Emission {
 }
 
 /// Where the map is sorted between the passes.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum SortMode {
     /// The paper's: download through staging, sort on the CPU, upload.
@@ -92,17 +70,8 @@ pub enum SortMode {
 }
 
 /// How pass 2 is run (see `gather_pass`): the same image either way.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Pass2 {
     /// One kernel per pixel: walk, shade, write. The faster on lavapipe.
@@ -114,17 +83,8 @@ pub enum Pass2 {
 }
 
 /// The density-estimation kernel of the gather.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 #[repr(u32)]
 pub enum Kernel {
@@ -136,17 +96,8 @@ pub enum Kernel {
 }
 
 /// What pass 2 writes.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 #[repr(u32)]
 pub enum Output {
@@ -159,26 +110,24 @@ pub enum Output {
 }
 
 /// Where direct light comes from.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum DirectLight {
     /// Shadow rays to the lights in pass 2; the photon map holds only
     /// caustic photons (the paper's split).
     #[default]
-    #[value(name = "rays")]
+    #[cfg_attr(feature = "cli", value(name = "rays"))]
     #[serde(rename = "rays")]
     ShadowRays,
     /// Photons stored at direct hits too: the map holds all light that
     /// reaches a diffuse surface (and pass 2 casts no shadow rays).
     Photons,
 }
+impl Mode for GatherMode {}
+impl Mode for Emission {}
+impl Mode for SortMode {}
+impl Mode for Pass2 {}
+impl Mode for Kernel {}
+impl Mode for Output {}
+impl Mode for DirectLight {}

@@ -7,10 +7,12 @@
 //! [`transfer`] is the bus round trip in isolation.
 
 pub mod converge;
+#[cfg(feature = "cli")]
 mod plot;
 mod report;
 pub mod transfer;
 
+#[cfg(feature = "cli")]
 pub use plot::{write_converge_plot, write_plot};
 
 use crate::error::{Error, Result};

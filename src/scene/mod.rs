@@ -79,7 +79,8 @@ impl Light {
 }
 
 /// Which light the built-in pool uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum LightChoice {
     #[default]
     Point,
