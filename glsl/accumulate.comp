@@ -3,6 +3,8 @@
 // into the sums over passes (the first pass stores them), on the device, so
 // only the sums are ever read back.
 
+#include "abi.glsl"
+
 layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(binding = 0, rgba32f) uniform readonly image2D pass_image;
@@ -10,22 +12,18 @@ layout(std430, binding = 1) readonly buffer PassCounts { uvec4 pass_counts[]; };
 layout(std430, binding = 2) buffer RadianceSum { vec4 radiance_sum[]; };
 layout(std430, binding = 3) buffer CountSum { uvec4 count_sum[]; };
 
-layout(push_constant) uniform Push {
-    uint width;
-    uint height;
-    uint first_pass;  // 1: store instead of add (a one-pass sum is that pass, bit for bit)
-    uint _pad0;
-};
+// first_pass: store instead of add (a one-pass sum is that pass, bit for bit).
+layout(push_constant) uniform Push { AccumulateParams params; };
 
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy;
-    if (pixel.x >= width || pixel.y >= height) {
+    if (pixel.x >= params.width || pixel.y >= params.height) {
         return;
     }
-    uint i = pixel.y * width + pixel.x;
+    uint i = pixel.y * params.width + pixel.x;
     vec4 value = imageLoad(pass_image, ivec2(pixel));
     uvec4 counts = pass_counts[i];
-    if (first_pass != 0u) {
+    if (params.first_pass != 0u) {
         radiance_sum[i] = value;
         count_sum[i] = counts;
     } else {

@@ -4,6 +4,8 @@
 //! includes, so the two sides cannot drift. This file must stay free of
 //! dependencies: build.rs compiles it on its own.
 
+use bytemuck::{Pod, Zeroable};
+
 /// A shared constant's GLSL spelling.
 pub trait GlslValue {
     fn glsl(&self) -> String;
@@ -128,4 +130,379 @@ shared_constants! {
     RADIX_BLOCK: u32 = 64;
     /// A rect light's shadow rays: a grid of this many strata per edge.
     RECT_LIGHT_SAMPLES: i32 = 4;
+}
+
+/// How a field of a shared struct is declared in GLSL.
+pub trait GlslField {
+    fn declare(name: &str) -> String;
+}
+
+/// A shared struct, by its GLSL name.
+pub trait GlslStruct {
+    const GLSL_NAME: &'static str;
+}
+
+macro_rules! glsl_field {
+    ($($t:ty => $glsl:literal),* $(,)?) => {
+        $(impl GlslField for $t {
+            fn declare(name: &str) -> String {
+                format!("{} {name}", $glsl)
+            }
+        })*
+    };
+}
+
+glsl_field! {
+    u32 => "uint", f32 => "float", [f32; 2] => "vec2", [f32; 3] => "vec3", [f32; 4] => "vec4",
+    [u32; 3] => "uvec3", [u32; 4] => "uvec4",
+}
+
+impl<T: GlslStruct, const N: usize> GlslField for [T; N] {
+    fn declare(name: &str) -> String {
+        format!("{} {name}[{N}]", T::GLSL_NAME)
+    }
+}
+
+/// Each shared struct once: its Rust definition (`#[repr(C)]`, `Pod`) and,
+/// for build.rs, its GLSL declaration with the fields' docs as comments.
+/// Field order and padding follow std430 (and std140 for the scene's uniform
+/// block); tests/layout.rs checks the offsets the compiled shaders give
+/// against `offset_of!`.
+macro_rules! shared_structs {
+    ($(
+        $glsl:literal =>
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $($(#[doc = $doc:literal])* pub $field:ident: $ty:ty,)*
+        }
+    )*) => {
+        $(
+            $(#[$meta])*
+            #[repr(C)]
+            pub struct $name {
+                $($(#[doc = $doc])* pub $field: $ty,)*
+            }
+
+            impl GlslStruct for $name {
+                const GLSL_NAME: &'static str = $glsl;
+            }
+
+            impl GlslField for $name {
+                fn declare(name: &str) -> String {
+                    format!("{} {name}", $glsl)
+                }
+            }
+        )*
+
+        /// Every shared struct as a GLSL declaration.
+        pub fn glsl_structs() -> String {
+            let mut out = String::new();
+            $(
+                out.push_str(&format!("struct {} {{\n", $glsl));
+                $(
+                    $(out.push_str(&format!("    //{}\n", $doc));)*
+                    out.push_str(&format!("    {};\n", <$ty as GlslField>::declare(stringify!($field))));
+                )*
+                out.push_str("};\n\n");
+            )*
+            out
+        }
+    };
+}
+
+shared_structs! {
+    "Camera" =>
+    /// Rays start at origin + (right, up) * ndc * half extent; a pinhole camera's
+    /// half extents are tan(fov / 2) (times the aspect ratio) at unit distance.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct GpuCamera {
+        pub origin: [f32; 3],
+        pub kind: u32,
+        pub forward: [f32; 3],
+        pub half_width: f32,
+        pub right: [f32; 3],
+        pub half_height: f32,
+        pub up: [f32; 3],
+        pub _pad0: f32,
+    }
+
+    "Light" =>
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct GpuLight {
+        /// point: position; rect: centre
+        pub position: [f32; 3],
+        pub kind: u32,
+        /// rect: full edge vectors; the rect is centre +- edge / 2
+        pub edge_u: [f32; 3],
+        /// this light emits photons [begin, end) of the map
+        pub photon_begin: u32,
+        pub edge_v: [f32; 3],
+        pub photon_end: u32,
+        /// rect: the side it emits into
+        pub normal: [f32; 3],
+        pub area: f32,
+        /// point: intensity W/sr; rect: radiance W/(m^2 sr); per channel
+        pub emission: [f32; 3],
+        /// aimed emission: this light's cells in the emission table
+        pub emit_cell_offset: u32,
+        /// W per photon per channel: the light's power / photons emitted
+        /// (aimed: times the marked solid angle over 4 pi, or over pi for a
+        /// rect, whose photons also take the cosine at emission)
+        pub photon_power: [f32; 3],
+        /// 0: uniform emission
+        pub emit_cell_count: u32,
+    }
+
+    "Material" =>
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct GpuMaterial {
+        /// diffuse: albedo; mirror: reflectance
+        pub color: [f32; 3],
+        pub kind: u32,
+        /// diffuse tiles: the second albedo of the checker
+        pub tile_color: [f32; 3],
+        /// 0: no tiles
+        pub tile_size: f32,
+        pub grout_color: [f32; 3],
+        pub grout_width: f32,
+        /// dielectric
+        pub ior: f32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub _pad2: u32,
+    }
+
+    "Primitive" =>
+    /// One surface: rect (a = centre, b, c = the full edges over their squared
+    /// lengths, so dot(q, b) is q's coordinate along b in [-1/2, 1/2]; n = unit
+    /// normal, b x c), plane (a = point, n = unit normal), box (a = min,
+    /// b = max), sphere (a = centre, radius).
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct GpuPrimitive {
+        pub a: [f32; 3],
+        pub shape: u32,
+        pub b: [f32; 3],
+        pub material: u32,
+        pub c: [f32; 3],
+        pub radius: f32,
+        pub n: [f32; 3],
+        pub _pad0: u32,
+    }
+
+    "Wave" =>
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct GpuWave {
+        pub amplitude: f32,
+        pub kx: f32,
+        pub ky: f32,
+        /// phase - omega(k) * t, evaluated on the CPU for the frame's time
+        pub phase: f32,
+    }
+
+    "Scene" =>
+    #[derive(Clone, Copy, Debug, Pod, Zeroable)]
+    pub struct GpuScene {
+        pub camera: GpuCamera,
+        /// where photons can land
+        pub bounds_min: [f32; 3],
+        pub light_count: u32,
+        pub bounds_max: [f32; 3],
+        pub primitive_count: u32,
+        pub sky_radiance: [f32; 3],
+        pub ambient_irradiance: f32,
+        /// the water's extent in x, y
+        pub water_min: [f32; 2],
+        pub water_max: [f32; 2],
+        pub water_rest_height: f32,
+        pub water_ior: f32,
+        /// sum |A|: the surface stays within rest +- this
+        pub water_amplitude_sum: f32,
+        /// sum |A| |k|: bound on |grad h|
+        pub water_slope_bound: f32,
+        pub wave_count: u32,
+        pub has_water: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub lights: [GpuLight; MAX_LIGHTS as usize],
+        pub materials: [GpuMaterial; MAX_MATERIALS as usize],
+        pub primitives: [GpuPrimitive; MAX_PRIMITIVES as usize],
+        pub waves: [GpuWave; MAX_WAVES as usize],
+    }
+
+    "Photon" =>
+    /// One photon-map slot (`Photon` in glsl/common.glsl, std430, 32 bytes).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+    pub struct Photon {
+        pub position: [f32; 3],
+        /// A [`PhotonFate`] as u32.
+        pub flags: u32,
+        /// W per channel: the emitting light's power over the photons it
+        /// emitted, times any mirror reflectance on the way.
+        pub power: [f32; 3],
+        /// Direction of travel when it landed, octahedral-encoded
+        /// ([`encode_direction`]); the gather only needs its side.
+        pub direction: u32,
+    }
+
+    "PhotonPassParams" =>
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct PhotonPassParams {
+        pub map_side: u32,
+        pub seed: u32,
+        pub max_bounces: u32,
+        /// 1: photons are stored at direct hits too (the map holds all light).
+        pub store_direct: u32,
+        /// Iterations of the shader's last loop, which tells whether the
+        /// device's limit on loop iterations cut a trace short.
+        pub loop_probe: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub _pad2: u32,
+    }
+
+    "GatherParams" =>
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct GatherParams {
+        pub width: u32,
+        pub height: u32,
+        /// Naive: every slot of the map; sorted: the stored count.
+        pub photon_count: u32,
+        pub sort_axis: u32,
+        /// Scene units.
+        pub gather_radius: f32,
+        /// As in `PhotonPassParams`.
+        pub loop_probe: u32,
+        /// The band of image rows the stages work on.
+        pub band_first_row: u32,
+        pub band_rows: u32,
+        /// Grid gather: the cell grid (see `photon::Grid`).
+        pub grid_min: [f32; 3],
+        /// The margin photons are filed in rows with (`Grid::reach`).
+        pub grid_reach: f32,
+        /// per axis: boxes, long across the rows (see photon/grid.rs)
+        pub cell_size: [f32; 3],
+        /// Progressive rendering: the pass, from 0 (which samples pixel
+        /// centres and the rect lights' cell centres).
+        pub pass_index: u32,
+        pub inv_cell_size: [f32; 3],
+        /// `progressive::pass_seed(seed, pass_index)`.
+        pub pass_seed: u32,
+        pub grid_dims: [u32; 3],
+        /// The render's seed, the same in every pass (each pixel's sequence
+        /// of camera samples is keyed by it).
+        pub seed: u32,
+    }
+
+    "AccumulateParams" =>
+    /// Push constants of glsl/accumulate.comp.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct AccumulateParams {
+        pub width: u32,
+        pub height: u32,
+        /// 1: the sums are set to this pass, not added to.
+        pub first_pass: u32,
+        pub _pad0: u32,
+    }
+
+    "PixelPath" =>
+    /// Per pixel of a band: the sky its camera walk saw and its queued hits.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct PixelPath {
+        /// radiance of the path's rays that left the scene
+        pub sky: [f32; 3],
+        /// its diffuse hits are queue slots [first_hit, first_hit + hit_count)
+        pub first_hit: u32,
+        pub hit_count: u32,
+        /// 1: the device's loop limit cut the walk short
+        pub loop_limit: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+    }
+
+    "ShadingPoint" =>
+    /// One queued diffuse hit of a camera path.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct ShadingPoint {
+        pub position: [f32; 3],
+        pub _pad0: u32,
+        /// facing the path
+        pub normal: [f32; 3],
+        pub _pad1: u32,
+        /// path weight * albedo / pi; 1 for the irradiance output
+        pub weight: [f32; 3],
+        pub _pad2: u32,
+    }
+
+    "DirectResult" =>
+    /// Direct irradiance at one queued hit.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct DirectResult {
+        pub irradiance: [f32; 3],
+        pub loop_limit: u32,
+    }
+
+    "GatherResult" =>
+    /// What one queued hit sends along its path, and its gather counts.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct GatherResult {
+        pub radiance: [f32; 3],
+        /// photons tested
+        pub visited: u32,
+        /// photons within the radius that passed the normal test
+        pub contributing: u32,
+        /// 1: the device's loop limit cut its shadow rays or gather short
+        pub loop_limit: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+    }
+
+    "HitQueue" =>
+    /// The hit queue's length and the indirect dispatch over it.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+    pub struct HitQueue {
+        pub groups_x: u32,
+        pub groups_y: u32,
+        pub groups_z: u32,
+        pub count: u32,
+    }
+
+    "SortParams" =>
+    /// Push constants of the GPU sort's passes (`SortParams` in
+    /// glsl/common.glsl).
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct SortParams {
+        pub grid_min: [f32; 3],
+        /// Slots of the photon map sorted.
+        pub photon_count: u32,
+        pub inv_cell_size: [f32; 3],
+        /// SORT_KEY_COORD or SORT_KEY_CELL
+        pub key_kind: u32,
+        pub grid_dims: [u32; 3],
+        pub sort_axis: u32,
+        /// the digit's lowest bit in this pass
+        pub shift: u32,
+        /// cell gather: the table holds cells 0 ..= cell_count
+        pub cell_count: u32,
+        /// The margin a photon is filed in rows with (`Grid::reach`).
+        pub grid_reach: f32,
+        /// The scan pass: the words it scans (0: a radix pass's histogram, as
+        /// long as the entries' `SortCount` says).
+        pub scan_length: u32,
+    }
+
+    "SortCount" =>
+    /// How many entries the GPU sort holds, written on the device by its
+    /// entries' scan (`SortCount` in glsl/common.glsl), and the indirect
+    /// dispatches over their blocks and over the entries.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+    pub struct SortCount {
+        pub entries: u32,
+        pub blocks: u32,
+        pub block_groups_x: u32,
+        pub block_groups_y: u32,
+        pub block_groups_z: u32,
+        pub entry_groups_x: u32,
+        pub entry_groups_y: u32,
+        pub entry_groups_z: u32,
+    }
 }

@@ -6,8 +6,8 @@
 use caustics::gpu::reflect::{Module, OP_TYPE_RUNTIME_ARRAY};
 use caustics::photon::Photon;
 use caustics::render::params::{
-    DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue, PhotonPassParams,
-    PixelPath, ShadingPoint, SortCount, SortParams,
+    AccumulateParams, DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue,
+    PhotonPassParams, PixelPath, ShadingPoint, SortCount, SortParams,
 };
 use caustics::scene::{
     GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave, SCENE_TEXEL_BYTES,
@@ -258,6 +258,16 @@ fn pass_2_stage_records_match_glsl() {
 
 #[test]
 fn push_constants_match_glsl() {
+    check(
+        &module(shaders::ACCUMULATE),
+        "AccumulateParams",
+        rust_layout!(AccumulateParams {
+            width,
+            height,
+            first_pass,
+            _pad0
+        }),
+    );
     check(
         &module(shaders::PHOTON_TRACE),
         "PhotonPassParams",

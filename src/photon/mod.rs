@@ -9,22 +9,7 @@ mod sort;
 pub use grid::{gather_reach, ordered_bits, Grid, MAX_CELLS, MAX_ROWS_PER_PHOTON};
 pub use sort::{qsort_photon_map, sort_photon_map, sorted_range};
 
-use bytemuck::{Pod, Zeroable};
-
-/// One photon-map slot (`Photon` in glsl/common.glsl, std430, 32 bytes).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct Photon {
-    pub position: [f32; 3],
-    /// A [`PhotonFate`] as u32.
-    pub flags: u32,
-    /// W per channel: the emitting light's power over the photons it
-    /// emitted, times any mirror reflectance on the way.
-    pub power: [f32; 3],
-    /// Direction of travel when it landed, octahedral-encoded
-    /// ([`encode_direction`]); the gather only needs its side.
-    pub direction: u32,
-}
+pub use crate::abi::Photon;
 
 /// The coordinate every sentinel slot holds: beyond any scene, so it sorts
 /// last on every axis and is never within ε of a gather point.

@@ -23,49 +23,16 @@ use crate::gpu::{
     Recorder,
 };
 use crate::shaders;
-use bytemuck::{Pod, Zeroable};
+
 use std::sync::Arc;
 
 use crate::abi::{RADIX_BITS, RADIX_BLOCK};
 const RADIX_BUCKETS: u64 = crate::abi::RADIX_BUCKETS as u64;
 const GROUP: u32 = 64;
 
-/// Push constants of the GPU sort's passes (`SortParams` in
-/// glsl/common.glsl).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct SortParams {
-    pub grid_min: [f32; 3],
-    /// Slots of the photon map sorted.
-    pub photon_count: u32,
-    pub inv_cell_size: [f32; 3],
-    pub key_kind: u32,
-    pub grid_dims: [u32; 3],
-    pub sort_axis: u32,
-    pub shift: u32,
-    pub cell_count: u32,
-    /// The margin a photon is filed in rows with (`Grid::reach`).
-    pub grid_reach: f32,
-    /// The scan pass: the words it scans (0: a radix pass's histogram, as
-    /// long as the entries' `SortCount` says).
-    pub scan_length: u32,
-}
+pub use crate::abi::SortParams;
 
-/// How many entries the GPU sort holds, written on the device by its
-/// entries' scan (`SortCount` in glsl/common.glsl), and the indirect
-/// dispatches over their blocks and over the entries.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
-pub struct SortCount {
-    pub entries: u32,
-    pub blocks: u32,
-    pub block_groups_x: u32,
-    pub block_groups_y: u32,
-    pub block_groups_z: u32,
-    pub entry_groups_x: u32,
-    pub entry_groups_y: u32,
-    pub entry_groups_z: u32,
-}
+pub use crate::abi::SortCount;
 
 /// What photons are sorted by.
 #[derive(Clone, Copy, Debug, PartialEq)]

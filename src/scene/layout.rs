@@ -3,7 +3,7 @@
 //! against the compiled SPIR-V.
 
 use super::{Camera, Light, Material, Scene, Shape};
-use bytemuck::{Pod, Zeroable};
+use bytemuck::Zeroable;
 use glam::Vec3;
 
 use crate::abi;
@@ -35,98 +35,17 @@ pub const fn feature_material(kind: u32) -> u32 {
     abi::FEATURE_MATERIAL_BASE << kind
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuCamera {
-    pub origin: [f32; 3],
-    pub kind: u32,
-    pub forward: [f32; 3],
-    pub half_width: f32,
-    pub right: [f32; 3],
-    pub half_height: f32,
-    pub up: [f32; 3],
-    pub _pad0: f32,
-}
+pub use crate::abi::GpuCamera;
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuLight {
-    pub position: [f32; 3],
-    pub kind: u32,
-    pub edge_u: [f32; 3],
-    pub photon_begin: u32,
-    pub edge_v: [f32; 3],
-    pub photon_end: u32,
-    pub normal: [f32; 3],
-    pub area: f32,
-    pub emission: [f32; 3],
-    pub emit_cell_offset: u32,
-    pub photon_power: [f32; 3],
-    pub emit_cell_count: u32,
-}
+pub use crate::abi::GpuLight;
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuMaterial {
-    pub color: [f32; 3],
-    pub kind: u32,
-    pub tile_color: [f32; 3],
-    pub tile_size: f32,
-    pub grout_color: [f32; 3],
-    pub grout_width: f32,
-    pub ior: f32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
-}
+pub use crate::abi::GpuMaterial;
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuPrimitive {
-    pub a: [f32; 3],
-    pub shape: u32,
-    pub b: [f32; 3],
-    pub material: u32,
-    pub c: [f32; 3],
-    pub radius: f32,
-    pub n: [f32; 3],
-    pub _pad0: u32,
-}
+pub use crate::abi::GpuPrimitive;
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuWave {
-    pub amplitude: f32,
-    pub kx: f32,
-    pub ky: f32,
-    pub phase: f32,
-}
+pub use crate::abi::GpuWave;
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuScene {
-    pub camera: GpuCamera,
-    pub bounds_min: [f32; 3],
-    pub light_count: u32,
-    pub bounds_max: [f32; 3],
-    pub primitive_count: u32,
-    pub sky_radiance: [f32; 3],
-    pub ambient_irradiance: f32,
-    pub water_min: [f32; 2],
-    pub water_max: [f32; 2],
-    pub water_rest_height: f32,
-    pub water_ior: f32,
-    pub water_amplitude_sum: f32,
-    pub water_slope_bound: f32,
-    pub wave_count: u32,
-    pub has_water: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub lights: [GpuLight; MAX_LIGHTS],
-    pub materials: [GpuMaterial; MAX_MATERIALS],
-    pub primitives: [GpuPrimitive; MAX_PRIMITIVES],
-    pub waves: [GpuWave; MAX_WAVES],
-}
+pub use crate::abi::GpuScene;
 
 /// A scene beyond what `GpuScene` holds.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
