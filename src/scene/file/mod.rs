@@ -1,0 +1,186 @@
+//! Scene files: TOML, described in `scenes/README.md`. Every field is
+//! checked where it is read, so an error names the file, the line and the
+//! field ("light[1].kind: expected one of point, rect, got `spot`");
+//! unknown fields are errors.
+
+mod build;
+mod spec;
+mod values;
+
+use super::Scene;
+use build::build;
+use spec::SceneSpec;
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// A scene file's `[render]` section: defaults for the render settings,
+/// which command-line flags override.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RenderDefaults {
+    pub size: Option<(u32, u32)>,
+    pub photons: Option<u32>,
+    pub epsilon: Option<f32>,
+    pub depth: Option<u32>,
+    pub seed: Option<u32>,
+    pub time: Option<f32>,
+    pub kernel: Option<crate::modes::Kernel>,
+    pub gather: Option<crate::modes::GatherMode>,
+    pub sort: Option<crate::modes::SortMode>,
+    pub emit: Option<crate::modes::Emission>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneFile {
+    pub scene: Scene,
+    pub render: RenderDefaults,
+}
+
+/// What is wrong with a scene file, and where.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub struct SceneError {
+    pub file: PathBuf,
+    /// 1-based line and column, when known.
+    pub location: Option<(usize, usize)>,
+    /// The field, e.g. `light[1].kind`; empty for the whole file.
+    pub field: String,
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some((line, column)) = self.location {
+            write!(f, ":{line}:{column}")?;
+        }
+        if !self.field.is_empty() {
+            write!(f, ": {}", self.field)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+/// Reads and checks a scene file.
+pub fn load(path: &Path) -> Result<SceneFile, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        location: None,
+        field: String::new(),
+        message: format!("cannot read the scene file ({e}); check the path"),
+    })?;
+    parse(&text, path)
+}
+
+/// Parses scene-file text; `file` only names it in errors.
+pub fn parse(text: &str, file: &Path) -> Result<SceneFile, SceneError> {
+    let located = |span: Option<Range<usize>>, field: String, message: String| SceneError {
+        file: file.to_path_buf(),
+        location: span.map(|s| line_column(text, s.start)),
+        field,
+        message,
+    };
+    let spec: SceneSpec =
+        serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| {
+            let field = field_path(e.path());
+            let inner = e.into_inner();
+            // One line: toml's syntax messages span several.
+            let message = inner
+                .message()
+                .trim()
+                .lines()
+                .collect::<Vec<_>>()
+                .join("; ");
+            located(inner.span(), field, message)
+        })?;
+    build(spec).map_err(|e| located(Some(e.span), e.field, e.message))
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// `light[1].kind`, leaving out the segments `toml::Spanned` adds.
+fn field_path(path: &serde_path_to_error::Path) -> String {
+    let mut out = String::new();
+    for segment in path.iter() {
+        match segment {
+            serde_path_to_error::Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            serde_path_to_error::Segment::Map { key }
+            | serde_path_to_error::Segment::Enum { variant: key } => {
+                if key.starts_with("$__") {
+                    continue;
+                }
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(key);
+            }
+            serde_path_to_error::Segment::Unknown => {}
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Camera;
+    use glam::Vec3;
+
+    fn error(text: &str) -> SceneError {
+        parse(text, Path::new("test.toml")).expect_err("an error")
+    }
+
+    const MINIMAL: &str = r#"
+[camera]
+kind = "pinhole"
+origin = [0, -2, 2]
+target = [0, 0, 0]
+
+[[light]]
+kind = "point"
+position = [0, 0, 2]
+intensity = 1.0
+"#;
+
+    #[test]
+    fn minimal_file_parses_with_defaults() {
+        let file = parse(MINIMAL, Path::new("m.toml")).unwrap();
+        assert_eq!(file.scene.ambient_irradiance, 0.0);
+        assert!(file.scene.water.is_none());
+        assert!(matches!(
+            file.scene.camera,
+            Camera::Pinhole {
+                fov_y_degrees: 45.0,
+                up: Vec3::Z,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn errors_name_line_and_field() {
+        let e = error(&MINIMAL.replace("kind = \"point\"", "kind = \"spot\""));
+        assert_eq!(e.field, "light[0].kind");
+        assert_eq!(e.location.map(|l| l.0), Some(8));
+        assert!(e.message.contains("expected one of point, rect"), "{e}");
+        assert!(e.to_string().starts_with("test.toml:8:"), "{e}");
+    }
+
+    #[test]
+    fn unknown_field_is_an_error() {
+        let e = error(&format!("{MINIMAL}colour = [1, 1, 1]\n"));
+        assert_eq!(e.field, "light[0].colour");
+        assert!(e.message.contains("unknown field"), "{e}");
+    }
+
+    #[test]
+    fn wrong_kind_of_field_is_an_error() {
+        let e = error(&format!("{MINIMAL}radiance = 3.0\n"));
+        assert_eq!(e.field, "light[0]");
+        assert!(e.message.contains("not a field of a point light"), "{e}");
+    }
+}

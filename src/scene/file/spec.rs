@@ -1,0 +1,139 @@
+//! The file's structure, as serde reads it: one struct a table, each field
+//! a checked value (`values`), the tables kept with their spans for errors.
+
+use super::values::*;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use toml::Spanned;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SceneSpec {
+    #[serde(default)]
+    pub(super) render: RenderSpec,
+    pub(super) camera: Spanned<CameraSpec>,
+    #[serde(default)]
+    pub(super) light: Vec<Spanned<LightSpec>>,
+    #[serde(default)]
+    pub(super) materials: BTreeMap<String, Spanned<MaterialSpec>>,
+    pub(super) floor: Option<Spanned<FloorSpec>>,
+    pub(super) walls: Option<Spanned<WallsSpec>>,
+    #[serde(default)]
+    pub(super) surface: Vec<Spanned<SurfaceSpec>>,
+    pub(super) water: Option<Spanned<WaterSpec>>,
+    pub(super) ambient: Option<NonNegative>,
+    pub(super) sky: Option<Rgb>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RenderSpec {
+    pub(super) size: Option<Size>,
+    pub(super) photons: Option<Count<1, 65535>>,
+    pub(super) epsilon: Option<Epsilon>,
+    pub(super) depth: Option<Count<1, 4>>,
+    pub(super) seed: Option<u32>,
+    pub(super) time: Option<Time>,
+    pub(super) kernel: Option<crate::modes::Kernel>,
+    pub(super) gather: Option<crate::modes::GatherMode>,
+    pub(super) sort: Option<crate::modes::SortMode>,
+    pub(super) emit: Option<crate::modes::Emission>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CameraSpec {
+    pub(super) kind: CameraKind,
+    pub(super) origin: V3,
+    pub(super) target: Option<V3>,
+    pub(super) up: Option<V3>,
+    pub(super) fov: Option<Positive>,
+    pub(super) direction: Option<V3>,
+    pub(super) width: Option<Positive>,
+    pub(super) height: Option<Positive>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct LightSpec {
+    pub(super) kind: LightKind,
+    pub(super) position: Option<V3>,
+    pub(super) intensity: Option<NonNegative>,
+    pub(super) centre: Option<V3>,
+    pub(super) normal: Option<V3>,
+    pub(super) edge_u: Option<V3>,
+    pub(super) edge_v: Option<V3>,
+    pub(super) size: Option<[Positive; 2]>,
+    pub(super) radiance: Option<NonNegative>,
+    pub(super) power: Option<NonNegative>,
+    pub(super) color: Option<Rgb>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MaterialSpec {
+    pub(super) kind: MaterialKind,
+    pub(super) albedo: Option<Albedo>,
+    pub(super) tiles: Option<TilesSpec>,
+    pub(super) reflectance: Option<Albedo>,
+    pub(super) ior: Option<Ior>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TilesSpec {
+    pub(super) size: Positive,
+    pub(super) albedo_b: Albedo,
+    pub(super) grout: Option<NonNegative>,
+    pub(super) grout_albedo: Option<Albedo>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FloorSpec {
+    pub(super) min: V2,
+    pub(super) max: V2,
+    pub(super) height: Option<Finite>,
+    pub(super) material: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WallsSpec {
+    pub(super) height: Positive,
+    pub(super) material: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SurfaceSpec {
+    pub(super) kind: ShapeKind,
+    pub(super) material: String,
+    pub(super) centre: Option<V3>,
+    pub(super) edge_u: Option<V3>,
+    pub(super) edge_v: Option<V3>,
+    pub(super) point: Option<V3>,
+    pub(super) normal: Option<V3>,
+    pub(super) min: Option<V3>,
+    pub(super) max: Option<V3>,
+    pub(super) radius: Option<Positive>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WaterSpec {
+    pub(super) min: Option<V2>,
+    pub(super) max: Option<V2>,
+    pub(super) rest_height: Finite,
+    pub(super) ior: Option<Ior>,
+    #[serde(default)]
+    pub(super) waves: Vec<WaveSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WaveSpec {
+    pub(super) amplitude: Finite,
+    pub(super) k: V2,
+    pub(super) phase: Option<Finite>,
+}

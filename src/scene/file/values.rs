@@ -1,0 +1,211 @@
+//! The values a scene file holds, each checked where it is read: numbers in
+//! their ranges, vectors, colours, sizes and the `kind` names.
+
+use crate::limits::{shown, MAX_MAGNITUDE, MIN_POSITIVE};
+use glam::{Vec2, Vec3};
+use serde::de::{self, Deserializer};
+use serde::Deserialize;
+use std::fmt;
+
+/// Accepts integers and floats alike (TOML's `1` is an integer), so that a
+/// type error reads "expected a number".
+pub(super) struct NumberVisitor;
+
+impl de::Visitor<'_> for NumberVisitor {
+    type Value = f64;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a number")
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<f64, E> {
+        Ok(v)
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+}
+
+macro_rules! checked_number {
+    ($name:ident, $what:literal, $ok:expr) => {
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub(super) struct $name(pub(super) f32);
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let wide = d.deserialize_any(NumberVisitor)?;
+                let v = wide as f32;
+                let ok: fn(f32) -> bool = $ok;
+                if v.is_finite() && ok(v) {
+                    Ok($name(v))
+                } else {
+                    Err(de::Error::custom(format!(
+                        concat!("expected ", $what, ", got {}"),
+                        shown(wide)
+                    )))
+                }
+            }
+        }
+    };
+}
+
+checked_number!(Finite, "a number within ±100000", |v| v.abs()
+    <= MAX_MAGNITUDE);
+checked_number!(Positive, "a positive number from 0.00001 to 100000", |v| {
+    (MIN_POSITIVE..=MAX_MAGNITUDE).contains(&v)
+});
+checked_number!(NonNegative, "a number from 0 to 100000", |v| (0.0
+    ..=MAX_MAGNITUDE)
+    .contains(&v));
+checked_number!(
+    Ior,
+    "an index of refraction from 1 to 10 (water 1.33, glass 1.5)",
+    |v| (1.0..=10.0).contains(&v)
+);
+checked_number!(
+    Epsilon,
+    "a gather radius from 0.00001 to 1 (a fraction of the scene size, e.g. 0.008)",
+    |v| (crate::limits::MIN_GATHER_RADIUS_FRACTION..=crate::limits::MAX_GATHER_RADIUS_FRACTION)
+        .contains(&v)
+);
+checked_number!(Time, "a time from -1000000 to 1000000 s", |v| v.abs()
+    <= crate::limits::MAX_TIME);
+
+/// A count within `LO..=HI`, with the range in the message.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Count<const LO: u32, const HI: u32>(pub(super) u32);
+impl<'de, const LO: u32, const HI: u32> Deserialize<'de> for Count<LO, HI> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = d.deserialize_any(NumberVisitor)?;
+        if v.fract() == 0.0 && (LO as f64..=HI as f64).contains(&v) {
+            Ok(Count(v as u32))
+        } else {
+            Err(de::Error::custom(format!(
+                "expected a whole number from {LO} to {HI}, got {}",
+                shown(v)
+            )))
+        }
+    }
+}
+
+/// `[x, y, z]`, finite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct V3(pub(super) Vec3);
+impl<'de> Deserialize<'de> for V3 {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let [x, y, z] = <[Finite; 3]>::deserialize(d)?;
+        Ok(V3(Vec3::new(x.0, y.0, z.0)))
+    }
+}
+
+/// `[x, y]`, finite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct V2(pub(super) Vec2);
+impl<'de> Deserialize<'de> for V2 {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let [x, y] = <[Finite; 2]>::deserialize(d)?;
+        Ok(V2(Vec2::new(x.0, y.0)))
+    }
+}
+
+/// A colour, `[r, g, b]` or one number for grey, each ≥ 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Rgb(pub(super) Vec3);
+impl<'de> Deserialize<'de> for Rgb {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Either {
+            Grey(f64),
+            Rgb([f64; 3]),
+        }
+        let v = match Either::deserialize(d)
+            .map_err(|_| de::Error::custom("expected a colour: [r, g, b] or one number for grey"))?
+        {
+            Either::Grey(g) => Vec3::splat(g as f32),
+            Either::Rgb([r, g, b]) => Vec3::new(r as f32, g as f32, b as f32),
+        };
+        if !v.is_finite() || v.min_element() < 0.0 || v.max_element() > MAX_MAGNITUDE {
+            return Err(de::Error::custom(
+                "expected colour channels from 0 to 100000",
+            ));
+        }
+        Ok(Rgb(v))
+    }
+}
+
+/// A reflectance or albedo: a colour within [0, 1] (no surface reflects more
+/// than it receives).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Albedo(pub(super) Vec3);
+impl<'de> Deserialize<'de> for Albedo {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let Rgb(v) = Rgb::deserialize(d)?;
+        if v.max_element() > 1.0 {
+            return Err(de::Error::custom(format!(
+                "expected an albedo within 0 to 1 per channel, got {v}"
+            )));
+        }
+        Ok(Albedo(v))
+    }
+}
+
+/// An image size: `512` or `[640, 480]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Size(pub(super) u32, pub(super) u32);
+impl<'de> Deserialize<'de> for Size {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Either {
+            Square(u32),
+            Pair([u32; 2]),
+        }
+        let err = || {
+            de::Error::custom(format!(
+                "expected a size of 1 to {} a side: 512 or [640, 480]",
+                crate::limits::MAX_IMAGE_SIDE
+            ))
+        };
+        let (w, h) = match Either::deserialize(d).map_err(|_| err())? {
+            Either::Square(s) => (s, s),
+            Either::Pair([w, h]) => (w, h),
+        };
+        let side = 1..=crate::limits::MAX_IMAGE_SIDE;
+        if !side.contains(&w) || !side.contains(&h) {
+            return Err(err());
+        }
+        Ok(Size(w, h))
+    }
+}
+
+/// A `kind = "..."` field: one of a fixed list of names.
+macro_rules! kind_enum {
+    ($name:ident { $($variant:ident = $text:literal),+ $(,)? }) => {
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub(super) enum $name { $($variant),+ }
+        impl $name {
+            pub(super) const NAMES: &'static [&'static str] = &[$($text),+];
+            pub(super) fn name(self) -> &'static str {
+                match self { $($name::$variant => $text),+ }
+            }
+        }
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let s = String::deserialize(d)?;
+                match s.as_str() {
+                    $($text => Ok($name::$variant),)+
+                    other => Err(de::Error::custom(format!(
+                        "expected one of {}, got `{other}`",
+                        Self::NAMES.join(", ")
+                    ))),
+                }
+            }
+        }
+    };
+}
+
+kind_enum!(CameraKind { Pinhole = "pinhole", Orthographic = "orthographic" });
+kind_enum!(LightKind { Point = "point", Rect = "rect" });
+kind_enum!(MaterialKind { Diffuse = "diffuse", Mirror = "mirror", Dielectric = "dielectric" });
+kind_enum!(ShapeKind { Rect = "rect", Plane = "plane", Box = "box", Sphere = "sphere" });
