@@ -8,7 +8,7 @@ mod common;
 
 use common::{caustics as run, names_in, scene_path, scratch_dir, stderr, validated};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use std::path::Path;
 
 /// Exit code 2, a first line starting "error:" that mentions `mentions`, no
@@ -230,6 +230,17 @@ fn messages_say_it_once_and_keep_clap_suggestions() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A runner of `cases` cases whose random numbers are fixed: the same
+/// cases every run (as every random number of the project is seeded).
+fn seeded_runner(cases: u32) -> TestRunner {
+    let config = Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    };
+    TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha))
+}
+
 /// A value picked to break something: extremes of f32, its edges, signs,
 /// zero, and ordinary ones.
 fn hostile_number() -> impl Strategy<Value = String> {
@@ -267,11 +278,7 @@ fn fuzzed_scene_files_parse_or_refuse_and_render_finite() {
     );
     let rendered = std::cell::Cell::new(0);
     validated(|ctx| {
-        let mut runner = TestRunner::new(Config {
-            cases: 160,
-            failure_persistence: None,
-            ..Config::default()
-        });
+        let mut runner = seeded_runner(160);
         runner
             .run(&strategy, |(file, edits)| {
                 let mut text = texts[file].clone();
@@ -365,15 +372,12 @@ fn fuzzed_flags_exit_0_or_2_and_leave_no_temporary() {
         "--size",
     ];
     let strategy = (0..flags.len(), hostile_number(), any::<bool>());
-    let mut runner = TestRunner::new(Config {
-        cases: 24,
-        failure_persistence: None,
-        ..Config::default()
-    });
+    let mut runner = seeded_runner(24);
     runner
         .run(&strategy, |(flag, value, exr)| {
             let out = dir.join(if exr { "a.exr" } else { "a.png" });
-            let mut args = vec!["render", "--out", out.to_str().unwrap()];
+            // A time budget too: a hostile pass count must not make a long run.
+            let mut args = vec!["render", "--out", out.to_str().unwrap(), "--seconds", "5"];
             for (f, v) in [("--size", "8"), ("--photons", "8"), ("--passes", "2")] {
                 if f != flags[flag] {
                     args.extend([f, v]);

@@ -1,10 +1,12 @@
 //! The only place that calls Vulkan. Everything here owns what it creates
 //! and frees it on `Drop`; callers never see a handle they must destroy.
 
+mod adapter;
 mod buffer;
 mod commands;
 mod context;
 mod image;
+mod instance;
 mod pipeline;
 pub mod reflect;
 pub mod sync;
