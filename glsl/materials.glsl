@@ -1,0 +1,75 @@
+// What a hit is made of: material kinds, Fresnel at a dielectric, the
+// normal facing a ray, and the diffuse albedo (tiles and grout).
+// A part of scene.glsl, which includes it after the scene's data.
+
+#ifndef CAUSTICS_MATERIALS_GLSL
+#define CAUSTICS_MATERIALS_GLSL
+
+uint material_kind(uint material) {
+    return material == HIT_WATER ? MATERIAL_DIELECTRIC : material_at(material).kind;
+}
+
+// Whether a hit's material is of `kind` (never, if the scene has none).
+bool is_material(uint kind, uint hit_kind) {
+    return scene_has(FEATURE_MATERIAL(kind)) && hit_kind == kind;
+}
+
+// Unpolarised Fresnel reflectance of a dielectric interface.
+// cos_i > 0 on the incident side, eta = n_incident / n_transmitted.
+float fresnel_dielectric(float cos_i, float eta) {
+    float sin2_t = eta * eta * max(0.0, 1.0 - cos_i * cos_i);
+    if (sin2_t >= 1.0) {
+        return 1.0;  // total internal reflection
+    }
+    float cos_t = sqrt(1.0 - sin2_t);
+    float rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    float rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+// A dielectric interface (the water, or a glass surface in air) as seen by a
+// ray travelling along d.
+struct Interface {
+    vec3 normal;     // facing the incoming ray
+    float eta;       // n_incident / n_transmitted
+    float cos_i;
+    float reflectance;
+};
+
+Interface dielectric_interface(vec3 d, Hit hit) {
+    float ior = hit.material == HIT_WATER ? scene.water_ior : material_at(hit.material).ior;
+    Interface f;
+    bool entering = dot(d, hit.normal) < 0.0;
+    f.normal = entering ? hit.normal : -hit.normal;
+    f.eta = entering ? 1.0 / ior : ior;
+    f.cos_i = clamp(-dot(d, f.normal), 0.0, 1.0);
+    f.reflectance = fresnel_dielectric(f.cos_i, f.eta);
+    return f;
+}
+
+// The normal on the side the ray came from.
+vec3 facing_normal(vec3 d, vec3 n) {
+    return dot(d, n) < 0.0 ? n : -n;
+}
+
+vec3 diffuse_albedo(Hit hit) {
+    Material m = material_at(hit.material);
+    if (!scene_has(FEATURE_TILES) || m.tile_size <= 0.0) {
+        return m.color;
+    }
+    // Tiles with grout lines on the two axes across the normal, so
+    // refraction shows as bent lines.
+    vec3 a = abs(hit.normal);
+    vec2 q = a.z >= a.x && a.z >= a.y ? hit.position.xy
+                                      : (a.x >= a.y ? hit.position.yz : hit.position.xz);
+    vec2 cell = q / m.tile_size;
+    vec2 f = fract(cell);
+    float edge = m.grout_width / m.tile_size;
+    if (any(lessThan(f, vec2(edge * 0.5))) || any(greaterThan(f, vec2(1.0 - edge * 0.5)))) {
+        return m.grout_color;
+    }
+    ivec2 c = ivec2(floor(cell));
+    return ((c.x + c.y) & 1) == 0 ? m.color : m.tile_color;
+}
+
+#endif
