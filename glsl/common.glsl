@@ -18,16 +18,8 @@
 #define FEATURE_LIGHT(kind) (FEATURE_LIGHT_BASE << (kind))
 #define FEATURE_MATERIAL(kind) (FEATURE_MATERIAL_BASE << (kind))
 
-// Where Scene's arrays start in the scene buffer's texel view (16 bytes a
-// texel; scene.glsl reads them so), and their elements' sizes in texels.
-// tests/layout.rs checks them against the Rust struct.
-#define SCENE_LIGHTS_TEXEL 10u
-#define SCENE_MATERIALS_TEXEL 58u
-#define SCENE_PRIMITIVES_TEXEL 122u
-#define SCENE_WAVES_TEXEL 378u
-#define LIGHT_TEXELS 6u
-#define MATERIAL_TEXELS 4u
-#define PRIMITIVE_TEXELS 4u
+// SCENE_*_TEXEL and *_TEXELS, where the scene's arrays start in its texel
+// view, come with abi.glsl (from the structs' layout).
 
 // Pass 2 runs as a wavefront of four stages (gather_*.comp): the camera
 // walk queues each path's diffuse hits, the shadow rays and the photon

@@ -506,3 +506,29 @@ shared_structs! {
         pub entry_groups_z: u32,
     }
 }
+
+/// Where the scene's arrays start in the scene buffer's texel view (16 bytes
+/// a texel; glsl/scene.glsl reads them so), and their elements' sizes in
+/// texels, from the structs' own layout.
+pub fn glsl_scene_texels() -> String {
+    use std::mem::{offset_of, size_of};
+    let texel = |bytes: usize| bytes / 16;
+    [
+        ("SCENE_LIGHTS_TEXEL", texel(offset_of!(GpuScene, lights))),
+        (
+            "SCENE_MATERIALS_TEXEL",
+            texel(offset_of!(GpuScene, materials)),
+        ),
+        (
+            "SCENE_PRIMITIVES_TEXEL",
+            texel(offset_of!(GpuScene, primitives)),
+        ),
+        ("SCENE_WAVES_TEXEL", texel(offset_of!(GpuScene, waves))),
+        ("LIGHT_TEXELS", texel(size_of::<GpuLight>())),
+        ("MATERIAL_TEXELS", texel(size_of::<GpuMaterial>())),
+        ("PRIMITIVE_TEXELS", texel(size_of::<GpuPrimitive>())),
+    ]
+    .iter()
+    .map(|(name, value)| format!("#define {name} {value}u\n"))
+    .collect()
+}

@@ -420,13 +420,15 @@ fn specialization_constants_match_gather_constants() {
     assert_eq!(photon, scene);
 }
 
-/// `#define NAME VALUEu` in glsl/common.glsl.
+/// `#define NAME VALUEu` in the generated abi.glsl.
 fn glsl_define(name: &str) -> usize {
-    let common = include_str!("../glsl/common.glsl");
-    let line = common
+    // Generated from the structs by build.rs (abi.glsl): the test holds the
+    // arrays to whole texels, which the texel reads need.
+    let header = caustics::abi::glsl_scene_texels();
+    let line = header
         .lines()
         .find(|l| l.split_whitespace().take(2).eq(["#define", name]))
-        .unwrap_or_else(|| panic!("glsl/common.glsl defines {name}"));
+        .unwrap_or_else(|| panic!("abi.glsl defines {name}"));
     let value = line.split_whitespace().nth(2).unwrap();
     value.trim_end_matches('u').parse().unwrap()
 }
