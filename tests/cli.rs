@@ -11,16 +11,7 @@ fn scratch_dir(name: &str) -> PathBuf {
 }
 
 fn assert_rejected(args: &[&str], mentions: &str) {
-    let out = caustics(args);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    let first = err.lines().next().unwrap_or_default();
-    assert!(first.starts_with("error:"), "{args:?}: {err}");
-    assert!(
-        first.contains(mentions),
-        "{args:?}: expected {mentions:?} in {first:?}"
-    );
-    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    common::assert_usage_error(args, mentions);
 }
 
 fn files_in(dir: &Path) -> Vec<PathBuf> {

@@ -14,16 +14,7 @@ use std::path::Path;
 /// Exit code 2, a first line starting "error:" that mentions `mentions`, no
 /// panic, and nothing left in `dir` but `keep`.
 fn assert_refused(dir: &Path, args: &[&str], mentions: &str, keep: &[&str]) {
-    let out = run(args);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    let first = err.lines().next().unwrap_or_default();
-    assert!(first.starts_with("error:"), "{args:?}: {err}");
-    assert!(
-        first.contains(mentions),
-        "{args:?}: {mentions:?} not in {first:?}"
-    );
-    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    common::assert_usage_error(args, mentions);
     assert_eq!(names_in(dir), keep, "{args:?}");
 }
 

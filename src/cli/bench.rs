@@ -173,6 +173,27 @@ fn progress_bar(total: usize) -> ProgressBar {
     bar
 }
 
+/// A report into the outputs asked for ([json, csv, plot]), written to
+/// their temporaries (committed together at the end).
+fn write_report(
+    [json_out, csv_out, plot_out]: [&mut Option<PendingOutput>; 3],
+    json: &[u8],
+    csv: &str,
+    plot: impl FnOnce(u32, u32) -> caustics::Result<Vec<u8>>,
+) -> anyhow::Result<()> {
+    if let Some(out) = json_out {
+        out.write(json)?;
+    }
+    if let Some(out) = csv_out {
+        out.write(csv.as_bytes())?;
+    }
+    if let Some(out) = plot_out {
+        let (w, h) = (900, 600);
+        out.write_png(w, h, &plot(w, h)?)?;
+    }
+    Ok(())
+}
+
 pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
     let defaults = Settings::default();
@@ -252,16 +273,12 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             b.finish_and_clear();
         }
         print!("{}", report.markdown());
-        if let Some(out) = json_out.as_mut() {
-            out.write(&serde_json::to_vec_pretty(&report)?)?;
-        }
-        if let Some(out) = csv_out.as_mut() {
-            out.write(report.csv().as_bytes())?;
-        }
-        if let Some(out) = plot_out.as_mut() {
-            let (w, h) = (900, 600);
-            out.write_png(w, h, &write_converge_plot(&report, w, h)?)?;
-        }
+        write_report(
+            [&mut json_out, &mut csv_out, &mut plot_out],
+            &serde_json::to_vec_pretty(&report)?,
+            &report.csv(),
+            |w, h| write_converge_plot(&report, w, h),
+        )?;
     } else if args.transfer {
         let config = TransferConfig {
             sizes: args
@@ -305,16 +322,12 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             b.finish_and_clear();
         }
         print!("{}", report.markdown());
-        if let Some(out) = json_out.as_mut() {
-            out.write(&serde_json::to_vec_pretty(&report)?)?;
-        }
-        if let Some(out) = csv_out.as_mut() {
-            out.write(report.csv().as_bytes())?;
-        }
-        if let Some(out) = plot_out.as_mut() {
-            let (w, h) = (900, 600);
-            out.write_png(w, h, &write_plot(&report, w, h)?)?;
-        }
+        write_report(
+            [&mut json_out, &mut csv_out, &mut plot_out],
+            &serde_json::to_vec_pretty(&report)?,
+            &report.csv(),
+            |w, h| write_plot(&report, w, h),
+        )?;
     }
     drop(ctx);
     // Every output only once all of them are written.

@@ -151,3 +151,20 @@ pub fn names_in(dir: &std::path::Path) -> Vec<String> {
     names.sort();
     names
 }
+
+/// Runs the binary with `args` and asserts a refusal of bad input: exit
+/// code 2, a first line "error: …" that mentions `mentions`, no panic.
+/// Returns what it printed on stderr.
+pub fn assert_usage_error(args: &[&str], mentions: &str) -> String {
+    let out = caustics(args);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    let first = err.lines().next().unwrap_or_default();
+    assert!(first.starts_with("error:"), "{args:?}: {err}");
+    assert!(
+        first.contains(mentions),
+        "{args:?}: expected {mentions:?} in {first:?}"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    err
+}
