@@ -1,0 +1,200 @@
+//! Pass 2 as the reference renders it: the camera walk, shadow rays and the
+//! ε-gather of `glsl/gather_*.comp`, for pass 0 (pixel centres).
+
+use super::*;
+
+/// The density estimate of `gather_photons` in glsl/photon_gather.glsl over
+/// `photons` (a full scan), W/m² per channel.
+pub fn gather(photons: &[Photon], p: Vec3, n: Vec3, radius: f32, kernel: u32) -> Vec3 {
+    let r2 = radius * radius;
+    let mut sum = Vec3::ZERO;
+    for ph in photons {
+        let d = v3(ph.position) - p;
+        let d2 = d.dot(d);
+        if ph.is_stored() && d2 < r2 && ph.arrives_against(n) {
+            let w = if kernel == KERNEL_CONE {
+                1.0 - d2.sqrt() / radius
+            } else {
+                1.0
+            };
+            sum += v3(ph.power) * w;
+        }
+    }
+    let norm = if kernel == KERNEL_CONE { 3.0 } else { 1.0 };
+    sum * (norm / (PI * r2))
+}
+
+/// Pass 2 on the CPU: the image pass 2 (`glsl/gather_*.comp`) computes from the
+/// photon slots `photons[..params.photon_count]`, scanned in full (the
+/// naive gather; the sorted one must give the same).
+pub fn render_image(
+    scene: &GpuScene,
+    params: &GatherParams,
+    modes: &GatherConstants,
+    photons: &[Photon],
+) -> Vec<[f32; 4]> {
+    let tracer = SceneTracer::new(scene);
+    let photons = &photons[..params.photon_count as usize];
+    let gathered = |p: Vec3, n: Vec3| gather(photons, p, n, params.gather_radius, modes.kernel);
+    let visible = |from: Vec3, to: Vec3| !tracer.occluded(from, to);
+    let direct = |p: Vec3, n: Vec3| -> Vec3 {
+        let mut e = Vec3::ZERO;
+        if modes.direct_from_photons != 0 {
+            return e;
+        }
+        let from = p + SURFACE_EPSILON * n;
+        for light in scene.lights() {
+            let light_pos = v3(light.position);
+            if light.kind != LIGHT_RECT {
+                let to_light = light_pos - p;
+                let r2 = to_light.dot(to_light);
+                let cos_theta = n.dot(to_light) / r2.sqrt();
+                if cos_theta > 0.0 && visible(from, light_pos) {
+                    e += v3(light.emission) * (cos_theta / r2);
+                }
+                continue;
+            }
+            let (eu, ev) = (v3(light.edge_u), v3(light.edge_v));
+            let samples = RECT_LIGHT_SAMPLES;
+            let mut sum = 0.0;
+            for i in 0..samples {
+                for j in 0..samples {
+                    let s = (Vec2::new(i as f32, j as f32) + 0.5) / samples as f32 - 0.5;
+                    let q = light_pos + s.x * eu + s.y * ev;
+                    let w = q - p;
+                    let r2 = w.dot(w);
+                    let w = w / r2.sqrt();
+                    let (cos_p, cos_l) = (n.dot(w), -v3(light.normal).dot(w));
+                    if cos_p > 0.0 && cos_l > 0.0 && visible(from, q) {
+                        sum += cos_p * cos_l / r2;
+                    }
+                }
+            }
+            e += v3(light.emission) * (sum * light.area / (samples * samples) as f32);
+        }
+        e
+    };
+    // The stack never holds more than depth + 1 nodes. The shader follows the
+    // refracted child at once and keeps only the reflected one waiting; the
+    // order of the hits is the same as popping both from here.
+    let stack_size = modes.trace_depth as usize + 1;
+    let trace_radiance = |origin: Vec3, dir: Vec3| -> Vec3 {
+        let mut stack = vec![(origin, dir, Vec3::ONE, 0u32)];
+        let mut radiance = Vec3::ZERO;
+        // (position, facing normal, weight * albedo / pi), shaded after the walk.
+        let mut diffuse = Vec::new();
+        while let Some((o, d, weight, level)) = stack.pop() {
+            let Some(hit) = tracer.intersect(o, d, 1.0e30) else {
+                radiance += weight * v3(scene.sky_radiance);
+                continue;
+            };
+            let kind = tracer.material_kind(&hit);
+            if kind != MATERIAL_DIFFUSE && level >= modes.trace_depth {
+                continue;
+            }
+            if kind == MATERIAL_MIRROR {
+                let n = facing_normal(d, hit.normal);
+                let rw = weight * v3(tracer.material(&hit).unwrap().color);
+                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
+                    stack.push((
+                        hit.position + SURFACE_EPSILON * n,
+                        reflect(d, n),
+                        rw,
+                        level + 1,
+                    ));
+                }
+                continue;
+            }
+            if kind == MATERIAL_DIELECTRIC {
+                let f = tracer.dielectric_interface(d, &hit);
+                let reflected = f.reflectance;
+                let rw = weight * reflected;
+                // Reflection pushed first, so the refracted branch is walked
+                // first, as in the shader.
+                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
+                    stack.push((
+                        hit.position + SURFACE_EPSILON * f.normal,
+                        reflect(d, f.normal),
+                        rw,
+                        level + 1,
+                    ));
+                }
+                if reflected < 1.0 {
+                    let tw = weight * (1.0 - reflected) * f.eta * f.eta;
+                    if tw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
+                        let t = refract(d, f.normal, f.eta).normalize();
+                        stack.push((hit.position - SURFACE_EPSILON * f.normal, t, tw, level + 1));
+                    }
+                }
+                continue;
+            }
+            let n = facing_normal(d, hit.normal);
+            diffuse.push((hit.position, n, weight * tracer.diffuse_albedo(&hit) / PI));
+        }
+        for (p, n, weight) in diffuse {
+            let irradiance = direct(p, n) + gathered(p, n);
+            radiance += weight * (irradiance + scene.ambient_irradiance);
+        }
+        radiance
+    };
+    let trace_irradiance = |mut origin: Vec3, mut dir: Vec3| -> Vec3 {
+        for _ in 0..=modes.trace_depth {
+            let Some(hit) = tracer.intersect(origin, dir, 1.0e30) else {
+                return Vec3::ZERO;
+            };
+            match tracer.material_kind(&hit) {
+                MATERIAL_DIFFUSE => {
+                    let n = facing_normal(dir, hit.normal);
+                    return direct(hit.position, n) + gathered(hit.position, n);
+                }
+                MATERIAL_MIRROR => {
+                    let n = facing_normal(dir, hit.normal);
+                    dir = reflect(dir, n);
+                    origin = hit.position + SURFACE_EPSILON * n;
+                }
+                _ => {
+                    let f = tracer.dielectric_interface(dir, &hit);
+                    if f.reflectance >= 1.0 {
+                        dir = reflect(dir, f.normal);
+                        origin = hit.position + SURFACE_EPSILON * f.normal;
+                    } else {
+                        dir = refract(dir, f.normal, f.eta).normalize();
+                        origin = hit.position - SURFACE_EPSILON * f.normal;
+                    }
+                }
+            }
+        }
+        Vec3::ZERO
+    };
+    let (width, height) = (params.width, params.height);
+    let mut image = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (origin, dir) = camera_ray(scene, x, y, width, height);
+            let value = if modes.output_kind == OUTPUT_IRRADIANCE {
+                trace_irradiance(origin, dir)
+            } else {
+                trace_radiance(origin, dir)
+            };
+            image.push([value.x, value.y, value.z, 1.0]);
+        }
+    }
+    image
+}
+
+/// The ray through the centre of pixel (x, y), as `walk_camera_path` in
+/// glsl/camera_walk.glsl makes it.
+pub fn camera_ray(scene: &GpuScene, x: u32, y: u32, width: u32, height: u32) -> (Vec3, Vec3) {
+    let cam = &scene.camera;
+    let ndc =
+        (Vec2::new(x as f32, y as f32) + 0.5) / Vec2::new(width as f32, height as f32) * 2.0 - 1.0;
+    let offset = ndc.x * cam.half_width * v3(cam.right) - ndc.y * cam.half_height * v3(cam.up);
+    if cam.kind == CAMERA_ORTHOGRAPHIC {
+        (v3(cam.origin) + offset, v3(cam.forward))
+    } else {
+        (v3(cam.origin), (v3(cam.forward) + offset).normalize())
+    }
+}
+
+pub(super) const RECT_LIGHT_SAMPLES: u32 = crate::abi::RECT_LIGHT_SAMPLES as u32;
+pub(super) const MIN_PATH_WEIGHT: f32 = 1.0e-4;

@@ -1,0 +1,163 @@
+//! Pass 1 as the reference traces it: `glsl/photon_trace.comp` (emission,
+//! aimed directions, the bounces), on the same random numbers.
+
+use super::*;
+
+pub(super) fn cosine_hemisphere(n: Vec3, u: f32, v: f32) -> Vec3 {
+    let r = u.sqrt();
+    let a = 2.0 * PI * v;
+    let t = if n.x.abs() < 0.9 {
+        n.cross(Vec3::X)
+    } else {
+        n.cross(Vec3::Y)
+    }
+    .normalize();
+    let b = n.cross(t);
+    (r * a.cos() * t + r * a.sin() * b + (1.0 - u).max(0.0).sqrt() * n).normalize()
+}
+
+pub(super) fn uniform_sphere(u: f32, v: f32) -> Vec3 {
+    let z = 1.0 - 2.0 * u;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let a = 2.0 * PI * v;
+    Vec3::new(r * a.cos(), r * a.sin(), z)
+}
+
+/// `aimed_direction` in glsl/photon_trace.comp.
+pub(super) fn aimed_direction(
+    light: &GpuLight,
+    emit_cells: &[u32],
+    u: Vec2,
+    rng: &mut Rng,
+) -> Vec3 {
+    use crate::scene::emission::{PHI_CELLS, Z_CELLS};
+    let count = light.emit_cell_count;
+    let k = ((u.x * count as f32) as u32).min(count - 1);
+    let cell = emit_cells[(light.emit_cell_offset + k) as usize];
+    let (iz, iphi) = (cell / PHI_CELLS, cell % PHI_CELLS);
+    let z = 1.0 - 2.0 * (iz as f32 + rng.next_f32()) / Z_CELLS as f32;
+    let phi = 2.0 * PI * (iphi as f32 + u.y) / PHI_CELLS as f32;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+use crate::abi::EMISSION_SALT;
+
+/// `emission_pair` in glsl/photon_trace.comp: the two numbers that pick
+/// photon `index`'s direction from light `j` (stream 0) or a rect light's
+/// point of emission (stream 1), from the light's Owen-scrambled Sobol
+/// sequence.
+pub(super) fn emission_pair(light: &GpuLight, j: u32, index: u32, seed: u32, stream: u32) -> Vec2 {
+    let seed = rng_init(seed ^ EMISSION_SALT, 2 * j + stream);
+    Vec2::from(sobol_2d(index - light.photon_begin, seed))
+}
+
+/// Photon `index` of pass 1, as the GPU traces it; `emit_cells` is the
+/// aimed-emission table (empty for uniform emission).
+pub fn trace_photon(
+    scene: &GpuScene,
+    params: &PhotonPassParams,
+    emit_cells: &[u32],
+    index: u32,
+) -> Photon {
+    let tracer = SceneTracer::new(scene);
+    let mut rng = Rng::new(params.seed, index);
+    let lights = scene.lights();
+    let j = lights
+        .iter()
+        .position(|l| index < l.photon_end)
+        .unwrap_or(lights.len() - 1);
+    let light = &lights[j];
+    let mut power = v3(light.photon_power);
+    let aimed = light.emit_cell_count > 0;
+    let (mut origin, mut dir) = if light.kind == LIGHT_RECT {
+        let at = emission_pair(light, j as u32, index, params.seed, 1);
+        let origin =
+            v3(light.position) + (at.x - 0.5) * v3(light.edge_u) + (at.y - 0.5) * v3(light.edge_v);
+        let u = emission_pair(light, j as u32, index, params.seed, 0);
+        if aimed {
+            let dir = aimed_direction(light, emit_cells, u, &mut rng);
+            let cos_theta = dir.dot(v3(light.normal));
+            if cos_theta <= 0.0 {
+                return Photon {
+                    position: [SENTINEL_COORD; 3],
+                    flags: PhotonFate::Escaped as u32,
+                    power: [0.0; 3],
+                    direction: encode_direction(dir),
+                };
+            }
+            power *= cos_theta;
+            (origin, dir)
+        } else {
+            (origin, cosine_hemisphere(v3(light.normal), u.x, u.y))
+        }
+    } else {
+        let u = emission_pair(light, j as u32, index, params.seed, 0);
+        let dir = if aimed {
+            aimed_direction(light, emit_cells, u, &mut rng)
+        } else {
+            uniform_sphere(u.x, u.y)
+        };
+        (v3(light.position), dir)
+    };
+    let finish = |fate: PhotonFate, position: Vec3, direction: Vec3, power: Vec3| {
+        let stored = fate == PhotonFate::Stored;
+        Photon {
+            position: if stored {
+                position.into()
+            } else {
+                [SENTINEL_COORD; 3]
+            },
+            flags: fate as u32,
+            power: if stored { power.into() } else { [0.0; 3] },
+            direction: encode_direction(direction),
+        }
+    };
+    let mut specular = false;
+    for _ in 0..params.max_bounces {
+        let Some(hit) = tracer.intersect(origin, dir, 1.0e30) else {
+            return finish(PhotonFate::Escaped, origin, dir, power);
+        };
+        match tracer.material_kind(&hit) {
+            MATERIAL_DIELECTRIC => {
+                let f = tracer.dielectric_interface(dir, &hit);
+                if rng.next_f32() < f.reflectance {
+                    dir = reflect(dir, f.normal);
+                    origin = hit.position + SURFACE_EPSILON * f.normal;
+                } else {
+                    dir = refract(dir, f.normal, f.eta).normalize();
+                    origin = hit.position - SURFACE_EPSILON * f.normal;
+                }
+                specular = true;
+            }
+            MATERIAL_MIRROR => {
+                let n = facing_normal(dir, hit.normal);
+                power *= v3(tracer.material(&hit).unwrap().color);
+                dir = reflect(dir, n);
+                origin = hit.position + SURFACE_EPSILON * n;
+                specular = true;
+            }
+            _ => {
+                let fate = if specular || params.store_direct != 0 {
+                    PhotonFate::Stored
+                } else {
+                    PhotonFate::Direct
+                };
+                return finish(fate, hit.position, dir, power);
+            }
+        }
+    }
+    finish(PhotonFate::Exhausted, origin, dir, power)
+}
+
+/// The whole map, slot `i` = photon `i`.
+pub fn trace_photon_map(
+    scene: &GpuScene,
+    params: &PhotonPassParams,
+    emit_cells: &[u32],
+) -> Vec<Photon> {
+    let count = params.map_side * params.map_side;
+    (0..count)
+        .map(|i| trace_photon(scene, params, emit_cells, i))
+        .collect()
+}
