@@ -194,12 +194,6 @@ impl PendingOutput {
         Ok(())
     }
 
-    /// `write` and `commit` in one.
-    pub fn commit_bytes(mut self, bytes: &[u8]) -> Result<()> {
-        self.write(bytes)?;
-        self.commit()
-    }
-
     /// Encodes an 8-bit RGB image as PNG into the temporary.
     pub fn write_png(&mut self, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
         self.encode(

@@ -25,21 +25,41 @@ fn register_font() -> std::result::Result<(), Box<dyn std::error::Error>> {
 
 /// Draws the sweep into an 8-bit RGB image (width × height × 3 bytes).
 pub fn write_plot(report: &Report, width: u32, height: u32) -> Result<Vec<u8>> {
+    rendered(width, height, |pixels| draw(report, pixels, width, height))
+}
+
+type Drawn = std::result::Result<(), Box<dyn std::error::Error>>;
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// An 8-bit RGB image (width × height × 3 bytes) that `draw` paints.
+fn rendered(width: u32, height: u32, draw: impl FnOnce(&mut [u8]) -> Drawn) -> Result<Vec<u8>> {
     let mut pixels = vec![255u8; width as usize * height as usize * 3];
-    draw(report, &mut pixels, width, height)
-        .map_err(|e| Error::InvalidSettings(format!("cannot draw the plot: {e}")))?;
+    draw(&mut pixels).map_err(|e| Error::InvalidSettings(format!("cannot draw the plot: {e}")))?;
     Ok(pixels)
 }
 
-fn draw(
-    report: &Report,
-    pixels: &mut [u8],
-    width: u32,
-    height: u32,
-) -> std::result::Result<(), Box<dyn std::error::Error>> {
+/// A white canvas over `pixels` with a title and a grey subtitle; returns
+/// the canvas (to present) and the area below the titles.
+fn titled<'a>(
+    pixels: &'a mut [u8],
+    (width, height): (u32, u32),
+    title: String,
+    subtitle: String,
+) -> std::result::Result<(Area<'a>, Area<'a>), Box<dyn std::error::Error>> {
     register_font()?;
     let root = BitMapBackend::with_buffer(pixels, (width, height)).into_drawing_area();
     root.fill(&WHITE)?;
+    let (header, body) = root.split_vertically(52);
+    header.draw(&Text::new(title, (16, 10), ("sans-serif", 18).into_font()))?;
+    header.draw(&Text::new(
+        subtitle,
+        (16, 32),
+        ("sans-serif", 12).into_font().color(&BLACK.mix(0.7)),
+    ))?;
+    Ok((root, body))
+}
+
+fn draw(report: &Report, pixels: &mut [u8], width: u32, height: u32) -> Drawn {
     let measured = || {
         report
             .cells
@@ -62,13 +82,7 @@ fn draw(
     let m = &report.machine;
     let title = format!("fps against photon-map size: {}", m.device);
     let subtitle = format!("{}; CPU: {} ({} cores)", m.driver, m.cpu, m.cpu_cores);
-    let (header, body) = root.split_vertically(52);
-    header.draw(&Text::new(title, (16, 10), ("sans-serif", 18).into_font()))?;
-    header.draw(&Text::new(
-        subtitle,
-        (16, 32),
-        ("sans-serif", 12).into_font().color(&BLACK.mix(0.7)),
-    ))?;
+    let (root, body) = titled(pixels, (width, height), title, subtitle)?;
     let mut chart = ChartBuilder::on(&body)
         .margin(16)
         .x_label_area_size(44)
@@ -148,10 +162,9 @@ pub fn write_converge_plot(
     width: u32,
     height: u32,
 ) -> Result<Vec<u8>> {
-    let mut pixels = vec![255u8; width as usize * height as usize * 3];
-    draw_converge(report, &mut pixels, width, height)
-        .map_err(|e| Error::InvalidSettings(format!("cannot draw the plot: {e}")))?;
-    Ok(pixels)
+    rendered(width, height, |pixels| {
+        draw_converge(report, pixels, width, height)
+    })
 }
 
 fn draw_converge(
@@ -159,10 +172,7 @@ fn draw_converge(
     pixels: &mut [u8],
     width: u32,
     height: u32,
-) -> std::result::Result<(), Box<dyn std::error::Error>> {
-    register_font()?;
-    let root = BitMapBackend::with_buffer(pixels, (width, height)).into_drawing_area();
-    root.fill(&WHITE)?;
+) -> Drawn {
     let points = &report.points;
     if points.is_empty() {
         return Err("no points".into());
@@ -185,13 +195,7 @@ fn draw_converge(
         "{}, {}; CPU: {} ({} cores)",
         m.device, m.driver, m.cpu, m.cpu_cores
     );
-    let (header, body) = root.split_vertically(52);
-    header.draw(&Text::new(title, (16, 10), ("sans-serif", 18).into_font()))?;
-    header.draw(&Text::new(
-        subtitle,
-        (16, 32),
-        ("sans-serif", 12).into_font().color(&BLACK.mix(0.7)),
-    ))?;
+    let (root, body) = titled(pixels, (width, height), title, subtitle)?;
     let mut chart = ChartBuilder::on(&body)
         .margin(16)
         .x_label_area_size(44)
