@@ -51,12 +51,10 @@ fn one_pass_is_the_plain_render() {
     assert!(render(&one, &["--passes", "1"]).status.success());
     assert_eq!(std::fs::read(&plain).unwrap(), std::fs::read(&one).unwrap());
     let more = dir.join("more.exr");
-    let out = render(&more, &["--passes", "3", "--quiet"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = render(&more, &["--passes", "3", "--quiet", "--validate"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("validation: 0 message(s)"), "{err}");
     assert_ne!(
         std::fs::read(&plain).unwrap(),
         std::fs::read(&more).unwrap()
