@@ -64,7 +64,15 @@ impl Report {
     pub fn markdown(&self) -> String {
         let mut out = String::new();
         let _ = writeln!(out, "{}\n", self.machine_line());
+        self.transfer_table(&mut out);
+        self.fps_table(&mut out);
+        self.gather_ratio_table(&mut out);
+        self.cell_table(&mut out);
+        out
+    }
 
+    /// Table 1a: the round trip and the sorts, beside the paper's.
+    fn transfer_table(&self, out: &mut String) {
         let _ = writeln!(out, "Table 1a — transfer and sort (ms)\n");
         let _ = writeln!(
             out,
@@ -90,7 +98,10 @@ impl Report {
                 paper
             );
         }
+    }
 
+    /// Table 1b: frames per second per variant and depth, beside the paper's.
+    fn fps_table(&self, out: &mut String) {
         let depths = &self.config.depths;
         let depth_list = depths
             .iter()
@@ -138,7 +149,10 @@ impl Report {
             );
             let _ = writeln!(out, " {paper} |");
         }
+    }
 
+    /// Table 2: the sorted-range gather against the grid's.
+    fn gather_ratio_table(&self, out: &mut String) {
         let ratio_rows = self.gather_ratio_rows();
         if !ratio_rows.is_empty() {
             let _ = writeln!(
@@ -165,7 +179,10 @@ impl Report {
                 );
             }
         }
+    }
 
+    /// Every stage of every cell.
+    fn cell_table(&self, out: &mut String) {
         let _ = writeln!(
             out,
             "\nEvery cell (medians, ms; pass 2 staged: its camera walk + shadow rays + photon gather + resolve)\n"
@@ -215,7 +232,6 @@ impl Report {
                 100.0 * c.stored_fraction
             );
         }
-        out
     }
 
     /// One row per cell; the machine in a leading comment line.

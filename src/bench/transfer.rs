@@ -279,20 +279,7 @@ pub fn run_transfer(
     base: &Settings,
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Result<TransferReport> {
-    if config.sizes.is_empty() || config.sizes.contains(&0) {
-        return Err(crate::Error::InvalidSettings(
-            "the size list must hold photon-map sides ≥ 1, e.g. --sizes 64,256".into(),
-        ));
-    }
-    // Every size up front: one the device cannot hold is the request's
-    // fault (exit 2, with the limit), not a device failure halfway through.
-    let max_side = crate::render::max_photon_map_side(ctx);
-    if let Some(&side) = config.sizes.iter().find(|&&side| side > max_side) {
-        return Err(crate::Error::InvalidSettings(format!(
-            "a {side}×{side} photon map is more than {} holds in one buffer; use --sizes up to {max_side}",
-            ctx.info().name
-        )));
-    }
+    check_sizes(ctx, &config.sizes)?;
     let fill = ComputePipeline::new(
         ctx,
         "transfer fill",
@@ -314,77 +301,9 @@ pub fn run_transfer(
                 bench.readback.memory_properties()
             ));
         }
-        let (rb, up) = (
-            bench.readback.memory_properties(),
-            bench.upload.memory_properties(),
-        );
-        let mut variants = Vec::new();
-        let mut run = |name: &str,
-                       memory: String,
-                       f: &mut dyn FnMut(&mut RoundTrip) -> Result<Sample>|
-         -> Result<()> {
-            f(&mut bench)?; // first touch of fresh pages is not the steady state
-            let samples = (0..config.repeats.max(1))
-                .map(|_| f(&mut bench))
-                .collect::<Result<Vec<_>>>()?;
-            let wall = median(samples.iter().map(|s| s.wall_ms));
-            variants.push(Variant {
-                name: name.into(),
-                gpu_ms: median(samples.iter().map(|s| s.gpu_ms)),
-                host_ms: median(samples.iter().map(|s| s.host_ms)),
-                wall_ms: wall,
-                gb_per_s: bytes as f64 / (wall * 1e-3).max(1e-12) / 1e9,
-                memory,
-            });
-            Ok(())
-        };
-        let chunks = config.chunks;
-        run("download", rb.clone(), &mut |b| b.download(false, 1))?;
-        run("upload", up.clone(), &mut |b| b.upload(false, 1))?;
-        run(
-            "download via upload-kind (write-combined) memory",
-            up.clone(),
-            &mut |b| b.download(true, 1),
-        )?;
-        run(
-            "upload via readback-kind (host-cached) memory",
-            rb.clone(),
-            &mut |b| b.upload(true, 1),
-        )?;
-        run(
-            &format!("download in {chunks} chunks"),
-            rb.clone(),
-            &mut |b| b.download(false, chunks),
-        )?;
-        run(
-            &format!("upload in {chunks} chunks"),
-            up.clone(),
-            &mut |b| b.upload(false, chunks),
-        )?;
-        run(
-            "shader writes device-local (dispatch only; a download follows)",
-            "device-local".into(),
-            &mut |b| b.shader_write(&fill, false),
-        )?;
-        run(
-            "shader writes host-visible, host reads in place (no copy)",
-            rb.clone(),
-            &mut |b| b.shader_write(&fill, true),
-        )?;
-
-        let memcpy_ms = {
-            let src = vec![7u8; bytes as usize];
-            let mut dst = vec![0u8; bytes as usize];
-            dst.copy_from_slice(&src);
-            median((0..config.repeats.max(1)).map(|_| {
-                let start = Instant::now();
-                dst.copy_from_slice(std::hint::black_box(&src));
-                std::hint::black_box(&dst);
-                start.elapsed().as_secs_f64() * 1e3
-            }))
-        };
+        let variants = measure_variants(&mut bench, config, &fill)?;
         drop(bench);
-
+        let memcpy_ms = memcpy_ms(bytes, config.repeats);
         let settings = Settings {
             photon_map_side: size,
             width: config.width,
@@ -428,6 +347,105 @@ pub fn run_transfer(
         rows,
         notes,
     })
+}
+
+/// Every size up front: one the device cannot hold is the request's fault
+/// (exit 2, with the limit), not a device failure halfway through.
+fn check_sizes(ctx: &Context, sizes: &[u32]) -> Result<()> {
+    if sizes.is_empty() || sizes.contains(&0) {
+        return Err(crate::Error::InvalidSettings(
+            "the size list must hold photon-map sides ≥ 1, e.g. --sizes 64,256".into(),
+        ));
+    }
+    let max_side = crate::render::max_photon_map_side(ctx);
+    if let Some(&side) = sizes.iter().find(|&&side| side > max_side) {
+        return Err(crate::Error::InvalidSettings(format!(
+            "a {side}×{side} photon map is more than {} holds in one buffer; use --sizes up to {max_side}",
+            ctx.info().name
+        )));
+    }
+    Ok(())
+}
+
+/// Every way of moving the map across, each a median of `config.repeats`
+/// after one untimed run (first touch of fresh pages is not the steady state).
+fn measure_variants(
+    bench: &mut RoundTrip,
+    config: &TransferConfig,
+    fill: &ComputePipeline,
+) -> Result<Vec<Variant>> {
+    let bytes = bench.bytes;
+    let (rb, up) = (
+        bench.readback.memory_properties(),
+        bench.upload.memory_properties(),
+    );
+    let mut variants = Vec::new();
+    let mut run = |name: &str,
+                   memory: String,
+                   f: &mut dyn FnMut(&mut RoundTrip) -> Result<Sample>|
+     -> Result<()> {
+        f(bench)?;
+        let samples = (0..config.repeats.max(1))
+            .map(|_| f(bench))
+            .collect::<Result<Vec<_>>>()?;
+        let wall = median(samples.iter().map(|s| s.wall_ms));
+        variants.push(Variant {
+            name: name.into(),
+            gpu_ms: median(samples.iter().map(|s| s.gpu_ms)),
+            host_ms: median(samples.iter().map(|s| s.host_ms)),
+            wall_ms: wall,
+            gb_per_s: bytes as f64 / (wall * 1e-3).max(1e-12) / 1e9,
+            memory,
+        });
+        Ok(())
+    };
+    let chunks = config.chunks;
+    run("download", rb.clone(), &mut |b| b.download(false, 1))?;
+    run("upload", up.clone(), &mut |b| b.upload(false, 1))?;
+    run(
+        "download via upload-kind (write-combined) memory",
+        up.clone(),
+        &mut |b| b.download(true, 1),
+    )?;
+    run(
+        "upload via readback-kind (host-cached) memory",
+        rb.clone(),
+        &mut |b| b.upload(true, 1),
+    )?;
+    run(
+        &format!("download in {chunks} chunks"),
+        rb.clone(),
+        &mut |b| b.download(false, chunks),
+    )?;
+    run(
+        &format!("upload in {chunks} chunks"),
+        up.clone(),
+        &mut |b| b.upload(false, chunks),
+    )?;
+    run(
+        "shader writes device-local (dispatch only; a download follows)",
+        "device-local".into(),
+        &mut |b| b.shader_write(fill, false),
+    )?;
+    run(
+        "shader writes host-visible, host reads in place (no copy)",
+        rb.clone(),
+        &mut |b| b.shader_write(fill, true),
+    )?;
+    Ok(variants)
+}
+
+/// The same bytes copied by this CPU: the floor a staged round trip pays.
+fn memcpy_ms(bytes: u64, repeats: u32) -> f64 {
+    let src = vec![7u8; bytes as usize];
+    let mut dst = vec![0u8; bytes as usize];
+    dst.copy_from_slice(&src);
+    median((0..repeats.max(1)).map(|_| {
+        let start = Instant::now();
+        dst.copy_from_slice(std::hint::black_box(&src));
+        std::hint::black_box(&dst);
+        start.elapsed().as_secs_f64() * 1e3
+    }))
 }
 
 impl TransferReport {

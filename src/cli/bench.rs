@@ -8,10 +8,13 @@ use caustics::bench::transfer::{run_transfer, TransferConfig};
 use caustics::bench::{run_sweep, write_converge_plot, write_plot, SweepConfig};
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
+use caustics::scene::file::RenderDefaults;
+use caustics::scene::Scene;
 use caustics::{Budget, Emission, GatherMode, LightChoice, Pass2, Settings, SortMode};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -173,26 +176,67 @@ fn progress_bar(total: usize) -> ProgressBar {
     bar
 }
 
-/// A report into the outputs asked for ([json, csv, plot]), written to
-/// their temporaries (committed together at the end).
-fn write_report(
-    [json_out, csv_out, plot_out]: [&mut Option<PendingOutput>; 3],
-    json: &[u8],
-    csv: &str,
-    plot: impl FnOnce(u32, u32) -> caustics::Result<Vec<u8>>,
-) -> anyhow::Result<()> {
-    if let Some(out) = json_out {
-        out.write(json)?;
-    }
-    if let Some(out) = csv_out {
-        out.write(csv.as_bytes())?;
-    }
-    if let Some(out) = plot_out {
-        let (w, h) = (900, 600);
-        out.write_png(w, h, &plot(w, h)?)?;
-    }
-    Ok(())
+/// The outputs asked for, claimed before any work so that an unwritable path
+/// fails before minutes of it; written to their temporaries as reports come
+/// and renamed together at the end.
+struct Outputs {
+    json: Option<PendingOutput>,
+    csv: Option<PendingOutput>,
+    plot: Option<PendingOutput>,
 }
+
+impl Outputs {
+    fn claim(args: &BenchArgs) -> anyhow::Result<Self> {
+        let outputs = Self {
+            json: args.json.as_deref().map(PendingOutput::new).transpose()?,
+            csv: args.csv.as_deref().map(PendingOutput::new).transpose()?,
+            plot: args.plot.as_deref().map(PendingOutput::png).transpose()?,
+        };
+        let claimed = outputs.claimed();
+        PendingOutput::check_distinct(&claimed)?;
+        for out in &claimed {
+            super::interrupt::remove_on_exit(out.temporary_path());
+        }
+        Ok(outputs)
+    }
+
+    fn claimed(&self) -> Vec<&PendingOutput> {
+        [&self.json, &self.csv, &self.plot]
+            .into_iter()
+            .flatten()
+            .collect()
+    }
+
+    /// A report into each output asked for.
+    fn write_report(
+        &mut self,
+        json: &[u8],
+        csv: &str,
+        plot: impl FnOnce(u32, u32) -> caustics::Result<Vec<u8>>,
+    ) -> anyhow::Result<()> {
+        if let Some(out) = &mut self.json {
+            out.write(json)?;
+        }
+        if let Some(out) = &mut self.csv {
+            out.write(csv.as_bytes())?;
+        }
+        if let Some(out) = &mut self.plot {
+            let (w, h) = (900, 600);
+            out.write_png(w, h, &plot(w, h)?)?;
+        }
+        Ok(())
+    }
+
+    /// Every output only once all of them are written.
+    fn commit(self) -> anyhow::Result<()> {
+        for out in [self.json, self.csv, self.plot].into_iter().flatten() {
+            out.commit()?;
+        }
+        Ok(())
+    }
+}
+
+type Progress<'a> = dyn FnMut(usize, usize, &str) + 'a;
 
 pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
@@ -206,18 +250,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         time: file.time.unwrap_or(defaults.time),
         ..defaults
     };
-    // Claim the outputs first: an unwritable path fails before minutes of work.
-    let mut json_out = args.json.as_deref().map(PendingOutput::new).transpose()?;
-    let mut csv_out = args.csv.as_deref().map(PendingOutput::new).transpose()?;
-    let mut plot_out = args.plot.as_deref().map(PendingOutput::png).transpose()?;
-    let claimed: Vec<&PendingOutput> = [&json_out, &csv_out, &plot_out]
-        .into_iter()
-        .flatten()
-        .collect();
-    PendingOutput::check_distinct(&claimed)?;
-    for out in &claimed {
-        super::interrupt::remove_on_exit(out.temporary_path());
-    }
+    let mut outputs = Outputs::claim(args)?;
     super::interrupt::install(false);
 
     let ctx = Context::new(&ContextOptions {
@@ -231,108 +264,142 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         b.set_position(done as u64);
         b.set_message(label.to_string());
     };
-
-    if args.converge {
-        let reference_path = args.reference.as_deref().expect("clap requires it");
-        let reference = ReferenceImage::load(reference_path)?;
-        let settings = Settings {
-            photon_map_side: args
-                .photons
-                .unwrap_or(super::render::file_settings(&file).photon_map_side),
-            gather_radius_fraction: base.gather_radius_fraction,
-            alpha: args.alpha.unwrap_or(base.alpha),
-            ..super::render::file_settings(&file)
-        };
-        let budget = Budget {
-            passes: args.passes,
-            seconds: Some(args.seconds.unwrap_or(60.0)),
-        };
-        let file_name = |p: &std::path::Path| {
-            p.file_name()
-                .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into())
-        };
-        let scene_name = args
-            .scene
-            .as_deref()
-            .map_or("the built-in pool".to_string(), file_name);
-        let names = (scene_name.as_str(), file_name(reference_path));
-        let names = (names.0, names.1.as_str());
-        let report = run_converge(&ctx, &scene, &settings, &reference, budget, names, |p| {
-            progress(
-                0,
-                1,
-                &format!(
-                    "{} passes, {:.1} s, rel. L1 {:.2} %",
-                    p.passes,
-                    p.wall_s,
-                    100.0 * p.error.relative_l1
-                ),
-            );
-        })?;
-        if let Some(b) = &bar {
-            b.finish_and_clear();
-        }
-        print!("{}", report.markdown());
-        write_report(
-            [&mut json_out, &mut csv_out, &mut plot_out],
-            &serde_json::to_vec_pretty(&report)?,
-            &report.csv(),
-            |w, h| write_converge_plot(&report, w, h),
-        )?;
+    let markdown = if args.converge {
+        converge(
+            args,
+            &ctx,
+            &scene,
+            &file,
+            &base,
+            &mut progress,
+            &mut outputs,
+        )?
     } else if args.transfer {
-        let config = TransferConfig {
-            sizes: args
-                .sizes
-                .clone()
-                .map_or(TransferConfig::default().sizes, |l| l.0),
-            repeats: args.repeats,
-            width: args.size.0,
-            height: args.size.1,
-            ..TransferConfig::default()
-        };
-        let report = run_transfer(&ctx, &scene, &config, &base, &mut progress)?;
-        if let Some(b) = &bar {
-            b.finish_and_clear();
-        }
-        print!("{}", report.markdown());
-        if let Some(out) = json_out.as_mut() {
-            out.write(&serde_json::to_vec_pretty(&report)?)?;
-        }
+        transfer(args, &ctx, &scene, &base, &mut progress, &mut outputs)?
     } else {
-        let config = SweepConfig {
-            sizes: args
-                .sizes
-                .clone()
-                .map_or_else(|| vec![64, 128, 256, 512], |l| l.0),
-            depths: args.depths.0.clone(),
-            gathers: args.gathers.0.clone(),
-            sorts: args.sorts.0.clone(),
-            emits: args.emits.0.clone(),
-            pass2: args.pass2,
-            base,
-            width: args.size.0,
-            height: args.size.1,
-            frames: args.frames,
-            warmup: args.warmup,
-            budget_s: args.budget_s,
-            sort_repeats: args.repeats,
-        };
-        let report = run_sweep(&ctx, &scene, &config, &mut progress)?;
-        if let Some(b) = &bar {
-            b.finish_and_clear();
-        }
-        print!("{}", report.markdown());
-        write_report(
-            [&mut json_out, &mut csv_out, &mut plot_out],
-            &serde_json::to_vec_pretty(&report)?,
-            &report.csv(),
-            |w, h| write_plot(&report, w, h),
-        )?;
+        sweep(args, &ctx, &scene, base, &mut progress, &mut outputs)?
+    };
+    if let Some(b) = &bar {
+        b.finish_and_clear();
     }
+    print!("{markdown}");
     drop(ctx);
-    // Every output only once all of them are written.
-    for out in [json_out, csv_out, plot_out].into_iter().flatten() {
-        out.commit()?;
-    }
+    outputs.commit()?;
     Ok(super::validation_verdict(args.validate, &log))
+}
+
+/// `--converge`: the error against a reference image as passes add up.
+fn converge(
+    args: &BenchArgs,
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    file: &RenderDefaults,
+    base: &Settings,
+    progress: &mut Progress<'_>,
+    outputs: &mut Outputs,
+) -> anyhow::Result<String> {
+    let reference_path = args.reference.as_deref().expect("clap requires it");
+    let reference = ReferenceImage::load(reference_path)?;
+    let settings = Settings {
+        photon_map_side: args
+            .photons
+            .unwrap_or(super::render::file_settings(file).photon_map_side),
+        gather_radius_fraction: base.gather_radius_fraction,
+        alpha: args.alpha.unwrap_or(base.alpha),
+        ..super::render::file_settings(file)
+    };
+    let budget = Budget {
+        passes: args.passes,
+        seconds: Some(args.seconds.unwrap_or(60.0)),
+    };
+    let file_name = |p: &std::path::Path| {
+        p.file_name()
+            .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into())
+    };
+    let scene_name = args
+        .scene
+        .as_deref()
+        .map_or("the built-in pool".to_string(), file_name);
+    let names = (scene_name.as_str(), file_name(reference_path));
+    let names = (names.0, names.1.as_str());
+    let report = run_converge(ctx, scene, &settings, &reference, budget, names, |p| {
+        progress(
+            0,
+            1,
+            &format!(
+                "{} passes, {:.1} s, rel. L1 {:.2} %",
+                p.passes,
+                p.wall_s,
+                100.0 * p.error.relative_l1
+            ),
+        );
+    })?;
+    outputs.write_report(
+        &serde_json::to_vec_pretty(&report)?,
+        &report.csv(),
+        |w, h| write_converge_plot(&report, w, h),
+    )?;
+    Ok(report.markdown())
+}
+
+/// `--transfer`: the bus round trip in isolation.
+fn transfer(
+    args: &BenchArgs,
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    base: &Settings,
+    progress: &mut Progress<'_>,
+    outputs: &mut Outputs,
+) -> anyhow::Result<String> {
+    let config = TransferConfig {
+        sizes: args
+            .sizes
+            .clone()
+            .map_or(TransferConfig::default().sizes, |l| l.0),
+        repeats: args.repeats,
+        width: args.size.0,
+        height: args.size.1,
+        ..TransferConfig::default()
+    };
+    let report = run_transfer(ctx, scene, &config, base, progress)?;
+    if let Some(out) = outputs.json.as_mut() {
+        out.write(&serde_json::to_vec_pretty(&report)?)?;
+    }
+    Ok(report.markdown())
+}
+
+/// The sweep behind the paper's tables.
+fn sweep(
+    args: &BenchArgs,
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    base: Settings,
+    progress: &mut Progress<'_>,
+    outputs: &mut Outputs,
+) -> anyhow::Result<String> {
+    let config = SweepConfig {
+        sizes: args
+            .sizes
+            .clone()
+            .map_or_else(|| vec![64, 128, 256, 512], |l| l.0),
+        depths: args.depths.0.clone(),
+        gathers: args.gathers.0.clone(),
+        sorts: args.sorts.0.clone(),
+        emits: args.emits.0.clone(),
+        pass2: args.pass2,
+        base,
+        width: args.size.0,
+        height: args.size.1,
+        frames: args.frames,
+        warmup: args.warmup,
+        budget_s: args.budget_s,
+        sort_repeats: args.repeats,
+    };
+    let report = run_sweep(ctx, scene, &config, progress)?;
+    outputs.write_report(
+        &serde_json::to_vec_pretty(&report)?,
+        &report.csv(),
+        |w, h| write_plot(&report, w, h),
+    )?;
+    Ok(report.markdown())
 }

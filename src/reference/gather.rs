@@ -33,23 +33,68 @@ pub fn render_image(
     modes: &GatherConstants,
     photons: &[Photon],
 ) -> Vec<[f32; 4]> {
-    let tracer = SceneTracer::new(scene);
-    let photons = &photons[..params.photon_count as usize];
-    let gathered = |p: Vec3, n: Vec3| gather(photons, p, n, params.gather_radius, modes.kernel);
-    let visible = |from: Vec3, to: Vec3| !tracer.occluded(from, to);
-    let direct = |p: Vec3, n: Vec3| -> Vec3 {
+    let pass = CameraPass {
+        tracer: SceneTracer::new(scene),
+        scene,
+        params,
+        modes,
+        photons: &photons[..params.photon_count as usize],
+    };
+    let (width, height) = (params.width, params.height);
+    let mut image = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (origin, dir) = camera_ray(scene, x, y, width, height);
+            let value = if modes.output_kind == OUTPUT_IRRADIANCE {
+                pass.trace_irradiance(origin, dir)
+            } else {
+                pass.trace_radiance(origin, dir)
+            };
+            image.push([value.x, value.y, value.z, 1.0]);
+        }
+    }
+    image
+}
+
+/// What a camera path needs to shade: the scene, the pass's settings and the
+/// photons it gathers.
+struct CameraPass<'a> {
+    tracer: SceneTracer<'a>,
+    scene: &'a GpuScene,
+    params: &'a GatherParams,
+    modes: &'a GatherConstants,
+    photons: &'a [Photon],
+}
+
+impl CameraPass<'_> {
+    fn gathered(&self, p: Vec3, n: Vec3) -> Vec3 {
+        gather(
+            self.photons,
+            p,
+            n,
+            self.params.gather_radius,
+            self.modes.kernel,
+        )
+    }
+
+    fn visible(&self, from: Vec3, to: Vec3) -> bool {
+        !self.tracer.occluded(from, to)
+    }
+
+    /// Direct irradiance by shadow rays (none when the photons carry it).
+    fn direct(&self, p: Vec3, n: Vec3) -> Vec3 {
         let mut e = Vec3::ZERO;
-        if modes.direct_from_photons != 0 {
+        if self.modes.direct_from_photons != 0 {
             return e;
         }
         let from = p + SURFACE_EPSILON * n;
-        for light in scene.lights() {
+        for light in self.scene.lights() {
             let light_pos = v3(light.position);
             if light.kind != LIGHT_RECT {
                 let to_light = light_pos - p;
                 let r2 = to_light.dot(to_light);
                 let cos_theta = n.dot(to_light) / r2.sqrt();
-                if cos_theta > 0.0 && visible(from, light_pos) {
+                if cos_theta > 0.0 && self.visible(from, light_pos) {
                     e += v3(light.emission) * (cos_theta / r2);
                 }
                 continue;
@@ -65,7 +110,7 @@ pub fn render_image(
                     let r2 = w.dot(w);
                     let w = w / r2.sqrt();
                     let (cos_p, cos_l) = (n.dot(w), -v3(light.normal).dot(w));
-                    if cos_p > 0.0 && cos_l > 0.0 && visible(from, q) {
+                    if cos_p > 0.0 && cos_l > 0.0 && self.visible(from, q) {
                         sum += cos_p * cos_l / r2;
                     }
                 }
@@ -73,29 +118,33 @@ pub fn render_image(
             e += v3(light.emission) * (sum * light.area / (samples * samples) as f32);
         }
         e
-    };
-    // The stack never holds more than depth + 1 nodes. The shader follows the
-    // refracted child at once and keeps only the reflected one waiting; the
-    // order of the hits is the same as popping both from here.
-    let stack_size = modes.trace_depth as usize + 1;
-    let trace_radiance = |origin: Vec3, dir: Vec3| -> Vec3 {
+    }
+
+    /// The stack never holds more than depth + 1 nodes. The shader follows
+    /// the refracted child at once and keeps only the reflected one waiting;
+    /// the order of the hits is the same as popping both from here.
+    fn stack_size(&self) -> usize {
+        self.modes.trace_depth as usize + 1
+    }
+
+    fn trace_radiance(&self, origin: Vec3, dir: Vec3) -> Vec3 {
         let mut stack = vec![(origin, dir, Vec3::ONE, 0u32)];
         let mut radiance = Vec3::ZERO;
         // (position, facing normal, weight * albedo / pi), shaded after the walk.
         let mut diffuse = Vec::new();
         while let Some((o, d, weight, level)) = stack.pop() {
-            let Some(hit) = tracer.intersect(o, d, 1.0e30) else {
-                radiance += weight * v3(scene.sky_radiance);
+            let Some(hit) = self.tracer.intersect(o, d, 1.0e30) else {
+                radiance += weight * v3(self.scene.sky_radiance);
                 continue;
             };
-            let kind = tracer.material_kind(&hit);
-            if kind != MATERIAL_DIFFUSE && level >= modes.trace_depth {
+            let kind = self.tracer.material_kind(&hit);
+            if kind != MATERIAL_DIFFUSE && level >= self.modes.trace_depth {
                 continue;
             }
             if kind == MATERIAL_MIRROR {
                 let n = facing_normal(d, hit.normal);
-                let rw = weight * v3(tracer.material(&hit).unwrap().color);
-                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
+                let rw = weight * v3(self.tracer.material(&hit).unwrap().color);
+                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < self.stack_size() {
                     stack.push((
                         hit.position + SURFACE_EPSILON * n,
                         reflect(d, n),
@@ -106,12 +155,12 @@ pub fn render_image(
                 continue;
             }
             if kind == MATERIAL_DIELECTRIC {
-                let f = tracer.dielectric_interface(d, &hit);
+                let f = self.tracer.dielectric_interface(d, &hit);
                 let reflected = f.reflectance;
                 let rw = weight * reflected;
                 // Reflection pushed first, so the refracted branch is walked
                 // first, as in the shader.
-                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
+                if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < self.stack_size() {
                     stack.push((
                         hit.position + SURFACE_EPSILON * f.normal,
                         reflect(d, f.normal),
@@ -121,7 +170,7 @@ pub fn render_image(
                 }
                 if reflected < 1.0 {
                     let tw = weight * (1.0 - reflected) * f.eta * f.eta;
-                    if tw.max_element() > MIN_PATH_WEIGHT && stack.len() < stack_size {
+                    if tw.max_element() > MIN_PATH_WEIGHT && stack.len() < self.stack_size() {
                         let t = refract(d, f.normal, f.eta).normalize();
                         stack.push((hit.position - SURFACE_EPSILON * f.normal, t, tw, level + 1));
                     }
@@ -129,23 +178,29 @@ pub fn render_image(
                 continue;
             }
             let n = facing_normal(d, hit.normal);
-            diffuse.push((hit.position, n, weight * tracer.diffuse_albedo(&hit) / PI));
+            diffuse.push((
+                hit.position,
+                n,
+                weight * self.tracer.diffuse_albedo(&hit) / PI,
+            ));
         }
         for (p, n, weight) in diffuse {
-            let irradiance = direct(p, n) + gathered(p, n);
-            radiance += weight * (irradiance + scene.ambient_irradiance);
+            let irradiance = self.direct(p, n) + self.gathered(p, n);
+            radiance += weight * (irradiance + self.scene.ambient_irradiance);
         }
         radiance
-    };
-    let trace_irradiance = |mut origin: Vec3, mut dir: Vec3| -> Vec3 {
-        for _ in 0..=modes.trace_depth {
-            let Some(hit) = tracer.intersect(origin, dir, 1.0e30) else {
+    }
+
+    /// Irradiance at the first diffuse surface the ray reaches.
+    fn trace_irradiance(&self, mut origin: Vec3, mut dir: Vec3) -> Vec3 {
+        for _ in 0..=self.modes.trace_depth {
+            let Some(hit) = self.tracer.intersect(origin, dir, 1.0e30) else {
                 return Vec3::ZERO;
             };
-            match tracer.material_kind(&hit) {
+            match self.tracer.material_kind(&hit) {
                 MATERIAL_DIFFUSE => {
                     let n = facing_normal(dir, hit.normal);
-                    return direct(hit.position, n) + gathered(hit.position, n);
+                    return self.direct(hit.position, n) + self.gathered(hit.position, n);
                 }
                 MATERIAL_MIRROR => {
                     let n = facing_normal(dir, hit.normal);
@@ -153,7 +208,7 @@ pub fn render_image(
                     origin = hit.position + SURFACE_EPSILON * n;
                 }
                 _ => {
-                    let f = tracer.dielectric_interface(dir, &hit);
+                    let f = self.tracer.dielectric_interface(dir, &hit);
                     if f.reflectance >= 1.0 {
                         dir = reflect(dir, f.normal);
                         origin = hit.position + SURFACE_EPSILON * f.normal;
@@ -165,21 +220,7 @@ pub fn render_image(
             }
         }
         Vec3::ZERO
-    };
-    let (width, height) = (params.width, params.height);
-    let mut image = Vec::with_capacity((width * height) as usize);
-    for y in 0..height {
-        for x in 0..width {
-            let (origin, dir) = camera_ray(scene, x, y, width, height);
-            let value = if modes.output_kind == OUTPUT_IRRADIANCE {
-                trace_irradiance(origin, dir)
-            } else {
-                trace_radiance(origin, dir)
-            };
-            image.push([value.x, value.y, value.z, 1.0]);
-        }
     }
-    image
 }
 
 /// The ray through the centre of pixel (x, y), as `walk_camera_path` in

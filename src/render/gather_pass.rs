@@ -88,6 +88,9 @@ struct Stages {
     band_rows: u32,
 }
 
+/// Builds one of pass 2's pipelines from its name, SPIR-V and bindings.
+type PipelineMaker<'a> = dyn Fn(&str, &[u8], &[&str]) -> Result<ComputePipeline> + 'a;
+
 impl GatherPass {
     pub fn new(
         ctx: &Arc<Context>,
@@ -97,15 +100,15 @@ impl GatherPass {
         storage_limit: u64,
     ) -> Result<Self> {
         let words = constants.words();
-        let pipeline = |name: &str, spirv: &[u8], bindings: &[&str]| {
-            ComputePipeline::new(
+        let pipeline = |name: &str, spirv: &[u8], bindings: &[&str]| -> Result<ComputePipeline> {
+            Ok(ComputePipeline::new(
                 ctx,
                 name,
                 spirv,
                 bindings,
                 size_of::<GatherParams>() as u32,
                 &words,
-            )
+            )?)
         };
         let kernels = match form {
             Pass2::Fused => Kernels::Fused(pipeline(
@@ -120,82 +123,13 @@ impl GatherPass {
                     "scene_texels",
                 ],
             )?),
-            Pass2::Staged => {
-                let max_hits = 1u64 << constants.trace_depth;
-                // Each queue buffer is one storage buffer and one texel view.
-                let texel_limit = ctx.info().max_texel_buffer_elements * 16;
-                let band_rows = band_rows(width, height, max_hits, storage_limit.min(texel_limit));
-                let band_pixels = width as u64 * band_rows as u64;
-                let slots = band_pixels * max_hits;
-                let hit_bytes = slots * size_of::<ShadingPoint>() as u64;
-                if hit_bytes > storage_limit.min(texel_limit) {
-                    return Err(Error::InvalidSettings(format!(
-                        "one row of {width} pixels at depth {} may queue {hit_bytes} bytes of \
-                         diffuse hits, more than {} holds in one buffer; use --pass2 fused, \
-                         a narrower image or a lower --depth",
-                        constants.trace_depth,
-                        ctx.info().name
-                    )));
-                }
-                Kernels::Staged(Box::new(Stages {
-                    walk: pipeline(
-                        "gather_walk",
-                        shaders::GATHER_WALK,
-                        &["SceneBuffer", "PixelPaths", "Hits", "Queue", "scene_texels"],
-                    )?,
-                    direct: (constants.direct_from_photons == 0)
-                        .then(|| {
-                            pipeline(
-                                "gather_direct",
-                                shaders::GATHER_DIRECT,
-                                &[
-                                    "SceneBuffer",
-                                    "hits",
-                                    "Queue",
-                                    "DirectResults",
-                                    "scene_texels",
-                                ],
-                            )
-                        })
-                        .transpose()?,
-                    photons: pipeline(
-                        "gather_photons",
-                        shaders::GATHER_PHOTONS,
-                        &[
-                            "SceneBuffer",
-                            "photon_texels",
-                            "cell_start_texels",
-                            "hits",
-                            "Queue",
-                            "direct_results",
-                            "GatherResults",
-                            "scene_texels",
-                        ],
-                    )?,
-                    resolve: pipeline(
-                        "gather_resolve",
-                        shaders::GATHER_RESOLVE,
-                        &[
-                            "pixel_paths",
-                            "gather_results",
-                            "radiance_image",
-                            "GatherCounts",
-                        ],
-                    )?,
-                    pixel_paths: records::<PixelPath>(ctx, "pixel paths", band_pixels)?,
-                    hits: records::<ShadingPoint>(ctx, "hit queue", slots)?,
-                    direct_results: records::<DirectResult>(ctx, "direct results", slots)?,
-                    gather_results: records::<GatherResult>(ctx, "gather results", slots)?,
-                    queue: Buffer::new(
-                        ctx,
-                        "hit queue length",
-                        size_of::<HitQueue>() as u64,
-                        BufferUsage::STORAGE | BufferUsage::INDIRECT | BufferUsage::TRANSFER_DST,
-                        MemoryKind::DeviceLocal,
-                    )?,
-                    band_rows,
-                }))
-            }
+            Pass2::Staged => Kernels::Staged(Box::new(Stages::new(
+                ctx,
+                &pipeline,
+                (width, height),
+                constants,
+                storage_limit,
+            )?)),
         };
         Ok(Self {
             kernels,
@@ -283,6 +217,89 @@ impl GatherPass {
 }
 
 impl Stages {
+    fn new(
+        ctx: &Arc<Context>,
+        pipeline: &PipelineMaker<'_>,
+        (width, height): (u32, u32),
+        constants: &GatherConstants,
+        storage_limit: u64,
+    ) -> Result<Self> {
+        let max_hits = 1u64 << constants.trace_depth;
+        // Each queue buffer is one storage buffer and one texel view.
+        let texel_limit = ctx.info().max_texel_buffer_elements * 16;
+        let band_rows = band_rows(width, height, max_hits, storage_limit.min(texel_limit));
+        let band_pixels = width as u64 * band_rows as u64;
+        let slots = band_pixels * max_hits;
+        let hit_bytes = slots * size_of::<ShadingPoint>() as u64;
+        if hit_bytes > storage_limit.min(texel_limit) {
+            return Err(Error::InvalidSettings(format!(
+                "one row of {width} pixels at depth {} may queue {hit_bytes} bytes of \
+                 diffuse hits, more than {} holds in one buffer; use --pass2 fused, \
+                 a narrower image or a lower --depth",
+                constants.trace_depth,
+                ctx.info().name
+            )));
+        }
+        Ok(Stages {
+            walk: pipeline(
+                "gather_walk",
+                shaders::GATHER_WALK,
+                &["SceneBuffer", "PixelPaths", "Hits", "Queue", "scene_texels"],
+            )?,
+            direct: (constants.direct_from_photons == 0)
+                .then(|| {
+                    pipeline(
+                        "gather_direct",
+                        shaders::GATHER_DIRECT,
+                        &[
+                            "SceneBuffer",
+                            "hits",
+                            "Queue",
+                            "DirectResults",
+                            "scene_texels",
+                        ],
+                    )
+                })
+                .transpose()?,
+            photons: pipeline(
+                "gather_photons",
+                shaders::GATHER_PHOTONS,
+                &[
+                    "SceneBuffer",
+                    "photon_texels",
+                    "cell_start_texels",
+                    "hits",
+                    "Queue",
+                    "direct_results",
+                    "GatherResults",
+                    "scene_texels",
+                ],
+            )?,
+            resolve: pipeline(
+                "gather_resolve",
+                shaders::GATHER_RESOLVE,
+                &[
+                    "pixel_paths",
+                    "gather_results",
+                    "radiance_image",
+                    "GatherCounts",
+                ],
+            )?,
+            pixel_paths: records::<PixelPath>(ctx, "pixel paths", band_pixels)?,
+            hits: records::<ShadingPoint>(ctx, "hit queue", slots)?,
+            direct_results: records::<DirectResult>(ctx, "direct results", slots)?,
+            gather_results: records::<GatherResult>(ctx, "gather results", slots)?,
+            queue: Buffer::new(
+                ctx,
+                "hit queue length",
+                size_of::<HitQueue>() as u64,
+                BufferUsage::STORAGE | BufferUsage::INDIRECT | BufferUsage::TRANSFER_DST,
+                MemoryKind::DeviceLocal,
+            )?,
+            band_rows,
+        })
+    }
+
     fn band_count(&self, height: u32) -> u32 {
         height.div_ceil(self.band_rows)
     }
@@ -306,114 +323,135 @@ impl Stages {
                 band_rows: rows,
                 ..*params
             };
-            let push = bytemuck::bytes_of(&params);
             let stamp = first + band * STAMPS_PER_BAND;
-            if band > 0 {
-                // The last band's shading stages read the queue's length.
-                rec.barrier(&[
-                    Barrier::buffer(
-                        &self.queue,
-                        Access::IndirectCommandRead,
-                        Access::TransferWrite,
-                    ),
-                    Barrier::buffer(
-                        &self.queue,
-                        Access::ComputeShaderRead,
-                        Access::TransferWrite,
-                    ),
-                ]);
-            }
-            rec.update_buffer(&self.queue, bytemuck::cast_slice(&[HitQueue::EMPTY]));
-            let mut before_walk = vec![Barrier::buffer(
-                &self.queue,
-                Access::TransferWrite,
-                Access::ComputeShaderWrite,
-            )];
-            if band > 0 {
-                // The last band's stages read the buffers this walk rewrites,
-                // and its resolve wrote the image and counts this one writes.
-                before_walk.push(Barrier::memory(
-                    Access::ComputeShaderWrite,
-                    Access::ComputeShaderWrite,
-                ));
-            }
-            rec.barrier(&before_walk);
-            rec.bind(
-                &self.walk,
-                &[
-                    ("SceneBuffer", Binding::Buffer(targets.scene)),
-                    ("PixelPaths", Binding::Buffer(&self.pixel_paths)),
-                    ("Hits", Binding::Buffer(&self.hits)),
-                    ("Queue", Binding::Buffer(&self.queue)),
-                    ("scene_texels", Binding::Texels(targets.scene)),
-                ],
-                push,
-            );
-            rec.dispatch(groups_x, rows.div_ceil(WORKGROUP_SIDE), 1);
-            rec.timestamp(queries, stamp);
+            self.reset_queue(rec, band);
+            self.record_band(rec, targets, &params, queries, stamp, groups_x);
+        }
+    }
 
+    /// Empties the hit queue before band `band`'s walk, after the last
+    /// band's stages are done with it.
+    fn reset_queue(&self, rec: &mut Recorder<'_>, band: u32) {
+        if band > 0 {
+            // The last band's shading stages read the queue's length.
             rec.barrier(&[
                 Barrier::buffer(
                     &self.queue,
-                    Access::ComputeShaderWrite,
                     Access::IndirectCommandRead,
+                    Access::TransferWrite,
                 ),
-                Barrier::memory(Access::ComputeShaderWrite, Access::ComputeShaderRead),
-            ]);
-            if let Some(direct) = &self.direct {
-                rec.bind(
-                    direct,
-                    &[
-                        ("SceneBuffer", Binding::Buffer(targets.scene)),
-                        ("hits", Binding::Texels(&self.hits)),
-                        ("Queue", Binding::Buffer(&self.queue)),
-                        ("DirectResults", Binding::Buffer(&self.direct_results)),
-                        ("scene_texels", Binding::Texels(targets.scene)),
-                    ],
-                    push,
-                );
-                rec.dispatch_indirect(&self.queue, 0);
-                rec.barrier(&[Barrier::buffer(
-                    &self.direct_results,
-                    Access::ComputeShaderWrite,
+                Barrier::buffer(
+                    &self.queue,
                     Access::ComputeShaderRead,
-                )]);
-            }
-            rec.timestamp(queries, stamp + 1);
+                    Access::TransferWrite,
+                ),
+            ]);
+        }
+        rec.update_buffer(&self.queue, bytemuck::cast_slice(&[HitQueue::EMPTY]));
+        let mut before_walk = vec![Barrier::buffer(
+            &self.queue,
+            Access::TransferWrite,
+            Access::ComputeShaderWrite,
+        )];
+        if band > 0 {
+            // The last band's stages read the buffers this walk rewrites,
+            // and its resolve wrote the image and counts this one writes.
+            before_walk.push(Barrier::memory(
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            ));
+        }
+        rec.barrier(&before_walk);
+    }
+
+    /// One band's walk, direct light, photon gather and resolve, each
+    /// followed by its timestamp from `stamp`.
+    fn record_band(
+        &self,
+        rec: &mut Recorder<'_>,
+        targets: &GatherTargets<'_>,
+        params: &GatherParams,
+        queries: &TimestampQueries,
+        stamp: u32,
+        groups_x: u32,
+    ) {
+        let push = bytemuck::bytes_of(params);
+        let rows = params.band_rows;
+        rec.bind(
+            &self.walk,
+            &[
+                ("SceneBuffer", Binding::Buffer(targets.scene)),
+                ("PixelPaths", Binding::Buffer(&self.pixel_paths)),
+                ("Hits", Binding::Buffer(&self.hits)),
+                ("Queue", Binding::Buffer(&self.queue)),
+                ("scene_texels", Binding::Texels(targets.scene)),
+            ],
+            push,
+        );
+        rec.dispatch(groups_x, rows.div_ceil(WORKGROUP_SIDE), 1);
+        rec.timestamp(queries, stamp);
+
+        rec.barrier(&[
+            Barrier::buffer(
+                &self.queue,
+                Access::ComputeShaderWrite,
+                Access::IndirectCommandRead,
+            ),
+            Barrier::memory(Access::ComputeShaderWrite, Access::ComputeShaderRead),
+        ]);
+        if let Some(direct) = &self.direct {
             rec.bind(
-                &self.photons,
+                direct,
                 &[
                     ("SceneBuffer", Binding::Buffer(targets.scene)),
-                    ("photon_texels", Binding::Texels(targets.map)),
-                    ("cell_start_texels", Binding::Texels(targets.cell_starts)),
                     ("hits", Binding::Texels(&self.hits)),
                     ("Queue", Binding::Buffer(&self.queue)),
-                    ("direct_results", Binding::Texels(&self.direct_results)),
-                    ("GatherResults", Binding::Buffer(&self.gather_results)),
+                    ("DirectResults", Binding::Buffer(&self.direct_results)),
                     ("scene_texels", Binding::Texels(targets.scene)),
                 ],
                 push,
             );
             rec.dispatch_indirect(&self.queue, 0);
-            rec.timestamp(queries, stamp + 2);
-
-            rec.barrier(&[Barrier::memory(
+            rec.barrier(&[Barrier::buffer(
+                &self.direct_results,
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderRead,
             )]);
-            rec.bind(
-                &self.resolve,
-                &[
-                    ("pixel_paths", Binding::Texels(&self.pixel_paths)),
-                    ("gather_results", Binding::Texels(&self.gather_results)),
-                    ("radiance_image", Binding::Image(targets.image)),
-                    ("GatherCounts", Binding::Buffer(targets.gather_counts)),
-                ],
-                push,
-            );
-            rec.dispatch(groups_x, rows.div_ceil(WORKGROUP_SIDE), 1);
-            rec.timestamp(queries, stamp + 3);
         }
+        rec.timestamp(queries, stamp + 1);
+        rec.bind(
+            &self.photons,
+            &[
+                ("SceneBuffer", Binding::Buffer(targets.scene)),
+                ("photon_texels", Binding::Texels(targets.map)),
+                ("cell_start_texels", Binding::Texels(targets.cell_starts)),
+                ("hits", Binding::Texels(&self.hits)),
+                ("Queue", Binding::Buffer(&self.queue)),
+                ("direct_results", Binding::Texels(&self.direct_results)),
+                ("GatherResults", Binding::Buffer(&self.gather_results)),
+                ("scene_texels", Binding::Texels(targets.scene)),
+            ],
+            push,
+        );
+        rec.dispatch_indirect(&self.queue, 0);
+        rec.timestamp(queries, stamp + 2);
+
+        rec.barrier(&[Barrier::memory(
+            Access::ComputeShaderWrite,
+            Access::ComputeShaderRead,
+        )]);
+        rec.bind(
+            &self.resolve,
+            &[
+                ("pixel_paths", Binding::Texels(&self.pixel_paths)),
+                ("gather_results", Binding::Texels(&self.gather_results)),
+                ("radiance_image", Binding::Image(targets.image)),
+                ("GatherCounts", Binding::Buffer(targets.gather_counts)),
+            ],
+            push,
+        );
+        rec.dispatch(groups_x, rows.div_ceil(WORKGROUP_SIDE), 1);
+        rec.timestamp(queries, stamp + 3);
     }
 }
 

@@ -9,18 +9,18 @@ impl Renderer {
     /// The unsorted photon map as pass 1 of the last frame left it (for
     /// inspection and tests; a separate copy, not part of a frame).
     pub fn photon_map(&self) -> Result<Vec<Photon>> {
-        self.copy_out(&self.photons)
+        self.copy_out(&self.map.photons)
     }
 
     /// The map pass 2 of the last frame read (sorted and grid modes): the
     /// sorted photons, as many slots as it read.
     pub fn sorted_map(&self) -> Result<Vec<Photon>> {
-        self.copy_out(&self.sorted_photons)
+        self.copy_out(&self.map.sorted_photons)
     }
 
     /// The grid gather's cell table of the last frame.
     pub fn cell_starts(&self) -> Result<Vec<u32>> {
-        self.copy_out(&self.cell_starts)
+        self.copy_out(&self.map.cell_starts)
     }
 
     /// A device-local buffer copied out through its own readback buffer, so
@@ -49,7 +49,7 @@ impl Renderer {
     /// The map as the last CPU-sorted frame downloaded it, unsorted (what the
     /// CPU sort received); for measuring other sorts on the same data.
     pub fn downloaded_map(&self) -> Result<Vec<Photon>> {
-        Ok(self.photon_download.read_vec()?)
+        Ok(self.map.photon_download.read_vec()?)
     }
 
     /// The scene as uploaded to the GPU.

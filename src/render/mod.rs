@@ -10,6 +10,7 @@
 //! - `stats`: what a frame reports; `inspect`: what tests look into;
 //! - `params`: the push constants and records shared with the shaders.
 
+mod buffers;
 mod gather_pass;
 mod inspect;
 pub mod params;
@@ -18,6 +19,7 @@ mod settings;
 mod stages;
 mod stats;
 
+use buffers::{ImageBuffers, MapBuffers, COUNTER_BYTES, PHOTON_COUNTERS};
 use gather_pass::{GatherPass, GatherTargets, StageTimes};
 
 use crate::abi::PIXEL_DONE;
@@ -25,9 +27,7 @@ pub use crate::modes::{
     DirectLight, Emission, GatherMode, Kernel, ModeName, Output, Pass2, SortMode,
 };
 pub use progressive::{Budget, DEFAULT_ALPHA};
-use settings::{
-    check_scene_ranges, storage_limit, GATHER_COUNT_BYTES, PHOTON_BYTES, WORKGROUP_SIDE,
-};
+use settings::{check_scene_ranges, storage_limit, PHOTON_BYTES, WORKGROUP_SIDE};
 pub use settings::{
     max_photon_map_side, Settings, MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME,
     MIN_GATHER_RADIUS_FRACTION,
@@ -41,7 +41,7 @@ use progressive::{pass_seed, PassTotals};
 use crate::error::{Error, Result};
 use crate::gpu::{
     Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind, Recorder,
-    StorageImage, TexelFormat, TimestampQueries,
+    TexelFormat, TimestampQueries,
 };
 use crate::photon::radix::{GpuSort, SortKey};
 use crate::photon::{sort_photon_map, Grid, Photon};
@@ -52,11 +52,6 @@ use params::{
 };
 use std::sync::Arc;
 use std::time::Instant;
-
-/// Pass 1's counters: a photon's four fates, then the invocations the
-/// device's loop limit cut short.
-const PHOTON_COUNTERS: usize = 5;
-const COUNTER_BYTES: u64 = PHOTON_COUNTERS as u64 * 4;
 
 /// One rendered frame: linear radiance (rgba32f, row-major, top row first)
 /// and what it cost.
@@ -84,26 +79,10 @@ pub struct Renderer {
     /// Aimed emission's cell table (a placeholder word when uniform).
     emit_cells: Vec<u32>,
     emit_buffer: Buffer,
-    /// Pass 1 writes here (device-local).
-    photons: Buffer,
-    photon_download: Buffer,
-    photon_upload: Buffer,
-    /// The sorted map pass 2 reads in sorted and grid modes (device-local).
-    sorted_photons: Buffer,
-    /// Grid gather: cell c holds sorted slots [starts[c], starts[c + 1]).
-    cell_starts: Buffer,
-    cell_upload: Buffer,
-    counters: Buffer,
-    counters_readback: Buffer,
-    image: StorageImage,
-    image_readback: Buffer,
-    gather_counts: Buffer,
-    gather_counts_readback: Buffer,
-    /// Progressive rendering: the sums over passes of the image and of the
-    /// gather counts (device-local), and what adds a pass into them.
+    map: MapBuffers,
+    frame: ImageBuffers,
+    /// Adds a pass into the frame's sums.
     accumulate: ComputePipeline,
-    radiance_sum: Buffer,
-    count_sum: Buffer,
     /// Passes added into the sums since `reset`, and what they add up to.
     passes: u32,
     /// The pass in progress, or the last one run.
@@ -133,15 +112,6 @@ impl Renderer {
         check_scene_ranges(scene)?;
         let map_bytes = settings.photon_count() * PHOTON_BYTES;
         let entries_per_photon = settings.sorted_slots_per_photon();
-        let sorted_bytes = map_bytes * entries_per_photon as u64;
-        let image = StorageImage::new(ctx, "radiance", settings.width, settings.height)?;
-        let image_bytes = image.byte_size();
-        let pixel_count = settings.width as u64 * settings.height as u64;
-        let storage = BufferUsage::STORAGE;
-        let (src, dst) = (BufferUsage::TRANSFER_SRC, BufferUsage::TRANSFER_DST);
-        let buffer = |name: &str, bytes: u64, usage: BufferUsage, kind: MemoryKind| {
-            Buffer::new(ctx, name, bytes, usage, kind)
-        };
         let mut gpu_scene = GpuScene::new(
             scene,
             settings.time,
@@ -155,40 +125,16 @@ impl Renderer {
         let gather_radius = settings.gather_radius_fraction * scene.size();
         let (lo, hi) = scene.bounds();
         let grid = Grid::for_radius(lo, hi, gather_radius);
-        let table_bytes = if settings.gather == GatherMode::Grid {
-            (grid.cell_count() as u64 + 1) * 4
-        } else {
-            16
-        };
-        if table_bytes / 4 > ctx.info().max_texel_buffer_elements {
-            return Err(Error::InvalidSettings(format!(
-                "the grid gather's {} cells are more than {} can index; use a larger --epsilon",
-                grid.cell_count(),
-                ctx.info().name
-            )));
-        }
-        let rgba32 = TexelFormat::Rgba32Uint;
+        let map = MapBuffers::new(
+            ctx,
+            map_bytes,
+            map_bytes * entries_per_photon as u64,
+            cell_table_bytes(ctx, settings, &grid)?,
+        )?;
         let gpu_sort = (settings.sort == SortMode::Gpu)
             .then(|| GpuSort::new(ctx, settings.photon_count() as u32 * entries_per_photon))
             .transpose()?;
-        let scene_count = |count: u32| {
-            if settings.specialize_scene_counts {
-                count
-            } else {
-                COUNT_FROM_SCENE
-            }
-        };
-        let gather_constants = GatherConstants {
-            scene_features: gpu_scene.features(),
-            gather_mode: settings.gather as u32,
-            kernel: settings.kernel as u32,
-            output_kind: settings.output as u32,
-            direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
-            trace_depth: settings.trace_depth,
-            light_count: scene_count(gpu_scene.light_count),
-            primitive_count: scene_count(gpu_scene.primitive_count),
-            wave_count: scene_count(gpu_scene.wave_count),
-        };
+        let gather_constants = gather_constants(settings, &gpu_scene);
         let gather_pass = GatherPass::new(
             ctx,
             settings.pass2,
@@ -201,7 +147,6 @@ impl Renderer {
         let timestamp_count = 4 + gather_pass.timestamp_count() + 1;
         let renderer = Self {
             settings: settings.clone(),
-            gpu_scene,
             emitted_power: scene.emitted_power().into(),
             gather_radius,
             sort_axis: scene.sort_axis(),
@@ -229,68 +174,20 @@ impl Renderer {
                 ctx,
                 "scene",
                 std::mem::size_of::<GpuScene>() as u64,
-                BufferUsage::UNIFORM | dst,
-                rgba32,
+                BufferUsage::UNIFORM | BufferUsage::TRANSFER_DST,
+                TexelFormat::Rgba32Uint,
             )?,
-            emit_buffer: buffer(
+            emit_buffer: Buffer::new(
+                ctx,
                 "emission cells",
                 (emit_cells.len().max(1) * 4) as u64,
-                storage | dst,
+                BufferUsage::STORAGE | BufferUsage::TRANSFER_DST,
                 MemoryKind::DeviceLocal,
             )?,
+            gpu_scene,
             emit_cells,
-            // Texel views: pass 2 reads the maps and the cell table as
-            // texels (glsl/photon_gather.glsl).
-            photons: Buffer::with_texel_view(ctx, "photons", map_bytes, storage | src, rgba32)?,
-            photon_download: buffer("photon download", map_bytes, dst, MemoryKind::Readback)?,
-            photon_upload: buffer("photon upload", sorted_bytes, src, MemoryKind::Upload)?,
-            // TRANSFER_SRC: `sorted_map` copies it out for inspection.
-            sorted_photons: Buffer::with_texel_view(
-                ctx,
-                "sorted photons",
-                sorted_bytes,
-                storage | src | dst,
-                rgba32,
-            )?,
-            cell_starts: Buffer::with_texel_view(
-                ctx,
-                "cell starts",
-                table_bytes,
-                storage | src | dst,
-                TexelFormat::R32Uint,
-            )?,
-            cell_upload: buffer("cell starts upload", table_bytes, src, MemoryKind::Upload)?,
-            counters: buffer(
-                "photon counters",
-                COUNTER_BYTES,
-                storage | src | dst,
-                MemoryKind::DeviceLocal,
-            )?,
-            counters_readback: buffer(
-                "photon counters readback",
-                COUNTER_BYTES,
-                dst,
-                MemoryKind::Readback,
-            )?,
-            image_readback: buffer(
-                "radiance readback",
-                image.byte_size(),
-                dst,
-                MemoryKind::Readback,
-            )?,
-            image,
-            gather_counts: buffer(
-                "gather counts",
-                pixel_count * GATHER_COUNT_BYTES,
-                storage | src | dst,
-                MemoryKind::DeviceLocal,
-            )?,
-            gather_counts_readback: buffer(
-                "gather counts readback",
-                pixel_count * GATHER_COUNT_BYTES,
-                dst,
-                MemoryKind::Readback,
-            )?,
+            map,
+            frame: ImageBuffers::new(ctx, settings.width, settings.height)?,
             accumulate: ComputePipeline::new(
                 ctx,
                 "accumulate",
@@ -298,18 +195,6 @@ impl Renderer {
                 &["pass_image", "PassCounts", "RadianceSum", "CountSum"],
                 std::mem::size_of::<AccumulateParams>() as u32,
                 &[],
-            )?,
-            radiance_sum: buffer(
-                "radiance sum",
-                image_bytes,
-                storage | src,
-                MemoryKind::DeviceLocal,
-            )?,
-            count_sum: buffer(
-                "gather count sum",
-                pixel_count * GATHER_COUNT_BYTES,
-                storage | src,
-                MemoryKind::DeviceLocal,
             )?,
             passes: 0,
             pass_index: 0,
@@ -373,6 +258,45 @@ impl Renderer {
             Ok(())
         })?;
         Ok(())
+    }
+}
+
+/// The grid gather's cell table (a placeholder in the other modes), refused
+/// when the device cannot index it as texels.
+fn cell_table_bytes(ctx: &Context, settings: &Settings, grid: &Grid) -> Result<u64> {
+    if settings.gather != GatherMode::Grid {
+        return Ok(16);
+    }
+    let cells = grid.cell_count() as u64 + 1;
+    if cells > ctx.info().max_texel_buffer_elements {
+        return Err(Error::InvalidSettings(format!(
+            "the grid gather's {} cells are more than {} can index; use a larger --epsilon",
+            grid.cell_count(),
+            ctx.info().name
+        )));
+    }
+    Ok(cells * 4)
+}
+
+/// The specialization constants both passes are built with.
+fn gather_constants(settings: &Settings, gpu_scene: &GpuScene) -> GatherConstants {
+    let scene_count = |count: u32| {
+        if settings.specialize_scene_counts {
+            count
+        } else {
+            COUNT_FROM_SCENE
+        }
+    };
+    GatherConstants {
+        scene_features: gpu_scene.features(),
+        gather_mode: settings.gather as u32,
+        kernel: settings.kernel as u32,
+        output_kind: settings.output as u32,
+        direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
+        trace_depth: settings.trace_depth,
+        light_count: scene_count(gpu_scene.light_count),
+        primitive_count: scene_count(gpu_scene.primitive_count),
+        wave_count: scene_count(gpu_scene.wave_count),
     }
 }
 

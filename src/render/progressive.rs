@@ -188,8 +188,8 @@ impl Renderer {
         assert!(self.passes > 0, "Renderer::frame before any pass");
         let start = Instant::now();
         let readback_ms = self.read_back_sums()?;
-        let sums = self.image_readback.read_vec::<[f32; 4]>()?;
-        let counts = self.gather_counts_readback.read_vec::<[u32; 4]>()?;
+        let sums = self.frame.image_readback.read_vec::<[f32; 4]>()?;
+        let counts = self.frame.gather_counts_readback.read_vec::<[u32; 4]>()?;
         let passes = self.passes;
         let inverse = 1.0 / passes as f32;
         let radiance = if passes == 1 {
@@ -239,25 +239,25 @@ impl Renderer {
             rec.timestamp(q, 0);
             rec.barrier(&[
                 Barrier::buffer(
-                    &self.radiance_sum,
+                    &self.frame.radiance_sum,
                     Access::ComputeShaderWrite,
                     Access::TransferRead,
                 ),
                 Barrier::buffer(
-                    &self.count_sum,
+                    &self.frame.count_sum,
                     Access::ComputeShaderWrite,
                     Access::TransferRead,
                 ),
             ]);
             rec.copy_buffer(
-                &self.radiance_sum,
-                &self.image_readback,
-                self.radiance_sum.size(),
+                &self.frame.radiance_sum,
+                &self.frame.image_readback,
+                self.frame.radiance_sum.size(),
             );
             rec.copy_buffer(
-                &self.count_sum,
-                &self.gather_counts_readback,
-                self.count_sum.size(),
+                &self.frame.count_sum,
+                &self.frame.gather_counts_readback,
+                self.frame.count_sum.size(),
             );
             rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
             rec.timestamp(q, 1);

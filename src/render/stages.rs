@@ -45,17 +45,17 @@ impl Renderer {
     pub(super) fn record_photon_pass(&self, rec: &mut Recorder<'_>) {
         let side = self.settings.photon_map_side;
         let params = self.photon_pass_params();
-        rec.fill_buffer(&self.counters, 0);
+        rec.fill_buffer(&self.map.counters, 0);
         rec.barrier(&[
             Barrier::buffer(
-                &self.counters,
+                &self.map.counters,
                 Access::TransferWrite,
                 Access::ComputeShaderWrite,
             ),
             // The previous frame's reads of the map (its copy or its sort)
             // finish before this frame overwrites it.
             Barrier::buffer(
-                &self.photons,
+                &self.map.photons,
                 Access::TransferRead,
                 Access::ComputeShaderWrite,
             ),
@@ -64,8 +64,8 @@ impl Renderer {
             &self.photon_pass,
             &[
                 ("SceneBuffer", Binding::Buffer(&self.scene_buffer)),
-                ("PhotonMap", Binding::Buffer(&self.photons)),
-                ("PhotonCounters", Binding::Buffer(&self.counters)),
+                ("PhotonMap", Binding::Buffer(&self.map.photons)),
+                ("PhotonCounters", Binding::Buffer(&self.map.counters)),
                 ("EmitCells", Binding::Buffer(&self.emit_buffer)),
                 ("scene_texels", Binding::Texels(&self.scene_buffer)),
             ],
@@ -80,20 +80,28 @@ impl Renderer {
     pub(super) fn record_download(&self, rec: &mut Recorder<'_>, map: bool) {
         rec.barrier(&[
             Barrier::buffer(
-                &self.photons,
+                &self.map.photons,
                 Access::ComputeShaderWrite,
                 Access::TransferRead,
             ),
             Barrier::buffer(
-                &self.counters,
+                &self.map.counters,
                 Access::ComputeShaderWrite,
                 Access::TransferRead,
             ),
         ]);
         if map {
-            rec.copy_buffer(&self.photons, &self.photon_download, self.photons.size());
+            rec.copy_buffer(
+                &self.map.photons,
+                &self.map.photon_download,
+                self.map.photons.size(),
+            );
         }
-        rec.copy_buffer(&self.counters, &self.counters_readback, COUNTER_BYTES);
+        rec.copy_buffer(
+            &self.map.counters,
+            &self.map.counters_readback,
+            COUNTER_BYTES,
+        );
         rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
     }
 
@@ -109,11 +117,15 @@ impl Renderer {
         first: u32,
     ) {
         let q = &self.timestamps;
-        rec.fill_buffer(&self.gather_counts, 0);
+        rec.fill_buffer(&self.frame.gather_counts, 0);
         rec.barrier(&[
-            Barrier::image(&self.image, Access::Nothing, Access::ComputeShaderWrite),
+            Barrier::image(
+                &self.frame.image,
+                Access::Nothing,
+                Access::ComputeShaderWrite,
+            ),
             Barrier::buffer(
-                &self.gather_counts,
+                &self.frame.gather_counts,
                 Access::TransferWrite,
                 Access::ComputeShaderWrite,
             ),
@@ -121,42 +133,42 @@ impl Renderer {
         let targets = GatherTargets {
             scene: &self.scene_buffer,
             map,
-            cell_starts: &self.cell_starts,
-            image: &self.image,
-            gather_counts: &self.gather_counts,
+            cell_starts: &self.map.cell_starts,
+            image: &self.frame.image,
+            gather_counts: &self.frame.gather_counts,
         };
         self.gather_pass
             .record(rec, &targets, &self.gather_params(photon_count), q, first);
         let accumulated = first + self.gather_pass.timestamp_count();
         rec.barrier(&[
             Barrier::image(
-                &self.image,
+                &self.frame.image,
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderRead,
             ),
             Barrier::buffer(
-                &self.gather_counts,
+                &self.frame.gather_counts,
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderRead,
             ),
             // The last pass's sums (or a snapshot's copy of them) first.
             Barrier::buffer(
-                &self.radiance_sum,
+                &self.frame.radiance_sum,
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderWrite,
             ),
             Barrier::buffer(
-                &self.count_sum,
+                &self.frame.count_sum,
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderWrite,
             ),
             Barrier::buffer(
-                &self.radiance_sum,
+                &self.frame.radiance_sum,
                 Access::TransferRead,
                 Access::ComputeShaderWrite,
             ),
             Barrier::buffer(
-                &self.count_sum,
+                &self.frame.count_sum,
                 Access::TransferRead,
                 Access::ComputeShaderWrite,
             ),
@@ -171,10 +183,10 @@ impl Renderer {
         rec.bind(
             &self.accumulate,
             &[
-                ("pass_image", Binding::Image(&self.image)),
-                ("PassCounts", Binding::Buffer(&self.gather_counts)),
-                ("RadianceSum", Binding::Buffer(&self.radiance_sum)),
-                ("CountSum", Binding::Buffer(&self.count_sum)),
+                ("pass_image", Binding::Image(&self.frame.image)),
+                ("PassCounts", Binding::Buffer(&self.frame.gather_counts)),
+                ("RadianceSum", Binding::Buffer(&self.frame.radiance_sum)),
+                ("CountSum", Binding::Buffer(&self.frame.count_sum)),
             ],
             bytemuck::bytes_of(&params),
         );
@@ -219,14 +231,14 @@ impl Renderer {
             } else {
                 0.0
             },
-            download_bytes: if download { self.photons.size() } else { 0 },
+            download_bytes: if download { self.map.photons.size() } else { 0 },
         })
     }
 
     /// The photon fates [stored, escaped, direct, exhausted]; an error if
     /// the device's loop limit cut any photon's trace short.
     pub(super) fn read_counters(&self) -> Result<[u32; 4]> {
-        let c = self.counters_readback.read_vec::<u32>()?;
+        let c = self.map.counters_readback.read_vec::<u32>()?;
         // Every photon ends with exactly one fate. One with none was cut off
         // before it could say so, which the shader's own probe cannot see
         // (llvmpipe may leave the rest of the invocation masked off).
@@ -264,7 +276,7 @@ impl Renderer {
     /// table) into upload staging.
     pub(super) fn sort_on_cpu(&mut self) -> Result<Sorted> {
         let start = Instant::now();
-        let mut map: Vec<Photon> = self.photon_download.read_vec()?;
+        let mut map: Vec<Photon> = self.map.photon_download.read_vec()?;
         let copied_out = start.elapsed();
         let start = Instant::now();
         let (stored, table) = if self.settings.gather == GatherMode::Grid {
@@ -276,9 +288,9 @@ impl Renderer {
         };
         let sort_ms = ms_since(start);
         let start = Instant::now();
-        self.photon_upload.write(&map[..stored])?;
+        self.map.photon_upload.write(&map[..stored])?;
         if let Some(table) = &table {
-            self.cell_upload.write(table)?;
+            self.map.cell_upload.write(table)?;
         }
         let host_copy_ms = (copied_out + start.elapsed()).as_secs_f64() * 1e3;
         Ok(Sorted {
@@ -293,13 +305,13 @@ impl Renderer {
     /// image and the per-pixel gather counts. One submission.
     pub(super) fn gather(&self, sorted: Option<&Sorted>) -> Result<Gathered> {
         let (map, photon_count) = match sorted {
-            Some(s) => (&self.sorted_photons, s.count),
-            None => (&self.photons, self.settings.photon_count() as u32),
+            Some(s) => (&self.map.sorted_photons, s.count),
+            None => (&self.map.photons, self.settings.photon_count() as u32),
         };
         let grid = self.settings.gather == GatherMode::Grid;
         let photon_bytes = sorted.map_or(0, |s| s.count as u64 * PHOTON_BYTES);
         let table_bytes = if grid && sorted.is_some() {
-            self.cell_starts.size()
+            self.map.cell_starts.size()
         } else {
             0
         };
@@ -313,9 +325,13 @@ impl Renderer {
                     Access::ComputeShaderRead,
                     Access::TransferWrite,
                 )]);
-                rec.copy_buffer(&self.photon_upload, &self.sorted_photons, photon_bytes);
+                rec.copy_buffer(
+                    &self.map.photon_upload,
+                    &self.map.sorted_photons,
+                    photon_bytes,
+                );
                 if table_bytes > 0 {
-                    rec.copy_buffer(&self.cell_upload, &self.cell_starts, table_bytes);
+                    rec.copy_buffer(&self.map.cell_upload, &self.map.cell_starts, table_bytes);
                 }
                 rec.barrier(&[Barrier::memory(
                     Access::TransferWrite,
@@ -323,7 +339,7 @@ impl Renderer {
                 )]);
             } else {
                 rec.barrier(&[Barrier::buffer(
-                    &self.photons,
+                    &self.map.photons,
                     Access::ComputeShaderWrite,
                     Access::ComputeShaderRead,
                 )]);
@@ -363,11 +379,11 @@ impl Renderer {
             rec.timestamp(q, 1);
             sort.record(
                 rec,
-                &self.photons,
+                &self.map.photons,
                 count,
                 &key,
-                &self.sorted_photons,
-                &self.cell_starts,
+                &self.map.sorted_photons,
+                &self.map.cell_starts,
             );
             rec.barrier(&[Barrier::memory(
                 Access::ComputeShaderWrite,
@@ -375,7 +391,7 @@ impl Renderer {
             )]);
             rec.timestamp(q, 2);
             // Every slot: sentinels sort last and are never within ε.
-            self.record_gather(rec, &self.sorted_photons, count, 3);
+            self.record_gather(rec, &self.map.sorted_photons, count, 3);
             self.record_download(rec, false);
             Ok(())
         })?;

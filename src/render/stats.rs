@@ -267,7 +267,7 @@ impl Renderer {
             transfer: TransferStats {
                 download_bytes: self.totals.download_bytes,
                 upload_bytes: self.totals.upload_bytes,
-                readback_bytes: self.radiance_sum.size() + self.count_sum.size(),
+                readback_bytes: self.frame.radiance_sum.size() + self.frame.count_sum.size(),
             },
             progressive: ProgressiveStats {
                 passes: self.passes,

@@ -1,0 +1,116 @@
+//! The buffers a frame is made of, grouped by the data they hold: the photon
+//! map on its way through the CPU round trip (or the GPU sort), and the image
+//! with its gather counts and their sums over progressive passes.
+
+use super::settings::GATHER_COUNT_BYTES;
+use crate::error::Result;
+use crate::gpu::{Buffer, BufferUsage, Context, MemoryKind, StorageImage, TexelFormat};
+use std::sync::Arc;
+
+/// Pass 1's counters: a photon's four fates, then the invocations the
+/// device's loop limit cut short.
+pub(super) const PHOTON_COUNTERS: usize = 5;
+pub(super) const COUNTER_BYTES: u64 = PHOTON_COUNTERS as u64 * 4;
+
+const STORAGE: BufferUsage = BufferUsage::STORAGE;
+const SRC: BufferUsage = BufferUsage::TRANSFER_SRC;
+const DST: BufferUsage = BufferUsage::TRANSFER_DST;
+
+/// The photon map from pass 1 to pass 2.
+pub(super) struct MapBuffers {
+    /// Pass 1 writes here (device-local).
+    pub photons: Buffer,
+    pub photon_download: Buffer,
+    pub photon_upload: Buffer,
+    /// The sorted map pass 2 reads in sorted and grid modes (device-local).
+    pub sorted_photons: Buffer,
+    /// Grid gather: cell c holds sorted slots [starts[c], starts[c + 1]).
+    pub cell_starts: Buffer,
+    pub cell_upload: Buffer,
+    pub counters: Buffer,
+    pub counters_readback: Buffer,
+}
+
+impl MapBuffers {
+    /// `map_bytes` of photons, `sorted_bytes` of sorted slots (a photon may
+    /// take more than one) and a cell table of `table_bytes`.
+    pub fn new(
+        ctx: &Arc<Context>,
+        map_bytes: u64,
+        sorted_bytes: u64,
+        table_bytes: u64,
+    ) -> Result<Self> {
+        let rgba32 = TexelFormat::Rgba32Uint;
+        // Texel views: pass 2 reads the maps and the cell table as texels
+        // (glsl/photon_gather.glsl).
+        Ok(Self {
+            photons: Buffer::with_texel_view(ctx, "photons", map_bytes, STORAGE | SRC, rgba32)?,
+            photon_download: readback(ctx, "photon download", map_bytes)?,
+            photon_upload: upload(ctx, "photon upload", sorted_bytes)?,
+            // TRANSFER_SRC: `sorted_map` copies it out for inspection.
+            sorted_photons: Buffer::with_texel_view(
+                ctx,
+                "sorted photons",
+                sorted_bytes,
+                STORAGE | SRC | DST,
+                rgba32,
+            )?,
+            cell_starts: Buffer::with_texel_view(
+                ctx,
+                "cell starts",
+                table_bytes,
+                STORAGE | SRC | DST,
+                TexelFormat::R32Uint,
+            )?,
+            cell_upload: upload(ctx, "cell starts upload", table_bytes)?,
+            counters: device(ctx, "photon counters", COUNTER_BYTES, STORAGE | SRC | DST)?,
+            counters_readback: readback(ctx, "photon counters readback", COUNTER_BYTES)?,
+        })
+    }
+}
+
+/// The image of a pass, its gather counts, and their sums over passes.
+pub(super) struct ImageBuffers {
+    pub image: StorageImage,
+    pub image_readback: Buffer,
+    pub gather_counts: Buffer,
+    pub gather_counts_readback: Buffer,
+    /// Progressive rendering: the sums over passes of the image and of the
+    /// gather counts (device-local).
+    pub radiance_sum: Buffer,
+    pub count_sum: Buffer,
+}
+
+impl ImageBuffers {
+    pub fn new(ctx: &Arc<Context>, width: u32, height: u32) -> Result<Self> {
+        let image = StorageImage::new(ctx, "radiance", width, height)?;
+        let image_bytes = image.byte_size();
+        let count_bytes = width as u64 * height as u64 * GATHER_COUNT_BYTES;
+        Ok(Self {
+            image_readback: readback(ctx, "radiance readback", image_bytes)?,
+            image,
+            gather_counts: device(ctx, "gather counts", count_bytes, STORAGE | SRC | DST)?,
+            gather_counts_readback: readback(ctx, "gather counts readback", count_bytes)?,
+            radiance_sum: device(ctx, "radiance sum", image_bytes, STORAGE | SRC)?,
+            count_sum: device(ctx, "gather count sum", count_bytes, STORAGE | SRC)?,
+        })
+    }
+}
+
+fn device(ctx: &Arc<Context>, name: &str, bytes: u64, usage: BufferUsage) -> Result<Buffer> {
+    Ok(Buffer::new(
+        ctx,
+        name,
+        bytes,
+        usage,
+        MemoryKind::DeviceLocal,
+    )?)
+}
+
+fn readback(ctx: &Arc<Context>, name: &str, bytes: u64) -> Result<Buffer> {
+    Ok(Buffer::new(ctx, name, bytes, DST, MemoryKind::Readback)?)
+}
+
+fn upload(ctx: &Arc<Context>, name: &str, bytes: u64) -> Result<Buffer> {
+    Ok(Buffer::new(ctx, name, bytes, SRC, MemoryKind::Upload)?)
+}

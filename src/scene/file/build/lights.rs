@@ -1,0 +1,126 @@
+//! `[[light]]` tables: point and rectangle lights in physical units.
+
+use super::{Built, Fields};
+use crate::scene::file::spec::*;
+use crate::scene::file::values::*;
+use crate::scene::Light;
+use glam::Vec3;
+use std::f32::consts::PI;
+use toml::Spanned;
+
+pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Light> {
+    let l = light.get_ref();
+    let fields = Fields {
+        span: light.span(),
+        field,
+        kind: l.kind.name(),
+        what: "light",
+    };
+    let color = l.color.map_or(Vec3::ONE, |c| c.0);
+    let light = match l.kind {
+        LightKind::Point => {
+            fields.reject(&[
+                ("centre", l.centre.is_some()),
+                ("normal", l.normal.is_some()),
+                ("edge_u", l.edge_u.is_some()),
+                ("edge_v", l.edge_v.is_some()),
+                ("size", l.size.is_some()),
+                ("radiance", l.radiance.is_some()),
+            ])?;
+            let intensity = match (l.intensity, l.power) {
+                (Some(i), None) => i.0,
+                (None, Some(p)) => p.0 / (4.0 * PI),
+                _ => {
+                    return Err(fields
+                        .invalid("give exactly one of `intensity` (W/sr) and `power` (W)".into()))
+                }
+            };
+            Light::Point {
+                position: fields.require("position", l.position)?.0,
+                intensity,
+                color,
+            }
+        }
+        LightKind::Rect => {
+            fields.reject(&[
+                ("position", l.position.is_some()),
+                ("intensity", l.intensity.is_some()),
+            ])?;
+            let centre = fields.require("centre", l.centre)?.0;
+            let (edge_u, edge_v) = rect_edges(l, &fields)?;
+            let area = edge_u.cross(edge_v).length();
+            if area <= 1e-12 {
+                return Err(fields.invalid(format!(
+                    "the rectangle has zero size (edge_u {edge_u} × edge_v {edge_v} = 0); \
+                     give two non-parallel, non-zero edges"
+                )));
+            }
+            let radiance = match (l.radiance, l.power) {
+                (Some(r), None) => r.0,
+                (None, Some(p)) => p.0 / (PI * area),
+                _ => {
+                    return Err(fields.invalid(
+                        "give exactly one of `radiance` (W/(m²·sr)) and `power` (W)".into(),
+                    ))
+                }
+            };
+            Light::Rect {
+                centre,
+                edge_u,
+                edge_v,
+                radiance,
+                color,
+            }
+        }
+    };
+    if light.power().max_element() <= 0.0 {
+        return Err(fields.invalid("the light emits no power; give it a positive power".into()));
+    }
+    Ok(light)
+}
+
+/// A rectangle light's edges, given as `edge_u` and `edge_v` (with an
+/// optional `normal` picking the side it emits on) or as `normal` and `size`.
+fn rect_edges(l: &LightSpec, fields: &Fields<'_>) -> Built<(Vec3, Vec3)> {
+    let edges = match (l.edge_u, l.edge_v, l.size) {
+        (Some(u), Some(v), None) => {
+            let (u, v) = (u.0, v.0);
+            match l.normal {
+                None => (u, v),
+                Some(n) => {
+                    let n = n.0;
+                    let c = u.cross(v);
+                    if n.length_squared() == 0.0
+                        || c.length_squared() == 0.0
+                        || c.normalize().dot(n.normalize()).abs() < 0.999
+                    {
+                        return Err(
+                            fields.invalid("`normal` must be perpendicular to both edges".into())
+                        );
+                    }
+                    // Emit on the normal's side.
+                    if c.dot(n) > 0.0 {
+                        (u, v)
+                    } else {
+                        (v, u)
+                    }
+                }
+            }
+        }
+        (None, None, Some([w, h])) => {
+            let n = fields.require("normal", l.normal)?.0.normalize_or_zero();
+            if n == Vec3::ZERO {
+                return Err(fields.invalid("`normal` is zero".into()));
+            }
+            let helper = if n.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
+            let t = n.cross(helper).normalize();
+            (t * w.0, n.cross(t) * h.0)
+        }
+        _ => {
+            return Err(fields.invalid(
+                "give the rectangle as `edge_u` and `edge_v`, or as `normal` and `size`".into(),
+            ))
+        }
+    };
+    Ok(edges)
+}

@@ -1,0 +1,321 @@
+//! From the file's structure to a `Scene`: names resolved, kinds' fields
+//! checked, shapes and lights built, every error kept with its table.
+
+mod lights;
+mod materials;
+mod shapes;
+
+use super::spec::*;
+use super::values::*;
+use super::{RenderDefaults, SceneFile};
+use crate::scene::{pool, Camera, Scene, Surface, Water, Wave};
+use glam::{Vec2, Vec3};
+use lights::build_light;
+use materials::build_material;
+use shapes::build_shape;
+use std::ops::Range;
+use toml::Spanned;
+
+/// An error found after parsing: in the table at `span`.
+pub(super) struct Invalid {
+    pub(super) span: Range<usize>,
+    pub(super) field: String,
+    pub(super) message: String,
+}
+
+pub(super) type Built<T> = Result<T, Invalid>;
+
+/// Checks a table's kind-specific fields: those the kind needs are present,
+/// and none belongs to another kind.
+struct Fields<'a> {
+    span: Range<usize>,
+    field: String,
+    kind: &'a str,
+    what: &'a str,
+}
+
+impl Fields<'_> {
+    fn invalid(&self, message: String) -> Invalid {
+        Invalid {
+            span: self.span.clone(),
+            field: self.field.clone(),
+            message,
+        }
+    }
+
+    fn require<T: Copy>(&self, name: &str, value: Option<T>) -> Built<T> {
+        value.ok_or_else(|| self.invalid(format!("a {} {} needs `{name}`", self.kind, self.what)))
+    }
+
+    /// `present`: (name, given?) of the fields the kind does not use.
+    fn reject(&self, present: &[(&str, bool)]) -> Built<()> {
+        match present.iter().find(|(_, given)| *given) {
+            Some((name, _)) => Err(self.invalid(format!(
+                "`{name}` is not a field of a {} {}",
+                self.kind, self.what
+            ))),
+            None => Ok(()),
+        }
+    }
+}
+
+pub(super) fn build(spec: SceneSpec) -> Built<SceneFile> {
+    let camera = build_camera(&spec.camera)?;
+    let materials = spec
+        .materials
+        .iter()
+        .map(|(name, m)| build_material(name, m))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (surfaces, floor_extent) = build_surfaces(&spec)?;
+    let lights = spec
+        .light
+        .iter()
+        .enumerate()
+        .map(|(i, l)| build_light(l, format!("light[{i}]")))
+        .collect::<Result<Vec<_>, _>>()?;
+    if lights.is_empty() {
+        return Err(Invalid {
+            span: 0..0,
+            field: "light".into(),
+            message: "the scene has no light; add a [[light]] table".into(),
+        });
+    }
+    let water = spec
+        .water
+        .as_ref()
+        .map(|w| build_water(w, floor_extent.map(|(min, max, _)| (min, max))))
+        .transpose()?;
+    Ok(SceneFile {
+        scene: Scene {
+            camera,
+            lights,
+            materials,
+            surfaces,
+            water,
+            ambient_irradiance: spec.ambient.map_or(0.0, |a| a.0),
+            sky_radiance: spec.sky.map_or(Vec3::ZERO, |s| s.0),
+        },
+        render: render_defaults(&spec.render),
+    })
+}
+
+fn render_defaults(render: &RenderSpec) -> RenderDefaults {
+    RenderDefaults {
+        size: render.size.map(|s| (s.0, s.1)),
+        photons: render.photons.map(|n| n.0),
+        epsilon: render.epsilon.map(|e| e.0),
+        depth: render.depth.map(|n| n.0),
+        seed: render.seed,
+        time: render.time.map(|t| t.0),
+        kernel: render.kernel,
+        gather: render.gather,
+        sort: render.sort,
+        emit: render.emit,
+    }
+}
+
+/// The materials by name, in the order of the file, which is their index.
+struct MaterialNames<'a> {
+    spec: &'a SceneSpec,
+    names: Vec<&'a String>,
+}
+
+impl MaterialNames<'_> {
+    fn index(&self, name: &str, span: Range<usize>, field: String) -> Built<usize> {
+        let names = &self.names;
+        names
+            .iter()
+            .position(|n| *n == name)
+            .ok_or_else(|| Invalid {
+                span,
+                field,
+                message: if names.is_empty() {
+                    format!("no material named `{name}`: the file defines no [materials]")
+                } else {
+                    format!(
+                        "no material named `{name}`; defined: {}",
+                        names
+                            .iter()
+                            .map(|s| s.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+            })
+    }
+
+    fn spec(&self, index: usize) -> &MaterialSpec {
+        self.spec.materials[self.names[index]].get_ref()
+    }
+
+    /// The floor and the walls are open rectangles: a dielectric needs a
+    /// closed surface to enclose its medium.
+    fn for_open_surface(&self, name: &str, span: Range<usize>, field: String) -> Built<usize> {
+        let index = self.index(name, span.clone(), field.clone())?;
+        if self.spec(index).kind == MaterialKind::Dielectric {
+            let part = field.split('.').next().unwrap_or("surface").to_string();
+            return Err(Invalid {
+                span,
+                field,
+                message: format!(
+                    "material `{name}` is a dielectric, which needs a closed surface (a box or \
+                     sphere [[surface]]) to enclose its medium; give the {part} a diffuse or \
+                     mirror material"
+                ),
+            });
+        }
+        Ok(index)
+    }
+}
+
+/// The floor's extent and height, which the walls and the water take.
+type FloorExtent = Option<(Vec2, Vec2, f32)>;
+
+/// The floor, the walls and every [[surface]], with their materials' indices.
+fn build_surfaces(spec: &SceneSpec) -> Built<(Vec<Surface>, FloorExtent)> {
+    let materials = MaterialNames {
+        spec,
+        names: spec.materials.keys().collect(),
+    };
+    let mut surfaces = Vec::new();
+    let mut floor_extent = None;
+    if let Some(floor) = &spec.floor {
+        let f = floor.get_ref();
+        let (min, max) = (f.min.0, f.max.0);
+        if min.cmpge(max).any() {
+            return Err(Invalid {
+                span: floor.span(),
+                field: "floor".into(),
+                message: format!("min {min} must be below max {max} on both axes"),
+            });
+        }
+        let z = f.height.map_or(0.0, |h| h.0);
+        let material =
+            materials.for_open_surface(&f.material, floor.span(), "floor.material".into())?;
+        surfaces.push(Surface {
+            shape: pool::floor(min, max, z),
+            material,
+        });
+        floor_extent = Some((min, max, z));
+    }
+    if let Some(walls) = &spec.walls {
+        let w = walls.get_ref();
+        let Some((min, max, z)) = floor_extent else {
+            return Err(Invalid {
+                span: walls.span(),
+                field: "walls".into(),
+                message: "walls stand on the floor's edges: add a [floor]".into(),
+            });
+        };
+        let material =
+            materials.for_open_surface(&w.material, walls.span(), "walls.material".into())?;
+        surfaces.extend(
+            pool::walls(min, max, z, w.height.0)
+                .into_iter()
+                .map(|shape| Surface { shape, material }),
+        );
+    }
+    for (i, s) in spec.surface.iter().enumerate() {
+        let field = format!("surface[{i}]");
+        let material =
+            materials.index(&s.get_ref().material, s.span(), format!("{field}.material"))?;
+        let shape = build_shape(s, &field, materials.spec(material))?;
+        surfaces.push(Surface { shape, material });
+    }
+    Ok((surfaces, floor_extent))
+}
+
+fn build_camera(camera: &Spanned<CameraSpec>) -> Built<Camera> {
+    let c = camera.get_ref();
+    let fields = Fields {
+        span: camera.span(),
+        field: "camera".into(),
+        kind: c.kind.name(),
+        what: "camera",
+    };
+    let up = c.up.map_or(Vec3::Z, |u| u.0);
+    let check_frame = |forward: Vec3| -> Built<()> {
+        if forward.length_squared() == 0.0 {
+            return Err(fields.invalid("the view direction is zero".into()));
+        }
+        if forward.normalize().cross(up.normalize_or_zero()).length() < 1e-4 {
+            return Err(fields.invalid(format!(
+                "`up` {up} is parallel to the view direction; give an `up` across it"
+            )));
+        }
+        Ok(())
+    };
+    match c.kind {
+        CameraKind::Pinhole => {
+            fields.reject(&[
+                ("direction", c.direction.is_some()),
+                ("width", c.width.is_some()),
+                ("height", c.height.is_some()),
+            ])?;
+            let target = fields.require("target", c.target)?.0;
+            let fov = c.fov.map_or(45.0, |f| f.0);
+            if fov >= 180.0 {
+                return Err(fields.invalid(format!("fov {fov} must be below 180 degrees")));
+            }
+            check_frame(target - c.origin.0)?;
+            Ok(Camera::Pinhole {
+                origin: c.origin.0,
+                target,
+                up,
+                fov_y_degrees: fov,
+            })
+        }
+        CameraKind::Orthographic => {
+            fields.reject(&[("target", c.target.is_some()), ("fov", c.fov.is_some())])?;
+            let direction = fields.require("direction", c.direction)?.0;
+            check_frame(direction)?;
+            Ok(Camera::Orthographic {
+                origin: c.origin.0,
+                direction,
+                up,
+                width: fields.require("width", c.width)?.0,
+                height: fields.require("height", c.height)?.0,
+            })
+        }
+    }
+}
+
+fn build_water(water: &Spanned<WaterSpec>, floor: Option<(Vec2, Vec2)>) -> Built<Water> {
+    let w = water.get_ref();
+    let invalid = |message: String| Invalid {
+        span: water.span(),
+        field: "water".into(),
+        message,
+    };
+    let (min, max) = match (w.min, w.max, floor) {
+        (Some(min), Some(max), _) => (min.0, max.0),
+        (None, None, Some(extent)) => extent,
+        _ => {
+            return Err(invalid(
+                "give the water's extent as `min` and `max` ([x, y]); without them it covers \
+                 the [floor]"
+                    .into(),
+            ))
+        }
+    };
+    if min.cmpge(max).any() {
+        return Err(invalid(format!(
+            "min {min} must be below max {max} on both axes"
+        )));
+    }
+    Ok(Water {
+        min,
+        max,
+        rest_height: w.rest_height.0,
+        ior: w.ior.map_or(1.33, |i| i.0),
+        waves: w
+            .waves
+            .iter()
+            .map(|wave| Wave {
+                amplitude: wave.amplitude.0,
+                k: wave.k.0,
+                phase: wave.phase.map_or(0.0, |p| p.0),
+            })
+            .collect(),
+    })
+}

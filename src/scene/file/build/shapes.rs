@@ -1,0 +1,107 @@
+//! `[[surface]]` tables: rectangles, planes, boxes and spheres.
+
+use super::{Built, Fields};
+use crate::scene::file::spec::*;
+use crate::scene::file::values::*;
+use crate::scene::Shape;
+use toml::Spanned;
+
+pub(super) fn build_shape(
+    surface: &Spanned<SurfaceSpec>,
+    field: &str,
+    material: &MaterialSpec,
+) -> Built<Shape> {
+    let s = surface.get_ref();
+    let fields = Fields {
+        span: surface.span(),
+        field: field.to_string(),
+        kind: s.kind.name(),
+        what: "surface",
+    };
+    let closed = matches!(s.kind, ShapeKind::Box | ShapeKind::Sphere);
+    if material.kind == MaterialKind::Dielectric && !closed {
+        return Err(fields.invalid(format!(
+            "material `{}` is a dielectric, which needs a closed surface (box or sphere) to \
+             enclose its medium",
+            s.material
+        )));
+    }
+    let shape = match s.kind {
+        ShapeKind::Rect => {
+            fields.reject(&[
+                ("point", s.point.is_some()),
+                ("normal", s.normal.is_some()),
+                ("min", s.min.is_some()),
+                ("max", s.max.is_some()),
+                ("radius", s.radius.is_some()),
+            ])?;
+            let (edge_u, edge_v) = (
+                fields.require("edge_u", s.edge_u)?.0,
+                fields.require("edge_v", s.edge_v)?.0,
+            );
+            if edge_u.cross(edge_v).length() <= 1e-12 {
+                return Err(fields.invalid(
+                    "the rectangle has zero size: give two non-parallel, non-zero edges".into(),
+                ));
+            }
+            Shape::Rect {
+                centre: fields.require("centre", s.centre)?.0,
+                edge_u,
+                edge_v,
+            }
+        }
+        ShapeKind::Plane => {
+            fields.reject(&[
+                ("centre", s.centre.is_some()),
+                ("edge_u", s.edge_u.is_some()),
+                ("edge_v", s.edge_v.is_some()),
+                ("min", s.min.is_some()),
+                ("max", s.max.is_some()),
+                ("radius", s.radius.is_some()),
+            ])?;
+            let normal = fields.require("normal", s.normal)?.0;
+            if normal.length_squared() == 0.0 {
+                return Err(fields.invalid("`normal` is zero".into()));
+            }
+            Shape::Plane {
+                point: fields.require("point", s.point)?.0,
+                normal: normal.normalize(),
+            }
+        }
+        ShapeKind::Box => {
+            fields.reject(&[
+                ("centre", s.centre.is_some()),
+                ("edge_u", s.edge_u.is_some()),
+                ("edge_v", s.edge_v.is_some()),
+                ("point", s.point.is_some()),
+                ("normal", s.normal.is_some()),
+                ("radius", s.radius.is_some()),
+            ])?;
+            let (min, max) = (
+                fields.require("min", s.min)?.0,
+                fields.require("max", s.max)?.0,
+            );
+            if min.cmpge(max).any() {
+                return Err(
+                    fields.invalid(format!("min {min} must be below max {max} on every axis"))
+                );
+            }
+            Shape::Box { min, max }
+        }
+        ShapeKind::Sphere => {
+            fields.reject(&[
+                ("edge_u", s.edge_u.is_some()),
+                ("edge_v", s.edge_v.is_some()),
+                ("point", s.point.is_some()),
+                ("normal", s.normal.is_some()),
+                ("min", s.min.is_some()),
+                ("max", s.max.is_some()),
+            ])?;
+            Shape::Sphere {
+                centre: fields.require("centre", s.centre)?.0,
+                radius: fields.require("radius", s.radius)?.0,
+            }
+        }
+    };
+    Ok(shape)
+}
