@@ -5,7 +5,7 @@ use super::interrupt;
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
 use caustics::render::{
-    MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
+    Frame, MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
 };
 use caustics::scene::file::RenderDefaults;
 use caustics::{
@@ -14,6 +14,7 @@ use caustics::{
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::Instant;
 
 #[derive(clap::Args)]
@@ -269,10 +270,6 @@ fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
 pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     let (scene, settings) = scene_and_settings(args)?;
-    let budget = Budget {
-        passes: args.passes.or(args.seconds.is_none().then_some(1)),
-        seconds: args.seconds,
-    };
     interrupt::install(true);
     // Claim the outputs first: an unwritable path fails now, not after the render.
     let (mut image_out, format) = PendingOutput::image(&args.out)?;
@@ -288,60 +285,9 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         device_name: None,
     })?;
     let log = ctx.validation_log();
-    let mut interrupted = false;
-    let frame = {
-        let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
-        let bar = ProgressBar::new(&budget, settings.photon_count(), args.quiet);
-        let mut last_snapshot = Instant::now();
-        renderer.reset();
-        while budget.allows_another(
-            renderer.passes(),
-            start.elapsed().as_secs_f64(),
-            renderer.mean_pass_seconds(),
-        ) {
-            let report = renderer.add_pass()?;
-            bar.update(&report, start.elapsed().as_secs_f64());
-            if interrupt::requested() {
-                interrupted = true;
-                break;
-            }
-            if args
-                .snapshot_every
-                .is_some_and(|s| last_snapshot.elapsed().as_secs_f64() >= s)
-            {
-                let snapshot = renderer.frame()?;
-                let temporary = image_out.temporary_path().to_path_buf();
-                image_out.commit_image(
-                    format,
-                    snapshot.width,
-                    snapshot.height,
-                    &snapshot.radiance,
-                    args.exposure,
-                )?;
-                // Renamed away: a late signal finds nothing to remove there.
-                interrupt::forget(&temporary);
-                image_out = PendingOutput::new(&args.out)?;
-                interrupt::remove_on_exit(image_out.temporary_path());
-                last_snapshot = Instant::now();
-            }
-        }
-        bar.finish();
-        renderer.frame()?
-    };
+    let (frame, interrupted) = render_passes(args, &ctx, &scene, &settings, start, &mut image_out)?;
     drop(ctx); // Destroy the device now, so leak reports are counted below.
-    let non_finite = frame
-        .radiance
-        .iter()
-        .filter(|p| !p.iter().all(|c| c.is_finite()))
-        .count();
-    if non_finite > 0 {
-        // Every accepted input should render finite values: this is a bug,
-        // and no file is better than one with holes.
-        anyhow::bail!(
-            "the render has {non_finite} pixel(s) that are not finite numbers, so nothing was \
-             written; please report this with the scene and flags"
-        );
-    }
+    ensure_finite(&frame)?;
 
     // Both outputs written before either lands.
     image_out.write_image(
@@ -370,6 +316,84 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("wrote {}", args.out.display());
     Ok(super::validation_verdict(args.validate, &log))
+}
+
+/// Passes until the budget or an interrupt ends them (the bool: interrupted),
+/// with a snapshot into `image_out` every `--snapshot-every` seconds.
+fn render_passes(
+    args: &RenderArgs,
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    settings: &Settings,
+    start: Instant,
+    image_out: &mut PendingOutput,
+) -> anyhow::Result<(Frame, bool)> {
+    let budget = Budget {
+        passes: args.passes.or(args.seconds.is_none().then_some(1)),
+        seconds: args.seconds,
+    };
+    let mut renderer = Renderer::new(ctx, scene, settings)?;
+    let bar = ProgressBar::new(&budget, settings.photon_count(), args.quiet);
+    let mut last_snapshot = Instant::now();
+    let mut interrupted = false;
+    renderer.reset();
+    while budget.allows_another(
+        renderer.passes(),
+        start.elapsed().as_secs_f64(),
+        renderer.mean_pass_seconds(),
+    ) {
+        let report = renderer.add_pass()?;
+        bar.update(&report, start.elapsed().as_secs_f64());
+        if interrupt::requested() {
+            interrupted = true;
+            break;
+        }
+        if args
+            .snapshot_every
+            .is_some_and(|s| last_snapshot.elapsed().as_secs_f64() >= s)
+        {
+            snapshot(args, &renderer.frame()?, image_out)?;
+            last_snapshot = Instant::now();
+        }
+    }
+    bar.finish();
+    Ok((renderer.frame()?, interrupted))
+}
+
+/// The mean so far written to the output, and a fresh temporary claimed
+/// for the next.
+fn snapshot(args: &RenderArgs, frame: &Frame, image_out: &mut PendingOutput) -> anyhow::Result<()> {
+    let (next, format) = PendingOutput::image(&args.out)?;
+    let done = std::mem::replace(image_out, next);
+    let temporary = done.temporary_path().to_path_buf();
+    done.commit_image(
+        format,
+        frame.width,
+        frame.height,
+        &frame.radiance,
+        args.exposure,
+    )?;
+    // Renamed away: a late signal finds nothing to remove there.
+    interrupt::forget(&temporary);
+    interrupt::remove_on_exit(image_out.temporary_path());
+    Ok(())
+}
+
+/// Every accepted input should render finite values: one that does not is a
+/// bug, and no file is better than one with holes.
+fn ensure_finite(frame: &Frame) -> anyhow::Result<()> {
+    let non_finite = frame
+        .radiance
+        .iter()
+        .filter(|p| !p.iter().all(|c| c.is_finite()))
+        .count();
+    if non_finite > 0 {
+        anyhow::bail!(
+            "the render has {non_finite} pixel(s) that are not finite numbers, so nothing was \
+             written; please report this with the scene and flags"
+        );
+    }
+    Ok(())
 }
 
 /// Passes done, photons traced, their rate, elapsed and remaining time, on

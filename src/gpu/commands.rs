@@ -105,51 +105,34 @@ impl Recorder<'_> {
         named: &[(&str, Binding<'_>)],
         push_constants: &[u8],
     ) {
-        let slots = pipeline.bindings();
-        for (name, _) in named {
-            assert!(
-                slots.iter().any(|s| s.name == *name),
-                "{}: no binding `{name}`",
-                pipeline.name()
-            );
-        }
-        let bindings: Vec<Binding<'_>> = slots
-            .iter()
-            .map(|slot| {
-                let (_, binding) = named
-                    .iter()
-                    .find(|(name, _)| *name == slot.name)
-                    .unwrap_or_else(|| panic!("{}: `{}` is not bound", pipeline.name(), slot.name));
-                let fits = matches!(
-                    (binding, slot.kind),
-                    (
-                        Binding::Buffer(_),
-                        BindingKind::UniformBuffer | BindingKind::StorageBuffer
-                    ) | (Binding::Texels(_), BindingKind::UniformTexelBuffer)
-                        | (Binding::Image(_), BindingKind::StorageImage)
-                );
-                assert!(
-                    fits,
-                    "{}: `{}` is a {:?}, not what was bound",
-                    pipeline.name(),
-                    slot.name,
-                    slot.kind
-                );
-                *binding
-            })
-            .collect();
-        assert_eq!(
-            named.len(),
-            slots.len(),
-            "{}: a binding named twice",
-            pipeline.name()
-        );
+        let bindings = resolve_bindings(pipeline, named);
         assert_eq!(
             push_constants.len() as u32,
             pipeline.push_constant_bytes(),
             "{}: push constant size",
             pipeline.name()
         );
+        let device = &self.ctx.device;
+        unsafe {
+            device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
+        }
+        self.push_descriptors(pipeline, &bindings);
+        unsafe {
+            if !push_constants.is_empty() {
+                device.cmd_push_constants(
+                    self.cmd,
+                    pipeline.layout(),
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    push_constants,
+                );
+            }
+        }
+    }
+
+    /// The descriptors of `bindings` (in the pipeline's slot order), pushed.
+    fn push_descriptors(&mut self, pipeline: &ComputePipeline, bindings: &[Binding<'_>]) {
+        let slots = pipeline.bindings();
         let buffer_infos: Vec<[vk::DescriptorBufferInfo; 1]> = bindings
             .iter()
             .map(|b| match b {
@@ -196,9 +179,7 @@ impl Recorder<'_> {
                 }
             })
             .collect();
-        let device = &self.ctx.device;
         unsafe {
-            device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
             self.ctx.push_descriptor.cmd_push_descriptor_set(
                 self.cmd,
                 vk::PipelineBindPoint::COMPUTE,
@@ -206,15 +187,6 @@ impl Recorder<'_> {
                 0,
                 &writes,
             );
-            if !push_constants.is_empty() {
-                device.cmd_push_constants(
-                    self.cmd,
-                    pipeline.layout(),
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    push_constants,
-                );
-            }
         }
     }
 
@@ -398,4 +370,52 @@ impl Recorder<'_> {
             )
         };
     }
+}
+
+/// `named` in the order of `pipeline`'s slots, each checked to be a slot of
+/// the pipeline and of the slot's kind, and every slot given once.
+fn resolve_bindings<'a>(
+    pipeline: &ComputePipeline,
+    named: &[(&str, Binding<'a>)],
+) -> Vec<Binding<'a>> {
+    let slots = pipeline.bindings();
+    for (name, _) in named {
+        assert!(
+            slots.iter().any(|s| s.name == *name),
+            "{}: no binding `{name}`",
+            pipeline.name()
+        );
+    }
+    let bindings: Vec<Binding<'a>> = slots
+        .iter()
+        .map(|slot| {
+            let (_, binding) = named
+                .iter()
+                .find(|(name, _)| *name == slot.name)
+                .unwrap_or_else(|| panic!("{}: `{}` is not bound", pipeline.name(), slot.name));
+            let fits = matches!(
+                (binding, slot.kind),
+                (
+                    Binding::Buffer(_),
+                    BindingKind::UniformBuffer | BindingKind::StorageBuffer
+                ) | (Binding::Texels(_), BindingKind::UniformTexelBuffer)
+                    | (Binding::Image(_), BindingKind::StorageImage)
+            );
+            assert!(
+                fits,
+                "{}: `{}` is a {:?}, not what was bound",
+                pipeline.name(),
+                slot.name,
+                slot.kind
+            );
+            *binding
+        })
+        .collect();
+    assert_eq!(
+        named.len(),
+        slots.len(),
+        "{}: a binding named twice",
+        pipeline.name()
+    );
+    bindings
 }
