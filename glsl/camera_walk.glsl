@@ -22,7 +22,23 @@ struct PathNode {
     uint level;   // specular events so far
     vec3 dir;
     vec3 weight;
+    bool spectral;  // weight holds the path's wavelength's (path_lambda)
 };
+
+// The wavelength (nm) of this pixel's camera path in this pass, taken by
+// the branches that meet a dispersive interface (0: the scene has none).
+float path_lambda = 0.0;
+
+// The weight on from a dispersive interface: the path's wavelength's
+// colour, once.
+vec3 spectral_node_weight(PathNode node, Hit hit, out bool spectral) {
+    spectral = node.spectral;
+    if (scene_has(FEATURE_DISPERSION) && !node.spectral && dispersion_of(hit.material) != 0u) {
+        spectral = true;
+        return node.weight * spectral_weight(path_lambda);
+    }
+    return node.weight;
+}
 
 bool worth_tracing(vec3 w) {
     return max(w.x, max(w.y, w.z)) > MIN_PATH_WEIGHT;
@@ -68,7 +84,7 @@ DiffuseHit diffuse_hit(uint i) {
 vec3 walk_radiance(vec3 origin, vec3 dir) {
     PathNode waiting[STACK_SIZE];
     int top = -1;
-    PathNode node = PathNode(origin, 0u, dir, vec3(1.0));
+    PathNode node = PathNode(origin, 0u, dir, vec3(1.0), false);
     vec3 sky = vec3(0.0);
     bool walking = true;
     while (walking) {
@@ -85,18 +101,20 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
                 vec3 rw = node.weight * material_at(hit.material).color;
                 if (worth_tracing(rw)) {
                     node = PathNode(hit.position + SURFACE_EPSILON * n, node.level + 1u,
-                                    reflect(node.dir, n), rw);
+                                    reflect(node.dir, n), rw, node.spectral);
                     followed = true;
                 }
             } else if (is_material(MATERIAL_DIELECTRIC, kind)) {
-                Interface f = dielectric_interface(node.dir, hit);
+                bool spectral;
+                vec3 weight = spectral_node_weight(node, hit, spectral);
+                Interface f = dielectric_interface(node.dir, hit, spectral ? path_lambda : 0.0);
                 float reflected = f.reflectance;
                 PathNode r = PathNode(hit.position + SURFACE_EPSILON * f.normal, node.level + 1u,
-                                      reflect(node.dir, f.normal), node.weight * reflected);
+                                      reflect(node.dir, f.normal), weight * reflected, spectral);
                 bool follow_r = worth_tracing(r.weight);
                 // Radiance crossing into the camera's medium scales by
                 // (n_camera / n_other)^2 = eta^2.
-                vec3 tw = node.weight * (1.0 - reflected) * f.eta * f.eta;
+                vec3 tw = weight * (1.0 - reflected) * f.eta * f.eta;
                 if (reflected < 1.0 && worth_tracing(tw)) {
                     if (follow_r && top + 1 < STACK_SIZE) {
                         ++top;
@@ -107,7 +125,7 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
                         }
                     }
                     node = PathNode(hit.position - SURFACE_EPSILON * f.normal, node.level + 1u,
-                                    normalize(refract(node.dir, f.normal, f.eta)), tw);
+                                    normalize(refract(node.dir, f.normal, f.eta)), tw, spectral);
                     followed = true;
                 } else if (follow_r) {
                     node = r;
@@ -138,6 +156,8 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
 // refraction through dielectrics (reflection where it is total) and mirrors,
 // up to the trace depth; none if it is not reached.
 void walk_irradiance(vec3 origin, vec3 dir) {
+    vec3 weight = vec3(1.0);
+    float lambda = 0.0;
     for (uint level = 0u; level <= TRACE_DEPTH; ++level) {
         Hit hit = intersect_scene(origin, dir, INF);
         if (hit.material == HIT_NONE) {
@@ -145,7 +165,7 @@ void walk_irradiance(vec3 origin, vec3 dir) {
         }
         uint kind = material_kind(hit.material);
         if (kind == MATERIAL_DIFFUSE) {
-            add_diffuse_hit(hit.position, facing_normal(dir, hit.normal), vec3(1.0));
+            add_diffuse_hit(hit.position, facing_normal(dir, hit.normal), weight);
             return;
         }
         if (is_material(MATERIAL_MIRROR, kind)) {
@@ -154,7 +174,11 @@ void walk_irradiance(vec3 origin, vec3 dir) {
             origin = hit.position + SURFACE_EPSILON * n;
             continue;
         }
-        Interface f = dielectric_interface(dir, hit);
+        if (picks_wavelength(hit, lambda)) {
+            lambda = path_lambda;
+            weight *= spectral_weight(lambda);
+        }
+        Interface f = dielectric_interface(dir, hit, lambda);
         if (f.reflectance >= 1.0) {
             dir = reflect(dir, f.normal);
             origin = hit.position + SURFACE_EPSILON * f.normal;
@@ -176,6 +200,14 @@ vec2 pixel_sample(uvec2 pixel) {
     return sobol_2d(params.pass_index - 1u, rng_init(params.seed, pixel.y * params.width + pixel.x));
 }
 
+// The pixel's wavelength number in this pass: its own scrambled Sobol
+// sequence over the passes (so the passes stratify the spectrum), apart
+// from the one its camera point takes.
+float path_wavelength_sample(uvec2 pixel) {
+    uint seed = rng_init(params.seed ^ WAVELENGTH_SALT, pixel.y * params.width + pixel.x);
+    return sobol_2d(params.pass_index, seed).x;
+}
+
 // The camera path through a pixel: fills `diffuse` and returns the sky's
 // share of its radiance (0 for the irradiance output).
 vec3 walk_camera_path(uvec2 pixel) {
@@ -188,6 +220,9 @@ vec3 walk_camera_path(uvec2 pixel) {
         origin += offset;
     } else {
         dir = normalize(dir + offset);
+    }
+    if (scene_has(FEATURE_DISPERSION)) {
+        path_lambda = sample_wavelength(path_wavelength_sample(pixel));
     }
     if (OUTPUT_KIND == OUTPUT_IRRADIANCE) {
         walk_irradiance(origin, dir);

@@ -5,6 +5,54 @@
 #ifndef CAUSTICS_INTERSECT_GLSL
 #define CAUSTICS_INTERSECT_GLSL
 
+// A convex polyhedron: the ray clipped by each half-space (Haines 1991);
+// the entry if the ray starts outside, else the exit.
+bool intersect_convex(Primitive prim, vec3 o, vec3 d, float t_best, out float t, out vec3 n) {
+    t = t_best;
+    n = vec3(0.0, 0.0, 1.0);
+    vec2 span = box_interval(o, d, prim.a, prim.b);
+    if (span.x > span.y || span.y <= 0.0 || span.x >= t_best) {
+        return false;
+    }
+    float t_in = -INF;
+    float t_out = INF;
+    vec3 n_in = vec3(0.0, 0.0, 1.0);
+    vec3 n_out = vec3(0.0, 0.0, 1.0);
+    uint first = prim.planes & 0xffffu;
+    uint count = prim.planes >> 16;
+    for (uint k = 0u; k < count; ++k) {
+        Plane pl = plane_at(first + k);
+        float denom = dot(pl.normal, d);
+        float dist = pl.offset - dot(pl.normal, o);  // > 0: o inside this plane
+        if (abs(denom) < 1.0e-12) {
+            if (dist < 0.0) {
+                return false;
+            }
+            continue;
+        }
+        float th = dist / denom;
+        if (denom < 0.0) {
+            if (th > t_in) {
+                t_in = th;
+                n_in = pl.normal;
+            }
+        } else if (th < t_out) {
+            t_out = th;
+            n_out = pl.normal;
+        }
+    }
+    if (t_in > t_out) {
+        return false;
+    }
+    float th = t_in > 0.0 ? t_in : t_out;
+    if (th <= 0.0 || th >= t_best) {
+        return false;
+    }
+    t = th;
+    n = t_in > 0.0 ? n_in : n_out;
+    return true;
+}
+
 // The nearest t in (0, t_best) where the ray meets the primitive, with the
 // geometric normal there; false if none.
 bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float t, out vec3 n) {
@@ -51,6 +99,9 @@ bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float
         n = vec3(0.0);
         n[axis] = rel[axis] >= 0.0 ? 1.0 : -1.0;
         return true;
+    }
+    if (is_shape(prim, SHAPE_CONVEX)) {
+        return intersect_convex(prim, o, d, t_best, t, n);
     }
     if (!is_shape(prim, SHAPE_SPHERE)) {
         return false;

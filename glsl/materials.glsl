@@ -36,8 +36,16 @@ struct Interface {
     float reflectance;
 };
 
-Interface dielectric_interface(vec3 d, Hit hit) {
+// At the wavelength `lambda` (nm) where the material is dispersive and a
+// wavelength has been picked (lambda > 0), else at its one index.
+Interface dielectric_interface(vec3 d, Hit hit, float lambda) {
     float ior = hit.material == HIT_WATER ? scene.water_ior : material_at(hit.material).ior;
+    if (scene_has(FEATURE_DISPERSION) && lambda > 0.0) {
+        uint dispersion = dispersion_of(hit.material);
+        if (dispersion != 0u) {
+            ior = sellmeier_ior(dispersion_at(dispersion - 1u), lambda);
+        }
+    }
     Interface f;
     bool entering = dot(d, hit.normal) < 0.0;
     f.normal = entering ? hit.normal : -hit.normal;

@@ -120,6 +120,7 @@ void main() {
     }
 
     bool specular = false;
+    float lambda = 0.0;  // nm, once the photon meets a dispersive interface
     for (uint bounce = 0u; bounce < params.max_bounces; ++bounce) {
         Hit hit = intersect_scene(origin, dir, INF);
         if (hit.material == HIT_NONE) {
@@ -128,7 +129,11 @@ void main() {
         }
         uint kind = material_kind(hit.material);
         if (is_material(MATERIAL_DIELECTRIC, kind)) {
-            Interface f = dielectric_interface(dir, hit);
+            if (picks_wavelength(hit, lambda)) {
+                lambda = sample_wavelength(rng_next(rng));
+                power *= spectral_weight(lambda);
+            }
+            Interface f = dielectric_interface(dir, hit, lambda);
             // Russian roulette on the Fresnel reflectance keeps the photon's
             // power: the expected flux splits as R : 1 - R.
             if (rng_next(rng) < f.reflectance) {

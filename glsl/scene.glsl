@@ -99,6 +99,20 @@ Primitive primitive_at(uint i) {
                      uintBitsToFloat(c.xyz), uintBitsToFloat(c.w), uintBitsToFloat(n.xyz), n.w);
 }
 
+Plane plane_at(uint i) {
+    vec4 p = scene_texel(SCENE_PLANES_TEXEL + i);
+    return Plane(p.xyz, p.w);
+}
+
+Dispersion dispersion_at(uint i) {
+    uint at = SCENE_DISPERSIONS_TEXEL + 2u * i;
+    return Dispersion(scene_texel(at), scene_texel(at + 1u));
+}
+
+vec3 spectrum_weight_at(uint bin) {
+    return scene_texel(SCENE_SPECTRUM_TEXEL + bin).xyz;
+}
+
 // Hit.material: an index into scene.materials, or one of these.
 #define HIT_NONE 0xffffffffu
 #define HIT_WATER 0xfffffffeu
@@ -153,6 +167,7 @@ Wave wave(uint i) {
 
 #include "water.glsl"
 #include "intersect.glsl"
+#include "spectrum.glsl"
 #include "materials.glsl"
 
 #endif

@@ -72,12 +72,27 @@ shared_constants! {
     SHAPE_PLANE: u32 = 1;
     SHAPE_BOX: u32 = 2;
     SHAPE_SPHERE: u32 = 3;
+    /// A convex polyhedron: the intersection of half-spaces (`GpuPlane`s).
+    SHAPE_CONVEX: u32 = 4;
 
     /// The scene's fixed-size arrays.
     MAX_LIGHTS: u32 = 8;
     MAX_MATERIALS: u32 = 16;
     MAX_PRIMITIVES: u32 = 64;
     MAX_WAVES: u32 = 16;
+    /// Dispersive indices (`GpuDispersion`): the materials' and the water's.
+    MAX_DISPERSIONS: u32 = 8;
+    /// Bounding planes of all convex polyhedra together.
+    MAX_PLANES: u32 = 32;
+    /// Planes of one convex polyhedron.
+    MAX_CONVEX_PLANES: u32 = 16;
+
+    /// Dispersion: a path that meets a dispersive interface picks a
+    /// wavelength uniformly in [SPECTRUM_LAMBDA_MIN, SPECTRUM_LAMBDA_MAX] nm
+    /// and takes the linear-sRGB weight of its bin (`spectrum`).
+    SPECTRUM_BINS: u32 = 48;
+    SPECTRUM_LAMBDA_MIN: f32 = 380.0;
+    SPECTRUM_LAMBDA_MAX: f32 = 780.0;
 
     /// Scene features (`GpuScene::features`): a bit per shape from
     /// FEATURE_SHAPE_BASE, per light kind from FEATURE_LIGHT_BASE, per
@@ -89,6 +104,8 @@ shared_constants! {
     FEATURE_WATER: u32 = 4096;
     FEATURE_TILES: u32 = 8192;
     FEATURE_AIMED: u32 = 16384;
+    /// A dispersive material or water: paths carry a wavelength.
+    FEATURE_DISPERSION: u32 = 32768;
 
     /// Aimed emission's projection map: equal-area cells in z = cos(theta)
     /// and phi.
@@ -97,6 +114,8 @@ shared_constants! {
     /// Mixed into the seed of each light's emission points, so that their
     /// scramble is not a photon's stream.
     EMISSION_SALT: u32 = 0x9E37_79B9;
+    /// Mixed into the seed of each pixel's wavelength sequence.
+    WAVELENGTH_SALT: u32 = 0x85EB_CA6B;
 
     /// The modes (`render::GatherMode`, `Kernel`, `Output`; the GPU sort's
     /// keys), as their enums' discriminants.
@@ -267,7 +286,8 @@ shared_structs! {
         pub grout_width: f32,
         /// dielectric
         pub ior: f32,
-        pub _pad0: u32,
+        /// dielectric: 1 + the index of its `GpuDispersion`, 0 if it has none
+        pub dispersion: u32,
         pub _pad1: u32,
         pub _pad2: u32,
     }
@@ -276,7 +296,8 @@ shared_structs! {
     /// One surface: rect (a = centre, b, c = the full edges over their squared
     /// lengths, so dot(q, b) is q's coordinate along b in [-1/2, 1/2]; n = unit
     /// normal, b x c), plane (a = point, n = unit normal), box (a = min,
-    /// b = max), sphere (a = centre, radius).
+    /// b = max), sphere (a = centre, radius), convex (a = min, b = max of its
+    /// bounds, `planes`).
     #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
     pub struct GpuPrimitive {
         pub a: [f32; 3],
@@ -286,7 +307,8 @@ shared_structs! {
         pub c: [f32; 3],
         pub radius: f32,
         pub n: [f32; 3],
-        pub _pad0: u32,
+        /// convex: its planes, first | count << 16 (`GpuScene::planes`)
+        pub planes: u32,
     }
 
     "Wave" =>
@@ -297,6 +319,30 @@ shared_structs! {
         pub ky: f32,
         /// phase - omega(k) * t, evaluated on the CPU for the frame's time
         pub phase: f32,
+    }
+
+    "Dispersion" =>
+    /// n^2(lambda) = 1 + sum b_i lambda^2 / (lambda^2 - c_i), lambda in um
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+    pub struct GpuDispersion {
+        pub b: [f32; 4],
+        pub c: [f32; 4],
+    }
+
+    "SpectrumBin" =>
+    /// The linear-sRGB weight of a wavelength in this bin
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+    pub struct GpuSpectrumBin {
+        pub weight: [f32; 3],
+        pub _pad0: f32,
+    }
+
+    "Plane" =>
+    /// The half-space dot(normal, p) <= offset (normal: unit, outward)
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+    pub struct GpuPlane {
+        pub normal: [f32; 3],
+        pub offset: f32,
     }
 
     "Scene" =>
@@ -321,12 +367,16 @@ shared_structs! {
         pub water_slope_bound: f32,
         pub wave_count: u32,
         pub has_water: u32,
-        pub _pad0: u32,
+        /// 1 + the index of the water's `GpuDispersion`, 0 if it has none
+        pub water_dispersion: u32,
         pub _pad1: u32,
         pub lights: [GpuLight; MAX_LIGHTS as usize],
         pub materials: [GpuMaterial; MAX_MATERIALS as usize],
         pub primitives: [GpuPrimitive; MAX_PRIMITIVES as usize],
         pub waves: [GpuWave; MAX_WAVES as usize],
+        pub dispersions: [GpuDispersion; MAX_DISPERSIONS as usize],
+        pub spectrum: [GpuSpectrumBin; SPECTRUM_BINS as usize],
+        pub planes: [GpuPlane; MAX_PLANES as usize],
     }
 
     "Photon" =>
@@ -524,6 +574,15 @@ pub fn glsl_scene_texels() -> String {
             texel(offset_of!(GpuScene, primitives)),
         ),
         ("SCENE_WAVES_TEXEL", texel(offset_of!(GpuScene, waves))),
+        (
+            "SCENE_DISPERSIONS_TEXEL",
+            texel(offset_of!(GpuScene, dispersions)),
+        ),
+        (
+            "SCENE_SPECTRUM_TEXEL",
+            texel(offset_of!(GpuScene, spectrum)),
+        ),
+        ("SCENE_PLANES_TEXEL", texel(offset_of!(GpuScene, planes))),
         ("LIGHT_TEXELS", texel(size_of::<GpuLight>())),
         ("MATERIAL_TEXELS", texel(size_of::<GpuMaterial>())),
         ("PRIMITIVE_TEXELS", texel(size_of::<GpuPrimitive>())),

@@ -18,6 +18,7 @@ pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod shaders;
+pub mod spectrum;
 
 pub use error::{Error, Result};
 pub use render::{

@@ -108,7 +108,7 @@ fn scene_structs_match_glsl() {
                 grout_color,
                 grout_width,
                 ior,
-                _pad0,
+                dispersion,
                 _pad1,
                 _pad2
             }),
@@ -124,7 +124,7 @@ fn scene_structs_match_glsl() {
                 c,
                 radius,
                 n,
-                _pad0
+                planes
             }),
         );
         check(
@@ -156,12 +156,15 @@ fn scene_structs_match_glsl() {
                 water_slope_bound,
                 wave_count,
                 has_water,
-                _pad0,
+                water_dispersion,
                 _pad1,
                 lights,
                 materials,
                 primitives,
                 waves,
+                dispersions,
+                spectrum,
+                planes,
             }),
         );
     }

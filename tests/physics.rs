@@ -52,7 +52,7 @@ fn scene(floor: f32, water: bool) -> Scene {
             min: Vec2::splat(-3.0),
             max: Vec2::splat(3.0),
             rest_height: WATER_HEIGHT as f32,
-            ior: IOR as f32,
+            ior: (IOR as f32).into(),
             waves: Vec::new(),
         }),
         ambient_irradiance: 0.0,

@@ -15,6 +15,8 @@ fn scenes() -> Vec<(&'static str, Scene)> {
         ("pool-rect", Scene::pool(LightChoice::Rect)),
         ("glass", scene_file("glass.toml")),
         ("mirror", scene_file("mirror.toml")),
+        // Dispersive: photons and camera paths pick wavelengths.
+        ("glass, dispersive", scene_file("glass-dispersive.toml")),
     ]
 }
 
@@ -28,6 +30,13 @@ fn gpu_photon_map_matches_the_cpu_reference() {
     cases.push((
         "pool, aimed".into(),
         Scene::pool(LightChoice::Point),
+        Emission::Aimed,
+        0.999,
+    ));
+    // Through the slit, only aimed photons reach the prism in numbers.
+    cases.push((
+        "prism, aimed".into(),
+        scene_file("prism.toml"),
         Emission::Aimed,
         0.999,
     ));

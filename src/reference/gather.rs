@@ -45,10 +45,11 @@ pub fn render_image(
     for y in 0..height {
         for x in 0..width {
             let (origin, dir) = camera_ray(scene, x, y, width, height);
+            let lambda = path_wavelength(params, x, y);
             let value = if modes.output_kind == OUTPUT_IRRADIANCE {
-                pass.trace_irradiance(origin, dir)
+                pass.trace_irradiance(origin, dir, lambda)
             } else {
-                pass.trace_radiance(origin, dir)
+                pass.trace_radiance(origin, dir, lambda)
             };
             image.push([value.x, value.y, value.z, 1.0]);
         }
@@ -127,12 +128,28 @@ impl CameraPass<'_> {
         self.modes.trace_depth as usize + 1
     }
 
-    fn trace_radiance(&self, origin: Vec3, dir: Vec3) -> Vec3 {
-        let mut stack = vec![(origin, dir, Vec3::ONE, 0u32)];
+    /// The weight on from a dispersive interface (`spectral_node_weight`).
+    fn spectral_node_weight(
+        &self,
+        weight: Vec3,
+        spectral: bool,
+        hit: &Hit,
+        lambda: f32,
+    ) -> (Vec3, bool) {
+        if !spectral && self.tracer.dispersion_of(hit) != 0 {
+            return (weight * spectral_weight(self.scene, lambda), true);
+        }
+        (weight, spectral)
+    }
+
+    /// `walk_radiance` and the shading of its diffuse hits; `lambda` is the
+    /// path's wavelength, taken by branches through dispersive interfaces.
+    fn trace_radiance(&self, origin: Vec3, dir: Vec3, lambda: f32) -> Vec3 {
+        let mut stack = vec![(origin, dir, Vec3::ONE, 0u32, false)];
         let mut radiance = Vec3::ZERO;
         // (position, facing normal, weight * albedo / pi), shaded after the walk.
         let mut diffuse = Vec::new();
-        while let Some((o, d, weight, level)) = stack.pop() {
+        while let Some((o, d, weight, level, spectral)) = stack.pop() {
             let Some(hit) = self.tracer.intersect(o, d, 1.0e30) else {
                 radiance += weight * v3(self.scene.sky_radiance);
                 continue;
@@ -150,12 +167,15 @@ impl CameraPass<'_> {
                         reflect(d, n),
                         rw,
                         level + 1,
+                        spectral,
                     ));
                 }
                 continue;
             }
             if kind == MATERIAL_DIELECTRIC {
-                let f = self.tracer.dielectric_interface(d, &hit);
+                let (weight, spectral) = self.spectral_node_weight(weight, spectral, &hit, lambda);
+                let at = if spectral { lambda } else { 0.0 };
+                let f = self.tracer.dielectric_interface(d, &hit, at);
                 let reflected = f.reflectance;
                 let rw = weight * reflected;
                 // Reflection pushed first, so the refracted branch is walked
@@ -166,13 +186,15 @@ impl CameraPass<'_> {
                         reflect(d, f.normal),
                         rw,
                         level + 1,
+                        spectral,
                     ));
                 }
                 if reflected < 1.0 {
                     let tw = weight * (1.0 - reflected) * f.eta * f.eta;
                     if tw.max_element() > MIN_PATH_WEIGHT && stack.len() < self.stack_size() {
                         let t = refract(d, f.normal, f.eta).normalize();
-                        stack.push((hit.position - SURFACE_EPSILON * f.normal, t, tw, level + 1));
+                        let o = hit.position - SURFACE_EPSILON * f.normal;
+                        stack.push((o, t, tw, level + 1, spectral));
                     }
                 }
                 continue;
@@ -192,7 +214,8 @@ impl CameraPass<'_> {
     }
 
     /// Irradiance at the first diffuse surface the ray reaches.
-    fn trace_irradiance(&self, mut origin: Vec3, mut dir: Vec3) -> Vec3 {
+    fn trace_irradiance(&self, mut origin: Vec3, mut dir: Vec3, path_lambda: f32) -> Vec3 {
+        let (mut weight, mut lambda) = (Vec3::ONE, 0.0);
         for _ in 0..=self.modes.trace_depth {
             let Some(hit) = self.tracer.intersect(origin, dir, 1.0e30) else {
                 return Vec3::ZERO;
@@ -200,7 +223,8 @@ impl CameraPass<'_> {
             match self.tracer.material_kind(&hit) {
                 MATERIAL_DIFFUSE => {
                     let n = facing_normal(dir, hit.normal);
-                    return self.direct(hit.position, n) + self.gathered(hit.position, n);
+                    return weight
+                        * (self.direct(hit.position, n) + self.gathered(hit.position, n));
                 }
                 MATERIAL_MIRROR => {
                     let n = facing_normal(dir, hit.normal);
@@ -208,7 +232,11 @@ impl CameraPass<'_> {
                     origin = hit.position + SURFACE_EPSILON * n;
                 }
                 _ => {
-                    let f = self.tracer.dielectric_interface(dir, &hit);
+                    if self.tracer.picks_wavelength(&hit, lambda) {
+                        lambda = path_lambda;
+                        weight *= spectral_weight(self.scene, lambda);
+                    }
+                    let f = self.tracer.dielectric_interface(dir, &hit, lambda);
                     if f.reflectance >= 1.0 {
                         dir = reflect(dir, f.normal);
                         origin = hit.position + SURFACE_EPSILON * f.normal;
@@ -221,6 +249,12 @@ impl CameraPass<'_> {
         }
         Vec3::ZERO
     }
+}
+
+/// `path_wavelength_sample` in glsl/camera_walk.glsl, as a wavelength.
+fn path_wavelength(params: &GatherParams, x: u32, y: u32) -> f32 {
+    let seed = rng_init(params.seed ^ WAVELENGTH_SALT, y * params.width + x);
+    sample_wavelength(sobol_2d(params.pass_index, seed)[0])
 }
 
 /// The ray through the centre of pixel (x, y), as `walk_camera_path` in

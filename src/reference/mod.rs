@@ -11,7 +11,7 @@ use crate::scene::layout::*;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-use crate::abi::{MARCH_MIN_STEP, ROOT_TOLERANCE, SURFACE_EPSILON};
+use crate::abi::{MARCH_MIN_STEP, ROOT_TOLERANCE, SURFACE_EPSILON, WAVELENGTH_SALT};
 const MARCH_STEPS: usize = crate::abi::MARCH_STEPS as usize;
 const REFINE_STEPS: usize = crate::abi::REFINE_STEPS as usize;
 
@@ -25,6 +25,13 @@ mod tracer;
 pub use gather::*;
 pub use photon::*;
 pub use tracer::*;
+
+use crate::spectrum::{sample_wavelength, spectrum_bin};
+
+/// `spectral_weight` in glsl/spectrum.glsl.
+fn spectral_weight(scene: &GpuScene, lambda: f32) -> Vec3 {
+    v3(scene.spectrum[spectrum_bin(lambda)].weight)
+}
 
 fn v3(a: [f32; 3]) -> Vec3 {
     Vec3::from(a)

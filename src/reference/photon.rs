@@ -114,13 +114,18 @@ pub fn trace_photon(
         }
     };
     let mut specular = false;
+    let mut lambda = 0.0;
     for _ in 0..params.max_bounces {
         let Some(hit) = tracer.intersect(origin, dir, 1.0e30) else {
             return finish(PhotonFate::Escaped, origin, dir, power);
         };
         match tracer.material_kind(&hit) {
             MATERIAL_DIELECTRIC => {
-                let f = tracer.dielectric_interface(dir, &hit);
+                if tracer.picks_wavelength(&hit, lambda) {
+                    lambda = sample_wavelength(rng.next_f32());
+                    power *= spectral_weight(scene, lambda);
+                }
+                let f = tracer.dielectric_interface(dir, &hit, lambda);
                 if rng.next_f32() < f.reflectance {
                     dir = reflect(dir, f.normal);
                     origin = hit.position + SURFACE_EPSILON * f.normal;

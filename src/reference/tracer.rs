@@ -189,11 +189,58 @@ impl<'a> SceneTracer<'a> {
                 .scene
                 .primitives()
                 .iter()
-                .any(|p| Self::intersect_primitive(p, from, d, t_max).is_some())
+                .any(|p| self.intersect_primitive(p, from, d, t_max).is_some())
+    }
+
+    /// `intersect_convex` in glsl/intersect.glsl.
+    fn intersect_convex(
+        &self,
+        prim: &GpuPrimitive,
+        o: Vec3,
+        d: Vec3,
+        t_best: f32,
+    ) -> Option<(f32, Vec3)> {
+        let (enter, exit) = box_interval(o, d, v3(prim.a), v3(prim.b));
+        if enter > exit || exit <= 0.0 || enter >= t_best {
+            return None;
+        }
+        let (mut t_in, mut t_out) = (-f32::INFINITY, f32::INFINITY);
+        let (mut n_in, mut n_out) = (Vec3::Z, Vec3::Z);
+        let (first, count) = (prim.planes & 0xffff, prim.planes >> 16);
+        for plane in &self.scene.planes[first as usize..(first + count) as usize] {
+            let normal = v3(plane.normal);
+            let denom = normal.dot(d);
+            let dist = plane.offset - normal.dot(o);
+            if denom.abs() < 1.0e-12 {
+                if dist < 0.0 {
+                    return None;
+                }
+                continue;
+            }
+            let th = dist / denom;
+            if denom < 0.0 {
+                if th > t_in {
+                    t_in = th;
+                    n_in = normal;
+                }
+            } else if th < t_out {
+                t_out = th;
+                n_out = normal;
+            }
+        }
+        if t_in > t_out {
+            return None;
+        }
+        let th = if t_in > 0.0 { t_in } else { t_out };
+        if th <= 0.0 || th >= t_best {
+            return None;
+        }
+        Some((th, if t_in > 0.0 { n_in } else { n_out }))
     }
 
     /// `intersect_primitive` in glsl/scene.glsl: (t, geometric normal).
     pub(super) fn intersect_primitive(
+        &self,
         prim: &GpuPrimitive,
         o: Vec3,
         d: Vec3,
@@ -242,6 +289,7 @@ impl<'a> SceneTracer<'a> {
                 n[axis] = if rel[axis] >= 0.0 { 1.0 } else { -1.0 };
                 Some((th, n))
             }
+            SHAPE_CONVEX => self.intersect_convex(prim, o, d, t_best),
             _ => {
                 let oc = o - a;
                 let bb = oc.dot(d);
@@ -264,7 +312,7 @@ impl<'a> SceneTracer<'a> {
         let mut t = t_max;
         let mut found: Option<(Vec3, HitMaterial)> = None;
         for prim in self.scene.primitives() {
-            if let Some((th, n)) = Self::intersect_primitive(prim, o, d, t) {
+            if let Some((th, n)) = self.intersect_primitive(prim, o, d, t) {
                 t = th;
                 found = Some((n, HitMaterial::Index(prim.material)));
             }
@@ -297,9 +345,26 @@ impl<'a> SceneTracer<'a> {
         self.material(hit).map_or(MATERIAL_DIELECTRIC, |m| m.kind)
     }
 
-    /// `dielectric_interface` in glsl/scene.glsl.
-    pub(super) fn dielectric_interface(&self, d: Vec3, hit: &Hit) -> Interface {
-        let ior = self.material(hit).map_or(self.scene.water_ior, |m| m.ior);
+    /// 1 + the index of the hit's dispersion, 0 if none (`dispersion_of`).
+    pub(super) fn dispersion_of(&self, hit: &Hit) -> u32 {
+        self.material(hit)
+            .map_or(self.scene.water_dispersion, |m| m.dispersion)
+    }
+
+    /// `picks_wavelength` in glsl/spectrum.glsl.
+    pub(super) fn picks_wavelength(&self, hit: &Hit, lambda: f32) -> bool {
+        lambda == 0.0 && self.dispersion_of(hit) != 0
+    }
+
+    /// `dielectric_interface` in glsl/materials.glsl, at `lambda` (nm; 0:
+    /// the material's one index).
+    pub(super) fn dielectric_interface(&self, d: Vec3, hit: &Hit, lambda: f32) -> Interface {
+        let mut ior = self.material(hit).map_or(self.scene.water_ior, |m| m.ior);
+        let dispersion = self.dispersion_of(hit);
+        if lambda > 0.0 && dispersion != 0 {
+            let s = &self.scene.dispersions[dispersion as usize - 1];
+            ior = crate::spectrum::sellmeier(&s.b, &s.c, lambda);
+        }
         let entering = d.dot(hit.normal) < 0.0;
         let normal = if entering { hit.normal } else { -hit.normal };
         let eta = if entering { 1.0 / ior } else { ior };

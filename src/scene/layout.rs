@@ -2,7 +2,7 @@
 //! and padding mirror the GLSL exactly; tests/layout.rs checks the offsets
 //! against the compiled SPIR-V.
 
-use super::{Camera, Light, Material, Scene, Shape};
+use super::{Camera, Ior, Light, Material, Scene, Shape};
 use bytemuck::Zeroable;
 use glam::Vec3;
 
@@ -19,9 +19,10 @@ pub const MAX_PRIMITIVES: usize = abi::MAX_PRIMITIVES as usize;
 pub const SCENE_TEXEL_BYTES: usize = 16;
 
 pub use abi::{
-    CAMERA_ORTHOGRAPHIC, CAMERA_PINHOLE, FEATURE_AIMED, FEATURE_TILES, FEATURE_WATER, LIGHT_POINT,
-    LIGHT_RECT, MATERIAL_DIELECTRIC, MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_PLANE,
-    SHAPE_RECT, SHAPE_SPHERE,
+    GpuDispersion, GpuPlane, GpuSpectrumBin, CAMERA_ORTHOGRAPHIC, CAMERA_PINHOLE, FEATURE_AIMED,
+    FEATURE_DISPERSION, FEATURE_TILES, FEATURE_WATER, LIGHT_POINT, LIGHT_RECT, MATERIAL_DIELECTRIC,
+    MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_CONVEX, SHAPE_PLANE, SHAPE_RECT,
+    SHAPE_SPHERE,
 };
 
 // `GpuScene::features` bits (FEATURE_* in glsl/common.glsl).
@@ -94,6 +95,30 @@ impl GpuScene {
         check("surfaces", scene.surfaces.len(), MAX_PRIMITIVES)?;
         let waves_in = scene.water.as_ref().map_or(&[][..], |w| &w.waves[..]);
         check("waves", waves_in.len(), MAX_WAVES)?;
+        let dispersive = scene
+            .materials
+            .iter()
+            .filter(|m| matches!(m, Material::Dielectric { ior } if ior.is_dispersive()))
+            .count()
+            + scene.water.as_ref().is_some_and(|w| w.ior.is_dispersive()) as usize;
+        check(
+            "dispersive materials",
+            dispersive,
+            abi::MAX_DISPERSIONS as usize,
+        )?;
+        let plane_count: usize = scene
+            .surfaces
+            .iter()
+            .map(|s| match &s.shape {
+                Shape::Convex(c) => c.planes().len(),
+                _ => 0,
+            })
+            .sum();
+        check(
+            "convex shapes' planes",
+            plane_count,
+            abi::MAX_PLANES as usize,
+        )?;
 
         let mut gpu = GpuScene::zeroed();
         gpu.camera = camera(&scene.camera, aspect);
@@ -148,13 +173,44 @@ impl GpuScene {
             gpu.lights[j] = g;
         }
 
-        for (g, m) in gpu.materials.iter_mut().zip(&scene.materials) {
-            *g = material(m);
+        let mut dispersions = 0;
+        let mut add_dispersion = |gpu: &mut GpuScene, ior: &Ior| -> u32 {
+            let Ior::Sellmeier { b, c } = *ior else {
+                return 0;
+            };
+            gpu.dispersions[dispersions] = GpuDispersion { b, c };
+            dispersions += 1;
+            dispersions as u32
+        };
+        for (j, m) in scene.materials.iter().enumerate() {
+            gpu.materials[j] = material(m);
+            if let Material::Dielectric { ior } = m {
+                gpu.materials[j].dispersion = add_dispersion(&mut gpu, ior);
+            }
+        }
+        for (g, w) in gpu
+            .spectrum
+            .iter_mut()
+            .zip(crate::spectrum::spectral_weights())
+        {
+            g.weight = [w[0], w[1], w[2]];
         }
         gpu.primitive_count = scene.surfaces.len() as u32;
-        for (g, s) in gpu.primitives.iter_mut().zip(&scene.surfaces) {
-            *g = primitive(&s.shape);
+        let mut planes = 0usize;
+        for (j, s) in scene.surfaces.iter().enumerate() {
+            let mut g = primitive(&s.shape);
             g.material = s.material as u32;
+            if let Shape::Convex(convex) = &s.shape {
+                g.planes = planes as u32 | (convex.planes().len() as u32) << 16;
+                for p in convex.planes() {
+                    gpu.planes[planes] = GpuPlane {
+                        normal: p.truncate().into(),
+                        offset: p.w,
+                    };
+                    planes += 1;
+                }
+            }
+            gpu.primitives[j] = g;
         }
 
         if let Some(water) = &scene.water {
@@ -162,7 +218,8 @@ impl GpuScene {
             gpu.water_min = water.min.into();
             gpu.water_max = water.max.into();
             gpu.water_rest_height = water.rest_height;
-            gpu.water_ior = water.ior;
+            gpu.water_ior = water.ior.n_d();
+            gpu.water_dispersion = add_dispersion(&mut gpu, &water.ior);
             gpu.water_amplitude_sum = water.amplitude_sum();
             gpu.water_slope_bound = water.slope_bound();
             gpu.wave_count = water.waves.len() as u32;
@@ -232,6 +289,13 @@ impl GpuScene {
         }
         if self.has_water != 0 {
             bits |= FEATURE_WATER | feature_material(MATERIAL_DIELECTRIC);
+        }
+        if self
+            .dispersions
+            .iter()
+            .any(|d| *d != GpuDispersion::default())
+        {
+            bits |= FEATURE_DISPERSION;
         }
         bits
     }
@@ -320,7 +384,7 @@ fn material(m: &Material) -> GpuMaterial {
         Material::Dielectric { ior } => GpuMaterial {
             kind: MATERIAL_DIELECTRIC,
             color: [1.0; 3],
-            ior: *ior,
+            ior: ior.n_d(),
             ..Default::default()
         },
     }
@@ -349,6 +413,10 @@ fn primitive(shape: &Shape) -> GpuPrimitive {
         }
         Shape::Box { min, max } => (SHAPE_BOX, *min, *max, zero, 0.0, zero),
         Shape::Sphere { centre, radius } => (SHAPE_SPHERE, *centre, zero, zero, *radius, zero),
+        Shape::Convex(convex) => {
+            let (lo, hi) = convex.bounds();
+            (SHAPE_CONVEX, lo, hi, zero, 0.0, zero)
+        }
     };
     GpuPrimitive {
         a: a.into(),
@@ -358,6 +426,6 @@ fn primitive(shape: &Shape) -> GpuPrimitive {
         c: c.into(),
         radius,
         n: n.into(),
-        _pad0: 0,
+        planes: 0,
     }
 }

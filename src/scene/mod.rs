@@ -3,11 +3,14 @@
 //! ([`Scene::pool`], the paper's water pool) or read from a TOML file
 //! ([`file`]); uploaded to the GPU as one [`GpuScene`].
 
+mod convex;
 pub mod emission;
 pub mod file;
 pub mod layout;
 mod waves;
 
+pub use crate::spectrum::Ior;
+pub use convex::Convex;
 pub use layout::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
 pub use layout::{MAX_LIGHTS, MAX_MATERIALS, MAX_PRIMITIVES, MAX_WAVES, SCENE_TEXEL_BYTES};
 pub use waves::{angular_frequency, Wave, GRAVITY};
@@ -106,8 +109,9 @@ pub enum Material {
     Diffuse { albedo: Vec3, tiles: Option<Tiles> },
     /// A perfect mirror.
     Mirror { reflectance: Vec3 },
-    /// A smooth dielectric in air (glass), Fresnel-weighted.
-    Dielectric { ior: f32 },
+    /// A smooth dielectric in air (glass), Fresnel-weighted; dispersive when
+    /// its index depends on the wavelength.
+    Dielectric { ior: Ior },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -132,6 +136,9 @@ pub enum Shape {
         centre: Vec3,
         radius: f32,
     },
+    /// A convex polyhedron: the points inside all of its planes (closed and
+    /// bounded; a prism is five).
+    Convex(Convex),
 }
 
 impl Shape {
@@ -152,6 +159,7 @@ impl Shape {
                 *centre - Vec3::splat(*radius),
                 *centre + Vec3::splat(*radius),
             )),
+            Shape::Convex(convex) => Some(convex.bounds()),
         }
     }
 }
@@ -171,7 +179,7 @@ pub struct Water {
     pub min: Vec2,
     pub max: Vec2,
     pub rest_height: f32,
-    pub ior: f32,
+    pub ior: Ior,
     pub waves: Vec<Wave>,
 }
 
@@ -329,7 +337,7 @@ impl Scene {
                 min,
                 max,
                 rest_height: 0.5,
-                ior: 1.33,
+                ior: Ior::Constant(1.33),
                 waves,
             }),
             ambient_irradiance: 0.25,

@@ -77,6 +77,16 @@ pub(super) struct MaterialSpec {
     pub(super) tiles: Option<TilesSpec>,
     pub(super) reflectance: Option<Albedo>,
     pub(super) ior: Option<Ior>,
+    pub(super) abbe: Option<Abbe>,
+    pub(super) sellmeier: Option<SellmeierSpec>,
+}
+
+/// Sellmeier coefficients: n² = 1 + Σ bᵢλ²/(λ² − cᵢ), λ in µm.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SellmeierSpec {
+    pub(super) b: Vec<Finite>,
+    pub(super) c: Vec<Finite>,
 }
 
 #[derive(Deserialize)]
@@ -117,6 +127,11 @@ pub(super) struct SurfaceSpec {
     pub(super) min: Option<V3>,
     pub(super) max: Option<V3>,
     pub(super) radius: Option<Positive>,
+    /// convex: [nx, ny, nz, offset] per bounding plane, normals outward
+    pub(super) planes: Option<Vec<[Finite; 4]>>,
+    /// prism: the triangle it sweeps, and the sweep
+    pub(super) vertices: Option<[V3; 3]>,
+    pub(super) axis: Option<V3>,
 }
 
 #[derive(Deserialize)]
@@ -126,6 +141,8 @@ pub(super) struct WaterSpec {
     pub(super) max: Option<V2>,
     pub(super) rest_height: Finite,
     pub(super) ior: Option<Ior>,
+    pub(super) abbe: Option<Abbe>,
+    pub(super) sellmeier: Option<SellmeierSpec>,
     #[serde(default)]
     pub(super) waves: Vec<WaveSpec>,
 }

@@ -58,10 +58,47 @@ checked_number!(NonNegative, "a number from 0 to 100000", |v| (0.0
     ..=MAX_MAGNITUDE)
     .contains(&v));
 checked_number!(
-    Ior,
+    IorNumber,
     "an index of refraction from 1 to 10 (water 1.33, glass 1.5)",
     |v| (1.0..=10.0).contains(&v)
 );
+checked_number!(
+    Abbe,
+    "an Abbe number from 5 to 200 (crown glass about 60, flint 30)",
+    |v| { (5.0..=200.0).contains(&v) }
+);
+
+/// `ior`: a number (no dispersion) or the name of a measured material.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum Ior {
+    Number(IorNumber),
+    Named(String),
+}
+impl<'de> Deserialize<'de> for Ior {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct IorVisitor;
+        impl de::Visitor<'_> for IorVisitor {
+            type Value = Ior;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "an index of refraction: a number, or a material's name")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Ior, E> {
+                crate::spectrum::Ior::named(v).map_err(|e| E::custom(e.to_string()))?;
+                Ok(Ior::Named(v.to_string()))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Ior, E> {
+                IorNumber::deserialize(de::value::F64Deserializer::<E>::new(v)).map(Ior::Number)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Ior, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Ior, E> {
+                self.visit_f64(v as f64)
+            }
+        }
+        d.deserialize_any(IorVisitor)
+    }
+}
 checked_number!(
     Epsilon,
     "a gather radius from 0.00001 to 1 (a fraction of the scene size, e.g. 0.008)",
@@ -208,4 +245,11 @@ macro_rules! kind_enum {
 kind_enum!(CameraKind { Pinhole = "pinhole", Orthographic = "orthographic" });
 kind_enum!(LightKind { Point = "point", Rect = "rect" });
 kind_enum!(MaterialKind { Diffuse = "diffuse", Mirror = "mirror", Dielectric = "dielectric" });
-kind_enum!(ShapeKind { Rect = "rect", Plane = "plane", Box = "box", Sphere = "sphere" });
+kind_enum!(ShapeKind {
+    Rect = "rect",
+    Plane = "plane",
+    Box = "box",
+    Sphere = "sphere",
+    Convex = "convex",
+    Prism = "prism",
+});

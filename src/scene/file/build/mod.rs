@@ -47,6 +47,10 @@ impl Fields<'_> {
         value.ok_or_else(|| self.invalid(format!("a {} {} needs `{name}`", self.kind, self.what)))
     }
 
+    fn require_ref<'v, T>(&self, name: &str, value: Option<&'v T>) -> Built<&'v T> {
+        value.ok_or_else(|| self.invalid(format!("a {} {} needs `{name}`", self.kind, self.what)))
+    }
+
     /// `present`: (name, given?) of the fields the kind does not use.
     fn reject(&self, present: &[(&str, bool)]) -> Built<()> {
         match present.iter().find(|(_, given)| *given) {
@@ -307,7 +311,11 @@ fn build_water(water: &Spanned<WaterSpec>, floor: Option<(Vec2, Vec2)>) -> Built
         min,
         max,
         rest_height: w.rest_height.0,
-        ior: w.ior.map_or(1.33, |i| i.0),
+        ior: materials::build_ior(
+            (w.ior.as_ref(), w.abbe, w.sellmeier.as_ref()),
+            1.33,
+            &|message| invalid(message),
+        )?,
         waves: w
             .waves
             .iter()

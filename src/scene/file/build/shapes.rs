@@ -3,7 +3,8 @@
 use super::{Built, Fields};
 use crate::scene::file::spec::*;
 use crate::scene::file::values::*;
-use crate::scene::Shape;
+use crate::scene::{Convex, Shape};
+use glam::Vec3;
 use toml::Spanned;
 
 pub(super) fn build_shape(
@@ -18,11 +19,14 @@ pub(super) fn build_shape(
         kind: s.kind.name(),
         what: "surface",
     };
-    let closed = matches!(s.kind, ShapeKind::Box | ShapeKind::Sphere);
+    let closed = matches!(
+        s.kind,
+        ShapeKind::Box | ShapeKind::Sphere | ShapeKind::Convex | ShapeKind::Prism
+    );
     if material.kind == MaterialKind::Dielectric && !closed {
         return Err(fields.invalid(format!(
-            "material `{}` is a dielectric, which needs a closed surface (box or sphere) to \
-             enclose its medium",
+            "material `{}` is a dielectric, which needs a closed surface (box, sphere, convex \
+             or prism) to enclose its medium",
             s.material
         )));
     }
@@ -34,6 +38,9 @@ pub(super) fn build_shape(
                 ("min", s.min.is_some()),
                 ("max", s.max.is_some()),
                 ("radius", s.radius.is_some()),
+                ("planes", s.planes.is_some()),
+                ("vertices", s.vertices.is_some()),
+                ("axis", s.axis.is_some()),
             ])?;
             let (edge_u, edge_v) = (
                 fields.require("edge_u", s.edge_u)?.0,
@@ -58,6 +65,9 @@ pub(super) fn build_shape(
                 ("min", s.min.is_some()),
                 ("max", s.max.is_some()),
                 ("radius", s.radius.is_some()),
+                ("planes", s.planes.is_some()),
+                ("vertices", s.vertices.is_some()),
+                ("axis", s.axis.is_some()),
             ])?;
             let normal = fields.require("normal", s.normal)?.0;
             if normal.length_squared() == 0.0 {
@@ -76,6 +86,9 @@ pub(super) fn build_shape(
                 ("point", s.point.is_some()),
                 ("normal", s.normal.is_some()),
                 ("radius", s.radius.is_some()),
+                ("planes", s.planes.is_some()),
+                ("vertices", s.vertices.is_some()),
+                ("axis", s.axis.is_some()),
             ])?;
             let (min, max) = (
                 fields.require("min", s.min)?.0,
@@ -96,12 +109,52 @@ pub(super) fn build_shape(
                 ("normal", s.normal.is_some()),
                 ("min", s.min.is_some()),
                 ("max", s.max.is_some()),
+                ("planes", s.planes.is_some()),
+                ("vertices", s.vertices.is_some()),
+                ("axis", s.axis.is_some()),
             ])?;
             Shape::Sphere {
                 centre: fields.require("centre", s.centre)?.0,
                 radius: fields.require("radius", s.radius)?.0,
             }
         }
+        ShapeKind::Convex => {
+            reject_all_but(&fields, s, &["planes"])?;
+            let planes: Vec<(Vec3, f32)> = fields
+                .require_ref("planes", s.planes.as_ref())?
+                .iter()
+                .map(|[x, y, z, d]| (Vec3::new(x.0, y.0, z.0), d.0))
+                .collect();
+            Shape::Convex(Convex::new(&planes).map_err(|e| fields.invalid(e))?)
+        }
+        ShapeKind::Prism => {
+            reject_all_but(&fields, s, &["vertices", "axis"])?;
+            let [a, b, c] = *fields.require_ref("vertices", s.vertices.as_ref())?;
+            let axis = fields.require("axis", s.axis)?.0;
+            Shape::Convex(Convex::prism(a.0, b.0, c.0, axis).map_err(|e| fields.invalid(e))?)
+        }
     };
     Ok(shape)
+}
+
+/// Refuses every geometric field but `keep`.
+fn reject_all_but(fields: &Fields<'_>, s: &SurfaceSpec, keep: &[&str]) -> Built<()> {
+    let present = [
+        ("centre", s.centre.is_some()),
+        ("edge_u", s.edge_u.is_some()),
+        ("edge_v", s.edge_v.is_some()),
+        ("point", s.point.is_some()),
+        ("normal", s.normal.is_some()),
+        ("min", s.min.is_some()),
+        ("max", s.max.is_some()),
+        ("radius", s.radius.is_some()),
+        ("planes", s.planes.is_some()),
+        ("vertices", s.vertices.is_some()),
+        ("axis", s.axis.is_some()),
+    ];
+    let others: Vec<(&str, bool)> = present
+        .into_iter()
+        .filter(|(name, _)| !keep.contains(name))
+        .collect();
+    fields.reject(&others)
 }
