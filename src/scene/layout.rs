@@ -83,43 +83,7 @@ impl GpuScene {
     /// The scene at `time` (s), seen by a camera of the given aspect ratio,
     /// with `photon_count` photons shared among its lights.
     pub fn new(scene: &Scene, time: f32, aspect: f32, photon_count: u32) -> Result<Self, TooMany> {
-        let check = |what, count, max| {
-            if count > max {
-                Err(TooMany { what, count, max })
-            } else {
-                Ok(())
-            }
-        };
-        check("lights", scene.lights.len(), MAX_LIGHTS)?;
-        check("materials", scene.materials.len(), MAX_MATERIALS)?;
-        check("surfaces", scene.surfaces.len(), MAX_PRIMITIVES)?;
-        let waves_in = scene.water.as_ref().map_or(&[][..], |w| &w.waves[..]);
-        check("waves", waves_in.len(), MAX_WAVES)?;
-        let dispersive = scene
-            .materials
-            .iter()
-            .filter(|m| matches!(m, Material::Dielectric { ior } if ior.is_dispersive()))
-            .count()
-            + scene.water.as_ref().is_some_and(|w| w.ior.is_dispersive()) as usize;
-        check(
-            "dispersive materials",
-            dispersive,
-            abi::MAX_DISPERSIONS as usize,
-        )?;
-        let plane_count: usize = scene
-            .surfaces
-            .iter()
-            .map(|s| match &s.shape {
-                Shape::Convex(c) => c.planes().len(),
-                _ => 0,
-            })
-            .sum();
-        check(
-            "convex shapes' planes",
-            plane_count,
-            abi::MAX_PLANES as usize,
-        )?;
-
+        check_counts(scene)?;
         let mut gpu = GpuScene::zeroed();
         gpu.camera = camera(&scene.camera, aspect);
         let (lo, hi) = scene.bounds();
@@ -131,61 +95,14 @@ impl GpuScene {
         let ranges = photon_ranges(&scene.lights, photon_count);
         gpu.light_count = scene.lights.len() as u32;
         for (j, light) in scene.lights.iter().enumerate() {
-            let (begin, end) = (ranges[j], ranges[j + 1]);
-            let per_photon = if end > begin {
-                light.power() / (end - begin) as f32
-            } else {
-                Vec3::ZERO
-            };
-            let mut g = GpuLight {
-                photon_begin: begin,
-                photon_end: end,
-                photon_power: per_photon.into(),
-                area: light.area(),
-                ..Default::default()
-            };
-            match light {
-                Light::Point {
-                    position,
-                    intensity,
-                    color,
-                } => {
-                    g.kind = LIGHT_POINT;
-                    g.position = (*position).into();
-                    g.emission = (*intensity * *color).into();
-                    g.normal = [0.0, 0.0, -1.0];
-                }
-                Light::Rect {
-                    centre,
-                    edge_u,
-                    edge_v,
-                    radiance,
-                    color,
-                } => {
-                    g.kind = LIGHT_RECT;
-                    g.position = (*centre).into();
-                    g.edge_u = (*edge_u).into();
-                    g.edge_v = (*edge_v).into();
-                    g.normal = edge_u.cross(*edge_v).normalize().into();
-                    g.emission = (*radiance * *color).into();
-                }
-            }
-            gpu.lights[j] = g;
+            gpu.lights[j] = gpu_light(light, ranges[j], ranges[j + 1]);
         }
 
         let mut dispersions = 0;
-        let mut add_dispersion = |gpu: &mut GpuScene, ior: &Ior| -> u32 {
-            let Ior::Sellmeier { b, c } = *ior else {
-                return 0;
-            };
-            gpu.dispersions[dispersions] = GpuDispersion { b, c };
-            dispersions += 1;
-            dispersions as u32
-        };
         for (j, m) in scene.materials.iter().enumerate() {
             gpu.materials[j] = material(m);
             if let Material::Dielectric { ior } = m {
-                gpu.materials[j].dispersion = add_dispersion(&mut gpu, ior);
+                gpu.materials[j].dispersion = gpu.add_dispersion(ior, &mut dispersions);
             }
         }
         for (g, w) in gpu
@@ -195,23 +112,7 @@ impl GpuScene {
         {
             g.weight = [w[0], w[1], w[2]];
         }
-        gpu.primitive_count = scene.surfaces.len() as u32;
-        let mut planes = 0usize;
-        for (j, s) in scene.surfaces.iter().enumerate() {
-            let mut g = primitive(&s.shape);
-            g.material = s.material as u32;
-            if let Shape::Convex(convex) = &s.shape {
-                g.planes = planes as u32 | (convex.planes().len() as u32) << 16;
-                for p in convex.planes() {
-                    gpu.planes[planes] = GpuPlane {
-                        normal: p.truncate().into(),
-                        offset: p.w,
-                    };
-                    planes += 1;
-                }
-            }
-            gpu.primitives[j] = g;
-        }
+        gpu.add_primitives(scene);
 
         if let Some(water) = &scene.water {
             gpu.has_water = 1;
@@ -219,7 +120,7 @@ impl GpuScene {
             gpu.water_max = water.max.into();
             gpu.water_rest_height = water.rest_height;
             gpu.water_ior = water.ior.n_d();
-            gpu.water_dispersion = add_dispersion(&mut gpu, &water.ior);
+            gpu.water_dispersion = gpu.add_dispersion(&water.ior, &mut dispersions);
             gpu.water_amplitude_sum = water.amplitude_sum();
             gpu.water_slope_bound = water.slope_bound();
             gpu.wave_count = water.waves.len() as u32;
@@ -233,6 +134,38 @@ impl GpuScene {
             }
         }
         Ok(gpu)
+    }
+
+    /// A dispersive index into the next of `used` slots: 1 + its index, or 0
+    /// for a constant index.
+    fn add_dispersion(&mut self, ior: &Ior, used: &mut usize) -> u32 {
+        let Ior::Sellmeier { b, c } = *ior else {
+            return 0;
+        };
+        self.dispersions[*used] = GpuDispersion { b, c };
+        *used += 1;
+        *used as u32
+    }
+
+    /// The surfaces, each convex shape's planes after the last one's.
+    fn add_primitives(&mut self, scene: &Scene) {
+        self.primitive_count = scene.surfaces.len() as u32;
+        let mut planes = 0usize;
+        for (j, s) in scene.surfaces.iter().enumerate() {
+            let mut g = primitive(&s.shape);
+            g.material = s.material as u32;
+            if let Shape::Convex(convex) = &s.shape {
+                g.planes = planes as u32 | (convex.planes().len() as u32) << 16;
+                for p in convex.planes() {
+                    self.planes[planes] = GpuPlane {
+                        normal: p.truncate().into(),
+                        offset: p.w,
+                    };
+                    planes += 1;
+                }
+            }
+            self.primitives[j] = g;
+        }
     }
 
     /// Switches the lights to aimed emission (see [`super::emission`]): fills
@@ -388,6 +321,90 @@ fn material(m: &Material) -> GpuMaterial {
             ..Default::default()
         },
     }
+}
+
+/// The scene fits the fixed arrays of `GpuScene`.
+fn check_counts(scene: &Scene) -> Result<(), TooMany> {
+    let check = |what, count, max| {
+        if count > max {
+            Err(TooMany { what, count, max })
+        } else {
+            Ok(())
+        }
+    };
+    check("lights", scene.lights.len(), MAX_LIGHTS)?;
+    check("materials", scene.materials.len(), MAX_MATERIALS)?;
+    check("surfaces", scene.surfaces.len(), MAX_PRIMITIVES)?;
+    let waves_in = scene.water.as_ref().map_or(&[][..], |w| &w.waves[..]);
+    check("waves", waves_in.len(), MAX_WAVES)?;
+    let dispersive = scene
+        .materials
+        .iter()
+        .filter(|m| matches!(m, Material::Dielectric { ior } if ior.is_dispersive()))
+        .count()
+        + scene.water.as_ref().is_some_and(|w| w.ior.is_dispersive()) as usize;
+    check(
+        "dispersive materials",
+        dispersive,
+        abi::MAX_DISPERSIONS as usize,
+    )?;
+    let plane_count: usize = scene
+        .surfaces
+        .iter()
+        .map(|s| match &s.shape {
+            Shape::Convex(c) => c.planes().len(),
+            _ => 0,
+        })
+        .sum();
+    check(
+        "convex shapes' planes",
+        plane_count,
+        abi::MAX_PLANES as usize,
+    )?;
+    Ok(())
+}
+
+/// A light with photons `begin..end` of the map.
+fn gpu_light(light: &Light, begin: u32, end: u32) -> GpuLight {
+    let per_photon = if end > begin {
+        light.power() / (end - begin) as f32
+    } else {
+        Vec3::ZERO
+    };
+    let mut g = GpuLight {
+        photon_begin: begin,
+        photon_end: end,
+        photon_power: per_photon.into(),
+        area: light.area(),
+        ..Default::default()
+    };
+    match light {
+        Light::Point {
+            position,
+            intensity,
+            color,
+        } => {
+            g.kind = LIGHT_POINT;
+            g.position = (*position).into();
+            g.emission = (*intensity * *color).into();
+            g.normal = [0.0, 0.0, -1.0];
+        }
+        Light::Rect {
+            centre,
+            edge_u,
+            edge_v,
+            radiance,
+            color,
+        } => {
+            g.kind = LIGHT_RECT;
+            g.position = (*centre).into();
+            g.edge_u = (*edge_u).into();
+            g.edge_v = (*edge_v).into();
+            g.normal = edge_u.cross(*edge_v).normalize().into();
+            g.emission = (*radiance * *color).into();
+        }
+    }
+    g
 }
 
 /// The shape as the shaders test rays against it (`Primitive` in

@@ -118,23 +118,28 @@ pub(super) fn build_shape(
                 radius: fields.require("radius", s.radius)?.0,
             }
         }
-        ShapeKind::Convex => {
-            reject_all_but(&fields, s, &["planes"])?;
-            let planes: Vec<(Vec3, f32)> = fields
-                .require_ref("planes", s.planes.as_ref())?
-                .iter()
-                .map(|[x, y, z, d]| (Vec3::new(x.0, y.0, z.0), d.0))
-                .collect();
-            Shape::Convex(Convex::new(&planes).map_err(|e| fields.invalid(e))?)
-        }
-        ShapeKind::Prism => {
-            reject_all_but(&fields, s, &["vertices", "axis"])?;
-            let [a, b, c] = *fields.require_ref("vertices", s.vertices.as_ref())?;
-            let axis = fields.require("axis", s.axis)?.0;
-            Shape::Convex(Convex::prism(a.0, b.0, c.0, axis).map_err(|e| fields.invalid(e))?)
-        }
+        ShapeKind::Convex | ShapeKind::Prism => Shape::Convex(build_convex(&fields, s)?),
     };
     Ok(shape)
+}
+
+/// A `convex` shape from its planes, or a `prism` from its triangle and sweep.
+fn build_convex(fields: &Fields<'_>, s: &SurfaceSpec) -> Built<Convex> {
+    let convex = if s.kind == ShapeKind::Convex {
+        reject_all_but(fields, s, &["planes"])?;
+        let planes: Vec<(Vec3, f32)> = fields
+            .require_ref("planes", s.planes.as_ref())?
+            .iter()
+            .map(|[x, y, z, d]| (Vec3::new(x.0, y.0, z.0), d.0))
+            .collect();
+        Convex::new(&planes)
+    } else {
+        reject_all_but(fields, s, &["vertices", "axis"])?;
+        let [a, b, c] = *fields.require_ref("vertices", s.vertices.as_ref())?;
+        let axis = fields.require("axis", s.axis)?.0;
+        Convex::prism(a.0, b.0, c.0, axis)
+    };
+    convex.map_err(|e| fields.invalid(e))
 }
 
 /// Refuses every geometric field but `keep`.
