@@ -234,3 +234,185 @@ fn flat_dispersive_water_gives_each_channel_its_fresnel_and_jacobian() {
         assert!(error < 0.01, "channel {c}: {:.3} % off", 100.0 * error);
     }
 }
+
+/// scenes/prism.toml's geometry, restated: the light, the slit and the
+/// prism's five planes (outward normal, offset), and N-SF11's index.
+const PRISM_LIGHT: [f64; 3] = [-1.0, 0.0, 0.13];
+const SLIT_X: f64 = -0.4;
+const SLIT_Z: (f64, f64) = (0.515, 0.525);
+/// The slit's half length: its light never reaches the prism's end faces.
+const SLIT_Y: f64 = 0.15;
+
+fn prism_planes() -> Vec<([f64; 3], f64)> {
+    let (s, c) = (3f64.sqrt() / 2.0, 0.5);
+    // Faces through (∓0.15, 0.6) with normals (∓√3/2, 0, 1/2).
+    vec![
+        ([0.0, 0.0, -1.0], -0.6),
+        ([-s, 0.0, c], -s * -0.15 + c * 0.6),
+        ([s, 0.0, c], s * 0.15 + c * 0.6),
+        ([0.0, -1.0, 0.0], 0.3),
+        ([0.0, 1.0, 0.0], 0.3),
+    ]
+}
+
+fn sf11_ior(lambda_nm: f64) -> f64 {
+    let b = [1.73759695, 0.313747346, 1.89878101];
+    let c = [0.013188707, 0.0623068142, 155.23629];
+    let l2 = (lambda_nm * 1e-3).powi(2);
+    (1.0 + (0..3).map(|i| b[i] * l2 / (l2 - c[i])).sum::<f64>()).sqrt()
+}
+
+type V = glam::DVec3;
+
+/// Refraction of unit `d` at a surface with unit normal `n` facing the
+/// incoming ray, index ratio `eta` = n_i / n_t: (direction, transmittance),
+/// or None at total internal reflection.
+fn refract(d: V, n: V, eta: f64) -> Option<(V, f64)> {
+    let cos_i = -d.dot(n);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    let t = 1.0 - 0.5 * (rs * rs + rp * rp);
+    Some((eta * d + (eta * cos_i - cos_t) * n, t))
+}
+
+/// Where a ray from the light through `slit` (a point in the slit) lands on
+/// the floor after refracting into and out of the prism at index n, with
+/// the product of the two transmittances; None if it misses or reflects.
+fn through_prism(slit: V, n: f64) -> Option<(V, f64)> {
+    let planes: Vec<(V, f64)> = prism_planes()
+        .into_iter()
+        .map(|(p, o)| (V::from(p), o))
+        .collect();
+    let origin = V::from(PRISM_LIGHT);
+    let d = (slit - origin).normalize();
+    // Entry: the latest entering plane, before the earliest leaving one.
+    let (mut t_in, mut t_out, mut n_in) = (f64::NEG_INFINITY, f64::INFINITY, V::ZERO);
+    for &(normal, offset) in &planes {
+        let denom = normal.dot(d);
+        let t = (offset - normal.dot(origin)) / denom;
+        if denom < 0.0 && t > t_in {
+            (t_in, n_in) = (t, normal);
+        } else if denom > 0.0 && t < t_out {
+            t_out = t;
+        }
+    }
+    if t_in > t_out || t_in <= 0.0 {
+        return None;
+    }
+    let p = origin + t_in * d;
+    let (d, t1) = refract(d, n_in, 1.0 / n)?;
+    // Exit: the first plane the inside ray leaves by.
+    let (mut t_exit, mut n_exit) = (f64::INFINITY, V::ZERO);
+    for &(normal, offset) in &planes {
+        let denom = normal.dot(d);
+        if denom > 0.0 {
+            let t = (offset - normal.dot(p)) / denom;
+            if t < t_exit {
+                (t_exit, n_exit) = (t, normal);
+            }
+        }
+    }
+    let q = p + t_exit * d;
+    let (d, t2) = refract(d, -n_exit, n)?;
+    if d.z >= 0.0 {
+        return None;
+    }
+    Some((q - (q.z / d.z) * d, t1 * t2))
+}
+
+/// The floor's window the spectrum's centre lands in: x within, |y| below.
+const WINDOW_X: (f64, f64) = (0.5, 2.5);
+const WINDOW_Y: f64 = 0.1;
+
+#[test]
+fn a_prism_puts_red_and_blue_where_snell_puts_them() {
+    // Predicted: rays uniform in solid angle through the slit (a point's
+    // share is cosθ/r² of its area), every wavelength of each channel's
+    // weight, the two refractions' transmittance.
+    let (ny, nz) = (400, 8);
+    let (y_half, slit_height) = (SLIT_Y, SLIT_Z.1 - SLIT_Z.0);
+    let light = V::from(PRISM_LIGHT);
+    let mut sums = [(0.0f64, 0.0f64); 3];
+    for iy in 0..ny {
+        for iz in 0..nz {
+            let slit = V::new(
+                SLIT_X,
+                -y_half + 2.0 * y_half * (iy as f64 + 0.5) / ny as f64,
+                SLIT_Z.0 + slit_height * (iz as f64 + 0.5) / nz as f64,
+            );
+            let to = slit - light;
+            let solid_angle = (to.x / to.length()) / to.length_squared();
+            let weighted = |moment: bool| {
+                spectral_mean(|lambda| match through_prism(slit, sf11_ior(lambda)) {
+                    Some((p, t))
+                        if (WINDOW_X.0..WINDOW_X.1).contains(&p.x) && p.y.abs() < WINDOW_Y =>
+                    {
+                        solid_angle * t * if moment { p.x } else { 1.0 }
+                    }
+                    _ => 0.0,
+                })
+            };
+            let (mass, moment) = (weighted(false), weighted(true));
+            for c in 0..3 {
+                sums[c].0 += mass[c];
+                sums[c].1 += moment[c];
+            }
+        }
+    }
+    let predicted: Vec<f64> = sums.iter().map(|(m, x)| x / m).collect();
+
+    // Measured: the stored photons in the window, over a few seeds.
+    let scene = common::scene_file("prism.toml");
+    let mut measured = [(0.0f64, 0.0f64); 3];
+    for seed in 1..=4 {
+        let settings = Settings {
+            photon_map_side: 1024,
+            width: 32,
+            height: 32,
+            seed,
+            ..Settings::default()
+        };
+        let photons = validated(|ctx| {
+            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+            renderer.render().unwrap();
+            renderer.photon_map().unwrap()
+        });
+        for p in photons.iter().filter(|p| p.is_stored()) {
+            let (x, y, z) = (
+                p.position[0] as f64,
+                p.position[1] as f64,
+                p.position[2] as f64,
+            );
+            if z < 1e-3 && (WINDOW_X.0..WINDOW_X.1).contains(&x) && y.abs() < WINDOW_Y {
+                for (sum, &power) in measured.iter_mut().zip(&p.power) {
+                    sum.0 += power as f64;
+                    sum.1 += power as f64 * x;
+                }
+            }
+        }
+    }
+    let measured: Vec<f64> = measured.iter().map(|(m, x)| x / m).collect();
+    let separation = (predicted[0] - predicted[2]).abs();
+    for c in 0..3 {
+        println!(
+            "channel {c}: centroid x {:.5} m, Snell {:.5} m ({:.2} % of the red-blue separation {separation:.4} m)",
+            measured[c],
+            predicted[c],
+            100.0 * (measured[c] - predicted[c]).abs() / separation
+        );
+    }
+    assert!(separation > 0.02, "red and blue only {separation} m apart");
+    for c in [0, 2] {
+        assert!(
+            (measured[c] - predicted[c]).abs() < 0.02 * separation,
+            "channel {c}: {} vs {}",
+            measured[c],
+            predicted[c]
+        );
+    }
+}
