@@ -257,11 +257,48 @@ fn hostile_number() -> impl Strategy<Value = String> {
 /// never panics, and a scene that is accepted renders finite values (or is
 /// refused as bad input) under validation.
 #[test]
+fn bad_indices_and_shapes_are_refused_in_one_line() {
+    let base = std::fs::read_to_string(scene_path("glass.toml")).unwrap();
+    let glass = "kind = \"dielectric\"\nior = 1.5";
+    let sphere =
+        "kind = \"sphere\"\nmaterial = \"glass\"\ncentre = [-0.35, 0.0, 0.45]\nradius = 0.3";
+    let cases: [(&str, &str, &str, &str); 10] = [
+        ("unknown name", glass, "kind = \"dielectric\"\nior = \"glas\"", "no material named \"glas\""),
+        ("abbe alone", glass, "kind = \"dielectric\"\nabbe = 40", "`abbe` needs `ior`"),
+        ("abbe range", glass, "kind = \"dielectric\"\nior = 1.5\nabbe = 2", "Abbe number from 5"),
+        ("ior and sellmeier", glass, "kind = \"dielectric\"\nior = 1.5\nsellmeier = { b = [1.0], c = [0.01] }", "not both"),
+        ("abbe and name", glass, "kind = \"dielectric\"\nior = \"bk7\"\nabbe = 40", "numeric `ior`"),
+        ("resonance", glass, "kind = \"dielectric\"\nsellmeier = { b = [1.0], c = [0.3] }", "resonance"),
+        ("terms", glass, "kind = \"dielectric\"\nsellmeier = { b = [1.0, 0.2], c = [0.01] }", "same length"),
+        ("open convex", sphere, "kind = \"convex\"\nmaterial = \"glass\"\nplanes = [[0, 0, 1, 1], [0, 0, -1, 0], [1, 0, 0, 1], [-1, 0, 0, 1]]", "no closed volume"),
+        ("empty convex", sphere, "kind = \"convex\"\nmaterial = \"glass\"\nplanes = [[0, 0, 1, -1], [0, 0, -1, -1], [1, 0, 0, 1], [-1, 0, 0, 1], [0, 1, 0, 1], [0, -1, 0, 1]]", "no closed volume"),
+        ("flat prism", sphere, "kind = \"prism\"\nmaterial = \"glass\"\nvertices = [[0, 0, 0], [1, 0, 0], [2, 0, 0]]\naxis = [0, 1, 0]", "degenerate"),
+    ];
+    for (name, from, to, mentions) in cases {
+        let text = base.replacen(from, to, 1);
+        assert_ne!(text, base, "{name}: nothing replaced");
+        let message = caustics::scene::file::parse(&text, Path::new("bad.toml"))
+            .err()
+            .unwrap_or_else(|| panic!("{name}: accepted"))
+            .to_string();
+        assert!(!message.contains('\n'), "{name}: {message}");
+        assert!(message.starts_with("bad.toml:"), "{name}: {message}");
+        assert!(message.contains(mentions), "{name}: {message}");
+    }
+}
+
+#[test]
 fn fuzzed_scene_files_parse_or_refuse_and_render_finite() {
-    let texts: Vec<String> = ["pool.toml", "glass.toml", "mirror.toml", "pool-rect.toml"]
-        .iter()
-        .map(|f| std::fs::read_to_string(scene_path(f)).unwrap())
-        .collect();
+    let texts: Vec<String> = [
+        "pool.toml",
+        "glass.toml",
+        "mirror.toml",
+        "pool-rect.toml",
+        "prism.toml",
+    ]
+    .iter()
+    .map(|f| std::fs::read_to_string(scene_path(f)).unwrap())
+    .collect();
     let number = regex_lite_numbers();
     let strategy = (
         0..texts.len(),

@@ -56,8 +56,9 @@ impl Convex {
         }
         if vertices < 4 || (hi - lo).min_element() <= 1e-5 {
             return Err(
-                "the planes enclose no volume (each normal points outward, and \
-                        the shape lies where dot(normal, p) <= offset for all of them)"
+                "the planes enclose no closed volume: give planes that bound it \
+                        on every side, each normal pointing outward (the shape is where \
+                        dot(normal, p) <= offset for all of them)"
                     .into(),
             );
         }
