@@ -128,8 +128,10 @@ impl Ior {
         bb[..b.len()].copy_from_slice(b);
         cc[..c.len()].copy_from_slice(c);
         let ior = Ior::Sellmeier { b: bb, c: cc };
-        let lo_um2 = (LAMBDA_MIN_NM * 1e-3).powi(2);
-        if let Some(&ci) = cc.iter().find(|&&ci| ci >= lo_um2 * 0.98 && ci <= 1.0) {
+        // λ² − c must not cross 0 over the visible (and a little beyond).
+        let lo_um2 = (LAMBDA_MIN_NM * 1e-3).powi(2) * 0.98;
+        let hi_um2 = (LAMBDA_MAX_NM * 1e-3).powi(2) * 1.02;
+        if let Some(&ci) = cc.iter().find(|&&ci| (lo_um2..=hi_um2).contains(&ci)) {
             return Err(IorError::Sellmeier(format!(
                 "sellmeier term c = {ci} µm² puts a resonance inside the visible \
                  (0.14 to 0.61 µm²); resonances lie below 0.14 or beyond it"
