@@ -23,6 +23,9 @@ enum Command {
     Devices,
     /// Render a scene (the built-in water pool, or a scene file) to PNG or EXR.
     Render(cli::render::RenderArgs),
+    /// Render frames at a given rate to a numbered PNG/EXR sequence (the
+    /// water moving between them), optionally an animated GIF.
+    Animate(cli::animate::AnimateArgs),
     /// Measure: the paper's tables (a sweep of photon-map sizes × trace
     /// depths × gathers), or with --transfer the bus round trip alone.
     Bench(cli::bench::BenchArgs),
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Devices => return cli::devices::devices(),
         Command::Render(args) => cli::render::render(&args),
         Command::Bench(args) => cli::bench::bench(&args),
+        Command::Animate(args) => cli::animate::animate(&args),
     };
     result.unwrap_or_else(|e| {
         let code = match e.downcast_ref::<caustics::Error>() {

@@ -82,6 +82,21 @@ impl PendingOutput {
         Ok((Self::new(target)?, format))
     }
 
+    /// Claims an output that must be a GIF (an animation).
+    pub fn gif(target: &Path) -> Result<Self> {
+        let is_gif = target
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+        if !is_gif {
+            return Err(Error::InvalidSettings(format!(
+                "{} must end in .gif (the animation is a GIF)",
+                target.display()
+            )));
+        }
+        Self::new(target)
+    }
+
     /// Claims an output that must be a PNG (a plot).
     pub fn png(target: &Path) -> Result<Self> {
         match ImageFormat::from_path(target) {
@@ -203,6 +218,40 @@ impl PendingOutput {
             image::ExtendedColorType::Rgb8,
             image::ImageFormat::Png,
         )
+    }
+
+    /// Writes an animated GIF of tone-mapped RGB frames (`width × height`
+    /// each), `delay_ms` apart, looping, into the temporary.
+    pub fn write_gif(
+        &mut self,
+        width: u32,
+        height: u32,
+        frames: &[Vec<u8>],
+        delay_ms: u32,
+    ) -> Result<()> {
+        use image::codecs::gif::{GifEncoder, Repeat};
+        let mut bytes = Vec::new();
+        {
+            let mut encoder = GifEncoder::new_with_speed(&mut bytes, 10);
+            let fail = |e: image::ImageError| Error::Output {
+                path: self.target.clone(),
+                message: format!("cannot encode the GIF: {e}"),
+            };
+            encoder.set_repeat(Repeat::Infinite).map_err(fail)?;
+            for rgb in frames {
+                let rgba: Vec<u8> = rgb
+                    .chunks(3)
+                    .flat_map(|c| [c[0], c[1], c[2], 255])
+                    .collect();
+                let buffer = image::RgbaImage::from_raw(width, height, rgba)
+                    .expect("a frame of width × height pixels");
+                let delay = image::Delay::from_numer_denom_ms(delay_ms, 1);
+                encoder
+                    .encode_frame(image::Frame::from_parts(buffer, 0, 0, delay))
+                    .map_err(fail)?;
+            }
+        }
+        self.write(&bytes)
     }
 
     /// Writes linear float RGB (the alpha channel dropped) as OpenEXR into

@@ -30,7 +30,7 @@ extern "C" fn on_signal(signal: libc::c_int) {
             unsafe { libc::unlink(path) };
         }
     }
-    let message = b"interrupted: stopped at once, no output written\n";
+    let message = b"interrupted: stopped at once; the output in progress was removed\n";
     unsafe {
         libc::write(2, message.as_ptr().cast(), message.len());
         libc::_exit(128 + signal);

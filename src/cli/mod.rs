@@ -1,5 +1,6 @@
 //! The subcommands, one module each.
 
+pub mod animate;
 pub mod bench;
 pub mod devices;
 pub mod interrupt;

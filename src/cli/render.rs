@@ -19,9 +19,10 @@ use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// Output image: .png (tone-mapped sRGB) or .exr (linear float).
+    /// Output image: .png (tone-mapped sRGB) or .exr (linear float); for
+    /// animate, a numbered sequence such as frames/pool_%04d.png.
     #[arg(long)]
-    out: PathBuf,
+    pub(super) out: PathBuf,
     /// Scene file (TOML, see scenes/README.md); without it, the built-in pool.
     #[arg(long)]
     scene: Option<PathBuf>,
@@ -70,39 +71,39 @@ pub struct RenderArgs {
     light: Option<LightChoice>,
     /// Seed of every random number [default: 1].
     #[arg(long)]
-    seed: Option<u32>,
+    pub(super) seed: Option<u32>,
     /// Time of the water simulation, s [default: 0].
     #[arg(long, allow_negative_numbers = true, value_parser = parse_time)]
-    time: Option<f32>,
+    pub(super) time: Option<f32>,
     /// Exposure applied before tone mapping (PNG only), > 0.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = parse_exposure)]
-    exposure: f32,
+    pub(super) exposure: f32,
     /// Run with the validation layer and synchronization validation; print
     /// the number of messages and fail if there was any.
     #[arg(long)]
-    validate: bool,
+    pub(super) validate: bool,
     /// Write the frame's statistics and timings as JSON.
     #[arg(long)]
-    stats: Option<PathBuf>,
+    pub(super) stats: Option<PathBuf>,
     /// Progressive rendering: the number of passes, each a fresh photon map
     /// and camera sample per pixel, gathered with a shrinking radius; the
     /// image is their mean [default: 1, or as many as --seconds allows].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
-    passes: Option<u32>,
+    pub(super) passes: Option<u32>,
     /// Progressive rendering: stop before a pass would end later than this
     /// many seconds after the start (with --passes: whichever comes first).
     #[arg(long, value_parser = parse_seconds)]
-    seconds: Option<f64>,
+    pub(super) seconds: Option<f64>,
     /// Progressive rendering's α in (0, 1): pass i + 1 gathers with
     /// r² = r_i² (i + α) / (i + 1) [default: 0.667].
     #[arg(long, value_parser = parse_alpha)]
     alpha: Option<f32>,
     /// Rewrite the output every this many seconds while passes go on.
     #[arg(long, value_parser = parse_seconds)]
-    snapshot_every: Option<f64>,
+    pub(super) snapshot_every: Option<f64>,
     /// No progress bar.
     #[arg(long)]
-    quiet: bool,
+    pub(super) quiet: bool,
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -226,7 +227,7 @@ pub fn file_settings(file: &RenderDefaults) -> Settings {
 
 /// The scene and the settings: flags over the scene file's `[render]`
 /// section over the defaults.
-fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
+pub(super) fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
     let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
     let base = file_settings(&file);
     let (width, height) = args.size.unwrap_or((base.width, base.height));
@@ -381,7 +382,7 @@ fn snapshot(args: &RenderArgs, frame: &Frame, image_out: &mut PendingOutput) -> 
 
 /// Every accepted input should render finite values: one that does not is a
 /// bug, and no file is better than one with holes.
-fn ensure_finite(frame: &Frame) -> anyhow::Result<()> {
+pub(super) fn ensure_finite(frame: &Frame) -> anyhow::Result<()> {
     let non_finite = frame
         .radiance
         .iter()

@@ -67,6 +67,8 @@ pub struct Frame {
 pub struct Renderer {
     settings: Settings,
     gpu_scene: GpuScene,
+    /// The scene's water, whose waves `set_time` moves.
+    water: Option<crate::scene::Water>,
     emitted_power: [f32; 3],
     gather_radius: f32,
     sort_axis: u32,
@@ -147,6 +149,7 @@ impl Renderer {
         let timestamp_count = 4 + gather_pass.timestamp_count() + 1;
         let renderer = Self {
             settings: settings.clone(),
+            water: scene.water.clone(),
             emitted_power: scene.emitted_power().into(),
             gather_radius,
             sort_axis: scene.sort_axis(),
@@ -227,6 +230,30 @@ impl Renderer {
     /// The cell grid of the grid gather.
     pub fn grid(&self) -> &Grid {
         &self.grid
+    }
+
+    /// Moves the scene to `time` (s) for the passes from the next on: the
+    /// waves' phases, as `Renderer::new` at that time would set them. The
+    /// seed stays, so every frame of an animation traces the same photon
+    /// sequence and what does not move does not flicker.
+    pub fn set_time(&mut self, time: f32) -> Result<()> {
+        if !time.is_finite() || time.abs() > MAX_TIME {
+            return Err(Error::InvalidSettings(format!(
+                "time {time} is out of range; use a time within ±{MAX_TIME} s"
+            )));
+        }
+        self.settings.time = time;
+        if let Some(water) = &self.water {
+            for (g, wave) in self.gpu_scene.waves.iter_mut().zip(&water.waves) {
+                g.phase = wave.phase_at(time, water.rest_height);
+            }
+        }
+        self.upload_scene()
+    }
+
+    /// The seed of the passes from the next on.
+    pub fn set_seed(&mut self, seed: u32) {
+        self.settings.seed = seed;
     }
 
     /// The scene and the emission table, once, before any frame.

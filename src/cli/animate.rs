@@ -1,0 +1,219 @@
+//! `caustics animate`: frames at a given rate to a numbered PNG or EXR
+//! sequence (and optionally an animated GIF), the water moved between them
+//! (the sines' phases, or the simulation stepped). Every frame traces the
+//! same photon sequence unless `--fresh-seeds`, so what is still does not
+//! flicker. Ctrl-C keeps the frames written.
+
+use super::interrupt;
+use super::render::{ensure_finite, scene_and_settings, RenderArgs};
+use caustics::gpu::{Context, ContextOptions};
+use caustics::output::{tone_map, ImageFormat, PendingOutput};
+use caustics::render::MAX_TIME;
+use caustics::{Budget, Renderer};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct AnimateArgs {
+    /// Frames to render.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    frames: u32,
+    /// Frames per second of scene time: frame i shows time + i / fps.
+    #[arg(long, default_value_t = 24.0, value_parser = parse_fps)]
+    fps: f64,
+    /// A new seed in every frame (seed + frame): the caustics' noise changes
+    /// from frame to frame (flicker), as independent renders would.
+    #[arg(long)]
+    fresh_seeds: bool,
+    /// Also write the frames as one looping animated GIF (tone-mapped).
+    #[arg(long)]
+    gif: Option<PathBuf>,
+    #[command(flatten)]
+    render: RenderArgs,
+}
+
+fn parse_fps(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.001..=10_000.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "{} is not a frame rate; use frames per second from 0.001 to 10000, e.g. 24",
+            super::render::quoted(s)
+        )),
+    }
+}
+
+/// A numbered output path: exactly one `%d` or `%0Nd` in the file name.
+struct Sequence {
+    before: String,
+    width: usize,
+    after: String,
+}
+
+impl Sequence {
+    fn parse(pattern: &Path) -> anyhow::Result<Self> {
+        let text = pattern.to_str().ok_or_else(|| {
+            caustics::Error::InvalidSettings(format!(
+                "{} is not valid UTF-8; give --out as a UTF-8 path",
+                pattern.display()
+            ))
+        })?;
+        let refuse = || {
+            caustics::Error::InvalidSettings(format!(
+                "--out {text:?} needs one frame number such as %04d in its name, \
+                 e.g. frames/pool_%04d.png"
+            ))
+        };
+        let start = text.find('%').ok_or_else(refuse)?;
+        let rest = &text[start + 1..];
+        let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+        if !rest[digits.len()..].starts_with('d') || rest[digits.len() + 1..].contains('%') {
+            return Err(refuse().into());
+        }
+        let width = if digits.is_empty() {
+            0
+        } else {
+            digits
+                .parse::<usize>()
+                .ok()
+                .filter(|w| *w <= 9)
+                .ok_or_else(refuse)?
+        };
+        Ok(Self {
+            before: text[..start].to_string(),
+            width,
+            after: rest[digits.len() + 1..].to_string(),
+        })
+    }
+
+    fn path(&self, frame: u32) -> PathBuf {
+        PathBuf::from(format!(
+            "{}{frame:0width$}{}",
+            self.before,
+            self.after,
+            width = self.width
+        ))
+    }
+}
+
+pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
+    let r = &args.render;
+    let sequence = Sequence::parse(&r.out)?;
+    if r.stats.is_some() || r.snapshot_every.is_some() {
+        return Err(caustics::Error::InvalidSettings(
+            "animate writes frames only: leave out --stats and --snapshot-every".into(),
+        )
+        .into());
+    }
+    let (scene, settings) = scene_and_settings(r)?;
+    let start_time = settings.time as f64;
+    let last_time = start_time + (args.frames - 1) as f64 / args.fps;
+    if last_time.abs() > MAX_TIME as f64 {
+        return Err(caustics::Error::InvalidSettings(format!(
+            "the last frame's time {last_time:.1} s is out of range; keep --time and \
+             --frames / --fps within ±{MAX_TIME} s"
+        ))
+        .into());
+    }
+    let format = ImageFormat::from_path(&sequence.path(0))?;
+    interrupt::install(true);
+    // The GIF is claimed first: an unwritable path fails before any frame.
+    let mut gif_out = args.gif.as_deref().map(PendingOutput::gif).transpose()?;
+    if let Some(gif) = &gif_out {
+        interrupt::remove_on_exit(gif.temporary_path());
+    }
+    let ctx = Context::new(&ContextOptions {
+        validation: r.validate,
+        device_name: None,
+    })?;
+    let log = ctx.validation_log();
+    let budget = Budget {
+        passes: r.passes.or(r.seconds.is_none().then_some(1)),
+        seconds: r.seconds,
+    };
+    let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
+    let bar = frame_bar(args.frames, r.quiet);
+    let mut gif_frames = Vec::new();
+    let mut written = 0;
+    for frame_index in 0..args.frames {
+        let time = start_time + frame_index as f64 / args.fps;
+        renderer.set_time(time as f32)?;
+        if args.fresh_seeds {
+            renderer.set_seed(settings.seed.wrapping_add(frame_index));
+        }
+        renderer.reset();
+        let frame_start = Instant::now();
+        while budget.allows_another(
+            renderer.passes(),
+            frame_start.elapsed().as_secs_f64(),
+            renderer.mean_pass_seconds(),
+        ) {
+            renderer.add_pass()?;
+            if interrupt::requested() {
+                break;
+            }
+        }
+        let frame = renderer.frame()?;
+        ensure_finite(&frame)?;
+        let path = sequence.path(frame_index);
+        let (out, _) = PendingOutput::image(&path)?;
+        let temporary = out.temporary_path().to_path_buf();
+        interrupt::remove_on_exit(&temporary);
+        out.commit_image(
+            format,
+            frame.width,
+            frame.height,
+            &frame.radiance,
+            r.exposure,
+        )?;
+        interrupt::forget(&temporary);
+        written += 1;
+        if gif_out.is_some() {
+            gif_frames.push(tone_map(&frame.radiance, r.exposure));
+        }
+        bar.set_position(written as u64);
+        bar.set_message(format!("t = {time:.3} s, {}", path.display()));
+        if interrupt::requested() {
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    drop(renderer);
+    drop(ctx);
+    if let Some(gif) = gif_out.as_mut() {
+        let delay_ms = (1000.0 / args.fps).round().clamp(10.0, 65_535.0) as u32;
+        gif.write_gif(settings.width, settings.height, &gif_frames, delay_ms)?;
+    }
+    if let Some(gif) = gif_out {
+        gif.commit()?;
+    }
+    let first = sequence.path(0);
+    if written < args.frames {
+        eprintln!(
+            "interrupted: wrote {written} of {} frames from {}",
+            args.frames,
+            first.display()
+        );
+        return Ok(ExitCode::from(130));
+    }
+    eprintln!("wrote {written} frames from {}", first.display());
+    Ok(super::validation_verdict(r.validate, &log))
+}
+
+fn frame_bar(frames: u32, quiet: bool) -> indicatif::ProgressBar {
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::with_draw_target(
+            Some(frames as u64),
+            indicatif::ProgressDrawTarget::stderr(),
+        )
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} frames, {elapsed} elapsed, {eta} left, {msg}",
+        )
+        .expect("a valid template"),
+    );
+    bar
+}
