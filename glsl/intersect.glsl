@@ -167,7 +167,7 @@ bool water_occludes(vec3 o, vec3 d, float t_max) {
     }
     // Halfway between the surface's bounds and the slab's faces (1e-4 out),
     // so rounding of the entry and exit points cannot matter.
-    float reach = scene.water_amplitude_sum + 0.5e-4;
+    float reach = water_amplitude() + 0.5e-4;
     float z0 = o.z + span.x * d.z;
     float z1 = o.z + span.y * d.z;
     float bottom = scene.water_rest_height - reach;

@@ -57,6 +57,8 @@ uint wave_count() {
 // would be a load per lane and member; a texel fetch loads each lane's 16
 // bytes whole. Each kernel that includes this file names the binding.
 layout(binding = SCENE_TEXELS_BINDING) uniform usamplerBuffer scene_texels;
+// The simulated water's grid (glsl/water_grid.glsl) is the next binding.
+#define WATER_GRID_BINDING (SCENE_TEXELS_BINDING + 1)
 
 vec4 scene_texel(uint at) {
     return uintBitsToFloat(texelFetch(scene_texels, int(at)));

@@ -6,7 +6,16 @@
 #ifndef CAUSTICS_WATER_GLSL
 #define CAUSTICS_WATER_GLSL
 
+#include "water_grid.glsl"
+
+bool water_is_grid() {
+    return scene_has(FEATURE_WATER_GRID);
+}
+
 float water_height(vec2 p) {
+    if (water_is_grid()) {
+        return scene.water_rest_height + grid_height(p);
+    }
     float h = scene.water_rest_height;
     [[unroll]] for (uint i = 0u; i < wave_count(); ++i) {
         Wave w = wave(i);
@@ -16,6 +25,9 @@ float water_height(vec2 p) {
 }
 
 vec2 water_gradient(vec2 p) {
+    if (water_is_grid()) {
+        return grid_gradient(p);
+    }
     vec2 g = vec2(0.0);
     [[unroll]] for (uint i = 0u; i < wave_count(); ++i) {
         Wave w = wave(i);
@@ -27,6 +39,16 @@ vec2 water_gradient(vec2 p) {
 vec3 water_normal(vec2 p) {
     vec2 g = water_gradient(p);
     return normalize(vec3(-g, 1.0));
+}
+
+// The surface stays within rest +- this.
+float water_amplitude() {
+    return water_is_grid() ? grid_amplitude_bound() : scene.water_amplitude_sum;
+}
+
+// A bound on |grad h|, which makes phi Lipschitz along a ray.
+float water_slope() {
+    return water_is_grid() ? grid_slope_bound() : scene.water_slope_bound;
 }
 
 float phi(vec3 p) {
@@ -46,7 +68,7 @@ vec2 box_interval(vec3 o, vec3 d, vec3 lo, vec3 hi) {
 // The part [t0, t1] of the ray that lies in the slab that can hold the
 // water surface (the extent in x, y, rest height +- the amplitudes).
 vec2 water_span(vec3 o, vec3 d, float t_max) {
-    float reach = scene.water_amplitude_sum + 1.0e-4;
+    float reach = water_amplitude() + 1.0e-4;
     vec3 lo = vec3(scene.water_min, scene.water_rest_height - reach);
     vec3 hi = vec3(scene.water_max, scene.water_rest_height + reach);
     vec2 span = box_interval(o, d, lo, hi);
@@ -75,7 +97,7 @@ bool water_root(vec3 o, vec3 d, vec2 span, bool any_crossing, out float t_root) 
     const int START = 0, MARCH = 1, REFINE = 2;
     t_root = 0.0;
     float t_end = span.y;
-    float slope = scene.water_slope_bound * length(d.xy);
+    float slope = water_slope() * length(d.xy);
     bool monotonic = abs(d.z) > slope;
     float lipschitz = abs(d.z) + slope;
     bool to_end = monotonic || any_crossing;

@@ -106,6 +106,13 @@ shared_constants! {
     FEATURE_AIMED: u32 = 16384;
     /// A dispersive material or water: paths carry a wavelength.
     FEATURE_DISPERSION: u32 = 32768;
+    /// The water's surface is the simulated grid (glsl/water_grid.glsl).
+    FEATURE_WATER_GRID: u32 = 65536;
+
+    /// The simulated grid's buffer: WATER_GRID_HEADER words (max |c|, max
+    /// |c[i+1][j] - c[i][j]|, max |c[i][j+1] - c[i][j]|, unused), then the
+    /// N x N control points, row-major.
+    WATER_GRID_HEADER: u32 = 4;
 
     /// Aimed emission's projection map: equal-area cells in z = cos(theta)
     /// and phi.
@@ -369,7 +376,8 @@ shared_structs! {
         pub has_water: u32,
         /// 1 + the index of the water's `GpuDispersion`, 0 if it has none
         pub water_dispersion: u32,
-        pub _pad1: u32,
+        /// nodes per side of the simulated grid (0: the sines)
+        pub water_grid_side: u32,
         pub lights: [GpuLight; MAX_LIGHTS as usize],
         pub materials: [GpuMaterial; MAX_MATERIALS as usize],
         pub primitives: [GpuPrimitive; MAX_PRIMITIVES as usize],
@@ -452,6 +460,37 @@ shared_structs! {
         /// 1: the sums are set to this pass, not added to.
         pub first_pass: u32,
         pub _pad0: u32,
+    }
+
+    "WaterStepParams" =>
+    /// Push constants of glsl/water_step.comp: one leapfrog step of the
+    /// damped wave equation, next = (2 c - keep prev + cx dxx c + cy dyy c) scale.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct WaterStepParams {
+        pub side: u32,
+        /// (speed dt / dx)^2 and (speed dt / dy)^2
+        pub cx: f32,
+        pub cy: f32,
+        /// 1 - damping dt / 2 and 1 / (1 + damping dt / 2)
+        pub keep: f32,
+        pub scale: f32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub _pad2: u32,
+    }
+
+    "WaterDropParams" =>
+    /// Push constants of glsl/water_drop.comp: a Gaussian bump at rest.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct WaterDropParams {
+        pub side: u32,
+        pub amplitude: f32,
+        /// the centre in grid units (node i at i + 0.5)
+        pub centre: [f32; 2],
+        /// 1 / (2 sigma^2) in grid units along x and y
+        pub falloff: [f32; 2],
+        pub _pad0: u32,
+        pub _pad1: u32,
     }
 
     "PixelPath" =>

@@ -27,3 +27,7 @@ pub const TEST_FILL: &[u8] = spirv!("test_fill.comp");
 pub const TEST_IMAGE: &[u8] = spirv!("test_image.comp");
 /// Progressive rendering: a pass added into the sums over passes.
 pub const ACCUMULATE: &[u8] = spirv!("accumulate.comp");
+/// The water simulation (src/render/water_sim.rs): a step, a drop, the bounds.
+pub const WATER_STEP: &[u8] = spirv!("water_step.comp");
+pub const WATER_DROP: &[u8] = spirv!("water_drop.comp");
+pub const WATER_BOUNDS: &[u8] = spirv!("water_bounds.comp");

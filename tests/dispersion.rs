@@ -52,6 +52,7 @@ fn water_scene() -> Scene {
             rest_height: WATER_HEIGHT as f32,
             ior: Ior::named("water").unwrap(),
             waves: Vec::new(),
+            simulation: None,
         }),
         ambient_irradiance: 0.0,
         sky_radiance: Vec3::ZERO,

@@ -157,7 +157,7 @@ fn scene_structs_match_glsl() {
                 wave_count,
                 has_water,
                 water_dispersion,
-                _pad1,
+                water_grid_side,
                 lights,
                 materials,
                 primitives,

@@ -54,6 +54,7 @@ fn scene(floor: f32, water: bool) -> Scene {
             rest_height: WATER_HEIGHT as f32,
             ior: (IOR as f32).into(),
             waves: Vec::new(),
+            simulation: None,
         }),
         ambient_irradiance: 0.0,
         sky_radiance: Vec3::ZERO,

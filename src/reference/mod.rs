@@ -26,7 +26,9 @@ pub use gather::*;
 pub use photon::*;
 pub use tracer::*;
 
+use crate::scene::simulation::bspline_weights;
 use crate::spectrum::{sample_wavelength, spectrum_bin};
+const HEADER: usize = crate::abi::WATER_GRID_HEADER as usize;
 
 /// `spectral_weight` in glsl/spectrum.glsl.
 fn spectral_weight(scene: &GpuScene, lambda: f32) -> Vec3 {

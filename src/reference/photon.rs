@@ -60,7 +60,17 @@ pub fn trace_photon(
     emit_cells: &[u32],
     index: u32,
 ) -> Photon {
-    let tracer = SceneTracer::new(scene);
+    trace_photon_through(&SceneTracer::new(scene), scene, params, emit_cells, index)
+}
+
+/// `trace_photon` through `tracer`'s scene (a simulated water's grid too).
+pub fn trace_photon_through(
+    tracer: &SceneTracer<'_>,
+    scene: &GpuScene,
+    params: &PhotonPassParams,
+    emit_cells: &[u32],
+    index: u32,
+) -> Photon {
     let mut rng = Rng::new(params.seed, index);
     let lights = scene.lights();
     let j = lights
@@ -161,8 +171,18 @@ pub fn trace_photon_map(
     params: &PhotonPassParams,
     emit_cells: &[u32],
 ) -> Vec<Photon> {
+    trace_photon_map_through(&SceneTracer::new(scene), scene, params, emit_cells)
+}
+
+/// `trace_photon_map` through `tracer`'s scene.
+pub fn trace_photon_map_through(
+    tracer: &SceneTracer<'_>,
+    scene: &GpuScene,
+    params: &PhotonPassParams,
+    emit_cells: &[u32],
+) -> Vec<Photon> {
     let count = params.map_side * params.map_side;
     (0..count)
-        .map(|i| trace_photon(scene, params, emit_cells, i))
+        .map(|i| trace_photon_through(tracer, scene, params, emit_cells, i))
         .collect()
 }

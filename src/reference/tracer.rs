@@ -22,6 +22,8 @@ pub struct Hit {
 /// Ray queries against the scene, as the shaders do them.
 pub struct SceneTracer<'a> {
     scene: &'a GpuScene,
+    /// The simulated water's grid buffer (header, then control points).
+    grid: Option<&'a [f32]>,
 }
 
 /// Slab test against the box [lo, hi]: the ray's (t_enter, t_exit).
@@ -33,10 +35,76 @@ pub(super) fn box_interval(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> (f32, f32) {
 
 impl<'a> SceneTracer<'a> {
     pub fn new(scene: &'a GpuScene) -> Self {
-        Self { scene }
+        Self { scene, grid: None }
+    }
+
+    /// With the simulated water's grid as the device holds it
+    /// (`Renderer::water_grid`): header words, then the control points.
+    pub fn with_water_grid(scene: &'a GpuScene, grid: &'a [f32]) -> Self {
+        Self {
+            scene,
+            grid: Some(grid),
+        }
+    }
+
+    /// `grid_surface` in glsl/water_grid.glsl: (height above rest, gradient).
+    fn grid_surface(&self, grid: &[f32], p: Vec2) -> (f32, Vec2) {
+        let n = self.scene.water_grid_side as i32;
+        let spacing =
+            (Vec2::from(self.scene.water_max) - Vec2::from(self.scene.water_min)) / n as f32;
+        let u = (p - Vec2::from(self.scene.water_min)) / spacing - 0.5;
+        let cell = u.floor();
+        let t = u - cell;
+        let (wx, dx) = bspline_weights(t.x);
+        let (wy, dy) = bspline_weights(t.y);
+        let mirrored = |i: i32| {
+            if i < 0 {
+                -i - 1
+            } else if i >= n {
+                2 * n - 1 - i
+            } else {
+                i
+            }
+        };
+        let (cx, cy) = (cell.x as i32, cell.y as i32);
+        let mut r = Vec3::ZERO;
+        for b in 0..4 {
+            let mut row = Vec3::ZERO;
+            for a in 0..4 {
+                let (i, j) = (mirrored(cx - 1 + a as i32), mirrored(cy - 1 + b as i32));
+                let v = grid[HEADER + (j * n + i) as usize];
+                row += Vec3::new(wx[a], dx[a], wx[a]) * v;
+            }
+            r += row * Vec3::new(wy[b], wy[b], dy[b]);
+        }
+        (r.x, Vec2::new(r.y / spacing.x, r.z / spacing.y))
+    }
+
+    /// `water_amplitude` in glsl/water.glsl.
+    pub(super) fn water_amplitude(&self) -> f32 {
+        match self.grid {
+            Some(grid) => grid[0],
+            None => self.scene.water_amplitude_sum,
+        }
+    }
+
+    /// `water_slope` in glsl/water.glsl.
+    pub fn water_slope(&self) -> f32 {
+        match self.grid {
+            Some(grid) => {
+                let n = self.scene.water_grid_side as f32;
+                let spacing =
+                    (Vec2::from(self.scene.water_max) - Vec2::from(self.scene.water_min)) / n;
+                (Vec2::new(grid[1], grid[2]) / spacing).length()
+            }
+            None => self.scene.water_slope_bound,
+        }
     }
 
     pub fn water_height(&self, p: Vec2) -> f32 {
+        if let Some(grid) = self.grid {
+            return self.scene.water_rest_height + self.grid_surface(grid, p).0;
+        }
         let mut h = self.scene.water_rest_height;
         for w in self.scene.waves() {
             h += w.amplitude * (w.kx * p.x + w.ky * p.y + w.phase).sin();
@@ -45,6 +113,10 @@ impl<'a> SceneTracer<'a> {
     }
 
     pub fn water_normal(&self, p: Vec2) -> Vec3 {
+        if let Some(grid) = self.grid {
+            let g = self.grid_surface(grid, p).1;
+            return Vec3::new(-g.x, -g.y, 1.0).normalize();
+        }
         let mut g = Vec2::ZERO;
         for w in self.scene.waves() {
             g += w.amplitude * (w.kx * p.x + w.ky * p.y + w.phase).cos() * Vec2::new(w.kx, w.ky);
@@ -59,7 +131,7 @@ impl<'a> SceneTracer<'a> {
     /// `water_span` in glsl/scene.glsl.
     pub(super) fn water_span(&self, o: Vec3, d: Vec3, t_max: f32) -> (f32, f32) {
         let s = self.scene;
-        let reach = s.water_amplitude_sum + 1.0e-4;
+        let reach = self.water_amplitude() + 1.0e-4;
         let lo = Vec2::from(s.water_min).extend(s.water_rest_height - reach);
         let hi = Vec2::from(s.water_max).extend(s.water_rest_height + reach);
         let (enter, exit) = box_interval(o, d, lo, hi);
@@ -114,7 +186,7 @@ impl<'a> SceneTracer<'a> {
         (mut t0, t_end): (f32, f32),
         any_crossing: bool,
     ) -> Option<(f32, f32, f32, f32)> {
-        let slope = self.scene.water_slope_bound * Vec2::new(d.x, d.y).length();
+        let slope = self.water_slope() * Vec2::new(d.x, d.y).length();
         let monotonic = d.z.abs() > slope;
         let lipschitz = d.z.abs() + slope;
         let mut f0 = self.phi(o + t0 * d);
@@ -168,7 +240,7 @@ impl<'a> SceneTracer<'a> {
         if t0 >= t1 {
             return false;
         }
-        let reach = s.water_amplitude_sum + 0.5e-4;
+        let reach = self.water_amplitude() + 0.5e-4;
         let (z0, z1) = (o.z + t0 * d.z, o.z + t1 * d.z);
         let bottom = s.water_rest_height - reach;
         let top = s.water_rest_height + reach;

@@ -60,6 +60,8 @@ pub struct GatherTargets<'a> {
     pub map: &'a Buffer,
     pub cell_starts: &'a Buffer,
     pub image: &'a StorageImage,
+    /// The simulated water's current grid (a placeholder without one).
+    pub water_grid: &'a Buffer,
     pub gather_counts: &'a Buffer,
 }
 
@@ -121,6 +123,7 @@ impl GatherPass {
                     "radiance_image",
                     "GatherCounts",
                     "scene_texels",
+                    "water_grid",
                 ],
             )?),
             Pass2::Staged => Kernels::Staged(Box::new(Stages::new(
@@ -176,6 +179,7 @@ impl GatherPass {
                         ("radiance_image", Binding::Image(targets.image)),
                         ("GatherCounts", Binding::Buffer(targets.gather_counts)),
                         ("scene_texels", Binding::Texels(targets.scene)),
+                        ("water_grid", Binding::Texels(targets.water_grid)),
                     ],
                     bytemuck::bytes_of(params),
                 );
@@ -244,7 +248,14 @@ impl Stages {
             walk: pipeline(
                 "gather_walk",
                 shaders::GATHER_WALK,
-                &["SceneBuffer", "PixelPaths", "Hits", "Queue", "scene_texels"],
+                &[
+                    "SceneBuffer",
+                    "PixelPaths",
+                    "Hits",
+                    "Queue",
+                    "scene_texels",
+                    "water_grid",
+                ],
             )?,
             direct: (constants.direct_from_photons == 0)
                 .then(|| {
@@ -257,6 +268,7 @@ impl Stages {
                             "Queue",
                             "DirectResults",
                             "scene_texels",
+                            "water_grid",
                         ],
                     )
                 })
@@ -273,6 +285,7 @@ impl Stages {
                     "direct_results",
                     "GatherResults",
                     "scene_texels",
+                    "water_grid",
                 ],
             )?,
             resolve: pipeline(
@@ -385,6 +398,7 @@ impl Stages {
                 ("Hits", Binding::Buffer(&self.hits)),
                 ("Queue", Binding::Buffer(&self.queue)),
                 ("scene_texels", Binding::Texels(targets.scene)),
+                ("water_grid", Binding::Texels(targets.water_grid)),
             ],
             push,
         );
@@ -408,6 +422,7 @@ impl Stages {
                     ("Queue", Binding::Buffer(&self.queue)),
                     ("DirectResults", Binding::Buffer(&self.direct_results)),
                     ("scene_texels", Binding::Texels(targets.scene)),
+                    ("water_grid", Binding::Texels(targets.water_grid)),
                 ],
                 push,
             );
@@ -430,6 +445,7 @@ impl Stages {
                 ("direct_results", Binding::Texels(&self.direct_results)),
                 ("GatherResults", Binding::Buffer(&self.gather_results)),
                 ("scene_texels", Binding::Texels(targets.scene)),
+                ("water_grid", Binding::Texels(targets.water_grid)),
             ],
             push,
         );

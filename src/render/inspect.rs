@@ -103,4 +103,13 @@ impl Renderer {
     pub fn emit_cells(&self) -> &[u32] {
         &self.emit_cells
     }
+
+    /// The simulated water's grid as the passes read it (header words, then
+    /// the control points), if the scene has one.
+    pub fn water_grid(&self) -> Result<Option<Vec<f32>>> {
+        match self.water_sim() {
+            Some(sim) => Ok(Some(self.copy_out(sim.current())?)),
+            None => Ok(None),
+        }
+    }
 }

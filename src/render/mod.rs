@@ -18,6 +18,7 @@ pub mod progressive;
 mod settings;
 mod stages;
 mod stats;
+pub mod water_sim;
 
 use buffers::{ImageBuffers, MapBuffers, COUNTER_BYTES, PHOTON_COUNTERS};
 use gather_pass::{GatherPass, GatherTargets, StageTimes};
@@ -69,6 +70,10 @@ pub struct Renderer {
     gpu_scene: GpuScene,
     /// The scene's water, whose waves `set_time` moves.
     water: Option<crate::scene::Water>,
+    /// The simulated water, stepped by `set_time`.
+    water_sim: Option<water_sim::WaterSim>,
+    /// What the passes bind as the water grid without a simulation.
+    no_water_grid: Buffer,
     emitted_power: [f32; 3],
     gather_radius: f32,
     sort_axis: u32,
@@ -150,6 +155,19 @@ impl Renderer {
         let renderer = Self {
             settings: settings.clone(),
             water: scene.water.clone(),
+            water_sim: scene
+                .water
+                .as_ref()
+                .filter(|w| w.simulation.is_some())
+                .map(|w| water_sim::WaterSim::new(ctx, w, settings.time))
+                .transpose()?,
+            no_water_grid: Buffer::with_texel_view(
+                ctx,
+                "no water grid",
+                16,
+                BufferUsage::UNIFORM_TEXEL | BufferUsage::TRANSFER_DST,
+                TexelFormat::R32Uint,
+            )?,
             emitted_power: scene.emitted_power().into(),
             gather_radius,
             sort_axis: scene.sort_axis(),
@@ -164,6 +182,7 @@ impl Renderer {
                     "PhotonCounters",
                     "EmitCells",
                     "scene_texels",
+                    "water_grid",
                 ],
                 std::mem::size_of::<PhotonPassParams>() as u32,
                 &gather_constants.words(),
@@ -243,12 +262,33 @@ impl Renderer {
             )));
         }
         self.settings.time = time;
+        if let Some(sim) = &mut self.water_sim {
+            sim.advance_to(time)?;
+        }
         if let Some(water) = &self.water {
             for (g, wave) in self.gpu_scene.waves.iter_mut().zip(&water.waves) {
                 g.phase = wave.phase_at(time, water.rest_height);
             }
         }
         self.upload_scene()
+    }
+
+    /// The grid the passes read as the water (a placeholder without a
+    /// simulation).
+    fn water_grid_buffer(&self) -> &Buffer {
+        self.water_sim
+            .as_ref()
+            .map_or(&self.no_water_grid, |sim| sim.current())
+    }
+
+    /// The simulated water, if the scene has one.
+    pub fn water_sim(&self) -> Option<&water_sim::WaterSim> {
+        self.water_sim.as_ref()
+    }
+
+    /// The simulated water, to step it directly (tests, the bench).
+    pub fn water_sim_mut(&mut self) -> Option<&mut water_sim::WaterSim> {
+        self.water_sim.as_mut()
     }
 
     /// The seed of the passes from the next on.

@@ -68,6 +68,7 @@ impl Renderer {
                 ("PhotonCounters", Binding::Buffer(&self.map.counters)),
                 ("EmitCells", Binding::Buffer(&self.emit_buffer)),
                 ("scene_texels", Binding::Texels(&self.scene_buffer)),
+                ("water_grid", Binding::Texels(self.water_grid_buffer())),
             ],
             bytemuck::bytes_of(&params),
         );
@@ -135,6 +136,7 @@ impl Renderer {
             map,
             cell_starts: &self.map.cell_starts,
             image: &self.frame.image,
+            water_grid: self.water_grid_buffer(),
             gather_counts: &self.frame.gather_counts,
         };
         self.gather_pass

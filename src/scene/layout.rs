@@ -124,6 +124,9 @@ impl GpuScene {
             gpu.water_amplitude_sum = water.amplitude_sum();
             gpu.water_slope_bound = water.slope_bound();
             gpu.wave_count = water.waves.len() as u32;
+            if let Some(sim) = &water.simulation {
+                gpu.water_grid_side = sim.resolution;
+            }
             for (g, wave) in gpu.waves.iter_mut().zip(&water.waves) {
                 *g = GpuWave {
                     amplitude: wave.amplitude,
@@ -222,6 +225,9 @@ impl GpuScene {
         }
         if self.has_water != 0 {
             bits |= FEATURE_WATER | feature_material(MATERIAL_DIELECTRIC);
+            if self.water_grid_side > 0 {
+                bits |= abi::FEATURE_WATER_GRID;
+            }
         }
         if self
             .dispersions

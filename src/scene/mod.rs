@@ -7,12 +7,14 @@ mod convex;
 pub mod emission;
 pub mod file;
 pub mod layout;
+pub mod simulation;
 mod waves;
 
 pub use crate::spectrum::Ior;
 pub use convex::Convex;
 pub use layout::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
 pub use layout::{MAX_LIGHTS, MAX_MATERIALS, MAX_PRIMITIVES, MAX_WAVES, SCENE_TEXEL_BYTES};
+pub use simulation::{Drop, Rain, Simulation};
 pub use waves::{angular_frequency, Wave, GRAVITY};
 
 use glam::{Vec2, Vec3};
@@ -181,6 +183,8 @@ pub struct Water {
     pub rest_height: f32,
     pub ior: Ior,
     pub waves: Vec<Wave>,
+    /// A simulated surface instead of the sines (which then start it).
+    pub simulation: Option<Simulation>,
 }
 
 impl Water {
@@ -339,6 +343,7 @@ impl Scene {
                 rest_height: 0.5,
                 ior: Ior::Constant(1.33),
                 waves,
+                simulation: None,
             }),
             ambient_irradiance: 0.25,
             sky_radiance: Vec3::new(0.35, 0.45, 0.6),

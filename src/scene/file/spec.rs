@@ -145,6 +145,44 @@ pub(super) struct WaterSpec {
     pub(super) sellmeier: Option<SellmeierSpec>,
     #[serde(default)]
     pub(super) waves: Vec<WaveSpec>,
+    pub(super) simulation: Option<SimulationSpec>,
+}
+
+/// `[water.simulation]`: the damped wave equation on a grid.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SimulationSpec {
+    pub(super) resolution: Option<
+        Count<
+            { crate::scene::simulation::MIN_GRID_SIDE },
+            { crate::scene::simulation::MAX_GRID_SIDE },
+        >,
+    >,
+    pub(super) damping: Option<NonNegative>,
+    pub(super) speed: Option<Positive>,
+    pub(super) step: Option<Positive>,
+    #[serde(default)]
+    pub(super) drops: Vec<DropSpec>,
+    pub(super) rain: Option<RainSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct DropSpec {
+    pub(super) centre: V2,
+    pub(super) time: Option<NonNegative>,
+    pub(super) amplitude: Finite,
+    pub(super) radius: Positive,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RainSpec {
+    /// drops a second
+    pub(super) rate: Positive,
+    pub(super) amplitude: Finite,
+    pub(super) radius: Positive,
+    pub(super) seed: Option<u32>,
 }
 
 #[derive(Deserialize)]

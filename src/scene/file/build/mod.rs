@@ -8,7 +8,7 @@ mod shapes;
 use super::spec::*;
 use super::values::*;
 use super::{RenderDefaults, SceneFile};
-use crate::scene::{pool, Camera, Scene, Surface, Water, Wave};
+use crate::scene::{pool, Camera, Drop, Rain, Scene, Simulation, Surface, Water, Wave};
 use glam::{Vec2, Vec3};
 use lights::build_light;
 use materials::build_material;
@@ -325,5 +325,77 @@ fn build_water(water: &Spanned<WaterSpec>, floor: Option<(Vec2, Vec2)>) -> Built
                 phase: wave.phase.map_or(0.0, |p| p.0),
             })
             .collect(),
+        simulation: w
+            .simulation
+            .as_ref()
+            .map(|sim| build_simulation(sim, (min, max), w.rest_height.0, &invalid))
+            .transpose()?,
     })
+}
+
+/// `[water.simulation]`, its step checked against the CFL limit and its
+/// drops against the water's extent.
+fn build_simulation(
+    sim: &SimulationSpec,
+    (min, max): (Vec2, Vec2),
+    rest_height: f32,
+    invalid: &dyn Fn(String) -> Invalid,
+) -> Built<Simulation> {
+    let simulation = Simulation {
+        resolution: sim.resolution.map_or(256, |r| r.0),
+        damping: sim.damping.map_or(0.0, |d| d.0),
+        speed: sim.speed.map(|s| s.0),
+        step: sim.step.map(|s| s.0),
+        drops: sim
+            .drops
+            .iter()
+            .map(|d| Drop {
+                centre: d.centre.0,
+                time: d.time.map_or(0.0, |t| t.0),
+                amplitude: d.amplitude.0,
+                radius: d.radius.0,
+            })
+            .collect(),
+        rain: sim.rain.as_ref().map(|r| Rain {
+            rate: r.rate.0,
+            amplitude: r.amplitude.0,
+            radius: r.radius.0,
+            seed: r.seed.unwrap_or(1),
+        }),
+    };
+    let water = Water {
+        min,
+        max,
+        rest_height,
+        ior: 1.33.into(),
+        waves: Vec::new(),
+        simulation: None,
+    };
+    if rest_height <= 0.0 && simulation.speed.is_none() {
+        return Err(invalid(
+            "water.simulation: the shallow-water speed needs a rest_height above the floor              (z = 0); give `speed` (m/s) otherwise"
+                .into(),
+        ));
+    }
+    let limit = simulation.max_step(&water);
+    if let Some(step) = simulation.step {
+        if step > limit {
+            return Err(invalid(format!(
+                "water.simulation: step {step} s is unstable on this grid (CFL limit {limit:.3e} s \
+                 for speed {:.3} m/s); give a step below it, or leave it out",
+                simulation.wave_speed(rest_height)
+            )));
+        }
+    }
+    if let Some(d) = simulation
+        .drops
+        .iter()
+        .find(|d| d.centre.cmplt(min).any() || d.centre.cmpgt(max).any())
+    {
+        return Err(invalid(format!(
+            "water.simulation: a drop at {} falls outside the water ({min} to {max})",
+            d.centre
+        )));
+    }
+    Ok(simulation)
 }
