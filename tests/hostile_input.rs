@@ -288,6 +288,36 @@ fn bad_indices_and_shapes_are_refused_in_one_line() {
 }
 
 #[test]
+fn bad_simulations_are_refused_in_one_line() {
+    let base = std::fs::read_to_string(scene_path("pool-rain.toml")).unwrap();
+    let cases = [
+        ("resolution = 256", "resolution = 4", "from 8 to 1024"),
+        ("damping = 0.3", "damping = 0.3\nstep = 0.01", "unstable"),
+        (
+            "centre = [0.3, -0.2]",
+            "centre = [3.0, -0.2]",
+            "outside the water",
+        ),
+        ("damping = 0.3", "damping = -1", "from 0 to 100000"),
+        ("rate = 6.0", "rate = 0", "positive"),
+        ("rate = 6.0", "rate = 5000", "more than 1000"),
+        ("damping = 0.3", "damping = 0.3\nwind = 2", "unknown field"),
+    ];
+    for (from, to, mentions) in cases {
+        let text = base.replacen(from, to, 1);
+        assert_ne!(text, base, "{to}: nothing replaced");
+        assert!(text.contains(to));
+        let message = caustics::scene::file::parse(&text, Path::new("bad.toml"))
+            .err()
+            .unwrap_or_else(|| panic!("{to}: accepted"))
+            .to_string();
+        assert!(!message.contains('\n'), "{to}: {message}");
+        assert!(message.starts_with("bad.toml:"), "{to}: {message}");
+        assert!(message.contains(mentions), "{to}: {message}");
+    }
+}
+
+#[test]
 fn fuzzed_scene_files_parse_or_refuse_and_render_finite() {
     let texts: Vec<String> = [
         "pool.toml",
@@ -295,6 +325,7 @@ fn fuzzed_scene_files_parse_or_refuse_and_render_finite() {
         "mirror.toml",
         "pool-rect.toml",
         "prism.toml",
+        "pool-rain.toml",
     ]
     .iter()
     .map(|f| std::fs::read_to_string(scene_path(f)).unwrap())

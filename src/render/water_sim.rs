@@ -17,6 +17,9 @@ use std::sync::Arc;
 
 const HEADER: usize = WATER_GRID_HEADER as usize;
 const GROUP: u32 = 8;
+/// The most steps a simulation takes from its start: minutes of device time
+/// on lavapipe at 256², not a hang.
+pub const MAX_STEPS: u64 = 1_000_000;
 
 pub struct WaterSim {
     water: Water,
@@ -124,8 +127,16 @@ impl WaterSim {
             self.steps = 0;
             self.upload_initial()?;
         }
-        let target = ((time as f64 - self.start as f64) / self.dt as f64 + 1e-6).floor() as u64;
-        self.steps_to(target)
+        let target = ((time as f64 - self.start as f64) / self.dt as f64 + 1e-6).floor();
+        if target > MAX_STEPS as f64 {
+            return Err(Error::InvalidSettings(format!(
+                "the water simulation would need {target:.3e} steps of {:.3e} s to reach \
+                 t = {time} s (at most {MAX_STEPS}); use an earlier --time, or a coarser \
+                 grid or a larger step",
+                self.dt
+            )));
+        }
+        self.steps_to(target as u64)
     }
 
     /// Runs `count` more steps.

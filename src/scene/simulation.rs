@@ -199,3 +199,87 @@ pub fn bspline_weights(t: f32) -> ([f32; 4], [f32; 4]) {
         ],
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn water(rain: Rain) -> Water {
+        Water {
+            min: Vec2::splat(-1.0),
+            max: Vec2::splat(1.0),
+            rest_height: 0.5,
+            ior: 1.33.into(),
+            waves: Vec::new(),
+            simulation: Some(Simulation {
+                resolution: 64,
+                damping: 0.0,
+                speed: None,
+                step: None,
+                drops: Vec::new(),
+                rain: Some(rain),
+            }),
+        }
+    }
+
+    #[test]
+    fn rain_falls_at_its_rate_on_the_water_and_a_seed_repeats_it() {
+        let rain = Rain {
+            rate: 50.0,
+            amplitude: 0.01,
+            radius: 0.02,
+            seed: 9,
+        };
+        let w = water(rain);
+        let sim = w.simulation.as_ref().unwrap();
+        let drops = sim.drops_between(&w, 0.0, 20.0);
+        // A Poisson count of mean 1000: within 4 sigma.
+        assert!(
+            (drops.len() as f64 - 1000.0).abs() < 4.0 * 1000f64.sqrt(),
+            "{}",
+            drops.len()
+        );
+        assert!(drops.windows(2).all(|p| p[0].time <= p[1].time));
+        assert!(drops
+            .iter()
+            .all(|d| d.centre.cmpge(w.min).all() && d.centre.cmple(w.max).all()));
+        // Windows add up to the whole, and the same seed gives the same rain.
+        let halves = [
+            sim.drops_between(&w, 0.0, 7.5),
+            sim.drops_between(&w, 7.5, 20.0),
+        ]
+        .concat();
+        assert_eq!(halves, drops);
+        let other = water(Rain { seed: 10, ..rain });
+        let other_drops = other
+            .simulation
+            .as_ref()
+            .unwrap()
+            .drops_between(&other, 0.0, 20.0);
+        assert_ne!(other_drops, drops);
+    }
+
+    #[test]
+    fn the_prefilter_makes_the_spline_pass_through_the_samples() {
+        let n = 32;
+        let samples: Vec<f32> = (0..n * n)
+            .map(|k| ((k % n) as f32 * 0.37).sin() * ((k / n) as f32 * 0.23).cos())
+            .collect();
+        let mut c = samples.clone();
+        interpolating_control_points(&mut c, n);
+        let m = |i: i64| if i < 0 { -i - 1 } else if i >= n as i64 { 2 * n as i64 - 1 - i } else { i } as usize;
+        let (w, _) = bspline_weights(0.0);
+        for j in 0..n as i64 {
+            for i in 0..n as i64 {
+                let mut v = 0.0;
+                for b in 0..3 {
+                    for a in 0..3 {
+                        v += w[a] * w[b] * c[m(j - 1 + b as i64) * n + m(i - 1 + a as i64)];
+                    }
+                }
+                let s = samples[j as usize * n + i as usize];
+                assert!((v - s).abs() < 1e-5, "({i}, {j}): {v} vs {s}");
+            }
+        }
+    }
+}

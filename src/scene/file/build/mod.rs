@@ -333,6 +333,9 @@ fn build_water(water: &Spanned<WaterSpec>, floor: Option<(Vec2, Vec2)>) -> Built
     })
 }
 
+/// Drops a second the rain may bring (each is a pass over the grid).
+const MAX_RAIN_RATE: f32 = 1000.0;
+
 /// `[water.simulation]`, its step checked against the CFL limit and its
 /// drops against the water's extent.
 fn build_simulation(
@@ -386,6 +389,12 @@ fn build_simulation(
                 simulation.wave_speed(rest_height)
             )));
         }
+    }
+    if let Some(rain) = simulation.rain.filter(|r| r.rate > MAX_RAIN_RATE) {
+        return Err(invalid(format!(
+            "water.simulation.rain: rate {} drops/s is more than {MAX_RAIN_RATE}; give a lower rate",
+            rain.rate
+        )));
     }
     if let Some(d) = simulation
         .drops
