@@ -298,3 +298,42 @@ fn bad_arguments_are_rejected_with_exit_code_2() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// `--animate`: the simulation's steps and the frame, per depth, timed; a
+/// scene without a simulation is refused.
+#[test]
+fn animate_times_the_simulation_and_the_frame() {
+    let scene = common::scene_path("pool-rain.toml");
+    let (markdown, report) = sweep_report(
+        "animate",
+        &[
+            "--animate",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--depths",
+            "1,2",
+            "--frames",
+            "2",
+            "--size",
+            "32",
+            "--photons",
+            "16",
+        ],
+    );
+    assert!(
+        markdown.contains("| depth | grid | steps a frame"),
+        "{markdown}"
+    );
+    let rows = report["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for row in rows {
+        assert_eq!(row["grid_side"], 256);
+        assert!(row["steps_per_frame"].as_f64().unwrap() > 10.0, "{row}");
+        for field in ["step_ms", "simulate_ms", "pass_ms", "frame_ms"] {
+            assert!(row[field].as_f64().unwrap() > 0.0, "{field}: {row}");
+        }
+    }
+    let out = caustics(&["bench", "--animate", "--frames", "1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("[water.simulation]"));
+}

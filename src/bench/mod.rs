@@ -6,6 +6,7 @@
 //!
 //! [`transfer`] is the bus round trip in isolation.
 
+pub mod animate;
 pub mod converge;
 #[cfg(feature = "cli")]
 mod plot;

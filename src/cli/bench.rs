@@ -3,6 +3,7 @@
 //! CSV and a plot on request; a progress bar on stderr.
 
 use super::render::{load_scene, parse_epsilon};
+use caustics::bench::animate::{run_animate, AnimateConfig};
 use caustics::bench::converge::{run_converge, ReferenceImage};
 use caustics::bench::transfer::{run_transfer, TransferConfig};
 use caustics::bench::{run_sweep, write_converge_plot, write_plot, SweepConfig};
@@ -66,6 +67,11 @@ pub struct BenchArgs {
     /// The bus round trip in isolation instead of the sweep.
     #[arg(long, conflicts_with = "converge")]
     transfer: bool,
+    /// What a frame of an animation costs with simulated water (the
+    /// simulation's steps and the frame), per depth of --depths, at
+    /// --photons (default 256) and --size, for --frames frames at 24 fps.
+    #[arg(long, conflicts_with_all = ["converge", "transfer"])]
+    animate: bool,
     /// A progressive render's error against --reference as it converges
     /// (instead of the sweep), with the settings `caustics render` uses for
     /// the scene and its irradiance output.
@@ -85,8 +91,9 @@ pub struct BenchArgs {
     /// --converge: progressive rendering's α [default: 0.667].
     #[arg(long, requires = "converge", value_parser = super::render::parse_alpha)]
     alpha: Option<f32>,
-    /// --converge: photon-map side of each pass [default: the scene's, or 256].
-    #[arg(long, requires = "converge", value_parser = clap::value_parser!(u32).range(1..))]
+    /// --converge and --animate: photon-map side of each pass [default: the
+    /// scene's or 256 for --converge; 256 for --animate].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     photons: Option<u32>,
     /// Write every figure as JSON.
     #[arg(long)]
@@ -274,6 +281,8 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             &mut progress,
             &mut outputs,
         )?
+    } else if args.animate {
+        animate(args, &ctx, &scene, &base, &mut progress, &mut outputs)?
     } else if args.transfer {
         transfer(args, &ctx, &scene, &base, &mut progress, &mut outputs)?
     } else {
@@ -339,6 +348,33 @@ fn converge(
         &report.csv(),
         |w, h| write_converge_plot(&report, w, h),
     )?;
+    Ok(report.markdown())
+}
+
+/// `--animate`: the simulation and the frames of an animation.
+fn animate(
+    args: &BenchArgs,
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    base: &Settings,
+    progress: &mut Progress<'_>,
+    outputs: &mut Outputs,
+) -> anyhow::Result<String> {
+    let settings = Settings {
+        photon_map_side: args.photons.unwrap_or(256),
+        width: args.size.0,
+        height: args.size.1,
+        ..base.clone()
+    };
+    let config = AnimateConfig {
+        depths: args.depths.0.clone(),
+        frames: args.frames,
+        fps: 24.0,
+    };
+    let report = run_animate(ctx, scene, &settings, &config, progress)?;
+    if let Some(out) = outputs.json.as_mut() {
+        out.write(&serde_json::to_vec_pretty(&report)?)?;
+    }
     Ok(report.markdown())
 }
 
