@@ -155,3 +155,63 @@ fn an_interrupt_keeps_the_frames_written() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_video_needs_ffmpeg_and_lands_only_when_it_succeeds() {
+    let dir = scratch_dir("animate-video");
+    let run = |path: &str, video: &str| {
+        caustics_command()
+            .args([
+                "animate",
+                "--size",
+                "16",
+                "--photons",
+                "16",
+                "--quiet",
+                "--frames",
+                "2",
+            ])
+            .args(["--out", "f_%d.png", "--video", video])
+            .env("PATH", path)
+            .env(
+                "FAKE_FFMPEG_FAILS",
+                if video.starts_with("bad") { "1" } else { "" },
+            )
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let out = run("/nonexistent", "a.mp4");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("ffmpeg"));
+    assert!(names_in(&dir).is_empty(), "{:?}", names_in(&dir));
+    // A stand-in ffmpeg that writes its last argument, or fails.
+    let bin = dir.join("bin");
+    std::fs::create_dir(&bin).unwrap();
+    let script = bin.join("ffmpeg");
+    std::fs::write(
+        &script,
+        "#!/bin/sh\n[ \"$1\" = -version ] && exit 0\n[ -n \"$FAKE_FFMPEG_FAILS\" ] && { echo 'no such codec' >&2; exit 1; }\nfor last; do :; done\necho video > \"$last\"\n",
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!("{}:/usr/bin:/bin", bin.display());
+    let out = run(&path, "a.mp4");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("a.mp4")).unwrap(),
+        "video\n"
+    );
+    let out = run(&path, "bad.mp4");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no such codec"));
+    let mut names = names_in(&dir);
+    names.sort();
+    assert_eq!(names, ["a.mp4", "bin", "f_0.png", "f_1.png"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -29,6 +29,11 @@ pub struct AnimateArgs {
     /// Also write the frames as one looping animated GIF (tone-mapped).
     #[arg(long)]
     gif: Option<PathBuf>,
+    /// Also encode the frames as a video with ffmpeg (which must be on the
+    /// PATH), e.g. pool.mp4; the container and codec follow ffmpeg's
+    /// defaults for the extension.
+    #[arg(long)]
+    video: Option<PathBuf>,
     #[command(flatten)]
     render: RenderArgs,
 }
@@ -116,6 +121,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
         .into());
     }
     let format = ImageFormat::from_path(&sequence.path(0))?;
+    let video = args.video.as_deref().map(VideoOutput::claim).transpose()?;
     interrupt::install(true);
     // The GIF is claimed first: an unwritable path fails before any frame.
     let mut gif_out = args.gif.as_deref().map(PendingOutput::gif).transpose()?;
@@ -187,6 +193,9 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     if let Some(gif) = gif_out {
         gif.commit()?;
     }
+    if let (Some(video), true) = (&video, written == args.frames) {
+        video.encode(&r.out, args.fps)?;
+    }
     let first = sequence.path(0);
     if written < args.frames {
         eprintln!(
@@ -198,6 +207,65 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("wrote {written} frames from {}", first.display());
     Ok(super::validation_verdict(r.validate, &log))
+}
+
+/// A video by ffmpeg: found on the PATH up front, written to a temporary
+/// beside the target and renamed once ffmpeg succeeds.
+struct VideoOutput {
+    target: PathBuf,
+    temporary: PathBuf,
+}
+
+impl VideoOutput {
+    fn claim(target: &Path) -> anyhow::Result<Self> {
+        let found = std::process::Command::new("ffmpeg")
+            .arg("-version")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !found {
+            return Err(caustics::Error::InvalidSettings(
+                "--video needs ffmpeg on the PATH; install it, or leave out --video".into(),
+            )
+            .into());
+        }
+        let extension = target.extension().and_then(|e| e.to_str()).unwrap_or("mp4");
+        let name = format!(".caustics-{}-video.{extension}", std::process::id());
+        let temporary = target.with_file_name(name);
+        // Claims the folder (it must exist and be writable) like any output.
+        drop(PendingOutput::new(target)?);
+        interrupt::remove_on_exit(&temporary);
+        Ok(Self {
+            target: target.to_path_buf(),
+            temporary,
+        })
+    }
+
+    fn encode(&self, pattern: &Path, fps: f64) -> anyhow::Result<()> {
+        let out = std::process::Command::new("ffmpeg")
+            .args([
+                "-y",
+                "-loglevel",
+                "error",
+                "-framerate",
+                &format!("{fps}"),
+                "-i",
+            ])
+            .arg(pattern)
+            .args(["-pix_fmt", "yuv420p"])
+            .arg(&self.temporary)
+            .output()?;
+        if !out.status.success() {
+            let _ = std::fs::remove_file(&self.temporary);
+            let message = String::from_utf8_lossy(&out.stderr);
+            let first = message.lines().next().unwrap_or("no message");
+            anyhow::bail!("ffmpeg could not encode {}: {first}", self.target.display());
+        }
+        std::fs::rename(&self.temporary, &self.target)?;
+        interrupt::forget(&self.temporary);
+        Ok(())
+    }
 }
 
 fn frame_bar(frames: u32, quiet: bool) -> indicatif::ProgressBar {
