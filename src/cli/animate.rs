@@ -8,7 +8,7 @@ use super::interrupt;
 use super::render::{ensure_finite, scene_and_settings, RenderArgs};
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::{tone_map, ImageFormat, PendingOutput};
-use caustics::render::MAX_TIME;
+use caustics::render::{Frame, MAX_TIME};
 use caustics::{Budget, Renderer};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -147,32 +147,9 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
         if args.fresh_seeds {
             renderer.set_seed(settings.seed.wrapping_add(frame_index));
         }
-        renderer.reset();
-        let frame_start = Instant::now();
-        while budget.allows_another(
-            renderer.passes(),
-            frame_start.elapsed().as_secs_f64(),
-            renderer.mean_pass_seconds(),
-        ) {
-            renderer.add_pass()?;
-            if interrupt::requested() {
-                break;
-            }
-        }
-        let frame = renderer.frame()?;
-        ensure_finite(&frame)?;
+        let frame = render_frame(&mut renderer, &budget)?;
         let path = sequence.path(frame_index);
-        let (out, _) = PendingOutput::image(&path)?;
-        let temporary = out.temporary_path().to_path_buf();
-        interrupt::remove_on_exit(&temporary);
-        out.commit_image(
-            format,
-            frame.width,
-            frame.height,
-            &frame.radiance,
-            r.exposure,
-        )?;
-        interrupt::forget(&temporary);
+        write_frame(&path, format, &frame, r.exposure)?;
         written += 1;
         if gif_out.is_some() {
             gif_frames.push(tone_map(&frame.radiance, r.exposure));
@@ -207,6 +184,41 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("wrote {written} frames from {}", first.display());
     Ok(super::validation_verdict(r.validate, &log))
+}
+
+/// One frame: passes until the budget or an interrupt ends them.
+fn render_frame(renderer: &mut Renderer, budget: &Budget) -> anyhow::Result<Frame> {
+    renderer.reset();
+    let frame_start = Instant::now();
+    while budget.allows_another(
+        renderer.passes(),
+        frame_start.elapsed().as_secs_f64(),
+        renderer.mean_pass_seconds(),
+    ) {
+        renderer.add_pass()?;
+        if interrupt::requested() {
+            break;
+        }
+    }
+    let frame = renderer.frame()?;
+    ensure_finite(&frame)?;
+    Ok(frame)
+}
+
+/// A frame written whole to its numbered file (its temporary removed if a
+/// signal stops the process first).
+fn write_frame(
+    path: &Path,
+    format: ImageFormat,
+    frame: &Frame,
+    exposure: f32,
+) -> anyhow::Result<()> {
+    let (out, _) = PendingOutput::image(path)?;
+    let temporary = out.temporary_path().to_path_buf();
+    interrupt::remove_on_exit(&temporary);
+    out.commit_image(format, frame.width, frame.height, &frame.radiance, exposure)?;
+    interrupt::forget(&temporary);
+    Ok(())
 }
 
 /// A video by ffmpeg: found on the PATH up front, written to a temporary

@@ -111,19 +111,7 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
         e.extension_name_as_c_str()
             .is_ok_and(|n| n == ash::khr::push_descriptor::NAME)
     });
-    let mut problems = Vec::new();
-    if props.api_version < vk::API_VERSION_1_3 {
-        problems.push("Vulkan 1.3 is required".to_string());
-    }
-    if f13.synchronization2 == vk::FALSE {
-        problems.push("synchronization2 is not supported".into());
-    }
-    if f13.maintenance4 == vk::FALSE {
-        problems.push("maintenance4 is not supported".into());
-    }
-    if !has_push_descriptor {
-        problems.push("VK_KHR_push_descriptor is not supported".into());
-    }
+    let mut problems = missing_requirements(&props, &f13, has_push_descriptor);
     // The staged pass 2's camera walk reserves its queue slots a subgroup at a
     // time; without these, only the fused pass 2 runs (Settings::validate_for).
     let subgroup_ops = vk::SubgroupFeatureFlags::ARITHMETIC | vk::SubgroupFeatureFlags::BALLOT;
@@ -135,25 +123,7 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
         problems.push("timestamps on compute queues are not supported".into());
     }
     let memory = unsafe { instance.get_physical_device_memory_properties(device) };
-    let memory_types = memory
-        .memory_types_as_slice()
-        .iter()
-        .enumerate()
-        .map(|(i, t)| {
-            let heap = memory.memory_heaps[t.heap_index as usize];
-            format!(
-                "type {i}: heap {} ({} MiB{}), {:?}",
-                t.heap_index,
-                heap.size >> 20,
-                if heap.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL) {
-                    ", device-local"
-                } else {
-                    ""
-                },
-                t.property_flags
-            )
-        })
-        .collect();
+    let memory_types = memory_types(&memory);
     let c_str = |s: Result<&CStr, _>| {
         s.map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default()
@@ -196,4 +166,49 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
             Some(problems.join("; "))
         },
     }
+}
+
+/// What the renderer needs that the device lacks, each in a line.
+fn missing_requirements(
+    props: &vk::PhysicalDeviceProperties,
+    f13: &vk::PhysicalDeviceVulkan13Features<'_>,
+    has_push_descriptor: bool,
+) -> Vec<String> {
+    let mut problems = Vec::new();
+    if props.api_version < vk::API_VERSION_1_3 {
+        problems.push("Vulkan 1.3 is required".to_string());
+    }
+    if f13.synchronization2 == vk::FALSE {
+        problems.push("synchronization2 is not supported".into());
+    }
+    if f13.maintenance4 == vk::FALSE {
+        problems.push("maintenance4 is not supported".into());
+    }
+    if !has_push_descriptor {
+        problems.push("VK_KHR_push_descriptor is not supported".into());
+    }
+    problems
+}
+
+/// Each memory type with its heap, for `caustics devices`.
+fn memory_types(memory: &vk::PhysicalDeviceMemoryProperties) -> Vec<String> {
+    memory
+        .memory_types_as_slice()
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let heap = memory.memory_heaps[t.heap_index as usize];
+            format!(
+                "type {i}: heap {} ({} MiB{}), {:?}",
+                t.heap_index,
+                heap.size >> 20,
+                if heap.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL) {
+                    ", device-local"
+                } else {
+                    ""
+                },
+                t.property_flags
+            )
+        })
+        .collect()
 }

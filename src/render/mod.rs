@@ -152,22 +152,12 @@ impl Renderer {
         // Pass 1's three stamps, the upload's (or the sort's) one, pass 2's,
         // and the readback's.
         let timestamp_count = 4 + gather_pass.timestamp_count() + 1;
+        let (water_sim, no_water_grid) = water_grids(ctx, scene, settings)?;
         let renderer = Self {
             settings: settings.clone(),
             water: scene.water.clone(),
-            water_sim: scene
-                .water
-                .as_ref()
-                .filter(|w| w.simulation.is_some())
-                .map(|w| water_sim::WaterSim::new(ctx, w, settings.time))
-                .transpose()?,
-            no_water_grid: Buffer::with_texel_view(
-                ctx,
-                "no water grid",
-                16,
-                BufferUsage::UNIFORM_TEXEL | BufferUsage::TRANSFER_DST,
-                TexelFormat::R32Uint,
-            )?,
+            water_sim,
+            no_water_grid,
             emitted_power: scene.emitted_power().into(),
             gather_radius,
             sort_axis: scene.sort_axis(),
@@ -326,6 +316,29 @@ impl Renderer {
         })?;
         Ok(())
     }
+}
+
+/// The simulated water stepped to the settings' time, if the scene has one,
+/// and the placeholder the passes bind as the grid without one.
+fn water_grids(
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    settings: &Settings,
+) -> Result<(Option<water_sim::WaterSim>, Buffer)> {
+    let sim = scene
+        .water
+        .as_ref()
+        .filter(|w| w.simulation.is_some())
+        .map(|w| water_sim::WaterSim::new(ctx, w, settings.time))
+        .transpose()?;
+    let placeholder = Buffer::with_texel_view(
+        ctx,
+        "no water grid",
+        16,
+        BufferUsage::UNIFORM_TEXEL | BufferUsage::TRANSFER_DST,
+        TexelFormat::R32Uint,
+    )?;
+    Ok((sim, placeholder))
 }
 
 /// The grid gather's cell table (a placeholder in the other modes), refused

@@ -1,4 +1,5 @@
-//! `[[surface]]` tables: rectangles, planes, boxes and spheres.
+//! `[[surface]]` tables: rectangles, planes, boxes, spheres, convex shapes
+//! and prisms.
 
 use super::{Built, Fields};
 use crate::scene::file::spec::*;
@@ -32,16 +33,7 @@ pub(super) fn build_shape(
     }
     let shape = match s.kind {
         ShapeKind::Rect => {
-            fields.reject(&[
-                ("point", s.point.is_some()),
-                ("normal", s.normal.is_some()),
-                ("min", s.min.is_some()),
-                ("max", s.max.is_some()),
-                ("radius", s.radius.is_some()),
-                ("planes", s.planes.is_some()),
-                ("vertices", s.vertices.is_some()),
-                ("axis", s.axis.is_some()),
-            ])?;
+            reject_all_but(&fields, s, &["centre", "edge_u", "edge_v"])?;
             let (edge_u, edge_v) = (
                 fields.require("edge_u", s.edge_u)?.0,
                 fields.require("edge_v", s.edge_v)?.0,
@@ -58,17 +50,7 @@ pub(super) fn build_shape(
             }
         }
         ShapeKind::Plane => {
-            fields.reject(&[
-                ("centre", s.centre.is_some()),
-                ("edge_u", s.edge_u.is_some()),
-                ("edge_v", s.edge_v.is_some()),
-                ("min", s.min.is_some()),
-                ("max", s.max.is_some()),
-                ("radius", s.radius.is_some()),
-                ("planes", s.planes.is_some()),
-                ("vertices", s.vertices.is_some()),
-                ("axis", s.axis.is_some()),
-            ])?;
+            reject_all_but(&fields, s, &["point", "normal"])?;
             let normal = fields.require("normal", s.normal)?.0;
             if normal.length_squared() == 0.0 {
                 return Err(fields.invalid("`normal` is zero".into()));
@@ -79,17 +61,7 @@ pub(super) fn build_shape(
             }
         }
         ShapeKind::Box => {
-            fields.reject(&[
-                ("centre", s.centre.is_some()),
-                ("edge_u", s.edge_u.is_some()),
-                ("edge_v", s.edge_v.is_some()),
-                ("point", s.point.is_some()),
-                ("normal", s.normal.is_some()),
-                ("radius", s.radius.is_some()),
-                ("planes", s.planes.is_some()),
-                ("vertices", s.vertices.is_some()),
-                ("axis", s.axis.is_some()),
-            ])?;
+            reject_all_but(&fields, s, &["min", "max"])?;
             let (min, max) = (
                 fields.require("min", s.min)?.0,
                 fields.require("max", s.max)?.0,
@@ -102,17 +74,7 @@ pub(super) fn build_shape(
             Shape::Box { min, max }
         }
         ShapeKind::Sphere => {
-            fields.reject(&[
-                ("edge_u", s.edge_u.is_some()),
-                ("edge_v", s.edge_v.is_some()),
-                ("point", s.point.is_some()),
-                ("normal", s.normal.is_some()),
-                ("min", s.min.is_some()),
-                ("max", s.max.is_some()),
-                ("planes", s.planes.is_some()),
-                ("vertices", s.vertices.is_some()),
-                ("axis", s.axis.is_some()),
-            ])?;
+            reject_all_but(&fields, s, &["centre", "radius"])?;
             Shape::Sphere {
                 centre: fields.require("centre", s.centre)?.0,
                 radius: fields.require("radius", s.radius)?.0,
