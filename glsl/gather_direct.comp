@@ -3,14 +3,13 @@
 // rays to the lights. Anything specular blocks them: light through the
 // water or off a mirror arrives as photons.
 
-#define SCENE_TEXELS_BINDING 4
 #include "shading.glsl"
 
 layout(local_size_x = HIT_GROUP_SIZE) in;
 
-layout(binding = 1) uniform usamplerBuffer hits;
-layout(std430, binding = 2) readonly buffer Queue { HitQueue queue; };
-layout(std430, binding = 3) writeonly buffer DirectResults { DirectResult direct_results[]; };
+layout(binding = BINDING_OWN + 0) uniform usamplerBuffer hits;
+layout(std430, binding = BINDING_OWN + 1) readonly buffer Queue { HitQueue queue; };
+layout(std430, binding = BINDING_OWN + 2) writeonly buffer DirectResults { DirectResult direct_results[]; };
 
 void main() {
     load_scene_arrays();

@@ -6,20 +6,17 @@
 // bit for bit; no queue, and on a SIMD CPU device it is the faster of the
 // two (see src/render/gather_pass.rs).
 
-#define SCENE_TEXELS_BINDING 5
 #include "camera_walk.glsl"
 #include "shading.glsl"
-#define PHOTON_MAP_BINDING 1
-#define CELL_STARTS_BINDING 2
 #include "photon_gather.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(binding = 3, rgba32f) uniform writeonly image2D radiance_image;
+layout(binding = BINDING_OWN + 0, rgba32f) uniform writeonly image2D radiance_image;
 // Per pixel: (photons tested, gather queries, photons within the radius,
 // PIXEL_DONE, or PIXEL_CUT_SHORT if the loop limit was reached). The host
 // clears it first, so a pixel that never got here (cut off) reads 0.
-layout(std430, binding = 4) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
+layout(std430, binding = BINDING_OWN + 1) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
 
 void main() {
     load_scene_arrays();

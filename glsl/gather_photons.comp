@@ -4,20 +4,17 @@
 // range of the ε-slab, or in the grid cells the ε-ball overlaps; and with
 // the hit's direct light, what the hit sends along its path.
 
-#define SCENE_TEXELS_BINDING 7
 #include "gather_stages.glsl"
 
 layout(local_size_x = HIT_GROUP_SIZE) in;
 
-#define PHOTON_MAP_BINDING 1
-#define CELL_STARTS_BINDING 2
 #include "photon_gather.glsl"
 #include "shading.glsl"
 
-layout(binding = 3) uniform usamplerBuffer hits;
-layout(std430, binding = 4) readonly buffer Queue { HitQueue queue; };
-layout(binding = 5) uniform usamplerBuffer direct_results;
-layout(std430, binding = 6) writeonly buffer GatherResults { GatherResult gather_results[]; };
+layout(binding = BINDING_OWN + 0) uniform usamplerBuffer hits;
+layout(std430, binding = BINDING_OWN + 1) readonly buffer Queue { HitQueue queue; };
+layout(binding = BINDING_OWN + 2) uniform usamplerBuffer direct_results;
+layout(std430, binding = BINDING_OWN + 3) writeonly buffer GatherResults { GatherResult gather_results[]; };
 
 void main() {
     load_scene_arrays();

@@ -4,7 +4,6 @@
 // ends in is queued for the shading stages (gather_direct, gather_photons),
 // and the pixel remembers which queue slots are its own.
 
-#define SCENE_TEXELS_BINDING 4
 #include "camera_walk.glsl"
 
 #extension GL_KHR_shader_subgroup_arithmetic : require
@@ -12,9 +11,9 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, binding = 1) writeonly buffer PixelPaths { PixelPath pixel_paths[]; };
-layout(std430, binding = 2) writeonly buffer Hits { ShadingPoint hits[]; };
-layout(std430, binding = 3) buffer Queue { HitQueue queue; };
+layout(std430, binding = BINDING_OWN + 0) writeonly buffer PixelPaths { PixelPath pixel_paths[]; };
+layout(std430, binding = BINDING_OWN + 1) writeonly buffer Hits { ShadingPoint hits[]; };
+layout(std430, binding = BINDING_OWN + 2) buffer Queue { HitQueue queue; };
 
 // The subgroup's hits take one contiguous run of the queue: one global
 // atomic per subgroup instead of one per pixel, and no workgroup barrier

@@ -1,7 +1,6 @@
 // The ε-gather: the photon-map estimate of irradiance at a point, from the
 // photons within the gather radius, found by a full scan, in the sorted
-// range of the ε-slab, or in the grid cells the ε-ball overlaps. The
-// includer sets PHOTON_MAP_BINDING and CELL_STARTS_BINDING.
+// range of the ε-slab, or in the grid cells the ε-ball overlaps.
 
 #ifndef CAUSTICS_PHOTON_GATHER_GLSL
 #define CAUSTICS_PHOTON_GATHER_GLSL
@@ -15,9 +14,9 @@
 // through texel views of their buffers: on lavapipe a texel fetch is a
 // vector gather, where a storage-buffer load at a divergent address loops
 // over the SIMD lanes once per member.
-layout(binding = PHOTON_MAP_BINDING) uniform usamplerBuffer photon_texels;
+layout(binding = BINDING_PHOTON_TEXELS) uniform usamplerBuffer photon_texels;
 // Grid gather: cell c holds the map's slots [cell_start(c), cell_start(c + 1)).
-layout(binding = CELL_STARTS_BINDING) uniform usamplerBuffer cell_start_texels;
+layout(binding = BINDING_CELL_START_TEXELS) uniform usamplerBuffer cell_start_texels;
 
 uint cell_start(uint c) {
     return texelFetch(cell_start_texels, int(c)).x;

@@ -4,17 +4,16 @@
 // (at least one specular event before the diffuse hit) are stored;
 // everything else leaves a sentinel.
 
-#define SCENE_TEXELS_BINDING 4
 #include "scene.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, binding = 1) writeonly buffer PhotonMap { Photon photons[]; };
+layout(std430, binding = BINDING_OWN + 0) writeonly buffer PhotonMap { Photon photons[]; };
 // [stored, escaped, direct, exhausted, invocations cut short by the loop
 // limit]
-layout(std430, binding = 2) buffer PhotonCounters { uint counters[5]; };
+layout(std430, binding = BINDING_OWN + 1) buffer PhotonCounters { uint counters[5]; };
 // Aimed emission: the marked cells of every light's projection map.
-layout(std430, binding = 3) readonly buffer EmitCells { uint emit_cells[]; };
+layout(std430, binding = BINDING_OWN + 2) readonly buffer EmitCells { uint emit_cells[]; };
 
 layout(push_constant) uniform Push { PhotonPassParams params; };
 

@@ -37,7 +37,7 @@ bool is_shape(Primitive prim, uint shape) {
 // fastest loads, but on lavapipe every read is a bounds-checked load per
 // SIMD lane, constant offset or not (std140 and std430 agree on Scene's
 // layout, which tests/layout.rs checks).
-layout(std140, binding = 0) uniform SceneBuffer { Scene scene; };
+layout(std140, binding = BINDING_SCENE) uniform SceneBuffer { Scene scene; };
 
 uint light_count() {
     return LIGHT_COUNT != ~0u ? LIGHT_COUNT : scene.light_count;
@@ -55,10 +55,8 @@ uint wave_count() {
 // not a constant (a loop's counter, a hit's material) is a different value
 // in every SIMD lane as far as the compiler knows, so `scene.waves[i]`
 // would be a load per lane and member; a texel fetch loads each lane's 16
-// bytes whole. Each kernel that includes this file names the binding.
-layout(binding = SCENE_TEXELS_BINDING) uniform usamplerBuffer scene_texels;
-// The simulated water's grid (glsl/water_grid.glsl) is the next binding.
-#define WATER_GRID_BINDING (SCENE_TEXELS_BINDING + 1)
+// bytes whole.
+layout(binding = BINDING_SCENE_TEXELS) uniform usamplerBuffer scene_texels;
 
 vec4 scene_texel(uint at) {
     return uintBitsToFloat(texelFetch(scene_texels, int(at)));

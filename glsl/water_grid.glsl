@@ -9,7 +9,7 @@
 #ifndef CAUSTICS_WATER_GRID_GLSL
 #define CAUSTICS_WATER_GRID_GLSL
 
-layout(binding = WATER_GRID_BINDING) uniform usamplerBuffer water_grid;
+layout(binding = BINDING_WATER_GRID) uniform usamplerBuffer water_grid;
 
 float water_grid_word(uint i) {
     return uintBitsToFloat(texelFetch(water_grid, int(i)).x);

@@ -94,6 +94,18 @@ shared_constants! {
     SPECTRUM_LAMBDA_MIN: f32 = 380.0;
     SPECTRUM_LAMBDA_MAX: f32 = 780.0;
 
+    /// Descriptor slots of the resources the shared GLSL files declare
+    /// (scene.glsl, water_grid.glsl, photon_gather.glsl), the same in every
+    /// kernel that includes them; a kernel's own resources take BINDING_OWN
+    /// + 0, 1, .... The host binds by name (`gpu::reflect`), so only the
+    /// shaders read these.
+    BINDING_SCENE: u32 = 0;
+    BINDING_SCENE_TEXELS: u32 = 1;
+    BINDING_WATER_GRID: u32 = 2;
+    BINDING_PHOTON_TEXELS: u32 = 3;
+    BINDING_CELL_START_TEXELS: u32 = 4;
+    BINDING_OWN: u32 = 5;
+
     /// Scene features (`GpuScene::features`): a bit per shape from
     /// FEATURE_SHAPE_BASE, per light kind from FEATURE_LIGHT_BASE, per
     /// material kind from FEATURE_MATERIAL_BASE (the water counts as a
