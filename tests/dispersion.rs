@@ -9,54 +9,20 @@ mod common;
 
 use caustics::photon::Photon;
 use caustics::reference::camera_ray;
-use caustics::scene::{pool, Camera, Ior, Light, Material, Scene, Surface, Water};
+use caustics::scene::{Ior, Scene};
 use caustics::spectrum::{spectral_weights, LAMBDA_MAX_NM, LAMBDA_MIN_NM};
 use caustics::{Output, Renderer, Settings};
+use common::flat_water;
 use common::validated;
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 
-const LIGHT_HEIGHT: f64 = 1.5;
-const INTENSITY: f32 = 2.0;
-const WATER_HEIGHT: f64 = 0.5;
-const VIEW: f32 = 1.2;
 const SIDE: u32 = 48;
 /// Wavelengths per spectrum bin in the analytic integrals.
 const STEPS_PER_BIN: usize = 8;
 const PASSES: u32 = 8;
 
 fn water_scene() -> Scene {
-    Scene {
-        camera: Camera::Orthographic {
-            origin: Vec3::new(0.0, 0.0, 2.0),
-            direction: -Vec3::Z,
-            up: Vec3::Y,
-            width: 2.0 * VIEW,
-            height: 2.0 * VIEW,
-        },
-        lights: vec![Light::Point {
-            position: Vec3::new(0.0, 0.0, LIGHT_HEIGHT as f32),
-            intensity: INTENSITY,
-            color: Vec3::ONE,
-        }],
-        materials: vec![Material::Diffuse {
-            albedo: Vec3::splat(0.5),
-            tiles: None,
-        }],
-        surfaces: vec![Surface {
-            shape: pool::floor(Vec2::splat(-4.0), Vec2::splat(4.0), 0.0),
-            material: 0,
-        }],
-        water: Some(Water {
-            min: Vec2::splat(-3.0),
-            max: Vec2::splat(3.0),
-            rest_height: WATER_HEIGHT as f32,
-            ior: Ior::named("water").unwrap(),
-            waves: Vec::new(),
-            simulation: None,
-        }),
-        ambient_irradiance: 0.0,
-        sky_radiance: Vec3::ZERO,
-    }
+    flat_water::scene(4.0, Some(Ior::named("water").unwrap()))
 }
 
 /// ∫ f(λ) w_c(λ) dλ / (λ range) for each channel c: the expectation of a
@@ -95,39 +61,6 @@ fn water_ior(lambda_nm: f64) -> f64 {
     ];
     let l2 = (lambda_nm * 1e-3).powi(2);
     (1.0 + (0..4).map(|i| b[i] * l2 / (l2 - c[i])).sum::<f64>()).sqrt()
-}
-
-fn fresnel(theta_i: f64, n: f64) -> f64 {
-    let (ci, st) = (theta_i.cos(), theta_i.sin() / n);
-    let ct = (1.0 - st * st).sqrt();
-    let rs = (ci - n * ct) / (ci + n * ct);
-    let rp = (n * ci - ct) / (n * ci + ct);
-    0.5 * (rs * rs + rp * rp)
-}
-
-/// Floor irradiance at distance ρ from below the light, through flat water
-/// of index n: I·T·sinθ_i·dθ_i / (ρ·dρ).
-fn flat_water_irradiance(rho: f64, n: f64) -> f64 {
-    let landing = |theta_i: f64| {
-        let h1 = LIGHT_HEIGHT - WATER_HEIGHT;
-        let theta_t = (theta_i.sin() / n).asin();
-        let rho = h1 * theta_i.tan() + WATER_HEIGHT * theta_t.tan();
-        let dtheta_t = theta_i.cos() / (n * theta_t.cos());
-        let drho = h1 / theta_i.cos().powi(2) + WATER_HEIGHT / theta_t.cos().powi(2) * dtheta_t;
-        (rho, drho)
-    };
-    let (mut lo, mut hi) = (0.0f64, std::f64::consts::FRAC_PI_2 - 1e-6);
-    for _ in 0..80 {
-        let mid = 0.5 * (lo + hi);
-        if landing(mid).0 < rho {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let theta_i = 0.5 * (lo + hi);
-    let (_, drho) = landing(theta_i);
-    INTENSITY as f64 * (1.0 - fresnel(theta_i, n)) * theta_i.sin() / (rho * drho)
 }
 
 fn irradiance_settings(scene: &Scene) -> Settings {
@@ -177,7 +110,8 @@ fn flat_dispersive_water_gives_each_channel_its_fresnel_and_jacobian() {
                 for x in bx * block..(bx + 1) * block {
                     let (p, e) = pixels[(y * SIDE + x) as usize];
                     let rho = p.length() as f64;
-                    let analytic = spectral_mean(|l| flat_water_irradiance(rho, water_ior(l)));
+                    let analytic =
+                        spectral_mean(|l| flat_water::flat_water_irradiance(rho, water_ior(l)));
                     for c in 0..3 {
                         measured[c] += e[c] as f64;
                         expected[c] += analytic[c];
@@ -207,23 +141,7 @@ fn flat_dispersive_water_gives_each_channel_its_fresnel_and_jacobian() {
             *sum += power as f64;
         }
     }
-    let (n, half, h1) = (300, 3.0f64, LIGHT_HEIGHT - WATER_HEIGHT);
-    let cell = 2.0 * half / n as f64;
-    let expected = spectral_mean(|lambda| {
-        let ior = water_ior(lambda);
-        let mut transmitted = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                let x = -half + (i as f64 + 0.5) * cell;
-                let y = -half + (j as f64 + 0.5) * cell;
-                let r2 = x * x + y * y + h1 * h1;
-                let cos_theta = h1 / r2.sqrt();
-                transmitted +=
-                    (1.0 - fresnel(cos_theta.acos(), ior)) * cos_theta / r2 * cell * cell;
-            }
-        }
-        INTENSITY as f64 * transmitted
-    });
+    let expected = spectral_mean(|lambda| flat_water::transmitted_power(water_ior(lambda), 300));
     for c in 0..3 {
         let error = (stored[c] - expected[c]).abs() / expected[c];
         println!(

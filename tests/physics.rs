@@ -11,54 +11,17 @@ mod common;
 
 use caustics::photon::Photon;
 use caustics::reference::camera_ray;
-use caustics::scene::{pool, Camera, Light, Material, Scene, Surface, Water};
+use caustics::scene::Scene;
 use caustics::{DirectLight, Kernel, Output, Renderer, Settings};
+use common::flat_water::{self, INTENSITY, LIGHT_HEIGHT};
 use common::validated;
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 
-const LIGHT_HEIGHT: f64 = 1.5;
-const INTENSITY: f32 = 2.0; // W/sr
-const WATER_HEIGHT: f64 = 0.5;
 const IOR: f64 = 1.33;
-/// The camera sees [-VIEW, VIEW]² of the floor.
-const VIEW: f32 = 1.2;
 const SIDE: u32 = 48;
 
-/// A diffuse floor over [-floor, floor]² at z = 0, a point light above the
-/// origin, optionally flat water over [-3, 3]² at z = 0.5; no walls.
 fn scene(floor: f32, water: bool) -> Scene {
-    Scene {
-        camera: Camera::Orthographic {
-            origin: Vec3::new(0.0, 0.0, 2.0),
-            direction: -Vec3::Z,
-            up: Vec3::Y,
-            width: 2.0 * VIEW,
-            height: 2.0 * VIEW,
-        },
-        lights: vec![Light::Point {
-            position: Vec3::new(0.0, 0.0, LIGHT_HEIGHT as f32),
-            intensity: INTENSITY,
-            color: Vec3::ONE,
-        }],
-        materials: vec![Material::Diffuse {
-            albedo: Vec3::splat(0.5),
-            tiles: None,
-        }],
-        surfaces: vec![Surface {
-            shape: pool::floor(Vec2::splat(-floor), Vec2::splat(floor), 0.0),
-            material: 0,
-        }],
-        water: water.then(|| Water {
-            min: Vec2::splat(-3.0),
-            max: Vec2::splat(3.0),
-            rest_height: WATER_HEIGHT as f32,
-            ior: (IOR as f32).into(),
-            waves: Vec::new(),
-            simulation: None,
-        }),
-        ambient_irradiance: 0.0,
-        sky_radiance: Vec3::ZERO,
-    }
+    flat_water::scene(floor, water.then_some((IOR as f32).into()))
 }
 
 /// Settings for an irradiance map with ε given in metres.
@@ -144,46 +107,8 @@ fn point_light_irradiance(p: Vec2) -> f64 {
     INTENSITY as f64 * h / (rho2 + h * h).powf(1.5)
 }
 
-/// Unpolarised Fresnel reflectance, air → water, at incidence θ_i (f64,
-/// independent of the renderer's).
-fn fresnel_air_water(theta_i: f64) -> f64 {
-    let (ci, st) = (theta_i.cos(), theta_i.sin() / IOR);
-    let ct = (1.0 - st * st).sqrt();
-    let rs = (ci - IOR * ct) / (ci + IOR * ct);
-    let rp = (IOR * ci - ct) / (IOR * ci + ct);
-    0.5 * (rs * rs + rp * rp)
-}
-
-/// Horizontal distance on the floor of the ray leaving the light at θ_i,
-/// refracted by the flat surface, and dρ/dθ_i.
-fn refracted_landing(theta_i: f64) -> (f64, f64) {
-    let h1 = LIGHT_HEIGHT - WATER_HEIGHT;
-    let d = WATER_HEIGHT;
-    let theta_t = (theta_i.sin() / IOR).asin();
-    let rho = h1 * theta_i.tan() + d * theta_t.tan();
-    let dtheta_t = theta_i.cos() / (IOR * theta_t.cos());
-    let drho = h1 / theta_i.cos().powi(2) + d / theta_t.cos().powi(2) * dtheta_t;
-    (rho, drho)
-}
-
-/// Floor irradiance under flat water: the flux I·T(θ_i)·dΩ spread over the
-/// floor area it lands on, E = I·T·sinθ_i·dθ_i / (ρ·dρ).
 fn flat_water_irradiance(p: Vec2) -> f64 {
-    let rho = p.length() as f64;
-    // ρ(θ_i) is increasing: bisect for θ_i.
-    let (mut lo, mut hi) = (0.0f64, std::f64::consts::FRAC_PI_2 - 1e-6);
-    for _ in 0..80 {
-        let mid = 0.5 * (lo + hi);
-        if refracted_landing(mid).0 < rho {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let theta_i = 0.5 * (lo + hi);
-    let (_, drho) = refracted_landing(theta_i);
-    let t = 1.0 - fresnel_air_water(theta_i);
-    INTENSITY as f64 * t * theta_i.sin() / (rho * drho)
+    flat_water::flat_water_irradiance(p.length() as f64, IOR)
 }
 
 #[test]
@@ -255,26 +180,10 @@ fn flat_water_floor_irradiance_and_power_match_fresnel_and_refraction() {
         .filter(|p| p.is_stored())
         .map(|p| p.power.iter().map(|&c| c as f64).sum::<f64>() / 3.0)
         .sum();
-    let h1 = LIGHT_HEIGHT - WATER_HEIGHT;
-    let (n, half) = (1200, 3.0f64);
-    let cell = 2.0 * half / n as f64;
-    let (mut solid_angle, mut transmitted) = (0.0, 0.0);
-    for i in 0..n {
-        for j in 0..n {
-            let x = -half + (i as f64 + 0.5) * cell;
-            let y = -half + (j as f64 + 0.5) * cell;
-            let r2 = x * x + y * y + h1 * h1;
-            let cos_theta = h1 / r2.sqrt();
-            let d_omega = cos_theta / r2 * cell * cell;
-            solid_angle += d_omega;
-            transmitted += (1.0 - fresnel_air_water(cos_theta.acos())) * d_omega;
-        }
-    }
-    let mean_transmittance = transmitted / solid_angle;
-    let expected = INTENSITY as f64 * solid_angle * mean_transmittance;
+    let expected = flat_water::transmitted_power(IOR, 1200);
     let error = (stored - expected).abs() / expected;
     println!(
-        "power on the floor: {stored:.5} W, expected {expected:.5} W (mean T {mean_transmittance:.4}), error {:.3} %",
+        "power on the floor: {stored:.5} W, expected {expected:.5} W, error {:.3} %",
         error * 100.0
     );
     assert!(error < 0.01, "stored {stored} W vs {expected} W");

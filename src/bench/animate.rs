@@ -114,14 +114,9 @@ pub fn run_animate(
 
 impl AnimateReport {
     pub fn markdown(&self) -> String {
-        let m = &self.machine;
         let mut out = format!(
-            "device: {} ({}, {}); CPU: {} ({} cores); {}×{}, {}² photons, {} fps, medians of {} frames\n\n",
-            m.device,
-            m.device_type,
-            m.driver,
-            m.cpu,
-            m.cpu_cores,
+            "{}; {}×{}, {}² photons, {} fps, medians of {} frames\n\n",
+            self.machine,
             self.width,
             self.height,
             self.photon_map_side,

@@ -119,6 +119,17 @@ impl Machine {
     }
 }
 
+impl std::fmt::Display for Machine {
+    /// "device: D (type, driver); CPU: C (N cores)", as the reports begin.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "device: {} ({}, {}); CPU: {} ({} cores)",
+            self.device, self.device_type, self.driver, self.cpu, self.cpu_cores
+        )
+    }
+}
+
 fn cpu_name() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()

@@ -17,14 +17,9 @@ pub const PAPER_TABLE_1B: [(u32, [u32; 4], [u32; 4]); 3] = [
 
 impl Report {
     fn machine_line(&self) -> String {
-        let m = &self.machine;
         format!(
-            "device: {} ({}, {}); CPU: {} ({} cores); image {}×{}, pass 2 {}, {} timed frame(s) per cell after {} warm-up",
-            m.device,
-            m.device_type,
-            m.driver,
-            m.cpu,
-            m.cpu_cores,
+            "{}; image {}×{}, pass 2 {}, {} timed frame(s) per cell after {} warm-up",
+            self.machine,
             self.config.width,
             self.config.height,
             self.config.pass2.name(),

@@ -450,10 +450,9 @@ fn memcpy_ms(bytes: u64, repeats: u32) -> f64 {
 
 impl TransferReport {
     pub fn markdown(&self) -> String {
-        let m = &self.machine;
         let mut out = format!(
-            "device: {} ({}, {}); CPU: {} ({} cores); medians of {} repeats\n\n",
-            m.device, m.device_type, m.driver, m.cpu, m.cpu_cores, self.config.repeats
+            "{}; medians of {} repeats\n\n",
+            self.machine, self.config.repeats
         );
         let _ = writeln!(
             out,

@@ -4,6 +4,8 @@
 //! reports from vkDestroyDevice count too).
 #![allow(dead_code)]
 
+pub mod flat_water;
+
 use caustics::gpu::{Context, ContextOptions, ValidationMessage};
 use std::sync::Arc;
 
