@@ -161,20 +161,16 @@ impl Ior {
                 c: [c as f32, 0.0, 0.0, 0.0],
             }
         };
-        let abbe_of = |ior: &Ior| ior.abbe();
         // V falls as the resonance c moves toward the visible.
         let (c_lo, c_hi) = (1e-6_f64, 0.1_f64);
-        let range = (
-            abbe_of(&one_term(c_hi)),
-            abbe_of(&one_term(c_lo)).min(1.0e4),
-        );
+        let range = (one_term(c_hi).abbe(), one_term(c_lo).abbe().min(1.0e4));
         if n_d <= 1.0 || !(range.0..=range.1).contains(&abbe) {
             return Err(IorError::Abbe { n_d, abbe, range });
         }
         let (mut lo, mut hi) = (c_lo, c_hi);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if abbe_of(&one_term(mid)) > abbe {
+            if one_term(mid).abbe() > abbe {
                 lo = mid;
             } else {
                 hi = mid;

@@ -333,6 +333,11 @@ fn animate_times_the_simulation_and_the_frame() {
             assert!(row[field].as_f64().unwrap() > 0.0, "{field}: {row}");
         }
     }
+    // Its report is JSON and markdown only.
+    for output in ["--csv", "--plot"] {
+        let out = caustics(&["bench", "--animate", output, "x.png"]);
+        assert_eq!(out.status.code(), Some(2), "{output}");
+    }
     let out = caustics(&["bench", "--animate", "--frames", "1"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("[water.simulation]"));

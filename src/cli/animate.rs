@@ -12,7 +12,6 @@ use caustics::render::{Frame, MAX_TIME};
 use caustics::{Budget, Renderer};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct AnimateArgs {
@@ -133,10 +132,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
         device_name: None,
     })?;
     let log = ctx.validation_log();
-    let budget = Budget {
-        passes: r.passes.or(r.seconds.is_none().then_some(1)),
-        seconds: r.seconds,
-    };
+    let budget = r.budget();
     let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
     let bar = frame_bar(args.frames, r.quiet);
     let mut gif_frames = Vec::new();
@@ -188,19 +184,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
 
 /// One frame: passes until the budget or an interrupt ends them.
 fn render_frame(renderer: &mut Renderer, budget: &Budget) -> anyhow::Result<Frame> {
-    renderer.reset();
-    let frame_start = Instant::now();
-    while budget.allows_another(
-        renderer.passes(),
-        frame_start.elapsed().as_secs_f64(),
-        renderer.mean_pass_seconds(),
-    ) {
-        renderer.add_pass()?;
-        if interrupt::requested() {
-            break;
-        }
-    }
-    let frame = renderer.frame()?;
+    let frame = renderer.render_passes(*budget, |_| !interrupt::requested())?;
     ensure_finite(&frame)?;
     Ok(frame)
 }

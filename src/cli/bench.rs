@@ -99,11 +99,11 @@ pub struct BenchArgs {
     #[arg(long)]
     json: Option<PathBuf>,
     /// Write one row per cell (or per point of --converge) as CSV.
-    #[arg(long, conflicts_with = "transfer")]
+    #[arg(long, conflicts_with_all = ["transfer", "animate"])]
     csv: Option<PathBuf>,
     /// Plot fps against photon-map size (or --converge: the error against
     /// time), log scales, to a PNG.
-    #[arg(long, conflicts_with = "transfer")]
+    #[arg(long, conflicts_with_all = ["transfer", "animate"])]
     plot: Option<PathBuf>,
     /// Run under the validation layer (slower; for checking, not timing).
     #[arg(long)]
@@ -214,6 +214,14 @@ impl Outputs {
             .collect()
     }
 
+    /// A report with JSON only (its mode refuses --csv and --plot).
+    fn write_json(&mut self, json: &[u8]) -> anyhow::Result<()> {
+        if let Some(out) = &mut self.json {
+            out.write(json)?;
+        }
+        Ok(())
+    }
+
     /// A report into each output asked for.
     fn write_report(
         &mut self,
@@ -221,9 +229,7 @@ impl Outputs {
         csv: &str,
         plot: impl FnOnce(u32, u32) -> caustics::Result<Vec<u8>>,
     ) -> anyhow::Result<()> {
-        if let Some(out) = &mut self.json {
-            out.write(json)?;
-        }
+        self.write_json(json)?;
         if let Some(out) = &mut self.csv {
             out.write(csv.as_bytes())?;
         }
@@ -372,9 +378,7 @@ fn animate(
         fps: 24.0,
     };
     let report = run_animate(ctx, scene, &settings, &config, progress)?;
-    if let Some(out) = outputs.json.as_mut() {
-        out.write(&serde_json::to_vec_pretty(&report)?)?;
-    }
+    outputs.write_json(&serde_json::to_vec_pretty(&report)?)?;
     Ok(report.markdown())
 }
 
@@ -398,9 +402,7 @@ fn transfer(
         ..TransferConfig::default()
     };
     let report = run_transfer(ctx, scene, &config, base, progress)?;
-    if let Some(out) = outputs.json.as_mut() {
-        out.write(&serde_json::to_vec_pretty(&report)?)?;
-    }
+    outputs.write_json(&serde_json::to_vec_pretty(&report)?)?;
     Ok(report.markdown())
 }
 

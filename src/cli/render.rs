@@ -106,6 +106,16 @@ pub struct RenderArgs {
     pub(super) quiet: bool,
 }
 
+impl RenderArgs {
+    /// --passes and --seconds, whichever ends first; one pass without either.
+    pub(super) fn budget(&self) -> Budget {
+        Budget {
+            passes: self.passes.or(self.seconds.is_none().then_some(1)),
+            seconds: self.seconds,
+        }
+    }
+}
+
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let parse = |v: &str| {
         v.trim()
@@ -329,10 +339,7 @@ fn render_passes(
     start: Instant,
     image_out: &mut PendingOutput,
 ) -> anyhow::Result<(Frame, bool)> {
-    let budget = Budget {
-        passes: args.passes.or(args.seconds.is_none().then_some(1)),
-        seconds: args.seconds,
-    };
+    let budget = args.budget();
     let mut renderer = Renderer::new(ctx, scene, settings)?;
     let bar = ProgressBar::new(&budget, settings.photon_count(), args.quiet);
     let mut last_snapshot = Instant::now();

@@ -69,9 +69,9 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// The paper's settings: a 256×256 map emitted everywhere, sorted on
-    /// the CPU through staging, the ε-slab of the sorted range, ε = 1.5 %
-    /// of the scene. The defaults differ only in what makes a progressive
+    /// The paper's settings: its map size, emitted everywhere, sorted on
+    /// the CPU through staging, the ε-slab of the sorted range, its ε. The
+    /// defaults differ only in what makes a progressive
     /// render converge faster here (more photons a pass, aimed emission,
     /// the grid gather, the GPU sort, a smaller first radius).
     pub fn paper() -> Self {

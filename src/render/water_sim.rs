@@ -4,6 +4,7 @@
 //! current layer (glsl/water_bounds.comp) that keep the root finder exact.
 //! The passes read the current layer as texels (glsl/water_grid.glsl).
 
+use super::WORKGROUP_SIDE;
 use crate::abi::{WaterDropParams, WaterStepParams, WATER_GRID_HEADER};
 use crate::error::{Error, Result};
 use crate::gpu::{
@@ -16,7 +17,6 @@ use crate::shaders;
 use std::sync::Arc;
 
 const HEADER: usize = WATER_GRID_HEADER as usize;
-const GROUP: u32 = 8;
 /// The most steps a simulation takes from its start: minutes of device time
 /// on lavapipe at 256², not a hang.
 pub const MAX_STEPS: u64 = 1_000_000;
@@ -59,14 +59,9 @@ impl WaterSim {
         let pipeline = |name: &str, spirv: &[u8], bindings: &[&str], push: usize| {
             ComputePipeline::new(ctx, name, spirv, bindings, push as u32, &[])
         };
-        let dt = sim.time_step(water);
-        let limit = sim.max_step(water);
-        if !(dt > 0.0 && dt <= limit) {
-            return Err(Error::InvalidSettings(format!(
-                "the water simulation's step {dt} s is unstable (CFL limit {limit:.3e} s); \
-                 give a smaller `step`"
-            )));
-        }
+        let dt = sim
+            .stable_step(water)
+            .map_err(|e| Error::InvalidSettings(format!("the water simulation's {e}")))?;
         let mut this = Self {
             step: pipeline(
                 "water_step",
@@ -144,7 +139,12 @@ impl WaterSim {
         self.steps_to(self.steps + count)
     }
 
+    /// Steps to `target` steps from the start, then (if it stepped) updates
+    /// the bounds.
     fn steps_to(&mut self, target: u64) -> Result<()> {
+        if self.steps >= target {
+            return Ok(());
+        }
         // Recorded in batches so that a long jump is not one huge command buffer.
         while self.steps < target {
             let batch = (target - self.steps).min(512);
@@ -165,7 +165,7 @@ impl WaterSim {
                 scale: 1.0 / (1.0 + half_damping),
                 ..Default::default()
             };
-            let groups = self.side.div_ceil(GROUP);
+            let groups = self.side.div_ceil(WORKGROUP_SIDE);
             let mut current = self.current;
             let mut drop_at = 0;
             let first_step = self.steps;
@@ -279,7 +279,7 @@ impl WaterSim {
 
     fn update_bounds(&self) -> Result<()> {
         let grid = self.current();
-        let groups = self.side.div_ceil(GROUP);
+        let groups = self.side.div_ceil(WORKGROUP_SIDE);
         self.ctx.submit_and_wait(|rec| {
             rec.barrier(&[Barrier::memory(
                 Access::ComputeShaderWrite,

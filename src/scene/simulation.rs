@@ -65,6 +65,19 @@ impl Simulation {
         self.step.unwrap_or(0.5 * self.max_step(water))
     }
 
+    /// The step used, refused (with the reason) beyond the CFL limit.
+    pub fn stable_step(&self, water: &Water) -> Result<f32, String> {
+        let (step, limit) = (self.time_step(water), self.max_step(water));
+        if step > 0.0 && step <= limit {
+            return Ok(step);
+        }
+        Err(format!(
+            "step {step} s is unstable on this grid (CFL limit {limit:.3e} s for speed \
+             {:.3} m/s); give a step below it, or leave it out",
+            self.wave_speed(water.rest_height)
+        ))
+    }
+
     /// The grid spacing in x and y, m.
     pub fn spacing(&self, water: &Water) -> (f32, f32) {
         let n = self.resolution as f32;

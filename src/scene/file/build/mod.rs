@@ -307,7 +307,7 @@ fn build_water(water: &Spanned<WaterSpec>, floor: Option<(Vec2, Vec2)>) -> Built
             "min {min} must be below max {max} on both axes"
         )));
     }
-    Ok(Water {
+    let mut water = Water {
         min,
         max,
         rest_height: w.rest_height.0,
@@ -325,12 +325,14 @@ fn build_water(water: &Spanned<WaterSpec>, floor: Option<(Vec2, Vec2)>) -> Built
                 phase: wave.phase.map_or(0.0, |p| p.0),
             })
             .collect(),
-        simulation: w
-            .simulation
-            .as_ref()
-            .map(|sim| build_simulation(sim, (min, max), w.rest_height.0, &invalid))
-            .transpose()?,
-    })
+        simulation: None,
+    };
+    water.simulation = w
+        .simulation
+        .as_ref()
+        .map(|sim| build_simulation(sim, &water, &invalid))
+        .transpose()?;
+    Ok(water)
 }
 
 /// Drops a second the rain may bring (each is a pass over the grid).
@@ -340,8 +342,7 @@ const MAX_RAIN_RATE: f32 = 1000.0;
 /// drops against the water's extent.
 fn build_simulation(
     sim: &SimulationSpec,
-    (min, max): (Vec2, Vec2),
-    rest_height: f32,
+    water: &Water,
     invalid: &dyn Fn(String) -> Invalid,
 ) -> Built<Simulation> {
     let simulation = Simulation {
@@ -366,43 +367,29 @@ fn build_simulation(
             seed: r.seed.unwrap_or(1),
         }),
     };
-    let water = Water {
-        min,
-        max,
-        rest_height,
-        ior: 1.33.into(),
-        waves: Vec::new(),
-        simulation: None,
-    };
-    if rest_height <= 0.0 && simulation.speed.is_none() {
-        return Err(invalid(
-            "water.simulation: the shallow-water speed needs a rest_height above the floor              (z = 0); give `speed` (m/s) otherwise"
+    let refuse = |message: String| invalid(format!("water.simulation: {message}"));
+    if water.rest_height <= 0.0 && simulation.speed.is_none() {
+        return Err(refuse(
+            "the shallow-water speed needs a rest_height above the floor (z = 0); give \
+             `speed` (m/s) otherwise"
                 .into(),
         ));
     }
-    let limit = simulation.max_step(&water);
-    if let Some(step) = simulation.step {
-        if step > limit {
-            return Err(invalid(format!(
-                "water.simulation: step {step} s is unstable on this grid (CFL limit {limit:.3e} s \
-                 for speed {:.3} m/s); give a step below it, or leave it out",
-                simulation.wave_speed(rest_height)
-            )));
-        }
-    }
+    simulation.stable_step(water).map_err(refuse)?;
     if let Some(rain) = simulation.rain.filter(|r| r.rate > MAX_RAIN_RATE) {
-        return Err(invalid(format!(
-            "water.simulation.rain: rate {} drops/s is more than {MAX_RAIN_RATE}; give a lower rate",
+        return Err(refuse(format!(
+            "rain at {} drops/s is more than {MAX_RAIN_RATE}; give a lower rate",
             rain.rate
         )));
     }
+    let (min, max) = (water.min, water.max);
     if let Some(d) = simulation
         .drops
         .iter()
         .find(|d| d.centre.cmplt(min).any() || d.centre.cmpgt(max).any())
     {
-        return Err(invalid(format!(
-            "water.simulation: a drop at {} falls outside the water ({min} to {max})",
+        return Err(refuse(format!(
+            "a drop at {} falls outside the water ({min} to {max})",
             d.centre
         )));
     }
