@@ -54,14 +54,20 @@ fn still_frames_are_identical_with_one_seed_and_differ_with_fresh_ones() {
         ("same_%02d.exr", &[][..]),
         ("fresh_%02d.exr", &["--fresh-seeds"][..]),
     ] {
-        let mut args = vec!["--scene", glass, "--frames", "3", "--out", pattern];
+        let mut args = vec![
+            "--scene",
+            glass,
+            "--frames",
+            "3",
+            "--out",
+            pattern,
+            "--validate",
+        ];
         args.extend_from_slice(extra);
         let out = animate(&dir, &args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert!(err.contains("validation: 0 message(s)"), "{err}");
     }
     let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
     assert_eq!(read("same_00.exr"), read("same_01.exr"));
