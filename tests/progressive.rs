@@ -1,5 +1,5 @@
 //! Progressive rendering: a one-pass render is the ordinary frame, the mean
-//! over passes converges to the exact answer of `shared/refs`, the same seed
+//! over passes converges to the exact answer of `tests/data`, the same seed
 //! gives the same bytes, and every mode stays validation-clean over passes.
 
 mod common;
@@ -73,7 +73,7 @@ fn the_same_seed_and_pass_count_give_the_same_bytes() {
 /// within 1 % of the exact answer at every pass count.
 #[test]
 fn the_error_against_the_exact_answer_falls_with_the_passes() {
-    let (scene_path, reference_path) = common::shared_refs();
+    let (scene_path, reference_path) = common::exact_reference("pool-floor");
     let scene = caustics::scene::file::load(&scene_path).unwrap().scene;
     let settings = Settings {
         photon_map_side: 256,

@@ -1,6 +1,6 @@
 //! `caustics bench --converge`: how a progressive render approaches an
 //! exact answer. The render's irradiance output is compared with a
-//! reference image of the same scene (e.g. `shared/refs/pool-floor_E_512.exr`)
+//! reference image of the same scene (e.g. `tests/data/pool-floor_E_512.exr`)
 //! after 1, 2, 4, 8, … passes and at the end: per-pixel relative L1
 //! (mean |E − E_ref| / mean E_ref), relative RMSE and the ratio of means,
 //! against the wall time since the start (setup included, the error's own

@@ -118,16 +118,13 @@ pub fn scratch_dir(name: &str) -> std::path::PathBuf {
     dir
 }
 
-/// The exact-answer scene of `shared/refs` (beside the repository), and its
-/// reference irradiance.
-pub fn shared_refs() -> (std::path::PathBuf, std::path::PathBuf) {
-    let refs = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("shared")
-        .join("refs");
+/// An exact-answer scene of `tests/data` (`"pool-floor"`, `"pool-sharp"`),
+/// and its reference irradiance.
+pub fn exact_reference(name: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     (
-        refs.join("pool-floor.toml"),
-        refs.join("pool-floor_E_512.exr"),
+        data.join(format!("{name}.toml")),
+        data.join(format!("{name}_E_512.exr")),
     )
 }
 
