@@ -249,3 +249,39 @@ fn no_vulkan_driver_is_a_clear_error() {
         stderr(&out)
     );
 }
+
+/// Help shows each setting's default from the one definition (`Settings`),
+/// for render, animate and bench alike.
+#[test]
+fn help_shows_the_defaults_of_the_one_definition() {
+    let d = caustics::Settings::default();
+    let expected = [
+        format!("[default: {}]", d.photon_map_side),
+        format!("[default: {}]", d.size),
+        format!("[default: {}]", d.trace_depth),
+        format!("[default: {}]", d.gather_radius_fraction),
+        format!("[default: {}]", d.alpha),
+        format!("[default: {}]", caustics::render::ModeName::name(&d.gather)),
+    ];
+    for command in ["render", "animate", "bench"] {
+        let help = String::from_utf8(caustics(&[command, "--help"]).stdout).unwrap();
+        for flag in [
+            "--photons",
+            "--size",
+            "--depth",
+            "--epsilon",
+            "--alpha",
+            "--gather",
+        ] {
+            let line = help
+                .lines()
+                .skip_while(|l| !l.trim_start().starts_with(&format!("{flag} <")))
+                .nth(1)
+                .unwrap_or_else(|| panic!("{command} --help lacks {flag}:\n{help}"));
+            assert!(
+                expected.iter().any(|e| line.contains(e.as_str())),
+                "{command} {flag}: {line}"
+            );
+        }
+    }
+}

@@ -66,8 +66,10 @@ fn water_ior(lambda_nm: f64) -> f64 {
 fn irradiance_settings(scene: &Scene) -> Settings {
     Settings {
         photon_map_side: 1024,
-        width: SIDE,
-        height: SIDE,
+        size: caustics::render::ImageSize {
+            width: SIDE,
+            height: SIDE,
+        },
         trace_depth: 1,
         gather_radius_fraction: 0.05 / scene.size(),
         output: Output::Irradiance,
@@ -291,8 +293,10 @@ fn a_prism_puts_red_and_blue_where_snell_puts_them() {
     for seed in 1..=4 {
         let settings = Settings {
             photon_map_side: 1024,
-            width: 32,
-            height: 32,
+            size: caustics::render::ImageSize {
+                width: 32,
+                height: 32,
+            },
             seed,
             ..Settings::default()
         };

@@ -12,8 +12,10 @@ fn aimed_emission_keeps_the_floor_irradiance_and_stores_more() {
     let run = |emit| {
         let settings = Settings {
             photon_map_side: 512,
-            width: 16,
-            height: 16,
+            size: caustics::render::ImageSize {
+                width: 16,
+                height: 16,
+            },
             emit,
             ..Settings::paper()
         };

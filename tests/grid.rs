@@ -55,8 +55,10 @@ fn photons_outside_the_grid_are_still_gathered() {
     let with = |gather| Settings {
         gather,
         direct: caustics::DirectLight::Photons,
-        width: 96,
-        height: 72,
+        size: caustics::render::ImageSize {
+            width: 96,
+            height: 72,
+        },
         ..small_settings()
     };
     let naive = render_validated(&scene, &with(GatherMode::Naive));
@@ -81,8 +83,10 @@ fn grid_visits_close_to_the_geometric_limit_at_default_settings() {
     let scene = Scene::pool(LightChoice::Point);
     let settings = |gather| Settings {
         gather,
-        width: 96,
-        height: 96,
+        size: caustics::render::ImageSize {
+            width: 96,
+            height: 96,
+        },
         ..Settings::paper()
     };
     let grid = render_validated(&scene, &settings(GatherMode::Grid));

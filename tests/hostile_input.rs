@@ -359,8 +359,10 @@ fn fuzzed_scene_files_parse_or_refuse_and_render_finite() {
                 rendered.set(rendered.get() + 1);
                 let settings = caustics::Settings {
                     photon_map_side: 16,
-                    width: 12,
-                    height: 10,
+                    size: caustics::render::ImageSize {
+                        width: 12,
+                        height: 10,
+                    },
                     ..caustics::Settings::default()
                 };
                 match caustics::Renderer::new(ctx, &loaded.scene, &settings)

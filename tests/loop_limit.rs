@@ -16,8 +16,10 @@ fn naive_scans_a_map_past_the_devices_loop_limit() {
     let settings = |gather| Settings {
         gather,
         photon_map_side: 256,
-        width: 16,
-        height: 16,
+        size: caustics::render::ImageSize {
+            width: 16,
+            height: 16,
+        },
         trace_depth: 2,
         ..Settings::paper()
     };
@@ -54,8 +56,10 @@ fn a_gather_cut_short_by_the_loop_limit_is_an_error() {
     let settings = Settings {
         gather: GatherMode::Naive,
         photon_map_side: 1024,
-        width: 8,
-        height: 8,
+        size: caustics::render::ImageSize {
+            width: 8,
+            height: 8,
+        },
         trace_depth: 1,
         ..Settings::paper()
     };
@@ -85,8 +89,10 @@ fn a_photon_trace_cut_short_by_the_loop_limit_is_an_error() {
     }
     let settings = Settings {
         photon_map_side: 8,
-        width: 8,
-        height: 8,
+        size: caustics::render::ImageSize {
+            width: 8,
+            height: 8,
+        },
         max_bounces: 100_000,
         ..Settings::paper()
     };

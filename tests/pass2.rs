@@ -92,8 +92,10 @@ fn the_staged_pass_takes_a_wide_image_in_bands() {
     // budget holds 40 such rows, so 48 rows take two bands.
     let scene = Scene::pool(LightChoice::Point);
     let settings = Settings {
-        width: 2048,
-        height: 48,
+        size: caustics::render::ImageSize {
+            width: 2048,
+            height: 48,
+        },
         trace_depth: 4,
         gather: GatherMode::Grid,
         pass2: Pass2::Staged,
@@ -145,5 +147,8 @@ fn only_the_staged_pass_times_its_stages() {
     ] {
         assert!(ms > 0.0 && ms <= t.gather, "{stage}: {ms} of {}", t.gather);
     }
-    assert_eq!(staged.stats.settings.pass2, "staged");
+    assert_eq!(
+        staged.stats.settings.settings.pass2,
+        caustics::Pass2::Staged
+    );
 }

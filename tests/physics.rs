@@ -28,8 +28,10 @@ fn scene(floor: f32, water: bool) -> Scene {
 fn settings(scene: &Scene, photon_side: u32, epsilon_m: f32, kernel: Kernel) -> Settings {
     Settings {
         photon_map_side: photon_side,
-        width: SIDE,
-        height: SIDE,
+        size: caustics::render::ImageSize {
+            width: SIDE,
+            height: SIDE,
+        },
         trace_depth: 1,
         gather_radius_fraction: epsilon_m / scene.size(),
         kernel,

@@ -77,8 +77,10 @@ fn the_error_against_the_exact_answer_falls_with_the_passes() {
     let scene = caustics::scene::file::load(&scene_path).unwrap().scene;
     let settings = Settings {
         photon_map_side: 256,
-        width: 128,
-        height: 128,
+        size: caustics::render::ImageSize {
+            width: 128,
+            height: 128,
+        },
         trace_depth: 1,
         gather_radius_fraction: 0.008,
         output: Output::Irradiance,

@@ -177,8 +177,10 @@ fn gpu_image_matches_the_cpu_reference_gather() {
     for (light, scene, depth, kernel, output) in cases {
         let settings = Settings {
             photon_map_side: 64,
-            width: 32,
-            height: 24,
+            size: caustics::render::ImageSize {
+                width: 32,
+                height: 24,
+            },
             trace_depth: depth,
             kernel,
             output,

@@ -28,11 +28,13 @@ fn pool_files_are_the_built_in_scenes() {
     ] {
         let loaded = load(&scene_path(file)).unwrap();
         assert_eq!(loaded.scene, Scene::pool(light), "{file}");
-        let d = Settings::default();
-        assert_eq!(loaded.render.size, Some((d.width, d.height)));
-        assert_eq!(loaded.render.photons, Some(d.photon_map_side));
-        assert_eq!(loaded.render.epsilon, Some(d.gather_radius_fraction));
-        assert_eq!(loaded.render.depth, Some(d.trace_depth));
+        // The file's [render] section spells the defaults out.
+        assert_eq!(
+            Settings::with(&loaded.render),
+            Settings::default(),
+            "{file}"
+        );
+        assert!(loaded.render.size.is_some() && loaded.render.photons.is_some());
     }
 }
 
@@ -44,9 +46,11 @@ fn every_shipped_scene_renders_validation_clean() {
         let loaded = load(&path).unwrap_or_else(|e| panic!("{e}"));
         let settings = Settings {
             photon_map_side: 32,
-            width: 24,
-            height: 20,
-            trace_depth: loaded.render.depth.unwrap_or(2),
+            size: caustics::render::ImageSize {
+                width: 24,
+                height: 20,
+            },
+            trace_depth: loaded.render.depth.map_or(2, |d| d.0),
             gather_radius_fraction: 0.05,
             ..Settings::paper()
         };

@@ -124,8 +124,10 @@ fn a_grid_sampled_from_the_sines_gives_their_floor_irradiance() {
     let grid = top_view(simulated_pool(simulation(512, 0.0, Vec::new())));
     let settings = Settings {
         photon_map_side: 1024,
-        width: 64,
-        height: 64,
+        size: caustics::render::ImageSize {
+            width: 64,
+            height: 64,
+        },
         trace_depth: 1,
         gather_radius_fraction: 0.006,
         output: Output::Irradiance,

@@ -19,6 +19,12 @@ pub struct AnimateConfig {
     pub fps: f64,
 }
 
+impl AnimateConfig {
+    /// The photon-map side of a frame unless given: a frame of an animation
+    /// is one pass at an interactive size.
+    pub const DEFAULT_PHOTON_MAP_SIDE: u32 = 256;
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct AnimateRow {
     pub depth: u32,
@@ -105,8 +111,8 @@ pub fn run_animate(
     Ok(AnimateReport {
         machine: Machine::of(ctx),
         config: config.clone(),
-        width: base.width,
-        height: base.height,
+        width: base.size.width,
+        height: base.size.height,
         photon_map_side: base.photon_map_side,
         rows,
     })

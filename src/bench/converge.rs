@@ -153,7 +153,7 @@ pub fn run_converge(
         output: Output::Irradiance,
         ..settings.clone()
     };
-    let reference = reference.at_size(settings.width, settings.height)?;
+    let reference = reference.at_size(settings.size.width, settings.size.height)?;
     let mut renderer = Renderer::new(ctx, scene, &settings)?;
     // The error's own cost (readbacks, sums) is kept out of the wall time.
     let mut excluded_s = 0.0;
@@ -196,8 +196,8 @@ pub fn run_converge(
         scene: names.0.into(),
         reference: names.1.into(),
         photon_map_side: settings.photon_map_side,
-        width: settings.width,
-        height: settings.height,
+        width: settings.size.width,
+        height: settings.size.height,
         gather: settings.gather.name(),
         sort: settings.sort.name(),
         emit: settings.emit.name(),

@@ -18,6 +18,7 @@ pub use plot::{write_converge_plot, write_plot};
 
 use crate::error::{Error, Result};
 use crate::gpu::Context;
+use crate::limits::{Limit, TraceDepth};
 use crate::photon::{qsort_photon_map, sort_photon_map};
 use crate::render::ModeName;
 use crate::render::{Emission, GatherMode, Pass2, Renderer, Settings, SortMode};
@@ -63,12 +64,10 @@ impl SweepConfig {
             return invalid("a photon-map side of 0 holds no photons; use sides ≥ 1");
         }
         if self.depths.is_empty() {
-            return invalid("the depth list is empty; give trace depths 1 to 4, e.g. --depths 1,2");
+            return invalid("the depth list is empty; give trace depths, e.g. --depths 1,2");
         }
-        if let Some(d) = self.depths.iter().find(|d| !(1..=4).contains(*d)) {
-            return Err(Error::InvalidSettings(format!(
-                "trace depth {d} is out of range; use depths 1 to 4"
-            )));
+        if let Some(message) = self.depths.iter().find_map(|d| TraceDepth::check(*d).err()) {
+            return Err(Error::InvalidSettings(message));
         }
         if self.gathers.is_empty() {
             return invalid("the gather list is empty; use naive, sorted, grid");
@@ -246,8 +245,10 @@ pub fn run_sweep(
                 done += 1;
                 let settings = Settings {
                     photon_map_side: size,
-                    width: config.width,
-                    height: config.height,
+                    size: crate::render::ImageSize {
+                        width: config.width,
+                        height: config.height,
+                    },
                     trace_depth: depth,
                     gather,
                     sort,

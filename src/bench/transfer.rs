@@ -306,8 +306,10 @@ pub fn run_transfer(
         let memcpy_ms = memcpy_ms(bytes, config.repeats);
         let settings = Settings {
             photon_map_side: size,
-            width: config.width,
-            height: config.height,
+            size: crate::render::ImageSize {
+                width: config.width,
+                height: config.height,
+            },
             trace_depth: config.depth,
             gather: GatherMode::Sorted,
             ..base.clone()

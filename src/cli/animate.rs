@@ -42,7 +42,7 @@ fn parse_fps(s: &str) -> Result<f64, String> {
         Ok(v) if v.is_finite() && (0.001..=10_000.0).contains(&v) => Ok(v),
         _ => Err(format!(
             "{} is not a frame rate; use frames per second from 0.001 to 10000, e.g. 24",
-            super::render::quoted(s)
+            caustics::limits::quoted(s)
         )),
     }
 }
@@ -161,7 +161,12 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     drop(ctx);
     if let Some(gif) = gif_out.as_mut() {
         let delay_ms = (1000.0 / args.fps).round().clamp(10.0, 65_535.0) as u32;
-        gif.write_gif(settings.width, settings.height, &gif_frames, delay_ms)?;
+        gif.write_gif(
+            settings.size.width,
+            settings.size.height,
+            &gif_frames,
+            delay_ms,
+        )?;
     }
     if let Some(gif) = gif_out {
         gif.commit()?;

@@ -2,16 +2,16 @@
 //! `--transfer` the bus round trip in isolation. Markdown to stdout; JSON,
 //! CSV and a plot on request; a progress bar on stderr.
 
-use super::render::{load_scene, parse_epsilon};
+use super::render::load_scene;
 use caustics::bench::animate::{run_animate, AnimateConfig};
 use caustics::bench::converge::{run_converge, ReferenceImage};
 use caustics::bench::transfer::{run_transfer, TransferConfig};
 use caustics::bench::{run_sweep, write_converge_plot, write_plot, SweepConfig};
 use caustics::gpu::{Context, ContextOptions};
 use caustics::output::PendingOutput;
-use caustics::scene::file::RenderDefaults;
+use caustics::render::RenderOverrides;
 use caustics::scene::Scene;
-use caustics::{Budget, Emission, GatherMode, LightChoice, Pass2, Settings, SortMode};
+use caustics::{Budget, Emission, GatherMode, LightChoice, Settings, SortMode};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,7 +23,7 @@ pub struct BenchArgs {
     /// [default: 64,128,256,512; with --transfer 64,128,256,512,1024].
     #[arg(long, value_parser = parse_sizes)]
     sizes: Option<List<u32>>,
-    /// Trace depths to sweep, 1 to 4, comma-separated.
+    /// Trace depths to sweep, comma-separated.
     #[arg(long, default_value = "1,2,3,4", value_parser = parse_depths)]
     depths: List<u32>,
     /// Gathers to sweep, comma-separated: naive, sorted, grid.
@@ -35,22 +35,17 @@ pub struct BenchArgs {
     /// Emissions to sweep, comma-separated: uniform (the paper's), aimed.
     #[arg(long, default_value = "uniform", value_parser = parse_emits)]
     emits: List<Emission>,
-    /// Pass 2 as one kernel (fused) or as four stages, each timed (staged:
-    /// Table 2, the photon gather alone).
-    #[arg(long, value_enum, default_value_t = Pass2::Fused)]
-    pass2: Pass2,
-    /// Image size, W (square) or WxH.
-    #[arg(long, default_value = "512", value_parser = super::render::parse_size)]
-    size: (u32, u32),
     /// Scene file (TOML); without it, the built-in pool.
     #[arg(long)]
     scene: Option<PathBuf>,
     /// The built-in pool's light (not with --scene).
     #[arg(long, value_enum, conflicts_with = "scene")]
     light: Option<LightChoice>,
-    /// Gather radius ε as a fraction of the scene size [default: 0.008].
-    #[arg(long, allow_negative_numbers = true, value_parser = parse_epsilon)]
-    epsilon: Option<f32>,
+    /// The settings every cell, pass or frame starts from, over the scene
+    /// file's `[render]` section, as for `render`; the sweep's axes
+    /// (--sizes, --depths, --gathers, --sorts, --emits) replace their own.
+    #[command(flatten)]
+    settings: RenderOverrides,
     /// Timed frames per cell, after the warm-up frames.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     frames: u32,
@@ -88,13 +83,6 @@ pub struct BenchArgs {
     /// --converge: stop after this many passes.
     #[arg(long, requires = "converge", value_parser = clap::value_parser!(u32).range(1..))]
     passes: Option<u32>,
-    /// --converge: progressive rendering's α [default: 0.667].
-    #[arg(long, requires = "converge", value_parser = super::render::parse_alpha)]
-    alpha: Option<f32>,
-    /// --converge and --animate: photon-map side of each pass [default: the
-    /// scene's or 256 for --converge; 256 for --animate].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
-    photons: Option<u32>,
     /// Write every figure as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -142,8 +130,10 @@ fn parse_sizes(s: &str) -> Result<List<u32>, String> {
 }
 
 fn parse_depths(s: &str) -> Result<List<u32>, String> {
-    parse_list(s, "depth (1 to 4)", "1,2", |p| {
-        p.parse::<u32>().ok().filter(|d| (1..=4).contains(d))
+    use caustics::limits::{Limit, TraceDepth};
+    let what = format!("depth ({})", TraceDepth::HINT);
+    parse_list(s, &what, "1,2", |p| {
+        p.parse::<u32>().ok().filter(|d| TraceDepth::contains(*d))
     })
 }
 
@@ -253,16 +243,9 @@ type Progress<'a> = dyn FnMut(usize, usize, &str) + 'a;
 
 pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
-    let defaults = Settings::default();
-    let base = Settings {
-        gather_radius_fraction: args
-            .epsilon
-            .or(file.epsilon)
-            .unwrap_or(defaults.gather_radius_fraction),
-        seed: file.seed.unwrap_or(defaults.seed),
-        time: file.time.unwrap_or(defaults.time),
-        ..defaults
-    };
+    let overrides = args.settings.over(&file);
+    let base = Settings::with(&overrides);
+    base.validate()?;
     let mut outputs = Outputs::claim(args)?;
     super::interrupt::install(false);
 
@@ -278,17 +261,9 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         b.set_message(label.to_string());
     };
     let markdown = if args.converge {
-        converge(
-            args,
-            &ctx,
-            &scene,
-            &file,
-            &base,
-            &mut progress,
-            &mut outputs,
-        )?
+        converge(args, &ctx, &scene, &base, &mut progress, &mut outputs)?
     } else if args.animate {
-        animate(args, &ctx, &scene, &base, &mut progress, &mut outputs)?
+        animate(args, &ctx, &scene, &overrides, &mut progress, &mut outputs)?
     } else if args.transfer {
         transfer(args, &ctx, &scene, &base, &mut progress, &mut outputs)?
     } else {
@@ -308,21 +283,12 @@ fn converge(
     args: &BenchArgs,
     ctx: &Arc<Context>,
     scene: &Scene,
-    file: &RenderDefaults,
-    base: &Settings,
+    settings: &Settings,
     progress: &mut Progress<'_>,
     outputs: &mut Outputs,
 ) -> anyhow::Result<String> {
     let reference_path = args.reference.as_deref().expect("clap requires it");
     let reference = ReferenceImage::load(reference_path)?;
-    let settings = Settings {
-        photon_map_side: args
-            .photons
-            .unwrap_or(super::render::file_settings(file).photon_map_side),
-        gather_radius_fraction: base.gather_radius_fraction,
-        alpha: args.alpha.unwrap_or(base.alpha),
-        ..super::render::file_settings(file)
-    };
     let budget = Budget {
         passes: args.passes,
         seconds: Some(args.seconds.unwrap_or(60.0)),
@@ -337,7 +303,7 @@ fn converge(
         .map_or("the built-in pool".to_string(), file_name);
     let names = (scene_name.as_str(), file_name(reference_path));
     let names = (names.0, names.1.as_str());
-    let report = run_converge(ctx, scene, &settings, &reference, budget, names, |p| {
+    let report = run_converge(ctx, scene, settings, &reference, budget, names, |p| {
         progress(
             0,
             1,
@@ -362,15 +328,17 @@ fn animate(
     args: &BenchArgs,
     ctx: &Arc<Context>,
     scene: &Scene,
-    base: &Settings,
+    overrides: &RenderOverrides,
     progress: &mut Progress<'_>,
     outputs: &mut Outputs,
 ) -> anyhow::Result<String> {
+    // An animation's frame is a pass of an interactive size: 256² photons
+    // unless given.
     let settings = Settings {
-        photon_map_side: args.photons.unwrap_or(256),
-        width: args.size.0,
-        height: args.size.1,
-        ..base.clone()
+        photon_map_side: overrides
+            .photons
+            .map_or(AnimateConfig::DEFAULT_PHOTON_MAP_SIDE, |p| p.0),
+        ..Settings::with(overrides)
     };
     let config = AnimateConfig {
         depths: args.depths.0.clone(),
@@ -397,8 +365,9 @@ fn transfer(
             .clone()
             .map_or(TransferConfig::default().sizes, |l| l.0),
         repeats: args.repeats,
-        width: args.size.0,
-        height: args.size.1,
+        width: base.size.width,
+        height: base.size.height,
+        depth: base.trace_depth,
         ..TransferConfig::default()
     };
     let report = run_transfer(ctx, scene, &config, base, progress)?;
@@ -424,10 +393,10 @@ fn sweep(
         gathers: args.gathers.0.clone(),
         sorts: args.sorts.0.clone(),
         emits: args.emits.0.clone(),
-        pass2: args.pass2,
+        pass2: base.pass2,
+        width: base.size.width,
+        height: base.size.height,
         base,
-        width: args.size.0,
-        height: args.size.1,
         frames: args.frames,
         warmup: args.warmup,
         budget_s: args.budget_s,

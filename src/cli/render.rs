@@ -3,15 +3,10 @@
 
 use super::interrupt;
 use caustics::gpu::{Context, ContextOptions};
+use caustics::limits::quoted;
 use caustics::output::PendingOutput;
-use caustics::render::{
-    Frame, MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
-};
-use caustics::scene::file::RenderDefaults;
-use caustics::{
-    Budget, DirectLight, Emission, GatherMode, Kernel, LightChoice, Output, Pass2, Renderer, Scene,
-    Settings, SortMode,
-};
+use caustics::render::{Frame, RenderOverrides};
+use caustics::{Budget, LightChoice, Renderer, Scene, Settings};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -26,55 +21,11 @@ pub struct RenderArgs {
     /// Scene file (TOML, see scenes/README.md); without it, the built-in pool.
     #[arg(long)]
     scene: Option<PathBuf>,
-    /// Photon-map side N: N×N photons are emitted (a pass) [default: 1024].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
-    photons: Option<u32>,
-    /// Image size, W (square) or WxH [default: 512].
-    #[arg(long, value_parser = parse_size)]
-    size: Option<(u32, u32)>,
-    /// Trace depth: specular bounces followed along a camera path, 1 to 4 [default: 2].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4))]
-    depth: Option<u32>,
-    /// Gather radius ε as a fraction of the scene size, > 0; the first pass's radius [default: 0.008].
-    #[arg(long, allow_negative_numbers = true, value_parser = parse_epsilon)]
-    epsilon: Option<f32>,
-    /// naive: scan every photon; sorted: binary-search the sorted map for the
-    /// ε-slab (the paper's); grid: visit the grid cells the ε-ball overlaps
-    /// [default: grid].
-    #[arg(long, value_enum)]
-    gather: Option<GatherMode>,
-    /// Where the map is sorted: cpu (download, sort, upload: the paper's) or
-    /// gpu (a radix sort on the device, no bus round trip) [default: gpu].
-    #[arg(long, value_enum)]
-    sort: Option<SortMode>,
-    /// uniform: the lights emit everywhere (the paper's); aimed: only toward
-    /// the specular objects, photons weighted by the share they stand for
-    /// [default: aimed].
-    #[arg(long, value_enum)]
-    emit: Option<Emission>,
-    /// Density-estimation kernel [default: box].
-    #[arg(long, value_enum)]
-    kernel: Option<Kernel>,
-    /// What to write: radiance, or the irradiance E (W/m²) at the first
-    /// diffuse surface each camera ray reaches.
-    #[arg(long, value_enum, default_value_t = Output::Radiance)]
-    aov: Output,
-    /// Direct light by shadow rays, or by photons stored at direct hits.
-    #[arg(long, value_enum, default_value_t = DirectLight::ShadowRays)]
-    direct: DirectLight,
-    /// Pass 2 as one kernel (fused, the faster here), or as four timed
-    /// stages over a queue of diffuse hits (staged); the same image.
-    #[arg(long, value_enum, default_value_t = Pass2::Fused)]
-    pass2: Pass2,
+    #[command(flatten)]
+    pub(super) settings: RenderOverrides,
     /// The built-in pool's light (not with --scene).
     #[arg(long, value_enum, conflicts_with = "scene")]
     light: Option<LightChoice>,
-    /// Seed of every random number [default: 1].
-    #[arg(long)]
-    pub(super) seed: Option<u32>,
-    /// Time of the water simulation, s [default: 0].
-    #[arg(long, allow_negative_numbers = true, value_parser = parse_time)]
-    pub(super) time: Option<f32>,
     /// Exposure applied before tone mapping (PNG only), > 0.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = parse_exposure)]
     pub(super) exposure: f32,
@@ -94,10 +45,6 @@ pub struct RenderArgs {
     /// many seconds after the start (with --passes: whichever comes first).
     #[arg(long, value_parser = parse_seconds)]
     pub(super) seconds: Option<f64>,
-    /// Progressive rendering's α in (0, 1): pass i + 1 gathers with
-    /// r² = r_i² (i + α) / (i + 1) [default: 0.667].
-    #[arg(long, value_parser = parse_alpha)]
-    alpha: Option<f32>,
     /// Rewrite the output every this many seconds while passes go on.
     #[arg(long, value_parser = parse_seconds)]
     pub(super) snapshot_every: Option<f64>,
@@ -113,45 +60,6 @@ impl RenderArgs {
             passes: self.passes.or(self.seconds.is_none().then_some(1)),
             seconds: self.seconds,
         }
-    }
-}
-
-pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let parse = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .ok()
-            .filter(|n| (1..=MAX_IMAGE_SIDE).contains(n))
-            .ok_or_else(|| {
-                format!(
-                    "{} is not a size; use W or WxH, 1 to {MAX_IMAGE_SIDE} a side, e.g. 512 or 640x480",
-                    quoted(s)
-                )
-            })
-    };
-    match s.split_once(['x', 'X']) {
-        Some((w, h)) => Ok((parse(w)?, parse(h)?)),
-        None => parse(s).map(|w| (w, w)),
-    }
-}
-
-/// A flag's value as an error message quotes it: at most 24 characters.
-pub fn quoted(s: &str) -> String {
-    if s.chars().count() <= 24 {
-        format!("{s:?}")
-    } else {
-        format!("{:?}…", s.chars().take(24).collect::<String>())
-    }
-}
-
-pub fn parse_epsilon(s: &str) -> Result<f32, String> {
-    let range = MIN_GATHER_RADIUS_FRACTION..=MAX_GATHER_RADIUS_FRACTION;
-    match s.parse::<f32>() {
-        Ok(e) if range.contains(&e) => Ok(e),
-        _ => Err(format!(
-            "{} is not a valid gather radius; use 0.00001 to 1 (a fraction of the scene size, e.g. 0.008)",
-            quoted(s)
-        )),
     }
 }
 
@@ -175,31 +83,12 @@ pub fn parse_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
-pub fn parse_alpha(s: &str) -> Result<f32, String> {
-    match s.parse::<f32>() {
-        Ok(a) if a > 0.0 && a < 1.0 => Ok(a),
-        _ => Err(format!(
-            "{} is not a valid alpha; use a number between 0 and 1 (exclusive), e.g. 0.667",
-            quoted(s)
-        )),
-    }
-}
-
-pub fn parse_time(s: &str) -> Result<f32, String> {
-    match s.parse::<f32>() {
-        Ok(t) if t.abs() <= MAX_TIME => Ok(t),
-        _ => Err(format!(
-            "{} is not a valid time; use -1000000 to 1000000 s",
-            quoted(s)
-        )),
-    }
-}
-
-/// A scene file, or the built-in pool under the chosen light.
+/// A scene file, or the built-in pool under the chosen light, and the
+/// settings its `[render]` section gives.
 pub fn load_scene(
     path: Option<&Path>,
     light: Option<LightChoice>,
-) -> Result<(Scene, RenderDefaults), caustics::Error> {
+) -> Result<(Scene, RenderOverrides), caustics::Error> {
     Ok(match path {
         Some(path) => {
             let loaded = caustics::scene::file::load(path)?;
@@ -207,73 +96,16 @@ pub fn load_scene(
         }
         None => (
             Scene::pool(light.unwrap_or_default()),
-            RenderDefaults::default(),
+            RenderOverrides::default(),
         ),
     })
 }
 
 /// The scene and the settings: flags over the scene file's `[render]`
 /// section over the defaults.
-/// The settings a scene file's `[render]` section asks for, over the
-/// defaults.
-pub fn file_settings(file: &RenderDefaults) -> Settings {
-    let defaults = Settings::default();
-    let (width, height) = file.size.unwrap_or((defaults.width, defaults.height));
-    Settings {
-        photon_map_side: file.photons.unwrap_or(defaults.photon_map_side),
-        width,
-        height,
-        trace_depth: file.depth.unwrap_or(defaults.trace_depth),
-        gather_radius_fraction: file.epsilon.unwrap_or(defaults.gather_radius_fraction),
-        kernel: file.kernel.unwrap_or(defaults.kernel),
-        gather: file.gather.unwrap_or(defaults.gather),
-        sort: file.sort.unwrap_or(defaults.sort),
-        emit: file.emit.unwrap_or(defaults.emit),
-        seed: file.seed.unwrap_or(defaults.seed),
-        time: file.time.unwrap_or(defaults.time),
-        ..defaults
-    }
-}
-
-/// The scene and the settings: flags over the scene file's `[render]`
-/// section over the defaults.
 pub(super) fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
     let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
-    let base = file_settings(&file);
-    let (width, height) = args.size.unwrap_or((base.width, base.height));
-    let gather = args.gather.unwrap_or(base.gather);
-    let direct = args.direct;
-    // Defaults that the chosen modes leave without meaning give way: the
-    // naive gather sorts nothing, and a map holding direct light needs
-    // photons everywhere.
-    let sort = match (args.sort, gather) {
-        (Some(sort), _) => sort,
-        (None, GatherMode::Naive) => SortMode::Cpu,
-        (None, _) => base.sort,
-    };
-    let emit = match (args.emit, direct) {
-        (Some(emit), _) => emit,
-        (None, DirectLight::Photons) => Emission::Uniform,
-        (None, _) => base.emit,
-    };
-    let settings = Settings {
-        photon_map_side: args.photons.unwrap_or(base.photon_map_side),
-        width,
-        height,
-        trace_depth: args.depth.unwrap_or(base.trace_depth),
-        gather_radius_fraction: args.epsilon.unwrap_or(base.gather_radius_fraction),
-        gather,
-        sort,
-        emit,
-        kernel: args.kernel.unwrap_or(base.kernel),
-        output: args.aov,
-        direct,
-        pass2: args.pass2,
-        seed: args.seed.unwrap_or(base.seed),
-        alpha: args.alpha.unwrap_or(base.alpha),
-        time: args.time.unwrap_or(base.time),
-        ..base
-    };
+    let settings = Settings::with(&args.settings.over(&file));
     settings.validate()?;
     Ok((scene, settings))
 }

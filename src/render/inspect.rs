@@ -75,14 +75,14 @@ impl Renderer {
     pub fn gather_params(&self, photon_count: u32) -> GatherParams {
         let s = &self.settings;
         GatherParams {
-            width: s.width,
-            height: s.height,
+            width: s.size.width,
+            height: s.size.height,
             photon_count,
             sort_axis: self.sort_axis,
             gather_radius: self.pass_gather_radius(),
             loop_probe: LOOP_PROBE,
             band_first_row: 0,
-            band_rows: s.height,
+            band_rows: s.size.height,
             grid_min: self.grid.min.into(),
             grid_reach: self.grid.reach,
             cell_size: self.grid.cell_size.into(),

@@ -24,14 +24,17 @@ use buffers::{ImageBuffers, MapBuffers, COUNTER_BYTES, PHOTON_COUNTERS};
 use gather_pass::{GatherPass, GatherTargets, StageTimes};
 
 use crate::abi::PIXEL_DONE;
+pub use crate::limits::{
+    MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
+};
 pub use crate::modes::{
     DirectLight, Emission, GatherMode, Kernel, ModeName, Output, Pass2, SortMode,
 };
 pub use progressive::{Budget, DEFAULT_ALPHA};
 use settings::{check_scene_ranges, storage_limit, PHOTON_BYTES, WORKGROUP_SIDE};
 pub use settings::{
-    max_photon_map_side, Settings, MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME,
-    MIN_GATHER_RADIUS_FRACTION,
+    help_with_default, max_photon_map_side, ImageSize, RenderOverrides, Seed, SettingValue,
+    Settings,
 };
 pub use stats::{
     GatherStats, PhotonStats, ProgressiveStats, SettingsStats, Stats, Timings, TransferStats,
@@ -122,7 +125,7 @@ impl Renderer {
         let mut gpu_scene = GpuScene::new(
             scene,
             settings.time,
-            settings.width as f32 / settings.height as f32,
+            settings.size.width as f32 / settings.size.height as f32,
             settings.photon_count() as u32,
         )?;
         let emit_cells = match settings.emit {
@@ -145,7 +148,7 @@ impl Renderer {
         let gather_pass = GatherPass::new(
             ctx,
             settings.pass2,
-            (settings.width, settings.height),
+            (settings.size.width, settings.size.height),
             &gather_constants,
             storage_limit(ctx),
         )?;
@@ -199,7 +202,7 @@ impl Renderer {
             gpu_scene,
             emit_cells,
             map,
-            frame: ImageBuffers::new(ctx, settings.width, settings.height)?,
+            frame: ImageBuffers::new(ctx, settings.size.width, settings.size.height)?,
             accumulate: ComputePipeline::new(
                 ctx,
                 "accumulate",

@@ -219,8 +219,8 @@ impl Renderer {
         let mut mean = total.scaled(1.0 / passes as f64);
         mean.readback = readback_ms;
         Ok(Frame {
-            width: self.settings.width,
-            height: self.settings.height,
+            width: self.settings.size.width,
+            height: self.settings.size.height,
             radiance,
             stats: self.stats(mean, total, (visited, queries, contributing)),
         })

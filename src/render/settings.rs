@@ -5,70 +5,295 @@
 use super::progressive::DEFAULT_ALPHA;
 use crate::error::{Error, Result};
 use crate::gpu::Context;
-use crate::modes::{DirectLight, Emission, GatherMode, Kernel, Output, Pass2, SortMode};
+use crate::limits::{
+    Alpha, GatherRadiusFraction, ImageSide, In, Limit, PhotonMapSide, Time, TraceDepth,
+};
+use crate::modes::{
+    DirectLight, Emission, GatherMode, Kernel, Mode, ModeName, Output, Pass2, SortMode,
+};
 use crate::photon::{Photon, MAX_ROWS_PER_PHOTON};
 use crate::scene::Scene;
+use std::fmt;
+use std::str::FromStr;
 
-#[derive(Clone, Debug, PartialEq)]
-pub struct Settings {
-    /// The map is side × side photons (the paper's N×N texture).
-    pub photon_map_side: u32,
-    pub width: u32,
-    pub height: u32,
-    /// Specular bounces followed along a camera path, 1..=4.
-    pub trace_depth: u32,
-    /// The gather radius ε as a fraction of the scene size.
-    pub gather_radius_fraction: f32,
-    pub gather: GatherMode,
-    pub sort: SortMode,
-    pub emit: Emission,
-    pub kernel: Kernel,
-    pub output: Output,
-    pub direct: DirectLight,
-    pub pass2: Pass2,
-    pub seed: u32,
-    /// Progressive rendering's α (Knaus & Zwicker 2011): pass i + 1
-    /// gathers with r_{i+1}² = r_i² (i + α) / (i + 1), in (0, 1).
-    pub alpha: f32,
-    /// Time of the water simulation, s.
-    pub time: f32,
-    /// Specular events after which a photon is dropped.
-    pub max_bounces: u32,
-    /// Compile the scene's counts of lights, primitives and waves into the
-    /// pipelines (glsl/scene.glsl): the loops over them get constant bounds
-    /// and the waves and primitives are copied into private memory once per
-    /// invocation, which is what a SIMD CPU device wants. Off, the shaders
-    /// read the counts and the arrays from the scene as they go (a GPU, whose
-    /// uniform loads are cheap, may prefer that to the registers the copies
-    /// take). The same image either way.
-    pub specialize_scene_counts: bool,
+/// What a flag or a `[render]` key reads, and the value `Settings` keeps.
+pub trait SettingValue: Clone + Send + Sync + 'static {
+    type Value: Copy;
+    fn value(self) -> Self::Value;
+    /// The value as a flag would take it: help's "[default: …]".
+    fn shown(value: &Self::Value) -> String;
 }
 
-impl Default for Settings {
-    fn default() -> Self {
+impl<L: Limit> SettingValue for In<L> {
+    type Value = L::Value;
+    fn value(self) -> L::Value {
+        self.0
+    }
+    fn shown(value: &L::Value) -> String {
+        value.to_string()
+    }
+}
+
+impl<T: Mode + Copy + Send + Sync + 'static> SettingValue for T {
+    type Value = T;
+    fn value(self) -> T {
+        self
+    }
+    fn shown(value: &T) -> String {
+        value.name()
+    }
+}
+
+/// A seed: any u32.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+pub struct Seed(pub u32);
+
+impl FromStr for Seed {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        s.trim().parse().map(Seed).map_err(|_| {
+            format!(
+                "{} is not a valid seed; use a whole number from 0 to {}",
+                crate::limits::quoted(s),
+                u32::MAX
+            )
+        })
+    }
+}
+
+impl SettingValue for Seed {
+    type Value = u32;
+    fn value(self) -> u32 {
+        self.0
+    }
+    fn shown(value: &u32) -> String {
+        value.to_string()
+    }
+}
+
+/// An image's size in pixels, each side within [`ImageSide`]: `512` or
+/// `640x480` as a flag, `512` or `[640, 480]` in a scene file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct ImageSize {
+    pub width: u32,
+    pub height: u32,
+}
+
+impl ImageSize {
+    pub const fn square(side: u32) -> Self {
         Self {
-            photon_map_side: 1024,
-            width: 512,
-            height: 512,
-            trace_depth: 2,
-            gather_radius_fraction: 0.008,
-            gather: GatherMode::Grid,
-            sort: SortMode::Gpu,
-            emit: Emission::Aimed,
-            kernel: Kernel::Box,
-            output: Output::Radiance,
-            direct: DirectLight::ShadowRays,
-            pass2: Pass2::Fused,
-            seed: 1,
-            alpha: DEFAULT_ALPHA,
-            time: 0.0,
-            max_bounces: 8,
-            specialize_scene_counts: true,
+            width: side,
+            height: side,
+        }
+    }
+
+    pub fn pixels(&self) -> u64 {
+        self.width as u64 * self.height as u64
+    }
+
+    fn checked(width: u32, height: u32) -> Option<Self> {
+        (ImageSide::contains(width) && ImageSide::contains(height))
+            .then_some(Self { width, height })
+    }
+}
+
+impl fmt::Display for ImageSize {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.width == self.height {
+            write!(f, "{}", self.width)
+        } else {
+            write!(f, "{}x{}", self.width, self.height)
         }
     }
 }
 
+impl FromStr for ImageSize {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let side = |v: &str| v.trim().parse::<u32>().ok();
+        let size = match s.split_once(['x', 'X']) {
+            Some((w, h)) => side(w).zip(side(h)),
+            None => side(s).map(|w| (w, w)),
+        };
+        size.and_then(|(w, h)| Self::checked(w, h)).ok_or_else(|| {
+            format!(
+                "{} is not a size; use W or WxH, {} a side, e.g. 512 or 640x480",
+                crate::limits::quoted(s),
+                ImageSide::HINT
+            )
+        })
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for ImageSize {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        #[serde(untagged)]
+        enum Either {
+            Square(u32),
+            Pair([u32; 2]),
+        }
+        let err = || {
+            serde::de::Error::custom(format!(
+                "expected a size of {} a side: 512 or [640, 480]",
+                ImageSide::HINT
+            ))
+        };
+        let (w, h) = match Either::deserialize(d).map_err(|_| err())? {
+            Either::Square(s) => (s, s),
+            Either::Pair([w, h]) => (w, h),
+        };
+        Self::checked(w, h).ok_or_else(err)
+    }
+}
+
+impl SettingValue for ImageSize {
+    type Value = ImageSize;
+    fn value(self) -> ImageSize {
+        self
+    }
+    fn shown(value: &ImageSize) -> String {
+        value.to_string()
+    }
+}
+
+/// A flag's help: its doc and the default the one definition gives.
+pub fn help_with_default(doc: &str, default: String) -> String {
+    let doc = doc.split_whitespace().collect::<Vec<_>>().join(" ");
+    format!("{} [default: {default}]", doc.trim_end_matches('.'))
+}
+
+/// Every render setting, once: its flag and `[render]` key, the field it
+/// sets in [`Settings`], what reads it (and so its range), its default, and
+/// its doc (the flag's help). From this list come `Settings`, its
+/// `Default`, [`RenderOverrides`] (the flags and the file's `[render]`
+/// section, every field optional) and the one merge, [`Settings::with`].
+/// The `internal` settings have no flag or key.
+macro_rules! render_settings {
+    (
+        $( $(#[doc = $doc:literal])+ $key:ident => $field:ident: $read:ty = $default:expr; )+
+        internal { $( $(#[doc = $idoc:literal])+ $ifield:ident: $ity:ty = $idefault:expr; )+ }
+    ) => {
+        #[derive(Clone, Debug, PartialEq, serde::Serialize)]
+        pub struct Settings {
+            $( $(#[doc = $doc])+ pub $field: <$read as SettingValue>::Value, )+
+            $( $(#[doc = $idoc])+ pub $ifield: $ity, )+
+        }
+
+        impl Default for Settings {
+            fn default() -> Self {
+                Self {
+                    $( $field: $default, )+
+                    $( $ifield: $idefault, )+
+                }
+            }
+        }
+
+        /// Settings a user gives: flags (`clap::Args`) or a scene file's
+        /// `[render]` section (serde), each value checked as it is read.
+        #[derive(Clone, Debug, Default, PartialEq, serde::Deserialize)]
+        #[cfg_attr(feature = "cli", derive(clap::Args))]
+        #[serde(deny_unknown_fields)]
+        pub struct RenderOverrides {
+            $(
+                #[cfg_attr(feature = "cli", arg(long, allow_negative_numbers = true, help = help_with_default(
+                    concat!($($doc, " "),+),
+                    <$read as SettingValue>::shown(&Settings::default().$field),
+                )))]
+                pub $key: Option<$read>,
+            )+
+        }
+
+        impl RenderOverrides {
+            /// These values where given, else `under`'s.
+            pub fn over(&self, under: &Self) -> Self {
+                Self { $( $key: self.$key.clone().or_else(|| under.$key.clone()), )+ }
+            }
+        }
+
+        impl Settings {
+            /// These settings with `overrides`' values where it has them.
+            fn with_given(mut self, overrides: &RenderOverrides) -> Self {
+                $(
+                    if let Some(v) = &overrides.$key {
+                        self.$field = v.clone().value();
+                    }
+                )+
+                self
+            }
+        }
+    };
+}
+
+render_settings! {
+    /// Photon-map side N: N×N photons are emitted a pass.
+    photons => photon_map_side: In<PhotonMapSide> = 1024;
+    /// Image size, W (square) or WxH.
+    size => size: ImageSize = ImageSize::square(512);
+    /// Trace depth: specular bounces followed along a camera path, 1 to 4.
+    depth => trace_depth: In<TraceDepth> = 2;
+    /// Gather radius ε as a fraction of the scene size; the first pass's radius.
+    epsilon => gather_radius_fraction: In<GatherRadiusFraction> = 0.008;
+    /// naive: scan every photon; sorted: binary-search the sorted map for
+    /// the ε-slab (the paper's); grid: visit the grid cells the ε-ball
+    /// overlaps.
+    gather => gather: GatherMode = GatherMode::Grid;
+    /// Where the map is sorted: cpu (download, sort, upload: the paper's) or
+    /// gpu (a radix sort on the device, no bus round trip); with the naive
+    /// gather, cpu unless given.
+    sort => sort: SortMode = SortMode::Gpu;
+    /// uniform: the lights emit everywhere (the paper's); aimed: only toward
+    /// the specular objects, photons weighted by the share they stand for;
+    /// with --direct photons, uniform unless given.
+    emit => emit: Emission = Emission::Aimed;
+    /// Density-estimation kernel.
+    kernel => kernel: Kernel = Kernel::Box;
+    /// What to write: radiance, or the irradiance E (W/m²) at the first
+    /// diffuse surface each camera ray reaches.
+    aov => output: Output = Output::Radiance;
+    /// Direct light by shadow rays, or by photons stored at direct hits.
+    direct => direct: DirectLight = DirectLight::ShadowRays;
+    /// Pass 2 as one kernel (fused, the faster here), or as four timed
+    /// stages over a queue of diffuse hits (staged); the same image.
+    pass2 => pass2: Pass2 = Pass2::Fused;
+    /// Seed of every random number.
+    seed => seed: Seed = 1;
+    /// Progressive rendering's α in (0, 1): pass i + 1 gathers with
+    /// r² = r_i² (i + α) / (i + 1).
+    alpha => alpha: In<Alpha> = DEFAULT_ALPHA;
+    /// Time of the water simulation, s.
+    time => time: In<Time> = 0.0;
+    internal {
+        /// Specular events after which a photon is dropped.
+        max_bounces: u32 = 8;
+        /// Compile the scene's counts of lights, primitives and waves into the
+        /// pipelines (glsl/scene.glsl): the loops over them get constant bounds
+        /// and the waves and primitives are copied into private memory once per
+        /// invocation, which is what a SIMD CPU device wants. Off, the shaders
+        /// read the counts and the arrays from the scene as they go (a GPU, whose
+        /// uniform loads are cheap, may prefer that to the registers the copies
+        /// take). The same image either way.
+        specialize_scene_counts: bool = true;
+    }
+}
+
 impl Settings {
+    /// The defaults under `overrides` (a scene file's `[render]` under the
+    /// flags: `flags.over(&file)`), the one merge of render, animate and
+    /// bench. Defaults that the chosen modes leave without meaning give way
+    /// unless given: the naive gather sorts nothing, and a map holding
+    /// direct light needs photons everywhere.
+    pub fn with(overrides: &RenderOverrides) -> Self {
+        let mut settings = Self::default().with_given(overrides);
+        if overrides.sort.is_none() && settings.gather == GatherMode::Naive {
+            settings.sort = SortMode::Cpu;
+        }
+        if overrides.emit.is_none() && settings.direct == DirectLight::Photons {
+            settings.emit = Emission::Uniform;
+        }
+        settings
+    }
+
     /// The paper's settings: its map size, emitted everywhere, sorted on
     /// the CPU through staging, the ε-slab of the sorted range, its ε. The
     /// defaults differ only in what makes a progressive
@@ -89,9 +314,6 @@ impl Settings {
 /// The photon pass's workgroups are this many invocations a side.
 pub(super) const WORKGROUP_SIDE: u32 = 8;
 pub(super) const PHOTON_BYTES: u64 = std::mem::size_of::<Photon>() as u64;
-pub use crate::limits::{
-    MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
-};
 /// Per pixel: photons visited, queries, photons contributing, and the mark
 /// its pass writes when it finishes the pixel.
 pub(super) const GATHER_COUNT_BYTES: u64 = 16;
@@ -100,35 +322,17 @@ impl Settings {
     /// Checks what needs no device.
     pub fn validate(&self) -> Result<()> {
         let invalid = |s: String| Err(Error::InvalidSettings(s));
-        if !(1..=4).contains(&self.trace_depth) {
-            return invalid(format!(
-                "trace depth {} is out of range; use 1 to 4",
-                self.trace_depth
-            ));
-        }
-        if !(MIN_GATHER_RADIUS_FRACTION..=MAX_GATHER_RADIUS_FRACTION)
-            .contains(&self.gather_radius_fraction)
-        {
-            return invalid(format!(
-                "gather radius (epsilon) {} is out of range; use 0.00001 to 1 (a fraction of the \
-                 scene size, e.g. 0.008)",
-                crate::limits::shown(self.gather_radius_fraction as f64)
-            ));
-        }
-        if self.photon_map_side == 0 {
-            return invalid(
-                "the photon map needs at least 1×1 photons; use --photons 1 or more".into(),
-            );
-        }
-        if self.width == 0
-            || self.height == 0
-            || self.width > MAX_IMAGE_SIDE
-            || self.height > MAX_IMAGE_SIDE
-        {
-            return invalid(format!(
-                "image size {}x{} is out of range; use 1 to {MAX_IMAGE_SIDE} per side",
-                self.width, self.height
-            ));
+        let ranges = [
+            TraceDepth::check(self.trace_depth).err(),
+            GatherRadiusFraction::check(self.gather_radius_fraction).err(),
+            PhotonMapSide::check(self.photon_map_side).err(),
+            ImageSide::check(self.size.width).err(),
+            ImageSide::check(self.size.height).err(),
+            Alpha::check(self.alpha).err(),
+            Time::check(self.time).err(),
+        ];
+        if let Some(message) = ranges.into_iter().flatten().next() {
+            return invalid(message);
         }
         if self.max_bounces == 0 {
             return invalid("max bounces must be at least 1".into());
@@ -145,18 +349,6 @@ impl Settings {
                  hold direct light; use --direct rays with --emit aimed"
                     .into(),
             );
-        }
-        if !(self.alpha > 0.0 && self.alpha < 1.0) {
-            return invalid(format!(
-                "alpha {} is out of range; use a number between 0 and 1 (exclusive), e.g. 0.667",
-                self.alpha
-            ));
-        }
-        if !(-MAX_TIME..=MAX_TIME).contains(&self.time) {
-            return invalid(format!(
-                "time {} is out of range; use -1000000 to 1000000 s",
-                crate::limits::shown(self.time as f64)
-            ));
         }
         Ok(())
     }
@@ -192,14 +384,14 @@ impl Settings {
                 info.name
             )));
         }
-        let count_bytes = self.width as u64 * self.height as u64 * GATHER_COUNT_BYTES;
+        let count_bytes = self.size.pixels() * GATHER_COUNT_BYTES;
         if count_bytes > limit {
             let side = ((limit / GATHER_COUNT_BYTES) as f64).sqrt() as u64;
             return Err(Error::InvalidSettings(format!(
                 "image {}x{} needs {count_bytes} bytes of per-pixel counts, more than {} holds in \
                  one storage buffer ({limit} bytes); use at most {} pixels, e.g. --size {side}",
-                self.width,
-                self.height,
+                self.size.width,
+                self.size.height,
                 info.name,
                 limit / GATHER_COUNT_BYTES
             )));
@@ -267,4 +459,84 @@ pub(super) fn check_scene_ranges(scene: &Scene) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(text: &str) -> RenderOverrides {
+        toml::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn flags_override_the_file_which_overrides_the_defaults() {
+        let from_file = file("depth = 3\nepsilon = 0.01\nsize = [64, 32]");
+        let flags = RenderOverrides {
+            depth: Some(In::new(4).unwrap()),
+            ..Default::default()
+        };
+        let s = Settings::with(&flags.over(&from_file));
+        assert_eq!(s.trace_depth, 4);
+        assert_eq!(s.gather_radius_fraction, 0.01);
+        assert_eq!(
+            s.size,
+            ImageSize {
+                width: 64,
+                height: 32
+            }
+        );
+        assert_eq!(s.photon_map_side, Settings::default().photon_map_side);
+        assert_eq!(
+            Settings::with(&RenderOverrides::default()),
+            Settings::default()
+        );
+    }
+
+    #[test]
+    fn modes_without_meaning_give_way_unless_given() {
+        let naive = file("gather = \"naive\"");
+        assert_eq!(Settings::with(&naive).sort, SortMode::Cpu);
+        let photons = file("direct = \"photons\"");
+        assert_eq!(Settings::with(&photons).emit, Emission::Uniform);
+        let both = file("gather = \"naive\"\nsort = \"gpu\"");
+        assert_eq!(Settings::with(&both).sort, SortMode::Gpu);
+        assert!(Settings::with(&both).validate().is_err());
+    }
+
+    #[test]
+    fn ranges_are_checked_where_a_value_is_read_and_in_validate() {
+        for text in [
+            "depth = 5",
+            "depth = 0",
+            "depth = 1.5",
+            "epsilon = 0",
+            "alpha = 1",
+            "size = 0",
+        ] {
+            assert!(toml::from_str::<RenderOverrides>(text).is_err(), "{text}");
+        }
+        assert!("5".parse::<In<TraceDepth>>().is_err());
+        assert_eq!("4".parse::<In<TraceDepth>>().unwrap().0, 4);
+        assert_eq!("640x480".parse::<ImageSize>().unwrap().pixels(), 640 * 480);
+        assert!("0x4".parse::<ImageSize>().is_err());
+        let deep = Settings {
+            trace_depth: 5,
+            ..Settings::default()
+        };
+        let message = deep.validate().unwrap_err().to_string();
+        assert!(message.contains(TraceDepth::HINT), "{message}");
+    }
+
+    #[test]
+    fn every_key_is_a_field_of_the_file_section() {
+        let err = toml::from_str::<RenderOverrides>("bogus = 1")
+            .unwrap_err()
+            .to_string();
+        for key in [
+            "photons", "size", "depth", "epsilon", "alpha", "aov", "pass2", "seed",
+        ] {
+            assert!(err.contains(key), "{key} missing from: {err}");
+        }
+    }
 }

@@ -175,7 +175,7 @@ impl Renderer {
                 Access::ComputeShaderWrite,
             ),
         ]);
-        let (width, height) = (self.settings.width, self.settings.height);
+        let (width, height) = (self.settings.size.width, self.settings.size.height);
         let params = AccumulateParams {
             width,
             height,

@@ -29,27 +29,16 @@ pub struct ProgressiveStats {
     pub final_gather_radius: f32,
 }
 
+/// The settings and what the renderer derived from them.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct SettingsStats {
-    pub photon_map_side: u32,
-    pub width: u32,
-    pub height: u32,
-    pub trace_depth: u32,
-    pub gather: String,
-    pub sort: String,
-    pub emit: String,
-    pub kernel: String,
-    pub output: String,
-    pub direct: String,
-    /// "fused" or "staged" (only staged times pass 2's stages).
-    pub pass2: String,
+    #[serde(flatten)]
+    pub settings: Settings,
+    /// ε in scene units.
     pub gather_radius: f32,
-    pub gather_radius_fraction: f32,
     pub sort_axis: u32,
     /// The grid gather's cells per axis.
     pub grid_cells: [u32; 3],
-    pub seed: u32,
-    pub time: f32,
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -193,13 +182,13 @@ impl std::fmt::Display for Stats {
             f,
             "gather ({}, {} sort, {} emission): {} queries, {:.1} photons visited and {:.1} within ε per query",
             self.gather.mode,
-            self.settings.sort,
-            self.settings.emit,
+            self.settings.settings.sort.name(),
+            self.settings.settings.emit.name(),
             self.gather.queries,
             self.gather.visited_per_query_mean,
             self.gather.contributing_per_query_mean
         )?;
-        if self.settings.sort == "gpu" {
+        if self.settings.settings.sort == SortMode::Gpu {
             write!(
                 f,
                 "ms: photon pass {:.2}, GPU sort {:.2}, gather {:.2}, readback {:.2}, total {:.2}",
@@ -229,23 +218,10 @@ impl Renderer {
             device: info.name.clone(),
             driver: info.driver.clone(),
             settings: SettingsStats {
-                photon_map_side: s.photon_map_side,
-                width: s.width,
-                height: s.height,
-                trace_depth: s.trace_depth,
-                gather: s.gather.name(),
-                sort: s.sort.name(),
-                emit: s.emit.name(),
-                kernel: s.kernel.name(),
-                output: s.output.name(),
-                direct: s.direct.name(),
-                pass2: s.pass2.name(),
+                settings: s.clone(),
                 gather_radius: self.gather_radius,
-                gather_radius_fraction: s.gather_radius_fraction,
                 sort_axis: self.sort_axis,
                 grid_cells: self.grid.dims.into(),
-                seed: s.seed,
-                time: s.time,
             },
             photons: PhotonStats {
                 emitted,

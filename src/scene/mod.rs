@@ -264,90 +264,19 @@ pub mod pool {
 impl Scene {
     /// The paper's evaluation scene: a 2×2 m pool of tiles, water up to
     /// z = 0.5 m, lit by a point light (or a small rectangle) above it.
-    /// `scenes/pool.toml` and `scenes/pool-rect.toml` are the same scenes.
+    /// It is `scenes/pool.toml` (or `scenes/pool-rect.toml`), compiled in: one
+    /// definition, which tests/scenes.rs parses too.
     pub fn pool(light: LightChoice) -> Self {
-        let light_color = Vec3::new(1.0, 0.97, 0.9);
-        let light = match light {
-            LightChoice::Point => Light::Point {
-                position: Vec3::new(0.35, -0.25, 1.6),
-                intensity: 13.0,
-                color: light_color,
-            },
-            LightChoice::Rect => Light::Rect {
-                // Facing down (edge_u × edge_v = −z).
-                centre: Vec3::new(0.35, -0.25, 1.6),
-                edge_u: Vec3::new(0.0, 0.3, 0.0),
-                edge_v: Vec3::new(0.3, 0.0, 0.0),
-                radiance: 290.0,
-                color: light_color,
-            },
+        let (name, text) = match light {
+            LightChoice::Point => ("scenes/pool.toml", include_str!("../../scenes/pool.toml")),
+            LightChoice::Rect => (
+                "scenes/pool-rect.toml",
+                include_str!("../../scenes/pool-rect.toml"),
+            ),
         };
-        // Directional ripples (amplitude m, wave vector rad/m, phase rad),
-        // wavelengths 0.12 – 0.18 m from eight directions, steep enough to
-        // focus: a wave of amplitude A and wavenumber k focuses at about
-        // n / ((n − 1) A k²), here 0.73 m each and, summed, about
-        // 0.36 m, so the floor 0.5 m down shows the caustic network of a pool.
-        let waves = [
-            (0.0048, Vec2::new(33.5, 5.9), 0.0),
-            (0.0038, Vec2::new(20.1, 32.2), 1.3),
-            (0.0031, Vec2::new(-9.4, 40.9), 2.1),
-            (0.0026, Vec2::new(-38.6, 25.1), 4.0),
-            (0.0034, Vec2::new(-38.5, -11.0), 0.7),
-            (0.0022, Vec2::new(-26.5, -42.4), 5.2),
-            (0.0042, Vec2::new(9.3, -34.8), 3.3),
-            (0.0019, Vec2::new(47.2, -26.2), 2.6),
-        ]
-        .into_iter()
-        .map(|(amplitude, k, phase)| Wave {
-            amplitude,
-            k,
-            phase,
-        })
-        .collect();
-        let (min, max) = (Vec2::splat(-1.0), Vec2::splat(1.0));
-        let tiles = Material::Diffuse {
-            albedo: Vec3::new(0.38, 0.68, 0.82),
-            tiles: Some(Tiles {
-                size: 0.2,
-                grout_width: 0.012,
-                albedo_b: Vec3::new(0.5, 0.78, 0.88),
-                grout_albedo: Vec3::new(0.12, 0.2, 0.26),
-            }),
-        };
-        let wall = Material::Diffuse {
-            albedo: Vec3::new(0.8, 0.82, 0.8),
-            tiles: None,
-        };
-        let mut surfaces = vec![Surface {
-            shape: pool::floor(min, max, 0.0),
-            material: 0,
-        }];
-        surfaces.extend(
-            pool::walls(min, max, 0.0, 0.8)
-                .into_iter()
-                .map(|shape| Surface { shape, material: 1 }),
-        );
-        Scene {
-            camera: Camera::Pinhole {
-                origin: Vec3::new(0.0, -1.45, 2.9),
-                target: Vec3::new(0.0, -0.12, 0.0),
-                up: Vec3::Z,
-                fov_y_degrees: 48.0,
-            },
-            lights: vec![light],
-            materials: vec![tiles, wall],
-            surfaces,
-            water: Some(Water {
-                min,
-                max,
-                rest_height: 0.5,
-                ior: Ior::Constant(1.33),
-                waves,
-                simulation: None,
-            }),
-            ambient_irradiance: 0.25,
-            sky_radiance: Vec3::new(0.35, 0.45, 0.6),
-        }
+        file::parse(text, std::path::Path::new(name))
+            .unwrap_or_else(|e| panic!("the built-in pool does not parse: {e}"))
+            .scene
     }
 
     /// Where photons can land: the bounds of every finite surface and the

@@ -53,8 +53,10 @@ pub fn assert_clean(messages: &[ValidationMessage]) {
 pub fn small_settings() -> caustics::Settings {
     caustics::Settings {
         photon_map_side: 48,
-        width: 40,
-        height: 40,
+        size: caustics::render::ImageSize {
+            width: 40,
+            height: 40,
+        },
         // A larger radius keeps enough photons per query at this map size.
         gather_radius_fraction: 0.05,
         ..caustics::Settings::paper()

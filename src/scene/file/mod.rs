@@ -14,26 +14,11 @@ use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-/// A scene file's `[render]` section: defaults for the render settings,
-/// which command-line flags override.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct RenderDefaults {
-    pub size: Option<(u32, u32)>,
-    pub photons: Option<u32>,
-    pub epsilon: Option<f32>,
-    pub depth: Option<u32>,
-    pub seed: Option<u32>,
-    pub time: Option<f32>,
-    pub kernel: Option<crate::modes::Kernel>,
-    pub gather: Option<crate::modes::GatherMode>,
-    pub sort: Option<crate::modes::SortMode>,
-    pub emit: Option<crate::modes::Emission>,
-}
-
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneFile {
     pub scene: Scene,
-    pub render: RenderDefaults,
+    /// The file's `[render]` section: settings that flags override.
+    pub render: crate::render::RenderOverrides,
 }
 
 /// What is wrong with a scene file, and where.

@@ -10,7 +10,7 @@ use toml::Spanned;
 #[serde(deny_unknown_fields)]
 pub(super) struct SceneSpec {
     #[serde(default)]
-    pub(super) render: RenderSpec,
+    pub(super) render: crate::render::RenderOverrides,
     pub(super) camera: Spanned<CameraSpec>,
     #[serde(default)]
     pub(super) light: Vec<Spanned<LightSpec>>,
@@ -23,21 +23,6 @@ pub(super) struct SceneSpec {
     pub(super) water: Option<Spanned<WaterSpec>>,
     pub(super) ambient: Option<NonNegative>,
     pub(super) sky: Option<Rgb>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RenderSpec {
-    pub(super) size: Option<Size>,
-    pub(super) photons: Option<Count<1, 65535>>,
-    pub(super) epsilon: Option<Epsilon>,
-    pub(super) depth: Option<Count<1, 4>>,
-    pub(super) seed: Option<u32>,
-    pub(super) time: Option<Time>,
-    pub(super) kernel: Option<crate::modes::Kernel>,
-    pub(super) gather: Option<crate::modes::GatherMode>,
-    pub(super) sort: Option<crate::modes::SortMode>,
-    pub(super) emit: Option<crate::modes::Emission>,
 }
 
 #[derive(Deserialize)]

@@ -99,15 +99,6 @@ impl<'de> Deserialize<'de> for Ior {
         d.deserialize_any(IorVisitor)
     }
 }
-checked_number!(
-    Epsilon,
-    "a gather radius from 0.00001 to 1 (a fraction of the scene size, e.g. 0.008)",
-    |v| (crate::limits::MIN_GATHER_RADIUS_FRACTION..=crate::limits::MAX_GATHER_RADIUS_FRACTION)
-        .contains(&v)
-);
-checked_number!(Time, "a time from -1000000 to 1000000 s", |v| v.abs()
-    <= crate::limits::MAX_TIME);
-
 /// A count within `LO..=HI`, with the range in the message.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Count<const LO: u32, const HI: u32>(pub(super) u32);
@@ -184,35 +175,6 @@ impl<'de> Deserialize<'de> for Albedo {
             )));
         }
         Ok(Albedo(v))
-    }
-}
-
-/// An image size: `512` or `[640, 480]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct Size(pub(super) u32, pub(super) u32);
-impl<'de> Deserialize<'de> for Size {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Either {
-            Square(u32),
-            Pair([u32; 2]),
-        }
-        let err = || {
-            de::Error::custom(format!(
-                "expected a size of 1 to {} a side: 512 or [640, 480]",
-                crate::limits::MAX_IMAGE_SIDE
-            ))
-        };
-        let (w, h) = match Either::deserialize(d).map_err(|_| err())? {
-            Either::Square(s) => (s, s),
-            Either::Pair([w, h]) => (w, h),
-        };
-        let side = 1..=crate::limits::MAX_IMAGE_SIDE;
-        if !side.contains(&w) || !side.contains(&h) {
-            return Err(err());
-        }
-        Ok(Size(w, h))
     }
 }
 

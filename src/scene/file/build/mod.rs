@@ -7,7 +7,7 @@ mod shapes;
 
 use super::spec::*;
 use super::values::*;
-use super::{RenderDefaults, SceneFile};
+use super::SceneFile;
 use crate::scene::{pool, Camera, Drop, Rain, Scene, Simulation, Surface, Water, Wave};
 use glam::{Vec2, Vec3};
 use lights::build_light;
@@ -99,23 +99,8 @@ pub(super) fn build(spec: SceneSpec) -> Built<SceneFile> {
             ambient_irradiance: spec.ambient.map_or(0.0, |a| a.0),
             sky_radiance: spec.sky.map_or(Vec3::ZERO, |s| s.0),
         },
-        render: render_defaults(&spec.render),
+        render: spec.render.clone(),
     })
-}
-
-fn render_defaults(render: &RenderSpec) -> RenderDefaults {
-    RenderDefaults {
-        size: render.size.map(|s| (s.0, s.1)),
-        photons: render.photons.map(|n| n.0),
-        epsilon: render.epsilon.map(|e| e.0),
-        depth: render.depth.map(|n| n.0),
-        seed: render.seed,
-        time: render.time.map(|t| t.0),
-        kernel: render.kernel,
-        gather: render.gather,
-        sort: render.sort,
-        emit: render.emit,
-    }
 }
 
 /// The materials by name, in the order of the file, which is their index.
