@@ -10,9 +10,9 @@
 
 #include "radix_common.glsl"
 
-#define SCAN_THREADS 256u
+#define SCAN_THREADS SCAN_GROUP
 
-layout(local_size_x = 256) in;
+layout(local_size_x = SCAN_GROUP) in;
 
 layout(std430, binding = 0) buffer CellStarts { uint cell_starts[]; };
 layout(std430, binding = 1) readonly buffer Count { SortCount count; };

@@ -10,7 +10,7 @@
 #include "shading.glsl"
 #include "photon_gather.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
 layout(binding = BINDING_OWN + 0, rgba32f) uniform writeonly image2D radiance_image;
 // Per pixel: (photons tested, gather queries, photons within the radius,

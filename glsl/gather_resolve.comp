@@ -5,7 +5,7 @@
 
 #include "gather_stages.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
 layout(binding = 0) uniform usamplerBuffer pixel_paths;
 layout(binding = 1) uniform usamplerBuffer gather_results;

@@ -10,22 +10,22 @@ layout(push_constant) uniform Push { GatherParams params; };
 
 // The pass's modes (GatherConstants in src/render/params.rs), fixed when the
 // pipelines are made so that only the chosen paths are compiled in.
-layout(constant_id = 1) const uint GATHER_MODE = GATHER_SORTED;
-layout(constant_id = 2) const uint KERNEL = KERNEL_BOX;
-layout(constant_id = 3) const uint OUTPUT_KIND = OUTPUT_RADIANCE;
+layout(constant_id = SPEC_ID_GATHER_MODE) const uint GATHER_MODE = GATHER_SORTED;
+layout(constant_id = SPEC_ID_KERNEL) const uint KERNEL = KERNEL_BOX;
+layout(constant_id = SPEC_ID_OUTPUT_KIND) const uint OUTPUT_KIND = OUTPUT_RADIANCE;
 // 1: no shadow rays; the direct light is in the photon map.
-layout(constant_id = 4) const uint DIRECT_FROM_PHOTONS = 0u;
+layout(constant_id = SPEC_ID_DIRECT_FROM_PHOTONS) const uint DIRECT_FROM_PHOTONS = 0u;
 // Specular bounces followed along a camera path, 1 to 4.
-layout(constant_id = 5) const uint TRACE_DEPTH = 4u;
+layout(constant_id = SPEC_ID_TRACE_DEPTH) const uint TRACE_DEPTH = 4u;
 
 // A path tree ends in at most 2^TRACE_DEPTH diffuse hits (its leaves).
 const uint MAX_DIFFUSE_HITS = 1u << TRACE_DEPTH;
 
-// The stages over the queue run one hit per invocation, this many a
-// workgroup; the walk writes their workgroup count into the queue.
-#define HIT_GROUP_SIZE 64
+// The stages over the queue run one hit per invocation, HIT_GROUP_SIZE
+// (abi.glsl) a workgroup; the walk writes their workgroup count into the
+// queue.
 
-// The band's pixel of this invocation of a per-pixel stage (8x8 groups), and
+// The band's pixel of this invocation of a per-pixel stage (WORKGROUP_SIDE² groups), and
 // whether it lies in the image.
 uvec2 band_pixel() {
     return gl_GlobalInvocationID.xy + uvec2(0u, params.band_first_row);

@@ -9,7 +9,7 @@
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_ballot : require
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
 layout(std430, binding = BINDING_OWN + 0) writeonly buffer PixelPaths { PixelPath pixel_paths[]; };
 layout(std430, binding = BINDING_OWN + 1) writeonly buffer Hits { ShadingPoint hits[]; };

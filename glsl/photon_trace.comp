@@ -6,7 +6,7 @@
 
 #include "scene.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
 layout(std430, binding = BINDING_OWN + 0) writeonly buffer PhotonMap { Photon photons[]; };
 // [stored, escaped, direct, exhausted, invocations cut short by the loop

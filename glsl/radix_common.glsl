@@ -18,7 +18,7 @@ layout(push_constant) uniform Push { SortParams params; };
 // Workgroups of 64 for `invocations` (2-D past 65535 groups; see
 // linear_invocation): `groups_for` in src/photon/radix.rs.
 uvec3 groups_for(uint invocations) {
-    uint groups = max(1u, (invocations + 63u) / 64u);
+    uint groups = max(1u, (invocations + LINEAR_GROUP - 1u) / LINEAR_GROUP);
     return uvec3(min(groups, 65535u), (groups + 65534u) / 65535u, 1u);
 }
 
@@ -33,7 +33,7 @@ SortCount sort_count_of(uint entries) {
 // The index of this invocation's block (or slot) in a 2-D grid of 64-wide
 // workgroups (more than 65535 groups fit).
 uint linear_invocation() {
-    return gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x;
+    return gl_GlobalInvocationID.y * gl_NumWorkGroups.x * LINEAR_GROUP + gl_GlobalInvocationID.x;
 }
 
 uint block_begin(uint block) {

@@ -5,7 +5,7 @@
 
 #include "radix_common.glsl"
 
-layout(local_size_x = 64) in;
+layout(local_size_x = LINEAR_GROUP) in;
 
 layout(std430, binding = 0) readonly buffer PhotonMap { Photon photons[]; };
 layout(std430, binding = 1) writeonly buffer BlockEntries { uint block_entries[]; };

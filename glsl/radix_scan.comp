@@ -8,9 +8,9 @@
 
 #include "radix_common.glsl"
 
-#define SCAN_THREADS 256u
+#define SCAN_THREADS SCAN_GROUP
 
-layout(local_size_x = 256) in;
+layout(local_size_x = SCAN_GROUP) in;
 
 layout(std430, binding = 0) buffer Words { uint words[]; };
 layout(std430, binding = 1) writeonly buffer Total { SortCount total; };

@@ -15,7 +15,7 @@
 // drops every path the scene cannot take: on a SIMD CPU device (lavapipe) a
 // branch that no invocation takes still costs its whole body. The default
 // (everything) is right for any scene.
-layout(constant_id = 0) const uint SCENE_FEATURES = 0xffffffffu;
+layout(constant_id = SPEC_ID_SCENE_FEATURES) const uint SCENE_FEATURES = 0xffffffffu;
 
 bool scene_has(uint feature) {
     return (SCENE_FEATURES & feature) != 0u;
@@ -25,9 +25,9 @@ bool scene_has(uint feature) {
 // primitives and waves have constant bounds: lavapipe loads a scene value
 // that a loop reads once per SIMD lane on every iteration. ~0u, the default
 // (right for any scene): the scene's own count.
-layout(constant_id = 6) const uint LIGHT_COUNT = ~0u;
-layout(constant_id = 7) const uint PRIMITIVE_COUNT = ~0u;
-layout(constant_id = 8) const uint WAVE_COUNT = ~0u;
+layout(constant_id = SPEC_ID_LIGHT_COUNT) const uint LIGHT_COUNT = ~0u;
+layout(constant_id = SPEC_ID_PRIMITIVE_COUNT) const uint PRIMITIVE_COUNT = ~0u;
+layout(constant_id = SPEC_ID_WAVE_COUNT) const uint WAVE_COUNT = ~0u;
 
 bool is_shape(Primitive prim, uint shape) {
     return scene_has(FEATURE_SHAPE(shape)) && prim.shape == shape;
@@ -127,13 +127,13 @@ struct Hit {
 // When the pipeline knows the wave count, every invocation copies the waves
 // into private memory once (load_scene_arrays, which each kernel that
 // includes this file calls first), and the loops over them are unrolled:
-// the wave sum is then arithmetic only, where a texel fetch per wave and
-// evaluation of phi cost the camera walk about a tenth on lavapipe.
+// the wave sum is then arithmetic only, where a SIMD CPU device (lavapipe)
+// pays a lane-by-lane texel fetch per wave at every evaluation of phi.
 // Otherwise (the default count) they are read from the scene at every
 // evaluation.
 const uint WAVE_SLOTS = (WAVE_COUNT == ~0u || WAVE_COUNT == 0u) ? 1u : WAVE_COUNT;
 Wave local_waves[WAVE_SLOTS];
-// The same for the primitives (each ray's tests: another 8 % of the walk).
+// The same for the primitives, which every ray tests.
 const uint PRIMITIVE_SLOTS =
     (PRIMITIVE_COUNT == ~0u || PRIMITIVE_COUNT == 0u) ? 1u : PRIMITIVE_COUNT;
 Primitive local_primitives[PRIMITIVE_SLOTS];

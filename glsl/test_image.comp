@@ -1,6 +1,8 @@
 #version 460
 // Test kernel: writes each texel's coordinates into a storage image.
-layout(local_size_x = 8, local_size_y = 8) in;
+#include "abi.glsl"
+
+layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
 layout(binding = 0, rgba32f) uniform writeonly image2D target;
 

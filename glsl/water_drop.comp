@@ -4,7 +4,7 @@
 
 #include "abi.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
 layout(std430, binding = 0) buffer Current { float current[]; };
 layout(std430, binding = 1) buffer Previous { float previous[]; };

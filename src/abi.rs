@@ -168,6 +168,16 @@ shared_constants! {
     RADIX_BLOCK: u32 = 64;
     /// A rect light's shadow rays: a grid of this many strata per edge.
     RECT_LIGHT_SAMPLES: i32 = 4;
+
+    /// Workgroup sizes: the 2D kernels' side (image and photon-map
+    /// kernels), the 1D kernels' (the sort's passes, permute, fill), the
+    /// one-workgroup scans', and the staged pass 2's hit queues'. The
+    /// shaders declare their local size with these; pipelines read it back
+    /// from the SPIR-V (`ComputePipeline::local_size`).
+    WORKGROUP_SIDE: u32 = 8;
+    LINEAR_GROUP: u32 = 64;
+    SCAN_GROUP: u32 = 256;
+    HIT_GROUP_SIZE: u32 = 64;
 }
 
 /// How a field of a shared struct is declared in GLSL.
@@ -201,6 +211,15 @@ impl<T: GlslStruct, const N: usize> GlslField for [T; N] {
     }
 }
 
+/// A shared struct's members (name, byte offset) in order, and its size, as
+/// Rust lays it out.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StructLayout {
+    pub glsl_name: &'static str,
+    pub fields: Vec<(&'static str, u32)>,
+    pub size: u32,
+}
+
 /// Each shared struct once: its Rust definition (`#[repr(C)]`, `Pod`) and,
 /// for build.rs, its GLSL declaration with the fields' docs as comments.
 /// Field order and padding follow std430 (and std140 for the scene's uniform
@@ -231,6 +250,18 @@ macro_rules! shared_structs {
                 }
             }
         )*
+
+        /// Every shared struct's Rust layout, to hold against the compiled
+        /// shaders' (tests/layout.rs).
+        pub fn struct_layouts() -> Vec<StructLayout> {
+            vec![$(
+                StructLayout {
+                    glsl_name: $glsl,
+                    fields: vec![$((stringify!($field), std::mem::offset_of!($name, $field) as u32)),*],
+                    size: std::mem::size_of::<$name>() as u32,
+                },
+            )*]
+        }
 
         /// Every shared struct as a GLSL declaration.
         pub fn glsl_structs() -> String {
@@ -400,7 +431,7 @@ shared_structs! {
     }
 
     "Photon" =>
-    /// One photon-map slot (`Photon` in glsl/common.glsl, std430, 32 bytes).
+    /// One photon-map slot (`Photon` in abi.glsl, std430, 32 bytes).
     #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
     pub struct Photon {
         pub position: [f32; 3],
@@ -569,7 +600,7 @@ shared_structs! {
 
     "SortParams" =>
     /// Push constants of the GPU sort's passes (`SortParams` in
-    /// glsl/common.glsl).
+    /// abi.glsl).
     #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
     pub struct SortParams {
         pub grid_min: [f32; 3],
@@ -593,7 +624,7 @@ shared_structs! {
 
     "SortCount" =>
     /// How many entries the GPU sort holds, written on the device by its
-    /// entries' scan (`SortCount` in glsl/common.glsl), and the indirect
+    /// entries' scan (`SortCount` in abi.glsl), and the indirect
     /// dispatches over their blocks and over the entries.
     #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
     pub struct SortCount {
@@ -605,6 +636,65 @@ shared_structs! {
         pub entry_groups_x: u32,
         pub entry_groups_y: u32,
         pub entry_groups_z: u32,
+    }
+}
+
+/// The pipelines' specialization constants, written once: field i is
+/// `constant_id = i`, its GLSL name after `=>`; build.rs writes
+/// `#define SPEC_ID_<NAME> i` for the shaders' `layout(constant_id = …)`.
+macro_rules! spec_constants {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $($(#[doc = $doc:literal])* pub $field:ident: u32 => $glsl:ident,)*
+        }
+    ) => {
+        $(#[$meta])*
+        #[repr(C)]
+        pub struct $name {
+            $($(#[doc = $doc])* pub $field: u32,)*
+        }
+
+        impl $name {
+            /// The constants' GLSL names, in `constant_id` order.
+            pub const GLSL_NAMES: &'static [&'static str] = &[$(stringify!($glsl)),*];
+
+            /// The constants as `ComputePipeline::new` takes them.
+            pub fn words(&self) -> &[u32] {
+                bytemuck::cast_slice(std::slice::from_ref(self))
+            }
+        }
+
+        /// Every specialization constant's id as a GLSL `#define`.
+        pub fn glsl_spec_ids() -> String {
+            $name::GLSL_NAMES
+                .iter()
+                .enumerate()
+                .map(|(id, name)| format!("#define SPEC_ID_{name} {id}\n"))
+                .collect()
+        }
+    };
+}
+
+spec_constants! {
+    /// Fixed when a pipeline is made, so only the chosen paths are compiled.
+    /// Pass 2 takes them all; pass 1 the scene's (its features and counts).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+    pub struct GatherConstants {
+        /// `GpuScene::features`: what the scene holds.
+        pub scene_features: u32 => SCENE_FEATURES,
+        pub gather_mode: u32 => GATHER_MODE,
+        pub kernel: u32 => KERNEL,
+        pub output_kind: u32 => OUTPUT_KIND,
+        /// 1: no shadow rays; the direct light is in the photon map.
+        pub direct_from_photons: u32 => DIRECT_FROM_PHOTONS,
+        /// Specular bounces followed along a camera path.
+        pub trace_depth: u32 => TRACE_DEPTH,
+        /// The scene's lights, primitives and waves: the loops over them get
+        /// constant bounds (glsl/scene.glsl).
+        pub light_count: u32 => LIGHT_COUNT,
+        pub primitive_count: u32 => PRIMITIVE_COUNT,
+        pub wave_count: u32 => WAVE_COUNT,
     }
 }
 

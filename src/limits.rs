@@ -149,23 +149,7 @@ impl<L: Limit> FromStr for In<L> {
 
 impl<'de, L: Limit> serde::Deserialize<'de> for In<L> {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct Visitor<L>(PhantomData<L>);
-        impl<L: Limit> serde::de::Visitor<'_> for Visitor<L> {
-            type Value = f64;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                write!(f, "a {} of {}", L::WHAT, L::HINT)
-            }
-            fn visit_f64<E>(self, v: f64) -> Result<f64, E> {
-                Ok(v)
-            }
-            fn visit_i64<E>(self, v: i64) -> Result<f64, E> {
-                Ok(v as f64)
-            }
-            fn visit_u64<E>(self, v: u64) -> Result<f64, E> {
-                Ok(v as f64)
-            }
-        }
-        let wide = d.deserialize_any(Visitor::<L>(PhantomData))?;
+        let wide = d.deserialize_any(NumberVisitor)?;
         L::Value::from_f64(wide)
             .filter(|v| L::contains(*v))
             .map(|v| Self(v, PhantomData))
@@ -177,6 +161,26 @@ impl<'de, L: Limit> serde::Deserialize<'de> for In<L> {
                     shown(wide)
                 ))
             })
+    }
+}
+
+/// Accepts integers and floats alike (TOML's `1` is an integer), so that a
+/// type error reads "expected a number".
+pub(crate) struct NumberVisitor;
+
+impl serde::de::Visitor<'_> for NumberVisitor {
+    type Value = f64;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a number")
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<f64, E> {
+        Ok(v)
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<f64, E> {
+        Ok(v as f64)
     }
 }
 

@@ -124,10 +124,24 @@ pub enum DirectLight {
     /// reaches a diffuse surface (and pass 2 casts no shadow rays).
     Photons,
 }
-impl Mode for GatherMode {}
-impl Mode for Emission {}
-impl Mode for SortMode {}
-impl Mode for Pass2 {}
-impl Mode for Kernel {}
-impl Mode for Output {}
-impl Mode for DirectLight {}
+macro_rules! modes {
+    ($($mode:ty),*) => {$(
+        impl Mode for $mode {}
+        /// Its name, as the command line and the scene file spell it.
+        impl std::fmt::Display for $mode {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(&self.name())
+            }
+        }
+    )*};
+}
+
+modes!(
+    GatherMode,
+    Emission,
+    SortMode,
+    Pass2,
+    Kernel,
+    Output,
+    DirectLight
+);

@@ -1,4 +1,4 @@
-//! Random numbers as the shaders draw them (glsl/common.glsl): a PCG stream
+//! Random numbers as the shaders draw them (glsl/random.glsl): a PCG stream
 //! keyed by (seed, index), and Owen-scrambled Sobol points (Burley 2020).
 //! The CPU reference and the host's per-pass seeds use these twins.
 
@@ -8,7 +8,7 @@ pub fn pcg_hash(v: u32) -> u32 {
     (word >> 22) ^ word
 }
 
-/// `rng_init` / `rng_next` in glsl/common.glsl.
+/// `rng_init` / `rng_next` in glsl/random.glsl.
 pub struct Rng(u32);
 
 impl Rng {

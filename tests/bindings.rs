@@ -1,8 +1,8 @@
-//! Pipelines take their bindings from the shader's SPIR-V and the host binds
-//! resources by the names the shader declares: a name the shader lacks, a
-//! resource of the shader's the host leaves out, or one named twice, is an
-//! error when the pipeline is made, naming the shader and the binding; a
-//! resource of the wrong kind is refused when bound.
+//! Pipelines take their layouts from the shader's SPIR-V (bindings, push
+//! constants, workgroup size) and the host names a shader's resources only
+//! where it binds them: a name the shader lacks, a resource of the shader's
+//! left out, one named twice, or one of the wrong kind is refused when
+//! bound, naming the shader and the binding.
 
 mod common;
 
@@ -12,18 +12,49 @@ use caustics::gpu::{
 use caustics::shaders;
 use common::validated;
 
-fn make(names: &[&str]) -> Result<(), String> {
-    validated(|ctx| {
-        ComputePipeline::new(ctx, "test fill", shaders::TEST_FILL, names, 8, &[])
-            .map(|_| ())
-            .map_err(|e| e.to_string())
+/// Binds test_fill's resources by `names` (a buffer each); the panic's
+/// message if the bind is refused.
+fn bind(names: &[&str], image: bool) -> Result<(), String> {
+    std::panic::catch_unwind(|| {
+        let ctx = caustics::gpu::Context::new(&caustics::gpu::ContextOptions {
+            validation: false,
+            device_name: None,
+        })
+        .unwrap();
+        let pipeline = ComputePipeline::new(&ctx, "test fill", shaders::TEST_FILL, &[]).unwrap();
+        let buffer =
+            Buffer::new(&ctx, "b", 16, BufferUsage::STORAGE, MemoryKind::DeviceLocal).unwrap();
+        let target = StorageImage::new(&ctx, "image", 4, 4).unwrap();
+        let resource = if image {
+            Binding::Image(&target)
+        } else {
+            Binding::Buffer(&buffer)
+        };
+        let named: Vec<(&str, Binding)> = names.iter().map(|n| (*n, resource)).collect();
+        let _: Result<(), GpuError> = ctx.submit_and_wait(|rec| {
+            rec.bind(&pipeline, &named, &[0; 8]);
+            Ok(())
+        });
     })
+    .map_err(|panic| panic.downcast_ref::<String>().cloned().unwrap_or_default())
 }
 
 #[test]
-fn names_that_disagree_with_the_shader_fail_pipeline_creation() {
-    assert_eq!(make(&["Values"]), Ok(()));
-    let misspelled = make(&["Value"]).unwrap_err();
+fn the_pipeline_reads_its_layout_from_the_shader() {
+    validated(|ctx| {
+        let fill = ComputePipeline::new(ctx, "test fill", shaders::TEST_FILL, &[]).unwrap();
+        assert_eq!(fill.local_size(), [caustics::abi::LINEAR_GROUP, 1, 1]);
+        assert_eq!(fill.groups_for([65, 1, 1]), [2, 1, 1]);
+        let trace = ComputePipeline::new(ctx, "trace", shaders::PHOTON_TRACE, &[]).unwrap();
+        let side = caustics::abi::WORKGROUP_SIDE;
+        assert_eq!(trace.local_size(), [side, side, 1]);
+    });
+}
+
+#[test]
+fn names_that_disagree_with_the_shader_are_refused_when_bound() {
+    assert_eq!(bind(&["Values"], false), Ok(()));
+    let misspelled = bind(&["Value"], false).unwrap_err();
     assert!(
         misspelled.contains("test fill") && misspelled.contains("`Value`"),
         "{misspelled}"
@@ -32,14 +63,14 @@ fn names_that_disagree_with_the_shader_fail_pipeline_creation() {
         misspelled.contains("Values"),
         "lists what the shader has: {misspelled}"
     );
-    let missing = make(&[]).unwrap_err();
+    let missing = bind(&[], false).unwrap_err();
     assert!(
         missing.contains("`Values`") && missing.contains("not bound"),
         "{missing}"
     );
-    let extra = make(&["Values", "Extra"]).unwrap_err();
+    let extra = bind(&["Values", "Extra"], false).unwrap_err();
     assert!(extra.contains("`Extra`"), "{extra}");
-    let twice = make(&["Values", "Values"]).unwrap_err();
+    let twice = bind(&["Values", "Values"], false).unwrap_err();
     assert!(twice.contains("twice"), "{twice}");
 }
 
@@ -61,34 +92,7 @@ fn the_layouts_come_from_the_shaders() {
 
 #[test]
 fn a_resource_of_the_wrong_kind_is_refused_when_bound() {
-    let result = std::panic::catch_unwind(|| {
-        let ctx = caustics::gpu::Context::new(&caustics::gpu::ContextOptions {
-            validation: false,
-            device_name: None,
-        })
-        .unwrap();
-        let pipeline =
-            ComputePipeline::new(&ctx, "test fill", shaders::TEST_FILL, &["Values"], 8, &[])
-                .unwrap();
-        let image = StorageImage::new(&ctx, "image", 4, 4).unwrap();
-        let _buffer = Buffer::new(
-            &ctx,
-            "unused",
-            16,
-            BufferUsage::STORAGE,
-            MemoryKind::DeviceLocal,
-        )
-        .unwrap();
-        let _: Result<(), GpuError> = ctx.submit_and_wait(|rec| {
-            rec.bind(&pipeline, &[("Values", Binding::Image(&image))], &[0; 8]);
-            Ok(())
-        });
-    });
-    let message = result.unwrap_err();
-    let text = message
-        .downcast_ref::<String>()
-        .cloned()
-        .unwrap_or_default();
+    let text = bind(&["Values"], true).unwrap_err();
     assert!(
         text.contains("test fill") && text.contains("`Values`"),
         "{text}"

@@ -18,8 +18,7 @@ const MULTIPLIER: u32 = 7;
 /// readback buffer, with or without the barrier between the two.
 fn fill_and_download(ctx: &Arc<Context>, with_barrier: bool) -> Vec<u32> {
     let bytes = COUNT as u64 * 4;
-    let pipeline =
-        ComputePipeline::new(ctx, "test_fill", shaders::TEST_FILL, &["Values"], 8, &[]).unwrap();
+    let pipeline = ComputePipeline::new(ctx, "test_fill", shaders::TEST_FILL, &[]).unwrap();
     let device_buffer = Buffer::new(
         ctx,
         "values",
@@ -167,9 +166,7 @@ fn upload_staging_round_trip() {
 fn storage_image_is_written_transitioned_and_read_back() {
     let (width, height) = (37u32, 21u32);
     let texels = validated(|ctx| {
-        let pipeline =
-            ComputePipeline::new(ctx, "test_image", shaders::TEST_IMAGE, &["target"], 0, &[])
-                .unwrap();
+        let pipeline = ComputePipeline::new(ctx, "test_image", shaders::TEST_IMAGE, &[]).unwrap();
         let image = StorageImage::new(ctx, "target", width, height).unwrap();
         let readback = Buffer::new(
             ctx,

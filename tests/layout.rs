@@ -1,17 +1,16 @@
-//! Structs shared with GLSL agree with the shaders' std430 layout: every
-//! member's offset and every struct's size, read from the compiled SPIR-V's
-//! Offset / ArrayStride decorations and compared with the Rust definition;
-//! and the specialization constants' ids against `GatherConstants`.
+//! Structs shared with GLSL agree with the shaders' std430 layout, by
+//! construction: every struct `abi` defines (`abi::struct_layouts`) is held,
+//! member by member and in size, against every compiled shader that
+//! declares it (read from the SPIR-V's Offset / ArrayStride decorations),
+//! and each is declared by at least one. The specialization constants' ids
+//! are `GatherConstants`' field order (generated), checked in every shader;
+//! every shader's workgroup size is one of abi's; push-constant blocks are
+//! as large as their Rust structs.
 
+use caustics::abi::{self, GatherConstants};
 use caustics::gpu::reflect::{Module, OP_TYPE_RUNTIME_ARRAY};
 use caustics::photon::Photon;
-use caustics::render::params::{
-    AccumulateParams, DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue,
-    PhotonPassParams, PixelPath, ShadingPoint, SortCount, SortParams,
-};
-use caustics::scene::{
-    GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave, SCENE_TEXEL_BYTES,
-};
+use caustics::scene::{GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave, SCENE_TEXEL_BYTES};
 use caustics::shaders;
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
@@ -20,38 +19,49 @@ fn module(spirv: &[u8]) -> Module {
     Module::parse(spirv).expect("SPIR-V")
 }
 
-macro_rules! rust_layout {
-    ($t:ty { $($field:ident),* $(,)? }) => {
-        (
-            vec![$((stringify!($field).to_string(), offset_of!($t, $field) as u32)),*],
-            size_of::<$t>() as u32,
-        )
-    };
-}
-
-fn check(module: &Module, name: &str, rust: (Vec<(String, u32)>, u32)) {
-    let glsl = module.layout(name);
-    assert_eq!(
-        glsl.0, rust.0,
-        "{name}: member names and offsets (GLSL vs Rust)"
-    );
-    assert_eq!(glsl.1, rust.1, "{name}: size (GLSL vs Rust)");
+fn modules() -> Vec<(&'static str, Module)> {
+    shaders::ALL
+        .iter()
+        .map(|&(name, spirv)| (name, module(spirv)))
+        .collect()
 }
 
 #[test]
-fn photon_matches_glsl() {
+fn every_shared_struct_matches_every_shader_that_declares_it() {
+    let modules = modules();
+    let layouts = abi::struct_layouts();
+    assert!(layouts.len() >= 22, "{} structs", layouts.len());
+    for rust in &layouts {
+        let mut declared_by = 0;
+        for (shader, module) in &modules {
+            if module.find_struct(rust.glsl_name).is_none() {
+                continue;
+            }
+            declared_by += 1;
+            let (fields, size) = module.layout(rust.glsl_name);
+            let rust_fields: Vec<(String, u32)> = rust
+                .fields
+                .iter()
+                .map(|(n, o)| (n.to_string(), *o))
+                .collect();
+            assert_eq!(
+                fields, rust_fields,
+                "{shader}: {}: member names and offsets (GLSL vs Rust)",
+                rust.glsl_name
+            );
+            assert_eq!(
+                size, rust.size,
+                "{shader}: {}: size (GLSL vs Rust)",
+                rust.glsl_name
+            );
+        }
+        assert!(declared_by > 0, "no shader declares {}", rust.glsl_name);
+    }
+}
+
+#[test]
+fn the_photon_array_strides_by_the_photon() {
     let module = module(shaders::PHOTON_TRACE);
-    check(
-        &module,
-        "Photon",
-        rust_layout!(Photon {
-            position,
-            flags,
-            power,
-            direction
-        }),
-    );
-    // The stride of the photon array is the struct's size.
     let id = module.struct_id("Photon");
     let stride = module
         .types
@@ -63,289 +73,57 @@ fn photon_matches_glsl() {
 }
 
 #[test]
-fn scene_structs_match_glsl() {
-    for module in [module(shaders::PHOTON_TRACE), module(shaders::GATHER_FUSED)] {
-        check(
-            &module,
-            "Camera",
-            rust_layout!(GpuCamera {
-                origin,
-                kind,
-                forward,
-                half_width,
-                right,
-                half_height,
-                up,
-                _pad0
-            }),
-        );
-        check(
-            &module,
-            "Light",
-            rust_layout!(GpuLight {
-                position,
-                kind,
-                edge_u,
-                photon_begin,
-                edge_v,
-                photon_end,
-                normal,
-                area,
-                emission,
-                emit_cell_offset,
-                photon_power,
-                emit_cell_count
-            }),
-        );
-        check(
-            &module,
-            "Material",
-            rust_layout!(GpuMaterial {
-                color,
-                kind,
-                tile_color,
-                tile_size,
-                grout_color,
-                grout_width,
-                ior,
-                dispersion,
-                _pad1,
-                _pad2
-            }),
-        );
-        check(
-            &module,
-            "Primitive",
-            rust_layout!(GpuPrimitive {
-                a,
-                shape,
-                b,
-                material,
-                c,
-                radius,
-                n,
-                planes
-            }),
-        );
-        check(
-            &module,
-            "Wave",
-            rust_layout!(GpuWave {
-                amplitude,
-                kx,
-                ky,
-                phase
-            }),
-        );
-        check(
-            &module,
-            "Scene",
-            rust_layout!(GpuScene {
-                camera,
-                bounds_min,
-                light_count,
-                bounds_max,
-                primitive_count,
-                sky_radiance,
-                ambient_irradiance,
-                water_min,
-                water_max,
-                water_rest_height,
-                water_ior,
-                water_amplitude_sum,
-                water_slope_bound,
-                wave_count,
-                has_water,
-                water_dispersion,
-                water_grid_side,
-                lights,
-                materials,
-                primitives,
-                waves,
-                dispersions,
-                spectrum,
-                planes,
-            }),
-        );
+fn push_constant_blocks_are_their_rust_structs() {
+    const PUSH_CONSTANT: u32 = 9;
+    let layouts = abi::struct_layouts();
+    let mut shared = 0;
+    for (shader, module) in modules() {
+        let blocks: Vec<u32> = module
+            .variables
+            .values()
+            .filter(|(_, storage)| *storage == PUSH_CONSTANT)
+            .map(|(pointer, _)| module.types[pointer][2])
+            .collect();
+        assert!(blocks.len() <= 1, "{shader}: {} push blocks", blocks.len());
+        // The pipeline reads the block's size; where the block holds one of
+        // abi's structs, that is the struct the host pushes.
+        let held = blocks.first().and_then(|block| {
+            let members = &module.types[block][1..];
+            let name = module.names.get(&members[0])?;
+            (members.len() == 1).then_some(name)
+        });
+        if let Some(rust) = held.and_then(|n| layouts.iter().find(|l| l.glsl_name == n)) {
+            assert_eq!(module.push_constant_bytes(), rust.size, "{shader}");
+            shared += 1;
+        }
     }
-}
-
-/// Pass 2's shaders: the fused kernel and the four stages.
-const PASS_2: [&[u8]; 5] = [
-    shaders::GATHER_FUSED,
-    shaders::GATHER_WALK,
-    shaders::GATHER_DIRECT,
-    shaders::GATHER_PHOTONS,
-    shaders::GATHER_RESOLVE,
-];
-
-#[test]
-fn pass_2_stage_records_match_glsl() {
-    // Each record in the stage that writes it (the stages after it read it
-    // as uvec4 texels, common.glsl's `*_at`: every record is whole texels).
-    let walk = module(shaders::GATHER_WALK);
-    let direct = module(shaders::GATHER_DIRECT);
-    let photons = module(shaders::GATHER_PHOTONS);
-    for bytes in [
-        size_of::<PixelPath>(),
-        size_of::<ShadingPoint>(),
-        size_of::<DirectResult>(),
-        size_of::<GatherResult>(),
-    ] {
-        assert_eq!(
-            bytes % 16,
-            0,
-            "a record of {bytes} bytes is not whole texels"
-        );
-    }
-    check(
-        &walk,
-        "PixelPath",
-        rust_layout!(PixelPath {
-            sky,
-            first_hit,
-            hit_count,
-            loop_limit,
-            _pad0,
-            _pad1
-        }),
-    );
-    check(
-        &walk,
-        "ShadingPoint",
-        rust_layout!(ShadingPoint {
-            position,
-            _pad0,
-            normal,
-            _pad1,
-            weight,
-            _pad2
-        }),
-    );
-    check(
-        &direct,
-        "DirectResult",
-        rust_layout!(DirectResult {
-            irradiance,
-            loop_limit
-        }),
-    );
-    check(
-        &photons,
-        "GatherResult",
-        rust_layout!(GatherResult {
-            radiance,
-            visited,
-            contributing,
-            loop_limit,
-            _pad0,
-            _pad1
-        }),
-    );
-    for module in [&walk, &direct, &photons] {
-        check(
-            module,
-            "HitQueue",
-            rust_layout!(HitQueue {
-                groups_x,
-                groups_y,
-                groups_z,
-                count
-            }),
-        );
-    }
-    // The indirect dispatch reads the queue's first three words.
-    assert_eq!(offset_of!(HitQueue, groups_x), 0);
-    assert_eq!(offset_of!(HitQueue, groups_z), 8);
+    assert!(shared >= 10, "{shared} shaders push abi structs");
 }
 
 #[test]
-fn push_constants_match_glsl() {
-    check(
-        &module(shaders::ACCUMULATE),
-        "AccumulateParams",
-        rust_layout!(AccumulateParams {
-            width,
-            height,
-            first_pass,
-            _pad0
-        }),
-    );
-    check(
-        &module(shaders::PHOTON_TRACE),
-        "PhotonPassParams",
-        rust_layout!(PhotonPassParams {
-            map_side,
-            seed,
-            max_bounces,
-            store_direct,
-            loop_probe,
-            _pad0,
-            _pad1,
-            _pad2
-        }),
-    );
-    for spirv in PASS_2 {
-        check(
-            &module(spirv),
-            "GatherParams",
-            rust_layout!(GatherParams {
-                width,
-                height,
-                photon_count,
-                sort_axis,
-                gather_radius,
-                loop_probe,
-                band_first_row,
-                band_rows,
-                grid_min,
-                grid_reach,
-                cell_size,
-                pass_index,
-                inv_cell_size,
-                pass_seed,
-                grid_dims,
-                seed,
-            }),
-        );
+fn every_workgroup_size_is_one_of_abis() {
+    let side = abi::WORKGROUP_SIDE;
+    let sizes = [
+        [side, side, 1],
+        [abi::LINEAR_GROUP, 1, 1],
+        [abi::SCAN_GROUP, 1, 1],
+        [abi::HIT_GROUP_SIZE, 1, 1],
+    ];
+    for (shader, module) in modules() {
+        let size = module.local_size().expect("a workgroup size");
+        assert!(sizes.contains(&size), "{shader}: {size:?}");
     }
-    check(
-        &module(shaders::RADIX_SCAN),
-        "SortCount",
-        rust_layout!(SortCount {
-            entries,
-            blocks,
-            block_groups_x,
-            block_groups_y,
-            block_groups_z,
-            entry_groups_x,
-            entry_groups_y,
-            entry_groups_z
-        }),
-    );
-    for spirv in [
-        shaders::RADIX_KEYS,
-        shaders::RADIX_HISTOGRAM,
-        shaders::RADIX_SCAN,
-        shaders::RADIX_SCATTER,
-        shaders::PHOTON_PERMUTE,
-    ] {
-        check(
-            &module(spirv),
-            "SortParams",
-            rust_layout!(SortParams {
-                grid_min,
-                photon_count,
-                inv_cell_size,
-                key_kind,
-                grid_dims,
-                sort_axis,
-                shift,
-                cell_count,
-                grid_reach,
-                scan_length,
-            }),
-        );
+    // And no kernel spells one by hand.
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/glsl")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        for line in text.lines().filter(|l| l.contains("local_size_")) {
+            assert!(
+                !line.chars().any(|c| c.is_ascii_digit()),
+                "{}: {line}",
+                path.display()
+            );
+        }
     }
 }
 
@@ -359,68 +137,37 @@ fn spec_constants(module: &Module) -> HashMap<String, u32> {
 }
 
 #[test]
-fn specialization_constants_match_gather_constants() {
-    // Field i of GatherConstants specializes constant_id i.
-    let word = |offset: usize| (offset / 4) as u32;
-    let expected: HashMap<String, u32> = [
-        (
-            "SCENE_FEATURES",
-            word(offset_of!(GatherConstants, scene_features)),
-        ),
-        (
-            "GATHER_MODE",
-            word(offset_of!(GatherConstants, gather_mode)),
-        ),
-        ("KERNEL", word(offset_of!(GatherConstants, kernel))),
-        (
-            "OUTPUT_KIND",
-            word(offset_of!(GatherConstants, output_kind)),
-        ),
-        (
-            "DIRECT_FROM_PHOTONS",
-            word(offset_of!(GatherConstants, direct_from_photons)),
-        ),
-        (
-            "TRACE_DEPTH",
-            word(offset_of!(GatherConstants, trace_depth)),
-        ),
-        (
-            "LIGHT_COUNT",
-            word(offset_of!(GatherConstants, light_count)),
-        ),
-        (
-            "PRIMITIVE_COUNT",
-            word(offset_of!(GatherConstants, primitive_count)),
-        ),
-        ("WAVE_COUNT", word(offset_of!(GatherConstants, wave_count))),
-    ]
-    .into_iter()
-    .map(|(n, i)| (n.to_string(), i))
-    .collect();
-    assert_eq!(spec_constants(&module(shaders::GATHER_FUSED)), expected);
-    // The stages declare the constants they use, with the same ids.
-    for spirv in &PASS_2[1..] {
-        for (name, id) in spec_constants(&module(spirv)) {
-            assert_eq!(expected.get(&name), Some(&id), "{name}");
-        }
-    }
+fn specialization_constants_are_gather_constants_fields() {
+    let expected: HashMap<String, u32> = GatherConstants::GLSL_NAMES
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.to_string(), i as u32))
+        .collect();
     assert_eq!(
         size_of::<GatherConstants>(),
         4 * expected.len(),
         "every field is one constant"
     );
-    // The photon pass shares the scene's constants, and nothing else.
-    let photon = spec_constants(&module(shaders::PHOTON_TRACE));
-    let scene: HashMap<String, u32> = [
-        "SCENE_FEATURES",
-        "LIGHT_COUNT",
-        "PRIMITIVE_COUNT",
-        "WAVE_COUNT",
-    ]
-    .into_iter()
-    .map(|n| (n.to_string(), expected[n]))
-    .collect();
-    assert_eq!(photon, scene);
+    assert_eq!(spec_constants(&module(shaders::GATHER_FUSED)), expected);
+    for (shader, module) in modules() {
+        for (name, id) in spec_constants(&module) {
+            assert_eq!(expected.get(&name), Some(&id), "{shader}: {name}");
+        }
+    }
+    // The photon pass has the scene's constants and nothing else.
+    let mut photon: Vec<String> = spec_constants(&module(shaders::PHOTON_TRACE))
+        .into_keys()
+        .collect();
+    photon.sort();
+    assert_eq!(
+        photon,
+        [
+            "LIGHT_COUNT",
+            "PRIMITIVE_COUNT",
+            "SCENE_FEATURES",
+            "WAVE_COUNT"
+        ]
+    );
 }
 
 /// `#define NAME VALUEu` in the generated abi.glsl.

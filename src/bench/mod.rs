@@ -162,9 +162,9 @@ pub enum CellStatus {
 pub struct Cell {
     pub size: u32,
     pub depth: u32,
-    pub gather: String,
-    pub sort: String,
-    pub emit: String,
+    pub gather: GatherMode,
+    pub sort: SortMode,
+    pub emit: Emission,
     pub status: CellStatus,
     pub frames: u32,
     pub photon_pass_ms: f64,
@@ -324,16 +324,16 @@ pub fn variants(config: &SweepConfig) -> Vec<(GatherMode, SortMode, Emission)> {
 
 /// The paper's improved method: the sorted range, sorted on the CPU.
 fn is_paper_sorted(cell: &Cell) -> bool {
-    cell.gather == GatherMode::Sorted.name() && cell.sort == SortMode::Cpu.name()
+    cell.gather == GatherMode::Sorted && cell.sort == SortMode::Cpu
 }
 
 fn skipped(s: &Settings) -> Cell {
     Cell {
         size: s.photon_map_side,
         depth: s.trace_depth,
-        gather: s.gather.name(),
-        sort: s.sort.name(),
-        emit: s.emit.name(),
+        gather: s.gather,
+        sort: s.sort,
+        emit: s.emit,
         status: CellStatus::Skipped,
         frames: 0,
         photon_pass_ms: 0.0,
@@ -385,9 +385,9 @@ fn measure_cell(
     let cell = Cell {
         size: s.photon_map_side,
         depth: s.trace_depth,
-        gather: s.gather.name(),
-        sort: s.sort.name(),
-        emit: s.emit.name(),
+        gather: s.gather,
+        sort: s.sort,
+        emit: s.emit,
         status: if over_budget {
             CellStatus::OverBudget
         } else {

@@ -107,10 +107,7 @@ fn draw(report: &Report, pixels: &mut [u8], width: u32, height: u32) -> Drawn {
         for (di, &depth) in report.config.depths.iter().enumerate() {
             let points: Vec<(f64, f64)> = measured()
                 .filter(|c| {
-                    c.gather == gather.name()
-                        && c.sort == sort.name()
-                        && c.emit == emit.name()
-                        && c.depth == depth
+                    c.gather == gather && c.sort == sort && c.emit == emit && c.depth == depth
                 })
                 .map(|c| (photons(c.size), c.fps))
                 .collect();

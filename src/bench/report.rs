@@ -30,11 +30,7 @@ impl Report {
 
     fn cell(&self, size: u32, depth: u32, v: (GatherMode, SortMode, Emission)) -> Option<&Cell> {
         self.cells.iter().find(|c| {
-            c.size == size
-                && c.depth == depth
-                && c.gather == v.0.name()
-                && c.sort == v.1.name()
-                && c.emit == v.2.name()
+            c.size == size && c.depth == depth && c.gather == v.0 && c.sort == v.1 && c.emit == v.2
         })
     }
 
@@ -45,11 +41,11 @@ impl Report {
         self.cells
             .iter()
             .filter(measured)
-            .filter(|c| c.gather == GatherMode::Sorted.name())
+            .filter(|c| c.gather == GatherMode::Sorted)
             .filter_map(|sorted| {
                 let v = (GatherMode::Grid, SortMode::Cpu, Emission::Uniform);
                 let grid = self.cell(sorted.size, sorted.depth, v).filter(measured)?;
-                (sorted.sort == SortMode::Cpu.name() && sorted.emit == Emission::Uniform.name())
+                (sorted.sort == SortMode::Cpu && sorted.emit == Emission::Uniform)
                     .then_some((sorted, grid))
             })
             .collect()

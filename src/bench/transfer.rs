@@ -151,16 +151,14 @@ impl RoundTrip {
 
     /// Times one submission of `record` between two timestamps.
     fn timed(&self, record: impl FnOnce(&mut crate::gpu::Recorder<'_>)) -> Result<f64> {
-        let q = &self.queries;
+        let mut timeline = crate::gpu::Timeline::new(&self.queries);
         self.ctx.submit_and_wait(|rec| {
-            rec.reset_queries(q);
-            rec.timestamp(q, 0);
+            timeline.start(rec);
             record(rec);
-            rec.timestamp(q, 1);
+            timeline.end(rec, "transfer");
             Ok(())
         })?;
-        let ticks = q.read_ticks(2)?;
-        Ok(q.elapsed_ms(ticks[0], ticks[1]))
+        Ok(timeline.read()?.ms("transfer"))
     }
 
     /// Device-local → `staging` in `chunks` copies, then the host reads it.
@@ -237,7 +235,7 @@ impl RoundTrip {
             &self.device_local
         };
         let words = (self.bytes / 4) as u32;
-        let groups = words.div_ceil(64);
+        let groups = pipeline.groups_for([words, 1, 1])[0];
         let (gx, gy) = (groups.min(65535), groups.div_ceil(65535));
         let push = [words, 3u32];
         let gpu = self.timed(|rec| {
@@ -280,14 +278,7 @@ pub fn run_transfer(
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Result<TransferReport> {
     check_sizes(ctx, &config.sizes)?;
-    let fill = ComputePipeline::new(
-        ctx,
-        "transfer fill",
-        shaders::TEST_FILL,
-        &["Values"],
-        8,
-        &[],
-    )?;
+    let fill = ComputePipeline::new(ctx, "transfer fill", shaders::TEST_FILL, &[])?;
     let mut rows = Vec::new();
     let mut notes = Vec::new();
     for (i, &size) in config.sizes.iter().enumerate() {

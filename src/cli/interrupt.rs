@@ -27,10 +27,13 @@ extern "C" fn on_signal(signal: libc::c_int) {
     for slot in &TEMPORARIES {
         let path = slot.load(Ordering::SeqCst);
         if !path.is_null() {
+            // SAFETY: a slot holds null or a CString leaked by remove_on_exit.
             unsafe { libc::unlink(path) };
         }
     }
     let message = b"interrupted: stopped at once; the output in progress was removed\n";
+    // SAFETY: the buffer is valid for its length; both calls are
+    // async-signal-safe.
     unsafe {
         libc::write(2, message.as_ptr().cast(), message.len());
         libc::_exit(128 + signal);
@@ -42,6 +45,8 @@ extern "C" fn on_signal(signal: libc::c_int) {
 pub fn install(graceful: bool) {
     GRACEFUL.store(graceful, Ordering::SeqCst);
     for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+        // SAFETY: a zeroed sigaction is valid, and the handler only makes
+        // async-signal-safe calls.
         unsafe {
             let mut action: libc::sigaction = std::mem::zeroed();
             action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as usize;
@@ -64,6 +69,7 @@ pub fn remove_on_exit(path: &Path) {
     };
     for slot in &TEMPORARIES {
         let current = slot.load(Ordering::SeqCst);
+        // SAFETY: a non-null slot holds a CString leaked by this function.
         if !current.is_null() && unsafe { std::ffi::CStr::from_ptr(current) } == c_path.as_c_str() {
             return;
         }
@@ -83,6 +89,7 @@ pub fn remove_on_exit(path: &Path) {
         }
     }
     // All slots taken: free it again (the outputs of one command are few).
+    // SAFETY: `raw` came from into_raw above and no slot holds it.
     drop(unsafe { CString::from_raw(raw) });
 }
 
@@ -93,6 +100,7 @@ pub fn forget(path: &Path) {
     };
     for slot in &TEMPORARIES {
         let current = slot.load(Ordering::SeqCst);
+        // SAFETY: a non-null slot holds a CString leaked by remove_on_exit.
         if !current.is_null()
             && unsafe { std::ffi::CStr::from_ptr(current) } == c_path.as_c_str()
             && slot

@@ -45,6 +45,7 @@ pub(super) fn pick_device(
     instance: &ash::Instance,
     wanted: Option<&str>,
 ) -> Result<vk::PhysicalDevice, GpuError> {
+    // SAFETY: the instance is alive for the call.
     let devices = unsafe { instance.enumerate_physical_devices() }
         .map_err(|r| GpuError::vulkan("vkEnumeratePhysicalDevices", r))?;
     if devices.is_empty() {
@@ -54,6 +55,7 @@ pub(super) fn pick_device(
         .into_iter()
         .map(|d| {
             let info = describe(instance, d);
+            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
             let kind = unsafe { instance.get_physical_device_properties(d) }.device_type;
             (d, info, device_rank(kind))
         })
@@ -100,10 +102,12 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
     let mut props2 = vk::PhysicalDeviceProperties2::default()
         .push_next(&mut driver)
         .push_next(&mut subgroup);
+    // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
     unsafe { instance.get_physical_device_properties2(device, &mut props2) };
     let props = props2.properties;
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
     let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+    // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
     unsafe { instance.get_physical_device_features2(device, &mut f2) };
     let extensions =
         unsafe { instance.enumerate_device_extension_properties(device) }.unwrap_or_default();
@@ -122,6 +126,7 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
     if props.limits.timestamp_compute_and_graphics == vk::FALSE {
         problems.push("timestamps on compute queues are not supported".into());
     }
+    // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
     let memory = unsafe { instance.get_physical_device_memory_properties(device) };
     let memory_types = memory_types(&memory);
     let c_str = |s: Result<&CStr, _>| {
@@ -149,6 +154,7 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
         max_memory_allocation_size: {
             let mut m3 = vk::PhysicalDeviceMaintenance3Properties::default();
             let mut p = vk::PhysicalDeviceProperties2::default().push_next(&mut m3);
+            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
             unsafe { instance.get_physical_device_properties2(device, &mut p) };
             m3.max_memory_allocation_size
         },

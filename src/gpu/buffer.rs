@@ -99,9 +99,11 @@ impl Buffer {
             .usage(usage.0)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         let device = &ctx.device;
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let raw = vk_check("vkCreateBuffer", unsafe {
             device.create_buffer(&info, None)
         })?;
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let mut requirements = unsafe { device.get_buffer_memory_requirements(raw) };
         if kind != MemoryKind::DeviceLocal {
             requirements.alignment = requirements.alignment.max(atom);
@@ -121,6 +123,7 @@ impl Buffer {
         let allocation = match allocation {
             Ok(a) => a,
             Err(e) => {
+                // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
                 unsafe { device.destroy_buffer(raw, None) };
                 return Err(e.into());
             }
@@ -135,6 +138,7 @@ impl Buffer {
             ctx: ctx.clone(),
         };
         let a = buffer.allocation.as_ref().unwrap();
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         vk_check("vkBindBufferMemory", unsafe {
             device.bind_buffer_memory(raw, a.memory(), a.offset())
         })?;
@@ -169,6 +173,7 @@ impl Buffer {
             .format(format.vk())
             .offset(0)
             .range(size);
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         buffer.texel_view = Some(vk_check("vkCreateBufferView", unsafe {
             ctx.device.create_buffer_view(&info, None)
         })?);
@@ -206,13 +211,6 @@ impl Buffer {
     /// "DEVICE_LOCAL | HOST_VISIBLE | HOST_COHERENT | HOST_CACHED".
     pub fn memory_properties(&self) -> String {
         format!("{:?}", self.allocation().memory_properties())
-    }
-
-    /// Whether CPU reads of the mapping are cached (not write-combined).
-    pub fn is_host_cached(&self) -> bool {
-        self.allocation()
-            .memory_properties()
-            .contains(vk::MemoryPropertyFlags::HOST_CACHED)
     }
 
     /// Copies `data` to the start of a host-visible buffer and flushes it, so
@@ -279,15 +277,18 @@ impl Buffer {
         let a = self.allocation();
         // Offset and size are atom-aligned by construction (see `new`).
         let range = vk::MappedMemoryRange::default()
+            // SAFETY: the allocation is alive while `self` is.
             .memory(unsafe { a.memory() })
             .offset(a.offset())
             .size(len.div_ceil(atom) * atom);
         let device = &self.ctx.device;
         if flush {
+            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
             vk_check("vkFlushMappedMemoryRanges", unsafe {
                 device.flush_mapped_memory_ranges(&[range])
             })
         } else {
+            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
             vk_check("vkInvalidateMappedMemoryRanges", unsafe {
                 device.invalidate_mapped_memory_ranges(&[range])
             })
@@ -297,6 +298,7 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
         unsafe {
             if let Some(view) = self.texel_view.take() {
                 self.ctx.device.destroy_buffer_view(view, None);

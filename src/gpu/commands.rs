@@ -1,6 +1,7 @@
-//! Recording a one-off command buffer, submitting it and waiting on its fence.
+//! Recording into the context's command buffer, submitting it and waiting on
+//! its fence.
 
-use super::pipeline::{descriptor_type, BindingKind};
+use super::conv::{descriptor_type, BindingKind};
 use super::sync::{lower, Barrier};
 use super::{
     vk_check, Binding, Buffer, ComputePipeline, Context, GpuError, StorageImage, TimestampQueries,
@@ -14,45 +15,24 @@ pub struct Recorder<'a> {
 }
 
 impl Context {
-    /// Records `record` into a fresh command buffer, submits it and waits on
-    /// a fence. One call is one submission: the method's CPU sort sits
-    /// between two of them, so a frame is (at least) two.
+    /// Records `record` into the context's command buffer, submits it and
+    /// waits on its fence (both made once with the device and reset here,
+    /// under a lock, so submissions never allocate). One call is one
+    /// submission: the method's CPU sort sits between two of them, so a
+    /// frame is (at least) two.
     pub fn submit_and_wait<R>(
         &self,
         record: impl FnOnce(&mut Recorder<'_>) -> Result<R, GpuError>,
     ) -> Result<R, GpuError> {
         let device = &self.device;
-        let pool = self.command_pool();
-        let alloc_info = vk::CommandBufferAllocateInfo::default()
-            .command_pool(*pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        let cmd = vk_check("vkAllocateCommandBuffers", unsafe {
-            device.allocate_command_buffers(&alloc_info)
-        })?[0];
-        // Free the command buffer (and fence) on every path out.
-        struct Cleanup<'c> {
-            device: &'c ash::Device,
-            pool: vk::CommandPool,
-            cmd: vk::CommandBuffer,
-            fence: vk::Fence,
-        }
-        impl Drop for Cleanup<'_> {
-            fn drop(&mut self) {
-                unsafe {
-                    if self.fence != vk::Fence::null() {
-                        self.device.destroy_fence(self.fence, None);
-                    }
-                    self.device.free_command_buffers(self.pool, &[self.cmd]);
-                }
-            }
-        }
-        let mut cleanup = Cleanup {
-            device,
-            pool: *pool,
-            cmd,
-            fence: vk::Fence::null(),
-        };
+        let submission = self.submission();
+        let cmd = submission.cmd;
+        // SAFETY: the lock is held and the last submission was waited for,
+        // so the pool's one buffer is not pending.
+        vk_check("vkResetCommandPool", unsafe {
+            device.reset_command_pool(submission.pool, vk::CommandPoolResetFlags::empty())
+        })?;
+        // SAFETY: the pool was just reset, so `cmd` is in the initial state.
         vk_check("vkBeginCommandBuffer", unsafe {
             device.begin_command_buffer(
                 cmd,
@@ -62,24 +42,27 @@ impl Context {
         })?;
         let mut recorder = Recorder { ctx: self, cmd };
         let result = record(&mut recorder);
+        // SAFETY: `cmd` is recording (begun above).
         let ended = vk_check("vkEndCommandBuffer", unsafe {
             device.end_command_buffer(cmd)
         });
         let result = result?;
         ended?;
-        cleanup.fence = vk_check("vkCreateFence", unsafe {
-            device.create_fence(&vk::FenceCreateInfo::default(), None)
+        // SAFETY: the fence is not in use by a pending submission.
+        vk_check("vkResetFences", unsafe {
+            device.reset_fences(&[submission.fence])
         })?;
         let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
+        // SAFETY: `cmd` is executable and only this thread submits it.
         vk_check("vkQueueSubmit2", unsafe {
-            device.queue_submit2(self.queue, &submit, cleanup.fence)
+            device.queue_submit2(self.queue, &submit, submission.fence)
         })?;
+        // SAFETY: the fence was just submitted with the work.
         vk_check("vkWaitForFences", unsafe {
-            device.wait_for_fences(&[cleanup.fence], true, u64::MAX)
+            device.wait_for_fences(&[submission.fence], true, u64::MAX)
         })?;
-        drop(cleanup);
-        drop(pool);
+        drop(submission);
         Ok(result)
     }
 }
@@ -91,6 +74,7 @@ impl Recorder<'_> {
             .memory_barriers(&lowered.memory)
             .buffer_memory_barriers(&lowered.buffers)
             .image_memory_barriers(&lowered.images);
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe { self.ctx.device.cmd_pipeline_barrier2(self.cmd, &info) };
     }
 
@@ -113,10 +97,12 @@ impl Recorder<'_> {
             pipeline.name()
         );
         let device = &self.ctx.device;
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw());
         }
         self.push_descriptors(pipeline, &bindings);
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             if !push_constants.is_empty() {
                 device.cmd_push_constants(
@@ -179,6 +165,7 @@ impl Recorder<'_> {
                 }
             })
             .collect();
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx.push_descriptor.cmd_push_descriptor_set(
                 self.cmd,
@@ -191,6 +178,7 @@ impl Recorder<'_> {
     }
 
     pub fn dispatch(&mut self, groups_x: u32, groups_y: u32, groups_z: u32) {
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx
                 .device
@@ -205,6 +193,7 @@ impl Recorder<'_> {
             offset + 12 <= args.size(),
             "indirect arguments out of range"
         );
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx
                 .device
@@ -226,6 +215,7 @@ impl Recorder<'_> {
             dst_offset: 0,
             size: bytes,
         }];
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx
                 .device
@@ -254,6 +244,7 @@ impl Recorder<'_> {
             dst_offset,
             size: bytes,
         }];
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx
                 .device
@@ -279,6 +270,7 @@ impl Recorder<'_> {
                 dst_offset: offset,
                 size,
             }];
+            // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
             unsafe {
                 self.ctx
                     .device
@@ -297,6 +289,7 @@ impl Recorder<'_> {
             "update of {} bytes out of range",
             bytes.len()
         );
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx
                 .device
@@ -307,6 +300,7 @@ impl Recorder<'_> {
     /// Fills a whole buffer with a repeated u32.
     pub fn fill_buffer(&mut self, buffer: &Buffer, value: u32) {
         let size = buffer.size() & !3;
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx
                 .device
@@ -337,6 +331,7 @@ impl Recorder<'_> {
                 depth: 1,
             },
         }];
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx.device.cmd_copy_image_to_buffer(
                 self.cmd,
@@ -350,6 +345,7 @@ impl Recorder<'_> {
 
     /// Resets every query of `queries`; do this before writing any of them.
     pub fn reset_queries(&mut self, queries: &TimestampQueries) {
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx
                 .device
@@ -361,6 +357,7 @@ impl Recorder<'_> {
     /// (ALL_COMMANDS: the stamp closes whatever came before it).
     pub fn timestamp(&mut self, queries: &TimestampQueries, index: u32) {
         assert!(index < queries.capacity(), "timestamp index out of range");
+        // SAFETY: `self.cmd` is recording (a Recorder exists only inside submit_and_wait), and what it records is borrowed for the recording.
         unsafe {
             self.ctx.device.cmd_write_timestamp2(
                 self.cmd,
@@ -373,16 +370,29 @@ impl Recorder<'_> {
 }
 
 /// `named` in the order of `pipeline`'s slots, each checked to be a slot of
-/// the pipeline and of the slot's kind, and every slot given once.
+/// the pipeline and of the slot's kind, and every slot given once. The bind
+/// list is the only place the host names a shader's resources; a name that
+/// disagrees with the shader is a bug in the caller, so it panics, naming
+/// the shader, the binding and what the shader has.
 fn resolve_bindings<'a>(
     pipeline: &ComputePipeline,
     named: &[(&str, Binding<'a>)],
 ) -> Vec<Binding<'a>> {
     let slots = pipeline.bindings();
-    for (name, _) in named {
+    for (i, (name, _)) in named.iter().enumerate() {
         assert!(
             slots.iter().any(|s| s.name == *name),
-            "{}: no binding `{name}`",
+            "shader {}: binding `{name}`: the shader declares no such binding; it has {}",
+            pipeline.name(),
+            slots
+                .iter()
+                .map(|s| s.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        assert!(
+            named[..i].iter().all(|(n, _)| n != name),
+            "shader {}: binding `{name}` named twice",
             pipeline.name()
         );
     }
@@ -392,7 +402,15 @@ fn resolve_bindings<'a>(
             let (_, binding) = named
                 .iter()
                 .find(|(name, _)| *name == slot.name)
-                .unwrap_or_else(|| panic!("{}: `{}` is not bound", pipeline.name(), slot.name));
+                .unwrap_or_else(|| {
+                    panic!(
+                        "shader {}: binding `{}` ({:?}, binding {}) is not bound",
+                        pipeline.name(),
+                        slot.name,
+                        slot.kind,
+                        slot.binding
+                    )
+                });
             let fits = matches!(
                 (binding, slot.kind),
                 (
@@ -411,11 +429,5 @@ fn resolve_bindings<'a>(
             *binding
         })
         .collect();
-    assert_eq!(
-        named.len(),
-        slots.len(),
-        "{}: a binding named twice",
-        pipeline.name()
-    );
     bindings
 }

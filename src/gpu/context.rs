@@ -28,7 +28,7 @@ pub struct ContextOptions {
 pub struct Context {
     // Destroyed by hand in `Drop`, in reverse order of creation.
     allocator: ManuallyDrop<Mutex<Allocator>>,
-    command_pool: Mutex<vk::CommandPool>,
+    submission: Mutex<Submission>,
     pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
     pub(crate) device: ash::Device,
     pub(crate) queue: vk::Queue,
@@ -64,12 +64,14 @@ impl Context {
         });
         let physical_device = pick_device(&partial.instance, wanted.as_deref())?;
         let info = describe(&partial.instance, physical_device);
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let properties = unsafe {
             partial
                 .instance
                 .get_physical_device_properties(physical_device)
         };
 
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let queue_family = unsafe {
             partial
                 .instance
@@ -94,22 +96,22 @@ impl Context {
             .queue_create_infos(&queue_info)
             .enabled_extension_names(&device_extensions)
             .push_next(&mut features13);
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let device = unsafe {
             partial
                 .instance
                 .create_device(physical_device, &device_info, None)
         }
         .map_err(|r| GpuError::vulkan("vkCreateDevice", r))?;
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
 
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(queue_family)
-            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
-        let command_pool = match unsafe { device.create_command_pool(&pool_info, None) } {
-            Ok(pool) => pool,
-            Err(r) => {
+        let submission = match Submission::new(&device, queue_family) {
+            Ok(s) => s,
+            Err(e) => {
+                // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
                 unsafe { device.destroy_device(None) };
-                return Err(GpuError::vulkan("vkCreateCommandPool", r));
+                return Err(e);
             }
         };
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -123,8 +125,9 @@ impl Context {
         let allocator = match allocator {
             Ok(a) => a,
             Err(e) => {
+                // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
                 unsafe {
-                    device.destroy_command_pool(command_pool, None);
+                    submission.destroy(&device);
                     device.destroy_device(None);
                 }
                 return Err(GpuError::Allocation(e));
@@ -136,7 +139,7 @@ impl Context {
         tracing::info!(device = %info.name, driver = %info.driver, validation = options.validation, "Vulkan device ready");
         Ok(Arc::new(Self {
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
-            command_pool: Mutex::new(command_pool),
+            submission: Mutex::new(submission),
             push_descriptor,
             device,
             queue,
@@ -153,6 +156,7 @@ impl Context {
 
     /// Every device the loader reports, usable or not.
     pub fn list_devices() -> Result<Vec<DeviceInfo>, GpuError> {
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| GpuError::NoLoader(e.to_string()))?;
         let app_info = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
         let instance = unsafe {
@@ -166,6 +170,7 @@ impl Context {
             instance,
             debug_utils: None,
         };
+        // SAFETY: the instance is alive for the call.
         let devices = unsafe { partial.instance.enumerate_physical_devices() }
             .map_err(|r| GpuError::vulkan("vkEnumeratePhysicalDevices", r))?;
         Ok(devices
@@ -192,8 +197,10 @@ impl Context {
         self.allocator.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    pub(crate) fn command_pool(&self) -> std::sync::MutexGuard<'_, vk::CommandPool> {
-        self.command_pool.lock().unwrap_or_else(|e| e.into_inner())
+    /// The one command buffer and fence every submission reuses, held for
+    /// the submission's length.
+    pub(crate) fn submission(&self) -> std::sync::MutexGuard<'_, Submission> {
+        self.submission.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     pub(crate) fn queue_family(&self) -> u32 {
@@ -207,31 +214,81 @@ impl Context {
     pub(crate) fn instance(&self) -> &ash::Instance {
         &self.instance
     }
+}
 
-    /// Blocks until the device is idle. Only for teardown and tests — frames
-    /// synchronise with fences and barriers.
-    pub fn wait_idle(&self) -> Result<(), GpuError> {
-        vk_check("vkDeviceWaitIdle", unsafe {
-            self.device.device_wait_idle()
+/// What `submit_and_wait` records into and waits on: made once with the
+/// device, reset for each submission (the pool, then the fence), never
+/// allocated per frame.
+pub(crate) struct Submission {
+    pub(crate) pool: vk::CommandPool,
+    pub(crate) cmd: vk::CommandBuffer,
+    pub(crate) fence: vk::Fence,
+}
+
+impl Submission {
+    fn new(device: &ash::Device, queue_family: u32) -> Result<Self, GpuError> {
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(queue_family)
+            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        let pool = vk_check("vkCreateCommandPool", unsafe {
+            device.create_command_pool(&pool_info, None)
+        })?;
+        let mut this = Self {
+            pool,
+            cmd: vk::CommandBuffer::null(),
+            fence: vk::Fence::null(),
+        };
+        let alloc_info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        let made = vk_check("vkAllocateCommandBuffers", unsafe {
+            device.allocate_command_buffers(&alloc_info)
         })
+        .map(|buffers| this.cmd = buffers[0])
+        .and_then(|()| {
+            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+            vk_check("vkCreateFence", unsafe {
+                device.create_fence(&vk::FenceCreateInfo::default(), None)
+            })
+        });
+        match made {
+            Ok(fence) => {
+                this.fence = fence;
+                Ok(this)
+            }
+            Err(e) => {
+                // SAFETY: nothing has been submitted; the pool frees its buffer.
+                unsafe { this.destroy(device) };
+                Err(e)
+            }
+        }
+    }
+
+    /// # Safety
+    /// The device must be idle with respect to this submission.
+    unsafe fn destroy(&self, device: &ash::Device) {
+        if self.fence != vk::Fence::null() {
+            device.destroy_fence(self.fence, None);
+        }
+        device.destroy_command_pool(self.pool, None);
     }
 }
 
 impl Drop for Context {
     fn drop(&mut self) {
         unsafe {
-            // Teardown only: everything that used the device has been dropped
+            // SAFETY: teardown, in reverse order of creation: everything that used the device has been dropped
             // (they hold an Arc), but the queue may still be executing.
             let _ = self.device.device_wait_idle();
             // The allocator frees its memory blocks; it must go before the device.
             ManuallyDrop::drop(&mut self.allocator);
-            self.device.destroy_command_pool(
-                *self
-                    .command_pool
-                    .get_mut()
-                    .unwrap_or_else(|e| e.into_inner()),
-                None,
-            );
+            self.submission
+                .get_mut()
+                .unwrap_or_else(|e| e.into_inner())
+                .destroy(&self.device);
             self.device.destroy_device(None);
             if let Some((loader, messenger)) = self.debug_utils.take() {
                 loader.destroy_debug_utils_messenger(messenger, None);

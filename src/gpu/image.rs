@@ -37,6 +37,7 @@ impl StorageImage {
             .usage(vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let raw = vk_check("vkCreateImage", unsafe { device.create_image(&info, None) })?;
         let requirements = unsafe { device.get_image_memory_requirements(raw) };
         let allocation = match ctx.allocator().allocate(&AllocationCreateDesc {
@@ -48,6 +49,7 @@ impl StorageImage {
         }) {
             Ok(a) => a,
             Err(e) => {
+                // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
                 unsafe { device.destroy_image(raw, None) };
                 return Err(e.into());
             }
@@ -61,6 +63,7 @@ impl StorageImage {
             ctx: ctx.clone(),
         };
         let a = image.allocation.as_ref().unwrap();
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         vk_check("vkBindImageMemory", unsafe {
             device.bind_image_memory(raw, a.memory(), a.offset())
         })?;
@@ -69,6 +72,7 @@ impl StorageImage {
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(Self::FORMAT)
             .subresource_range(Self::subresource_range());
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         image.view = vk_check("vkCreateImageView", unsafe {
             device.create_image_view(&view_info, None)
         })?;
@@ -109,6 +113,7 @@ impl StorageImage {
 
 impl Drop for StorageImage {
     fn drop(&mut self) {
+        // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
         unsafe {
             if self.view != vk::ImageView::null() {
                 self.ctx.device.destroy_image_view(self.view, None);

@@ -27,6 +27,7 @@ impl PartialInstance {
         let mut layers: Vec<*const c_char> = Vec::new();
         let mut extensions: Vec<*const c_char> = Vec::new();
         if validation {
+            // SAFETY: the entry (the loaded Vulkan loader) is alive.
             let available = unsafe { entry.enumerate_instance_layer_properties() }
                 .map_err(|r| GpuError::vulkan("vkEnumerateInstanceLayerProperties", r))?;
             let found = available
@@ -59,13 +60,16 @@ impl PartialInstance {
                 .push_next(&mut instance_messenger);
         }
         let instance =
+            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
             unsafe { entry.create_instance(&create_info, None) }.map_err(instance_error)?;
 
         let debug_utils = if validation {
             let loader = ash::ext::debug_utils::Instance::new(entry, &instance);
+            // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
             match unsafe { loader.create_debug_utils_messenger(&messenger_info(log), None) } {
                 Ok(messenger) => Some((loader, messenger)),
                 Err(r) => {
+                    // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
                     unsafe { instance.destroy_instance(None) };
                     return Err(GpuError::vulkan("vkCreateDebugUtilsMessengerEXT", r));
                 }
@@ -99,6 +103,7 @@ impl PartialInstance {
 
 impl Drop for PartialInstance {
     fn drop(&mut self) {
+        // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
         unsafe {
             if let Some((loader, messenger)) = self.debug_utils.take() {
                 loader.destroy_debug_utils_messenger(messenger, None);

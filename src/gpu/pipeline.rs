@@ -2,20 +2,11 @@
 //! descriptors (VK_KHR_push_descriptor), so there are no descriptor pools or
 //! sets whose lifetimes could dangle past the buffers they point at.
 
+use super::conv::descriptor_type;
 use super::reflect::{Module, ShaderBinding};
 use super::{vk_check, Buffer, Context, GpuError, StorageImage};
 use ash::vk;
 use std::sync::Arc;
-
-/// The kind of a resource a shader binds (set 0).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BindingKind {
-    UniformBuffer,
-    StorageBuffer,
-    StorageImage,
-    /// A buffer's texel view, read as a `(u)samplerBuffer`.
-    UniformTexelBuffer,
-}
 
 /// A resource, bound by the name its shader gives it (`Recorder::bind`).
 #[derive(Clone, Copy)]
@@ -30,39 +21,40 @@ pub struct ComputePipeline {
     raw: vk::Pipeline,
     layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
-    /// The shader's resources, in the order the host named them.
+    /// The shader's resources, in binding order.
     bindings: Vec<ShaderBinding>,
     push_constant_bytes: u32,
+    local_size: [u32; 3],
     name: String,
     ctx: Arc<Context>,
 }
 
 impl ComputePipeline {
     /// `spirv` is the compiled module's bytes (as `include_bytes!` gives
-    /// them); `bindings` names every resource the host binds (a buffer
-    /// block's type name, or an image's or texel buffer's variable name),
-    /// and the set layout is read from the shader: a name the shader does
-    /// not declare, or a resource of the shader's that is not named, is an
-    /// error that names both. `constants[i]` specializes `constant_id = i`.
+    /// them). Everything the layout needs is read from it: the resources
+    /// (set 0; `Recorder::bind` names them), the push-constant block's size
+    /// and the workgroup size. `constants[i]` specializes `constant_id = i`.
     pub fn new(
         ctx: &Arc<Context>,
         name: &str,
         spirv: &[u8],
-        bindings: &[&str],
-        push_constant_bytes: u32,
         constants: &[u32],
     ) -> Result<Self, GpuError> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
             .map_err(|_| GpuError::InvalidSpirv(name.to_string()))?;
-        let declared = Module::parse(spirv)
-            .ok_or_else(|| GpuError::InvalidSpirv(name.to_string()))?
+        let module =
+            Module::parse(spirv).ok_or_else(|| GpuError::InvalidSpirv(name.to_string()))?;
+        let bindings = module
             .shader_bindings()
             .map_err(|problem| GpuError::Binding {
                 shader: name.to_string(),
                 binding: String::new(),
                 problem,
             })?;
-        let bindings = match_bindings(name, &declared, bindings)?;
+        let push_constant_bytes = module.push_constant_bytes();
+        let local_size = module
+            .local_size()
+            .ok_or_else(|| GpuError::InvalidSpirv(name.to_string()))?;
         let device = &ctx.device;
         let layout_bindings: Vec<_> = bindings
             .iter()
@@ -85,9 +77,11 @@ impl ComputePipeline {
             set_layout: vk::DescriptorSetLayout::null(),
             bindings,
             push_constant_bytes,
+            local_size,
             name: name.to_string(),
             ctx: ctx.clone(),
         };
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         pipeline.set_layout = vk_check("vkCreateDescriptorSetLayout", unsafe {
             device.create_descriptor_set_layout(&set_layout_info, None)
         })?;
@@ -99,9 +93,11 @@ impl ComputePipeline {
         if push_constant_bytes > 0 {
             layout_info = layout_info.push_constant_ranges(&ranges);
         }
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         pipeline.layout = vk_check("vkCreatePipelineLayout", unsafe {
             device.create_pipeline_layout(&layout_info, None)
         })?;
+        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
         let module = vk_check("vkCreateShaderModule", unsafe {
             device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
         })?;
@@ -124,6 +120,7 @@ impl ComputePipeline {
             .stage(stage)
             .layout(pipeline.layout)];
         let created =
+            // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
             unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
         unsafe { device.destroy_shader_module(module, None) };
         pipeline.raw =
@@ -143,7 +140,7 @@ impl ComputePipeline {
         self.layout
     }
 
-    /// The shader's resources, in the order the host named them.
+    /// The shader's resources, in binding order.
     pub(crate) fn bindings(&self) -> &[ShaderBinding] {
         &self.bindings
     }
@@ -151,61 +148,23 @@ impl ComputePipeline {
     pub(crate) fn push_constant_bytes(&self) -> u32 {
         self.push_constant_bytes
     }
-}
 
-/// The shader's bindings in the order of `names`: each name declared once,
-/// every binding named.
-fn match_bindings(
-    shader: &str,
-    declared: &[ShaderBinding],
-    names: &[&str],
-) -> Result<Vec<ShaderBinding>, GpuError> {
-    let problem = |binding: &str, problem: String| GpuError::Binding {
-        shader: shader.to_string(),
-        binding: binding.to_string(),
-        problem,
-    };
-    let mut ordered = Vec::with_capacity(names.len());
-    for (i, name) in names.iter().enumerate() {
-        if names[..i].contains(name) {
-            return Err(problem(name, "named twice by the host".into()));
-        }
-        let found = declared.iter().find(|b| b.name == *name).ok_or_else(|| {
-            let known: Vec<&str> = declared.iter().map(|b| b.name.as_str()).collect();
-            problem(
-                name,
-                format!(
-                    "the shader declares no such binding; it has {}",
-                    known.join(", ")
-                ),
-            )
-        })?;
-        ordered.push(found.clone());
+    /// The shader's workgroup size, as its SPIR-V declares it.
+    pub fn local_size(&self) -> [u32; 3] {
+        self.local_size
     }
-    if let Some(unbound) = declared.iter().find(|b| !names.contains(&b.name.as_str())) {
-        return Err(problem(
-            &unbound.name,
-            format!(
-                "the shader's binding {} ({:?}) is not bound by the host",
-                unbound.binding, unbound.kind
-            ),
-        ));
-    }
-    Ok(ordered)
-}
 
-pub(crate) fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
-    match kind {
-        BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
-        BindingKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
-        BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
-        BindingKind::UniformTexelBuffer => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+    /// Workgroups that cover `invocations` (per axis) with this shader's
+    /// workgroup size.
+    pub fn groups_for(&self, invocations: [u32; 3]) -> [u32; 3] {
+        std::array::from_fn(|i| invocations[i].div_ceil(self.local_size[i]))
     }
 }
 
 impl Drop for ComputePipeline {
     fn drop(&mut self) {
         let device = &self.ctx.device;
+        // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
         unsafe {
             if self.raw != vk::Pipeline::null() {
                 device.destroy_pipeline(self.raw, None);

@@ -1,10 +1,11 @@
 //! What a compiled shader declares, read from its SPIR-V: the layout of its
 //! structs (Offset / ArrayStride decorations; tests/layout.rs holds every
-//! shared struct to its Rust twin) and the resources it binds, by name and
-//! kind, from which pipelines build their descriptor-set layouts
-//! (`ComputePipeline::new`), so the host never restates a binding slot.
+//! shared struct to its Rust twin), the resources it binds by name and kind,
+//! its push-constant block's size and its workgroup size, from which
+//! pipelines build their layouts (`ComputePipeline::new`), so the host never
+//! restates a binding slot, a push-constant size or a local size.
 
-use super::pipeline::BindingKind;
+use super::conv::BindingKind;
 use std::collections::HashMap;
 
 pub const OP_NAME: u32 = 5;
@@ -21,6 +22,11 @@ const OP_TYPE_IMAGE: u32 = 25;
 const OP_TYPE_SAMPLED_IMAGE: u32 = 27;
 const OP_TYPE_POINTER: u32 = 32;
 const OP_VARIABLE: u32 = 59;
+const OP_EXECUTION_MODE: u32 = 16;
+const OP_EXECUTION_MODE_ID: u32 = 331;
+const EXECUTION_MODE_LOCAL_SIZE: u32 = 17;
+const EXECUTION_MODE_LOCAL_SIZE_ID: u32 = 38;
+const STORAGE_PUSH_CONSTANT: u32 = 9;
 const DECORATION_BLOCK: u32 = 2;
 const DECORATION_BUFFER_BLOCK: u32 = 3;
 const DECORATION_BINDING: u32 = 33;
@@ -51,6 +57,9 @@ pub struct Module {
     pub blocks: HashMap<u32, u32>,
     /// Variable id -> (pointer type id, storage class).
     pub variables: HashMap<u32, (u32, u32)>,
+    /// LocalSize's literals, or LocalSizeId's constant ids.
+    local_size: Option<[u32; 3]>,
+    local_size_ids: Option<[u32; 3]>,
 }
 
 fn literal_string(words: &[u32]) -> String {
@@ -127,6 +136,12 @@ impl Module {
                 OP_VARIABLE => {
                     m.variables.insert(args[1], (args[0], args[2]));
                 }
+                OP_EXECUTION_MODE if args[1] == EXECUTION_MODE_LOCAL_SIZE => {
+                    m.local_size = Some([args[2], args[3], args[4]]);
+                }
+                OP_EXECUTION_MODE_ID if args[1] == EXECUTION_MODE_LOCAL_SIZE_ID => {
+                    m.local_size_ids = Some([args[2], args[3], args[4]]);
+                }
                 _ => {}
             }
             i += count;
@@ -136,15 +151,19 @@ impl Module {
 
     /// The explicitly laid-out struct (the one with Offset decorations) named `name`.
     pub fn struct_id(&self, name: &str) -> u32 {
-        *self
-            .types
+        self.find_struct(name)
+            .unwrap_or_else(|| panic!("no laid-out struct {name} in the shader"))
+    }
+
+    /// The laid-out struct named `name`, if the shader has one.
+    pub fn find_struct(&self, name: &str) -> Option<u32> {
+        self.types
             .iter()
             .filter(|(id, t)| {
                 t[0] == OP_TYPE_STRUCT && self.names.get(id).is_some_and(|n| n == name)
             })
-            .map(|(id, _)| id)
-            .find(|id| self.member_offsets.contains_key(&(**id, 0)))
-            .unwrap_or_else(|| panic!("no laid-out struct {name} in the shader"))
+            .map(|(id, _)| *id)
+            .find(|id| self.member_offsets.contains_key(&(*id, 0)))
     }
 
     pub fn size_of(&self, id: u32) -> u32 {
@@ -165,6 +184,40 @@ impl Module {
             }
             op => panic!("size of type op {op}"),
         }
+    }
+
+    /// The workgroup size (LocalSize, or LocalSizeId's constants, which
+    /// glslang emits for SPIR-V 1.6).
+    pub fn local_size(&self) -> Option<[u32; 3]> {
+        self.local_size.or_else(|| {
+            let ids = self.local_size_ids?;
+            Some([
+                *self.constants.get(&ids[0])?,
+                *self.constants.get(&ids[1])?,
+                *self.constants.get(&ids[2])?,
+            ])
+        })
+    }
+
+    /// The size of the push-constant block, 0 without one: the last
+    /// member's end, as the shader reads it.
+    pub fn push_constant_bytes(&self) -> u32 {
+        self.variables
+            .values()
+            .filter(|(_, storage)| *storage == STORAGE_PUSH_CONSTANT)
+            .filter_map(|(pointer, _)| self.types.get(pointer).map(|t| t[2]))
+            .map(|block| {
+                let members = self.types[&block].len() - 1;
+                (0..members as u32)
+                    .map(|i| {
+                        self.member_offsets[&(block, i)]
+                            + self.size_of(self.types[&block][1 + i as usize])
+                    })
+                    .max()
+                    .unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0)
     }
 
     /// (member name, offset) in declaration order, and the struct's size.
@@ -256,26 +309,11 @@ mod tests {
     /// once.
     #[test]
     fn every_shader_declares_bindable_resources() {
-        for (name, spirv) in [
-            ("photon_trace", shaders::PHOTON_TRACE),
-            ("gather_fused", shaders::GATHER_FUSED),
-            ("gather_walk", shaders::GATHER_WALK),
-            ("gather_direct", shaders::GATHER_DIRECT),
-            ("gather_photons", shaders::GATHER_PHOTONS),
-            ("gather_resolve", shaders::GATHER_RESOLVE),
-            ("accumulate", shaders::ACCUMULATE),
-            ("radix_count", shaders::RADIX_COUNT),
-            ("radix_scan", shaders::RADIX_SCAN),
-            ("radix_keys", shaders::RADIX_KEYS),
-            ("radix_histogram", shaders::RADIX_HISTOGRAM),
-            ("radix_scatter", shaders::RADIX_SCATTER),
-            ("photon_permute", shaders::PHOTON_PERMUTE),
-            ("cell_table_scan", shaders::CELL_TABLE_SCAN),
-            ("test_fill", shaders::TEST_FILL),
-            ("test_image", shaders::TEST_IMAGE),
-        ] {
-            let bindings = Module::parse(spirv).unwrap().shader_bindings().unwrap();
+        for &(name, spirv) in shaders::ALL {
+            let module = Module::parse(spirv).unwrap();
+            let bindings = module.shader_bindings().unwrap();
             assert!(!bindings.is_empty(), "{name}");
+            assert!(module.local_size().is_some(), "{name}: no workgroup size");
             for (i, b) in bindings.iter().enumerate() {
                 assert!(
                     !b.name.is_empty(),

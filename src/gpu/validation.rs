@@ -97,6 +97,7 @@ unsafe extern "system" fn debug_callback(
         } else {
             "warning"
         },
+        // SAFETY: the layer passes valid, NUL-terminated strings (or null).
         id: to_string(unsafe { data.message_id_name_as_c_str() }),
         text: to_string(unsafe { data.message_as_c_str() }),
     };

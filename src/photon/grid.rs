@@ -101,7 +101,7 @@ impl Grid {
         self.dims.x * self.dims.y * self.dims.z
     }
 
-    /// `grid_cell_coords` in glsl/common.glsl, with the same arithmetic.
+    /// `grid_cell_coords` in glsl/grid.glsl, with the same arithmetic.
     pub fn cell_coords(&self, p: Vec3) -> IVec3 {
         ((p - self.min) * self.inv_cell_size)
             .floor()
@@ -109,7 +109,7 @@ impl Grid {
             .clamp(IVec3::ZERO, self.dims.as_ivec3() - 1)
     }
 
-    /// `grid_cell_index` in glsl/common.glsl.
+    /// `grid_cell_index` in glsl/grid.glsl.
     pub fn cell_index(&self, c: IVec3) -> u32 {
         let c = c.as_uvec3();
         (c.z * self.dims.y + c.y) * self.dims.x + c.x
@@ -122,7 +122,7 @@ impl Grid {
     }
 
     /// The rows (y, z) a photon at `p` is filed in, `lo ..= hi` per axis:
-    /// `grid_rows_of` in glsl/common.glsl, with the same arithmetic.
+    /// `grid_rows_of` in glsl/grid.glsl, with the same arithmetic.
     pub fn rows_of(&self, p: Vec3) -> (IVec2, IVec2) {
         let last = IVec2::new(self.dims.y as i32, self.dims.z as i32) - 1;
         let (yz, min, inv) = (
@@ -159,7 +159,7 @@ impl Grid {
         let cells = self.cell_count() as usize;
         let mut starts = vec![0u32; cells + 1];
         // The rows are worked out twice, here and below, as on the GPU:
-        // cheaper than collecting the entries (measured).
+        // cheaper than collecting the entries.
         for photon in map {
             for k in self.cells_of(photon) {
                 starts[k as usize + 1] += 1;
@@ -182,7 +182,7 @@ impl Grid {
 }
 
 /// A float's bits as a uint in the same order (`ordered_bits` in
-/// glsl/common.glsl): the sorted gather's key on the GPU.
+/// glsl/grid.glsl): the sorted gather's key on the GPU.
 pub fn ordered_bits(f: f32) -> u32 {
     let bits = f.to_bits();
     if bits & 0x8000_0000 != 0 {

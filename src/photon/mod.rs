@@ -39,7 +39,7 @@ impl Photon {
     }
 
     /// Whether the photon travelled against `n`: arrived at the side `n`
-    /// faces (`arrives_against` in glsl/common.glsl).
+    /// faces (`arrives_against` in glsl/photon_encoding.glsl).
     pub fn arrives_against(&self, n: glam::Vec3) -> bool {
         octahedral_scaled(self.direction).dot(n) < 0.0
     }
@@ -67,7 +67,7 @@ fn sign_not_zero(v: glam::Vec2) -> glam::Vec2 {
 }
 
 /// Octahedral encoding of a unit vector in 32 bits (`encode_direction` in
-/// glsl/common.glsl): two snorm16, about 1e-4 rad of error.
+/// glsl/photon_encoding.glsl): two snorm16, about 1e-4 rad of error.
 pub fn encode_direction(d: glam::Vec3) -> u32 {
     let mut p = glam::Vec2::new(d.x, d.y) / (d.x.abs() + d.y.abs() + d.z.abs());
     if d.z < 0.0 {

@@ -28,7 +28,6 @@ use std::sync::Arc;
 
 use crate::abi::{RADIX_BITS, RADIX_BLOCK};
 const RADIX_BUCKETS: u64 = crate::abi::RADIX_BUCKETS as u64;
-const GROUP: u32 = 64;
 
 pub use crate::abi::SortParams;
 
@@ -78,7 +77,7 @@ pub struct GpuSort {
 /// A 1-D dispatch of `n` invocations as a 2-D grid of 64-wide groups, so
 /// that more than 65535 groups fit (`groups_for` in glsl/radix_common.glsl).
 fn groups_for(n: u32) -> (u32, u32) {
-    let groups = n.div_ceil(GROUP).max(1);
+    let groups = n.div_ceil(crate::abi::LINEAR_GROUP).max(1);
     (groups.min(65535), groups.div_ceil(65535))
 }
 
@@ -109,10 +108,7 @@ const SORT_COUNT_BYTES: u64 = std::mem::size_of::<SortCount>() as u64;
 impl GpuSort {
     /// Pipelines and scratch for sorting up to `capacity` entries.
     pub fn new(ctx: &Arc<Context>, capacity: u32) -> Result<Self, GpuError> {
-        let push = std::mem::size_of::<SortParams>() as u32;
-        let pipeline = |name: &str, spirv: &[u8], bindings: &[&str]| {
-            ComputePipeline::new(ctx, name, spirv, bindings, push, &[])
-        };
+        let pipeline = |name: &str, spirv: &[u8]| ComputePipeline::new(ctx, name, spirv, &[]);
         let capacity = capacity.max(1);
         let usage = BufferUsage::STORAGE | BufferUsage::TRANSFER_SRC | BufferUsage::TRANSFER_DST;
         let scratch = |name: &str, words: u64| {
@@ -120,55 +116,13 @@ impl GpuSort {
         };
         let blocks = capacity.div_ceil(RADIX_BLOCK) as u64;
         Ok(Self {
-            count_pass: pipeline(
-                "radix count",
-                shaders::RADIX_COUNT,
-                &["PhotonMap", "BlockEntries"],
-            )?,
-            scan_pass: pipeline(
-                "radix scan",
-                shaders::RADIX_SCAN,
-                &["Words", "Total", "Entries"],
-            )?,
-            keys_pass: pipeline(
-                "radix keys",
-                shaders::RADIX_KEYS,
-                &["PhotonMap", "BlockOffsets", "Keys", "Values"],
-            )?,
-            histogram_pass: pipeline(
-                "radix histogram",
-                shaders::RADIX_HISTOGRAM,
-                &["Keys", "Histogram", "Count"],
-            )?,
-            scatter_pass: pipeline(
-                "radix scatter",
-                shaders::RADIX_SCATTER,
-                &[
-                    "KeysIn",
-                    "ValuesIn",
-                    "KeysOut",
-                    "ValuesOut",
-                    "Histogram",
-                    "Count",
-                ],
-            )?,
-            permute_pass: pipeline(
-                "photon permute",
-                shaders::PHOTON_PERMUTE,
-                &[
-                    "PhotonMap",
-                    "Keys",
-                    "Values",
-                    "Sorted",
-                    "CellStarts",
-                    "Count",
-                ],
-            )?,
-            cell_scan_pass: pipeline(
-                "cell table scan",
-                shaders::CELL_TABLE_SCAN,
-                &["CellStarts", "Count"],
-            )?,
+            count_pass: pipeline("radix count", shaders::RADIX_COUNT)?,
+            scan_pass: pipeline("radix scan", shaders::RADIX_SCAN)?,
+            keys_pass: pipeline("radix keys", shaders::RADIX_KEYS)?,
+            histogram_pass: pipeline("radix histogram", shaders::RADIX_HISTOGRAM)?,
+            scatter_pass: pipeline("radix scatter", shaders::RADIX_SCATTER)?,
+            permute_pass: pipeline("photon permute", shaders::PHOTON_PERMUTE)?,
+            cell_scan_pass: pipeline("cell table scan", shaders::CELL_TABLE_SCAN)?,
             keys: [
                 scratch("sort keys A", capacity as u64)?,
                 scratch("sort keys B", capacity as u64)?,

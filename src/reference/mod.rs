@@ -3,10 +3,8 @@
 //! on the same `GpuScene` data and the same random numbers. Slow and simple;
 //! tests hold the GPU to it.
 
+use crate::abi::{GatherConstants, GatherParams, PhotonPassParams, KERNEL_CONE, OUTPUT_IRRADIANCE};
 use crate::photon::{encode_direction, Photon, PhotonFate, SENTINEL_COORD};
-use crate::render::params::{
-    GatherConstants, GatherParams, PhotonPassParams, KERNEL_CONE, OUTPUT_IRRADIANCE,
-};
 use crate::scene::layout::*;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;

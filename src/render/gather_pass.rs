@@ -24,14 +24,24 @@
 //! tracing that every gather mode shares. On lavapipe it costs about a tenth
 //! more than the fused kernel (the queue's traffic and the resolve).
 
-use super::params::{
+use crate::abi::{
     DirectResult, GatherConstants, GatherParams, GatherResult, HitQueue, PixelPath, ShadingPoint,
 };
+
+/// A band's hit queue before its walk: empty, and a dispatch of no
+/// workgroups.
+const EMPTY_QUEUE: HitQueue = HitQueue {
+    groups_x: 0,
+    groups_y: 1,
+    groups_z: 1,
+    count: 0,
+};
+use super::stages::stage;
 use super::{Pass2, WORKGROUP_SIDE};
 use crate::error::{Error, Result};
 use crate::gpu::{
     Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind, Recorder,
-    StorageImage, TexelFormat, TimestampQueries,
+    StageMillis, StorageImage, TexelFormat, Timeline,
 };
 use crate::shaders;
 use std::mem::size_of;
@@ -91,7 +101,7 @@ struct Stages {
 }
 
 /// Builds one of pass 2's pipelines from its name, SPIR-V and bindings.
-type PipelineMaker<'a> = dyn Fn(&str, &[u8], &[&str]) -> Result<ComputePipeline> + 'a;
+type PipelineMaker<'a> = dyn Fn(&str, &[u8]) -> Result<ComputePipeline> + 'a;
 
 impl GatherPass {
     pub fn new(
@@ -102,30 +112,11 @@ impl GatherPass {
         storage_limit: u64,
     ) -> Result<Self> {
         let words = constants.words();
-        let pipeline = |name: &str, spirv: &[u8], bindings: &[&str]| -> Result<ComputePipeline> {
-            Ok(ComputePipeline::new(
-                ctx,
-                name,
-                spirv,
-                bindings,
-                size_of::<GatherParams>() as u32,
-                &words,
-            )?)
+        let pipeline = |name: &str, spirv: &[u8]| -> Result<ComputePipeline> {
+            Ok(ComputePipeline::new(ctx, name, spirv, words)?)
         };
         let kernels = match form {
-            Pass2::Fused => Kernels::Fused(pipeline(
-                "gather_fused",
-                shaders::GATHER_FUSED,
-                &[
-                    "SceneBuffer",
-                    "photon_texels",
-                    "cell_start_texels",
-                    "radiance_image",
-                    "GatherCounts",
-                    "scene_texels",
-                    "water_grid",
-                ],
-            )?),
+            Pass2::Fused => Kernels::Fused(pipeline("gather_fused", shaders::GATHER_FUSED)?),
             Pass2::Staged => Kernels::Staged(Box::new(Stages::new(
                 ctx,
                 &pipeline,
@@ -149,7 +140,7 @@ impl GatherPass {
         }
     }
 
-    /// Timestamps `record` writes.
+    /// Stages `record` stamps.
     pub fn timestamp_count(&self) -> u32 {
         match &self.kernels {
             Kernels::Fused(_) => 1,
@@ -157,16 +148,15 @@ impl GatherPass {
         }
     }
 
-    /// The pass: the image must be in the compute-write state; timestamps
-    /// `first ..` follow its dispatches (each stage of each band, staged),
-    /// and stamp `first - 1` must have been written just before.
+    /// The pass: the image must be in the compute-write state; `timeline`
+    /// stamps the end of each stage (`stage::GATHER` fused; each stage of
+    /// each band, staged).
     pub fn record(
         &self,
         rec: &mut Recorder<'_>,
         targets: &GatherTargets<'_>,
         params: &GatherParams,
-        queries: &TimestampQueries,
-        first: u32,
+        timeline: &mut Timeline<'_>,
     ) {
         match &self.kernels {
             Kernels::Fused(kernel) => {
@@ -188,35 +178,23 @@ impl GatherPass {
                     self.height.div_ceil(WORKGROUP_SIDE),
                     1,
                 );
-                rec.timestamp(queries, first);
+                timeline.end(rec, stage::GATHER);
             }
-            Kernels::Staged(stages) => stages.record(
-                rec,
-                targets,
-                params,
-                queries,
-                first,
-                (self.width, self.height),
-            ),
+            Kernels::Staged(stages) => {
+                stages.record(rec, targets, params, timeline, (self.width, self.height))
+            }
         }
     }
 
-    /// The stage times from the ticks `record` wrote (`ticks[first - 1]`
-    /// is the stamp before the pass); all 0 for the fused kernel.
-    pub fn stage_times(&self, queries: &TimestampQueries, ticks: &[u64], first: u32) -> StageTimes {
-        let mut t = StageTimes::default();
-        if matches!(self.kernels, Kernels::Fused(_)) {
-            return t;
+    /// The staged stages' times, summed over bands; all 0 for the fused
+    /// kernel.
+    pub fn stage_times(times: &StageMillis) -> StageTimes {
+        StageTimes {
+            walk: times.ms(stage::WALK),
+            direct: times.ms(stage::DIRECT),
+            photons: times.ms(stage::PHOTONS),
+            resolve: times.ms(stage::RESOLVE),
         }
-        for band in 0..self.band_count() {
-            let at = (first + band * STAMPS_PER_BAND) as usize;
-            let stage = |k: usize| queries.elapsed_ms(ticks[at + k - 1], ticks[at + k]);
-            t.walk += stage(0);
-            t.direct += stage(1);
-            t.photons += stage(2);
-            t.resolve += stage(3);
-        }
-        t
     }
 }
 
@@ -245,59 +223,12 @@ impl Stages {
             )));
         }
         Ok(Stages {
-            walk: pipeline(
-                "gather_walk",
-                shaders::GATHER_WALK,
-                &[
-                    "SceneBuffer",
-                    "PixelPaths",
-                    "Hits",
-                    "Queue",
-                    "scene_texels",
-                    "water_grid",
-                ],
-            )?,
+            walk: pipeline("gather_walk", shaders::GATHER_WALK)?,
             direct: (constants.direct_from_photons == 0)
-                .then(|| {
-                    pipeline(
-                        "gather_direct",
-                        shaders::GATHER_DIRECT,
-                        &[
-                            "SceneBuffer",
-                            "hits",
-                            "Queue",
-                            "DirectResults",
-                            "scene_texels",
-                            "water_grid",
-                        ],
-                    )
-                })
+                .then(|| pipeline("gather_direct", shaders::GATHER_DIRECT))
                 .transpose()?,
-            photons: pipeline(
-                "gather_photons",
-                shaders::GATHER_PHOTONS,
-                &[
-                    "SceneBuffer",
-                    "photon_texels",
-                    "cell_start_texels",
-                    "hits",
-                    "Queue",
-                    "direct_results",
-                    "GatherResults",
-                    "scene_texels",
-                    "water_grid",
-                ],
-            )?,
-            resolve: pipeline(
-                "gather_resolve",
-                shaders::GATHER_RESOLVE,
-                &[
-                    "pixel_paths",
-                    "gather_results",
-                    "radiance_image",
-                    "GatherCounts",
-                ],
-            )?,
+            photons: pipeline("gather_photons", shaders::GATHER_PHOTONS)?,
+            resolve: pipeline("gather_resolve", shaders::GATHER_RESOLVE)?,
             pixel_paths: records::<PixelPath>(ctx, "pixel paths", band_pixels)?,
             hits: records::<ShadingPoint>(ctx, "hit queue", slots)?,
             direct_results: records::<DirectResult>(ctx, "direct results", slots)?,
@@ -317,14 +248,13 @@ impl Stages {
         height.div_ceil(self.band_rows)
     }
 
-    /// Every band's four stages, four timestamps a band from `first`.
+    /// Every band's four stages, each stamped by `timeline`.
     fn record(
         &self,
         rec: &mut Recorder<'_>,
         targets: &GatherTargets<'_>,
         params: &GatherParams,
-        queries: &TimestampQueries,
-        first: u32,
+        timeline: &mut Timeline<'_>,
         (width, height): (u32, u32),
     ) {
         let groups_x = width.div_ceil(WORKGROUP_SIDE);
@@ -336,9 +266,8 @@ impl Stages {
                 band_rows: rows,
                 ..*params
             };
-            let stamp = first + band * STAMPS_PER_BAND;
             self.reset_queue(rec, band);
-            self.record_band(rec, targets, &params, queries, stamp, groups_x);
+            self.record_band(rec, targets, &params, timeline, groups_x);
         }
     }
 
@@ -360,7 +289,7 @@ impl Stages {
                 ),
             ]);
         }
-        rec.update_buffer(&self.queue, bytemuck::cast_slice(&[HitQueue::EMPTY]));
+        rec.update_buffer(&self.queue, bytemuck::cast_slice(&[EMPTY_QUEUE]));
         let mut before_walk = vec![Barrier::buffer(
             &self.queue,
             Access::TransferWrite,
@@ -378,14 +307,13 @@ impl Stages {
     }
 
     /// One band's walk, direct light, photon gather and resolve, each
-    /// followed by its timestamp from `stamp`.
+    /// stamped by `timeline`.
     fn record_band(
         &self,
         rec: &mut Recorder<'_>,
         targets: &GatherTargets<'_>,
         params: &GatherParams,
-        queries: &TimestampQueries,
-        stamp: u32,
+        timeline: &mut Timeline<'_>,
         groups_x: u32,
     ) {
         let push = bytemuck::bytes_of(params);
@@ -403,7 +331,7 @@ impl Stages {
             push,
         );
         rec.dispatch(groups_x, rows.div_ceil(WORKGROUP_SIDE), 1);
-        rec.timestamp(queries, stamp);
+        timeline.end(rec, stage::WALK);
 
         rec.barrier(&[
             Barrier::buffer(
@@ -433,7 +361,7 @@ impl Stages {
                 Access::ComputeShaderRead,
             )]);
         }
-        rec.timestamp(queries, stamp + 1);
+        timeline.end(rec, stage::DIRECT);
         rec.bind(
             &self.photons,
             &[
@@ -450,7 +378,7 @@ impl Stages {
             push,
         );
         rec.dispatch_indirect(&self.queue, 0);
-        rec.timestamp(queries, stamp + 2);
+        timeline.end(rec, stage::PHOTONS);
 
         rec.barrier(&[Barrier::memory(
             Access::ComputeShaderWrite,
@@ -467,7 +395,7 @@ impl Stages {
             push,
         );
         rec.dispatch(groups_x, rows.div_ceil(WORKGROUP_SIDE), 1);
-        rec.timestamp(queries, stamp + 3);
+        timeline.end(rec, stage::RESOLVE);
     }
 }
 

@@ -7,13 +7,13 @@
 //! - `Renderer` (here): the pipelines and buffers of one scene and settings;
 //! - `stages`: one pass's stages; `gather_pass`: pass 2, fused or staged;
 //! - `progressive`: passes, their radii and seeds, the sums read back;
-//! - `stats`: what a frame reports; `inspect`: what tests look into;
-//! - `params`: the push constants and records shared with the shaders.
+//! - `stats`: what a frame reports; `inspect`: what tests look into.
+//!
+//! The push constants and records shared with the shaders are `crate::abi`'s.
 
 mod buffers;
 mod gather_pass;
 mod inspect;
-pub mod params;
 pub mod progressive;
 mod settings;
 mod stages;
@@ -42,6 +42,7 @@ pub use stats::{
 
 use progressive::{pass_seed, PassTotals};
 
+use crate::abi::{AccumulateParams, GatherConstants, GatherParams, PhotonPassParams};
 use crate::error::{Error, Result};
 use crate::gpu::{
     Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind, Recorder,
@@ -51,9 +52,13 @@ use crate::photon::radix::{GpuSort, SortKey};
 use crate::photon::{sort_photon_map, Grid, Photon};
 use crate::scene::{GpuScene, Scene};
 use crate::shaders;
-use params::{
-    AccumulateParams, GatherConstants, GatherParams, PhotonPassParams, COUNT_FROM_SCENE, LOOP_PROBE,
-};
+
+/// A count constant's default: the shaders read the count from the scene.
+const COUNT_FROM_SCENE: u32 = u32::MAX;
+
+/// The probe loop's iteration count (`loop_probe` in both passes' push
+/// constants): any count the compiler cannot see; 2 costs least.
+const LOOP_PROBE: u32 = 2;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -89,6 +94,9 @@ pub struct Renderer {
     /// Aimed emission's cell table (a placeholder word when uniform).
     emit_cells: Vec<u32>,
     emit_buffer: Buffer,
+    /// Host-visible staging for the scene and the table, made once: every
+    /// `set_time` writes the moved scene through it.
+    scene_staging: Buffer,
     map: MapBuffers,
     frame: ImageBuffers,
     /// Adds a pass into the frame's sums.
@@ -154,9 +162,9 @@ impl Renderer {
         )?;
         // Pass 1's three stamps, the upload's (or the sort's) one, pass 2's,
         // and the readback's.
-        let timestamp_count = 4 + gather_pass.timestamp_count() + 1;
+        let timestamp_count = stages::timestamp_capacity(&gather_pass);
         let (water_sim, no_water_grid) = water_grids(ctx, scene, settings)?;
-        let renderer = Self {
+        let mut renderer = Self {
             settings: settings.clone(),
             water: scene.water.clone(),
             water_sim,
@@ -169,16 +177,7 @@ impl Renderer {
                 ctx,
                 "photon_trace",
                 shaders::PHOTON_TRACE,
-                &[
-                    "SceneBuffer",
-                    "PhotonMap",
-                    "PhotonCounters",
-                    "EmitCells",
-                    "scene_texels",
-                    "water_grid",
-                ],
-                std::mem::size_of::<PhotonPassParams>() as u32,
-                &gather_constants.words(),
+                gather_constants.words(),
             )?,
             gather_pass,
             gather_constants,
@@ -199,18 +198,18 @@ impl Renderer {
                 BufferUsage::STORAGE | BufferUsage::TRANSFER_DST,
                 MemoryKind::DeviceLocal,
             )?,
+            scene_staging: Buffer::new(
+                ctx,
+                "scene upload",
+                (std::mem::size_of::<GpuScene>() + emit_cells.len().max(1) * 4) as u64,
+                BufferUsage::TRANSFER_SRC,
+                MemoryKind::Upload,
+            )?,
             gpu_scene,
             emit_cells,
             map,
             frame: ImageBuffers::new(ctx, settings.size.width, settings.size.height)?,
-            accumulate: ComputePipeline::new(
-                ctx,
-                "accumulate",
-                shaders::ACCUMULATE,
-                &["pass_image", "PassCounts", "RadianceSum", "CountSum"],
-                std::mem::size_of::<AccumulateParams>() as u32,
-                &[],
-            )?,
+            accumulate: ComputePipeline::new(ctx, "accumulate", shaders::ACCUMULATE, &[])?,
             passes: 0,
             pass_index: 0,
             totals: PassTotals::default(),
@@ -289,8 +288,9 @@ impl Renderer {
         self.settings.seed = seed;
     }
 
-    /// The scene and the emission table, once, before any frame.
-    fn upload_scene(&self) -> Result<()> {
+    /// The scene and the emission table, before the first frame and after
+    /// each `set_time`, through the staging made with the renderer.
+    fn upload_scene(&mut self) -> Result<()> {
         let scene_bytes = std::mem::size_of::<GpuScene>() as u64;
         let cells: Vec<u32> = if self.emit_cells.is_empty() {
             vec![0]
@@ -298,19 +298,18 @@ impl Renderer {
             self.emit_cells.clone()
         };
         let cell_bytes = cells.len() as u64 * 4;
-        let mut staging = Buffer::new(
-            &self.ctx,
-            "scene upload",
-            scene_bytes + cell_bytes,
-            BufferUsage::TRANSFER_SRC,
-            MemoryKind::Upload,
-        )?;
         let mut bytes = bytemuck::bytes_of(&self.gpu_scene).to_vec();
         bytes.extend_from_slice(bytemuck::cast_slice(&cells));
-        staging.write(&bytes)?;
+        self.scene_staging.write(&bytes)?;
+        let staging = &self.scene_staging;
         self.ctx.submit_and_wait(|rec| {
-            rec.copy_buffer(&staging, &self.scene_buffer, scene_bytes);
-            rec.copy_buffer_region(&staging, scene_bytes, &self.emit_buffer, 0, cell_bytes);
+            // The last frame's passes read the scene; then the copies.
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderRead,
+                Access::TransferWrite,
+            )]);
+            rec.copy_buffer(staging, &self.scene_buffer, scene_bytes);
+            rec.copy_buffer_region(staging, scene_bytes, &self.emit_buffer, 0, cell_bytes);
             rec.barrier(&[Barrier::memory(
                 Access::TransferWrite,
                 Access::ComputeShaderRead,

@@ -182,10 +182,14 @@ impl Renderer {
         })
     }
 
-    /// The mean of the passes so far (at least one), read back from the
-    /// sums on the device, with what they cost.
+    /// The mean of the passes so far, read back from the sums on the
+    /// device, with what they cost; an error before the first pass.
     pub fn frame(&self) -> Result<Frame> {
-        assert!(self.passes > 0, "Renderer::frame before any pass");
+        if self.passes == 0 {
+            return Err(Error::InvalidSettings(
+                "no pass has been rendered yet; call add_pass (or render) first".into(),
+            ));
+        }
         let start = Instant::now();
         let readback_ms = self.read_back_sums()?;
         let sums = self.frame.image_readback.read_vec::<[f32; 4]>()?;
@@ -233,10 +237,9 @@ impl Renderer {
 
     /// The sums over passes into readback staging; returns its GPU time.
     pub(super) fn read_back_sums(&self) -> Result<f64> {
-        let q = &self.timestamps;
+        let mut timeline = crate::gpu::Timeline::new(&self.timestamps);
         self.ctx.submit_and_wait(|rec| {
-            rec.reset_queries(q);
-            rec.timestamp(q, 0);
+            timeline.start(rec);
             rec.barrier(&[
                 Barrier::buffer(
                     &self.frame.radiance_sum,
@@ -260,10 +263,9 @@ impl Renderer {
                 self.frame.count_sum.size(),
             );
             rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
-            rec.timestamp(q, 1);
+            timeline.end(rec, super::stages::stage::READBACK);
             Ok(())
         })?;
-        let ticks = q.read_ticks(2)?;
-        Ok(q.elapsed_ms(ticks[0], ticks[1]))
+        Ok(timeline.read()?.ms(super::stages::stage::READBACK))
     }
 }

@@ -311,8 +311,7 @@ impl Settings {
     }
 }
 
-/// The photon pass's workgroups are this many invocations a side.
-pub(super) const WORKGROUP_SIDE: u32 = 8;
+pub(super) use crate::abi::WORKGROUP_SIDE;
 pub(super) const PHOTON_BYTES: u64 = std::mem::size_of::<Photon>() as u64;
 /// Per pixel: photons visited, queries, photons contributing, and the mark
 /// its pass writes when it finishes the pixel.

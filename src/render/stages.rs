@@ -1,9 +1,37 @@
 //! One pass's stages as the method has them: pass 1 (trace photons), the
 //! download into staging, the CPU sort, the upload, pass 2 (the gather) and
 //! its sums; or, with the GPU sort, all of it in one submission. Each stage
-//! records its commands and reads its timestamps.
+//! records its commands and is timed by name (`stage`, `gpu::Timeline`).
 
 use super::*;
+use crate::gpu::{StageMillis, Timeline};
+
+/// The names a pass's timeline gives its stages.
+pub(super) mod stage {
+    use crate::gpu::StageName;
+    pub const PHOTON_PASS: StageName = "photon pass";
+    pub const DOWNLOAD: StageName = "download";
+    pub const UPLOAD: StageName = "upload";
+    pub const GPU_SORT: StageName = "gpu sort";
+    /// Pass 2 as one kernel.
+    pub const GATHER: StageName = "gather";
+    /// Pass 2's staged stages, band by band.
+    pub const WALK: StageName = "gather walk";
+    pub const DIRECT: StageName = "gather direct";
+    pub const PHOTONS: StageName = "gather photons";
+    pub const RESOLVE: StageName = "gather resolve";
+    /// All of pass 2, in either form.
+    pub const PASS_2: [StageName; 5] = [GATHER, WALK, DIRECT, PHOTONS, RESOLVE];
+    pub const ACCUMULATE: StageName = "accumulate";
+    /// The sums over passes copied to host-visible staging.
+    pub const READBACK: StageName = "readback";
+}
+
+/// Timestamps a pass's timeline needs at most: the start, the photon pass,
+/// the sort or upload, pass 2's stages and the sums.
+pub(super) fn timestamp_capacity(gather_pass: &GatherPass) -> u32 {
+    1 + 2 + gather_pass.timestamp_count() + 1
+}
 
 /// Pass 1's results as the host sees them.
 pub(super) struct Traced {
@@ -107,17 +135,14 @@ impl Renderer {
     }
 
     /// Pass 2 over `map`, and its image and gather counts added into the
-    /// sums over passes. Timestamps `first ..` (after each stage of each
-    /// band, see `GatherPass::record`) and one after the sums; `first - 1`
-    /// must have been written just before.
+    /// sums over passes, each stage stamped by `timeline`.
     pub(super) fn record_gather(
         &self,
         rec: &mut Recorder<'_>,
         map: &Buffer,
         photon_count: u32,
-        first: u32,
+        timeline: &mut Timeline<'_>,
     ) {
-        let q = &self.timestamps;
         rec.fill_buffer(&self.frame.gather_counts, 0);
         rec.barrier(&[
             Barrier::image(
@@ -140,8 +165,7 @@ impl Renderer {
             gather_counts: &self.frame.gather_counts,
         };
         self.gather_pass
-            .record(rec, &targets, &self.gather_params(photon_count), q, first);
-        let accumulated = first + self.gather_pass.timestamp_count();
+            .record(rec, &targets, &self.gather_params(photon_count), timeline);
         rec.barrier(&[
             Barrier::image(
                 &self.frame.image,
@@ -197,39 +221,36 @@ impl Renderer {
             height.div_ceil(WORKGROUP_SIDE),
             1,
         );
-        rec.timestamp(q, accumulated);
+        timeline.end(rec, stage::ACCUMULATE);
     }
 
-    /// Pass 2's times from the ticks of a frame whose gather stamps start at
-    /// `first`.
-    pub(super) fn gathered_times(&self, ticks: &[u64], first: u32) -> (f64, StageTimes, f64) {
-        let q = &self.timestamps;
-        let accumulated = (first + self.gather_pass.timestamp_count()) as usize;
-        let stages = self.gather_pass.stage_times(q, ticks, first);
-        let gather_ms = q.elapsed_ms(ticks[first as usize - 1], ticks[accumulated - 1]);
-        let accumulate_ms = q.elapsed_ms(ticks[accumulated - 1], ticks[accumulated]);
-        (gather_ms, stages, accumulate_ms)
+    /// Pass 2's times: in all, by stage (staged), and the sums'.
+    pub(super) fn gathered_times(times: &StageMillis) -> (f64, StageTimes, f64) {
+        (
+            times.sum(&stage::PASS_2),
+            GatherPass::stage_times(times),
+            times.ms(stage::ACCUMULATE),
+        )
     }
 
     /// Pass 1, then the download of the counters (and of the map, for the
     /// CPU sort) into host-visible staging. One submission.
     pub(super) fn trace_photons(&self, download: bool) -> Result<Traced> {
-        let q = &self.timestamps;
+        let mut timeline = Timeline::new(&self.timestamps);
         self.ctx.submit_and_wait(|rec| {
-            rec.reset_queries(q);
-            rec.timestamp(q, 0);
+            timeline.start(rec);
             self.record_photon_pass(rec);
-            rec.timestamp(q, 1);
+            timeline.end(rec, stage::PHOTON_PASS);
             self.record_download(rec, download);
-            rec.timestamp(q, 2);
+            timeline.end(rec, stage::DOWNLOAD);
             Ok(())
         })?;
-        let ticks = q.read_ticks(3)?;
+        let times = timeline.read()?;
         Ok(Traced {
             counts: self.read_counters()?,
-            photon_pass_ms: q.elapsed_ms(ticks[0], ticks[1]),
+            photon_pass_ms: times.ms(stage::PHOTON_PASS),
             download_ms: if download {
-                q.elapsed_ms(ticks[1], ticks[2])
+                times.ms(stage::DOWNLOAD)
             } else {
                 0.0
             },
@@ -317,10 +338,9 @@ impl Renderer {
         } else {
             0
         };
-        let q = &self.timestamps;
+        let mut timeline = Timeline::new(&self.timestamps);
         self.ctx.submit_and_wait(|rec| {
-            rec.reset_queries(q);
-            rec.timestamp(q, 0);
+            timeline.start(rec);
             if sorted.is_some() {
                 // The previous frame's gather read these; then the upload.
                 rec.barrier(&[Barrier::memory(
@@ -346,14 +366,14 @@ impl Renderer {
                     Access::ComputeShaderRead,
                 )]);
             }
-            rec.timestamp(q, 1);
-            self.record_gather(rec, map, photon_count, 2);
+            timeline.end(rec, stage::UPLOAD);
+            self.record_gather(rec, map, photon_count, &mut timeline);
             Ok(())
         })?;
-        let ticks = q.read_ticks(2 + self.gather_pass.timestamp_count() + 1)?;
-        let (gather_ms, stages, accumulate_ms) = self.gathered_times(&ticks, 2);
+        let times = timeline.read()?;
+        let (gather_ms, stages, accumulate_ms) = Self::gathered_times(&times);
         Ok(Gathered {
-            upload_ms: q.elapsed_ms(ticks[0], ticks[1]),
+            upload_ms: times.ms(stage::UPLOAD),
             gather_ms,
             stages,
             accumulate_ms,
@@ -368,17 +388,16 @@ impl Renderer {
         let sort = self.gpu_sort.as_ref().expect("GPU sort pipelines");
         let count = self.settings.photon_count() as u32;
         let key = self.sort_key();
-        let q = &self.timestamps;
+        let mut timeline = Timeline::new(&self.timestamps);
         self.ctx.submit_and_wait(|rec| {
-            rec.reset_queries(q);
-            rec.timestamp(q, 0);
+            timeline.start(rec);
             // The previous frame's gather read the sorted map and the table.
             rec.barrier(&[Barrier::memory(
                 Access::ComputeShaderRead,
                 Access::ComputeShaderWrite,
             )]);
             self.record_photon_pass(rec);
-            rec.timestamp(q, 1);
+            timeline.end(rec, stage::PHOTON_PASS);
             sort.record(
                 rec,
                 &self.map.photons,
@@ -391,18 +410,18 @@ impl Renderer {
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderRead,
             )]);
-            rec.timestamp(q, 2);
+            timeline.end(rec, stage::GPU_SORT);
             // Every slot: sentinels sort last and are never within ε.
-            self.record_gather(rec, &self.map.sorted_photons, count, 3);
+            self.record_gather(rec, &self.map.sorted_photons, count, &mut timeline);
             self.record_download(rec, false);
             Ok(())
         })?;
-        let ticks = q.read_ticks(3 + self.gather_pass.timestamp_count() + 1)?;
-        let (gather_ms, stages, accumulate_ms) = self.gathered_times(&ticks, 3);
+        let times = timeline.read()?;
+        let (gather_ms, stages, accumulate_ms) = Self::gathered_times(&times);
         Ok((
             Traced {
                 counts: self.read_counters()?,
-                photon_pass_ms: q.elapsed_ms(ticks[0], ticks[1]),
+                photon_pass_ms: times.ms(stage::PHOTON_PASS),
                 download_ms: 0.0,
                 download_bytes: 0,
             },
@@ -410,7 +429,7 @@ impl Renderer {
                 count,
                 sort_ms: 0.0,
                 host_copy_ms: 0.0,
-                gpu_sort_ms: q.elapsed_ms(ticks[1], ticks[2]),
+                gpu_sort_ms: times.ms(stage::GPU_SORT),
             },
             Gathered {
                 upload_ms: 0.0,

@@ -56,26 +56,14 @@ impl WaterSim {
                 TexelFormat::R32Uint,
             )
         };
-        let pipeline = |name: &str, spirv: &[u8], bindings: &[&str], push: usize| {
-            ComputePipeline::new(ctx, name, spirv, bindings, push as u32, &[])
-        };
+        let pipeline = |name: &str, spirv: &[u8]| ComputePipeline::new(ctx, name, spirv, &[]);
         let dt = sim
             .stable_step(water)
             .map_err(|e| Error::InvalidSettings(format!("the water simulation's {e}")))?;
         let mut this = Self {
-            step: pipeline(
-                "water_step",
-                shaders::WATER_STEP,
-                &["Previous", "Current", "Next"],
-                std::mem::size_of::<WaterStepParams>(),
-            )?,
-            drop: pipeline(
-                "water_drop",
-                shaders::WATER_DROP,
-                &["Current", "Previous"],
-                std::mem::size_of::<WaterDropParams>(),
-            )?,
-            bounds: pipeline("water_bounds", shaders::WATER_BOUNDS, &["Grid"], 4)?,
+            step: pipeline("water_step", shaders::WATER_STEP)?,
+            drop: pipeline("water_drop", shaders::WATER_DROP)?,
+            bounds: pipeline("water_bounds", shaders::WATER_BOUNDS)?,
             layers: [
                 layer("water grid 0")?,
                 layer("water grid 1")?,

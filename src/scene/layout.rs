@@ -1,4 +1,5 @@
-//! The scene as the shaders see it (`glsl/common.glsl`, std430). Field order
+//! The scene as the shaders see it (abi.glsl, generated from `crate::abi`;
+//! read in glsl/scene.glsl). Field order
 //! and padding mirror the GLSL exactly; tests/layout.rs checks the offsets
 //! against the compiled SPIR-V.
 
@@ -14,7 +15,7 @@ pub const MAX_MATERIALS: usize = abi::MAX_MATERIALS as usize;
 pub const MAX_PRIMITIVES: usize = abi::MAX_PRIMITIVES as usize;
 /// One texel of the scene buffer's texel view: four 32-bit words. The
 /// shaders read the scene's arrays as texels (glsl/scene.glsl), from the
-/// texels `SCENE_*_TEXEL` in glsl/common.glsl (tests/layout.rs checks them
+/// texels `SCENE_*_TEXEL`, generated into abi.glsl from the structs' offsets (tests/layout.rs checks them
 /// against `offset_of!`).
 pub const SCENE_TEXEL_BYTES: usize = 16;
 
@@ -25,7 +26,7 @@ pub use abi::{
     SHAPE_SPHERE,
 };
 
-// `GpuScene::features` bits (FEATURE_* in glsl/common.glsl).
+// `GpuScene::features` bits (FEATURE_* in `crate::abi`).
 pub const fn feature_shape(shape: u32) -> u32 {
     abi::FEATURE_SHAPE_BASE << shape
 }
@@ -413,8 +414,8 @@ fn gpu_light(light: &Light, begin: u32, end: u32) -> GpuLight {
     g
 }
 
-/// The shape as the shaders test rays against it (`Primitive` in
-/// glsl/common.glsl), with what every test would otherwise recompute done
+/// The shape as the shaders test rays against it (`Primitive`,
+/// generated from `crate::abi`), with what every test would otherwise recompute done
 /// once here: a rect's unit normal and its edges scaled by 1 / |edge|².
 fn primitive(shape: &Shape) -> GpuPrimitive {
     let zero = Vec3::ZERO;

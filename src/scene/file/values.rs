@@ -5,27 +5,8 @@ use crate::limits::{shown, MAX_MAGNITUDE, MIN_POSITIVE};
 use glam::{Vec2, Vec3};
 use serde::de::{self, Deserializer};
 use serde::Deserialize;
-use std::fmt;
 
-/// Accepts integers and floats alike (TOML's `1` is an integer), so that a
-/// type error reads "expected a number".
-pub(super) struct NumberVisitor;
-
-impl de::Visitor<'_> for NumberVisitor {
-    type Value = f64;
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("a number")
-    }
-    fn visit_f64<E>(self, v: f64) -> Result<f64, E> {
-        Ok(v)
-    }
-    fn visit_i64<E>(self, v: i64) -> Result<f64, E> {
-        Ok(v as f64)
-    }
-    fn visit_u64<E>(self, v: u64) -> Result<f64, E> {
-        Ok(v as f64)
-    }
-}
+pub(super) use crate::limits::NumberVisitor;
 
 macro_rules! checked_number {
     ($name:ident, $what:literal, $ok:expr) => {
