@@ -4,6 +4,12 @@
 use crate::gpu::GpuError;
 use std::path::PathBuf;
 
+impl From<crate::settings::InvalidSettings> for Error {
+    fn from(e: crate::settings::InvalidSettings) -> Self {
+        Error::InvalidSettings(e.0)
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error(transparent)]

@@ -17,6 +17,7 @@ pub mod reference;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod settings;
 pub mod shaders;
 pub mod spectrum;
 

@@ -245,7 +245,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
     let overrides = args.settings.over(&file);
     let base = Settings::with(&overrides);
-    base.validate()?;
+    base.validate().map_err(caustics::Error::from)?;
     let mut outputs = Outputs::claim(args)?;
     super::interrupt::install(false);
 

@@ -106,7 +106,7 @@ pub fn load_scene(
 pub(super) fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Settings)> {
     let (scene, file) = load_scene(args.scene.as_deref(), args.light)?;
     let settings = Settings::with(&args.settings.over(&file));
-    settings.validate()?;
+    settings.validate().map_err(caustics::Error::from)?;
     Ok((scene, settings))
 }
 

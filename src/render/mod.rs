@@ -30,12 +30,12 @@ pub use crate::limits::{
 pub use crate::modes::{
     DirectLight, Emission, GatherMode, Kernel, ModeName, Output, Pass2, SortMode,
 };
-pub use progressive::{Budget, DEFAULT_ALPHA};
-use settings::{check_scene_ranges, storage_limit, PHOTON_BYTES, WORKGROUP_SIDE};
-pub use settings::{
-    help_with_default, max_photon_map_side, ImageSize, RenderOverrides, Seed, SettingValue,
-    Settings,
+pub use crate::settings::{
+    help_with_default, ImageSize, RenderOverrides, Seed, SettingValue, Settings,
 };
+pub use progressive::{Budget, DEFAULT_ALPHA};
+pub use settings::max_photon_map_side;
+use settings::{check_scene_ranges, storage_limit, PHOTON_BYTES, WORKGROUP_SIDE};
 pub use stats::{
     GatherStats, PhotonStats, ProgressiveStats, SettingsStats, Stats, Timings, TransferStats,
 };

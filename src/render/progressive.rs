@@ -10,10 +10,7 @@ use super::stats::Timings;
 use super::*;
 use crate::sampling::pcg_hash;
 
-/// Knaus and Zwicker's α: how much of the radius each pass keeps; 2/3 is
-/// their recommendation (the asymptotically optimal trade of noise and
-/// bias for a smooth density).
-pub const DEFAULT_ALPHA: f32 = 2.0 / 3.0;
+pub use crate::settings::DEFAULT_ALPHA;
 
 /// The seed of every random number of pass `pass` (photons, camera
 /// samples, shadow rays): the render's own in pass 0, so a one-pass render

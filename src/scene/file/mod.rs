@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 pub struct SceneFile {
     pub scene: Scene,
     /// The file's `[render]` section: settings that flags override.
-    pub render: crate::render::RenderOverrides,
+    pub render: crate::settings::RenderOverrides,
 }
 
 /// What is wrong with a scene file, and where.

@@ -10,7 +10,7 @@ use toml::Spanned;
 #[serde(deny_unknown_fields)]
 pub(super) struct SceneSpec {
     #[serde(default)]
-    pub(super) render: crate::render::RenderOverrides,
+    pub(super) render: crate::settings::RenderOverrides,
     pub(super) camera: Spanned<CameraSpec>,
     #[serde(default)]
     pub(super) light: Vec<Spanned<LightSpec>>,
