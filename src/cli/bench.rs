@@ -333,9 +333,10 @@ fn animate(
     outputs: &mut Outputs,
 ) -> anyhow::Result<String> {
     // An animation's frame is a pass of an interactive size: 256² photons
-    // unless given.
+    // unless the flag says otherwise (a scene file's photons are for renders).
     let settings = Settings {
-        photon_map_side: overrides
+        photon_map_side: args
+            .settings
             .photons
             .map_or(AnimateConfig::DEFAULT_PHOTON_MAP_SIDE, |p| p.0),
         ..Settings::with(overrides)
