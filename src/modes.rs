@@ -65,8 +65,27 @@ pub enum SortMode {
     /// The paper's: download through staging, sort on the CPU, upload.
     Cpu,
     /// A radix sort on the device: the frame never crosses the bus.
-    #[default]
     Gpu,
+    /// By the device: cpu on a CPU device (lavapipe, where the radix
+    /// sort's passes cost more than the round trip and the host sort on
+    /// every core), gpu on a GPU.
+    #[default]
+    Auto,
+}
+
+impl SortMode {
+    /// The sort `Auto` stands for on a device of this kind, and why; the
+    /// others as they are.
+    pub fn resolve(self, cpu_device: bool) -> (SortMode, &'static str) {
+        match (self, cpu_device) {
+            (SortMode::Auto, true) => (
+                SortMode::Cpu,
+                "auto: a CPU device, whose radix sort costs more than the host's",
+            ),
+            (SortMode::Auto, false) => (SortMode::Gpu, "auto: a GPU sorts on the device"),
+            (chosen, _) => (chosen, "as asked"),
+        }
+    }
 }
 
 /// How pass 2 is run (see `gather_pass`): the same image either way.

@@ -248,10 +248,11 @@ render_settings! {
     /// the ε-slab (the paper's); grid: visit the grid cells the ε-ball
     /// overlaps.
     gather => gather: GatherMode = GatherMode::Grid;
-    /// Where the map is sorted: cpu (download, sort, upload: the paper's) or
-    /// gpu (a radix sort on the device, no bus round trip); with the naive
-    /// gather, cpu unless given.
-    sort => sort: SortMode = SortMode::Gpu;
+    /// Where the map is sorted: cpu (download, sort on every core, upload:
+    /// the paper's), gpu (a radix sort on the device, no bus round trip), or
+    /// auto (cpu on a CPU device such as lavapipe, gpu on a GPU; the stats
+    /// say which and why); with the naive gather, cpu unless given.
+    sort => sort: SortMode = SortMode::Auto;
     /// uniform: the lights emit everywhere (the paper's); aimed: only toward
     /// the specular objects, photons weighted by the share they stand for;
     /// with --direct photons, uniform unless given.

@@ -10,6 +10,8 @@ use std::ffi::CStr;
 pub struct DeviceInfo {
     pub name: String,
     pub device_type: String,
+    /// A CPU implementation (VK_PHYSICAL_DEVICE_TYPE_CPU: lavapipe).
+    pub cpu_device: bool,
     pub driver: String,
     pub api_version: String,
     pub max_storage_buffer_range: u64,
@@ -136,6 +138,7 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
     DeviceInfo {
         name: c_str(props.device_name_as_c_str()),
         device_type: format!("{:?}", props.device_type),
+        cpu_device: props.device_type == vk::PhysicalDeviceType::CPU,
         driver: format!(
             "{} {}",
             c_str(driver.driver_name_as_c_str()),

@@ -156,28 +156,107 @@ impl Grid {
     /// by cell (stable, O(entries + cells)). Returns the entries in cell
     /// order and the table: cell c holds `[starts[c], starts[c + 1])`.
     pub fn sort_into_cells(&self, map: &[Photon]) -> (Vec<Photon>, Vec<u32>) {
-        let cells = self.cell_count() as usize;
-        let mut starts = vec![0u32; cells + 1];
-        // The rows are worked out twice, here and below, as on the GPU:
-        // cheaper than collecting the entries.
-        for photon in map {
-            for k in self.cells_of(photon) {
-                starts[k as usize + 1] += 1;
-            }
-        }
-        for c in 0..cells {
-            starts[c + 1] += starts[c];
-        }
-        let mut next = starts.clone();
-        let mut sorted = vec![Photon::default(); starts[cells] as usize];
-        for photon in map {
-            for k in self.cells_of(photon) {
-                sorted[next[k as usize] as usize] = *photon;
-                next[k as usize] += 1;
-            }
-        }
-        debug_assert!(sorted.iter().all(|p| p.flags == PhotonFate::Stored as u32));
+        let mut sorted = Vec::new();
+        let mut starts = Vec::new();
+        self.sort_into_cells_on(map, &mut sorted, &mut starts, 1);
         (sorted, starts)
+    }
+
+    /// `sort_into_cells` on `threads` threads, into vectors kept between
+    /// calls (no allocation once they have grown). Each thread counts and
+    /// then files one contiguous share of the map; a cell takes the first
+    /// share's entries first, so the result is the one-thread sort's, entry
+    /// for entry.
+    pub fn sort_into_cells_on(
+        &self,
+        map: &[Photon],
+        sorted: &mut Vec<Photon>,
+        starts: &mut Vec<u32>,
+        threads: usize,
+    ) {
+        let cells = self.cell_count() as usize;
+        let threads = threads.clamp(1, map.len().div_ceil(1 << 14).max(1));
+        let shares: Vec<&[Photon]> = map.chunks(map.len().div_ceil(threads).max(1)).collect();
+        // Per share, its entries in each cell, then where its first goes.
+        // The rows are worked out twice, counting and filing, as on the
+        // GPU: cheaper than collecting the entries.
+        let count = |share: &[Photon]| {
+            let mut counts = vec![0u32; cells];
+            for photon in share {
+                for k in self.cells_of(photon) {
+                    counts[k as usize] += 1;
+                }
+            }
+            counts
+        };
+        let mut next: Vec<Vec<u32>> = if shares.len() > 1 {
+            std::thread::scope(|scope| {
+                let counting: Vec<_> = shares.iter().map(|s| scope.spawn(|| count(s))).collect();
+                counting
+                    .into_iter()
+                    .map(|h| h.join().expect("count"))
+                    .collect()
+            })
+        } else {
+            shares.iter().map(|s| count(s)).collect()
+        };
+        starts.clear();
+        starts.resize(cells + 1, 0);
+        let mut total = 0u32;
+        for c in 0..cells {
+            starts[c] = total;
+            for share in next.iter_mut() {
+                let n = share[c];
+                share[c] = total;
+                total += n;
+            }
+        }
+        starts[cells] = total;
+        sorted.clear();
+        sorted.reserve(total as usize);
+        let out = SharedSlots(sorted.as_mut_ptr());
+        let file = |share: &[Photon], next: &mut [u32]| {
+            for photon in share {
+                for k in self.cells_of(photon) {
+                    let slot = next[k as usize] as usize;
+                    next[k as usize] += 1;
+                    // SAFETY: the offsets give every entry of every share
+                    // its own slot below `total`, within the reserved
+                    // capacity, so no two writes (of any thread) meet.
+                    unsafe { out.write(slot, *photon) };
+                }
+            }
+        };
+        if shares.len() > 1 {
+            std::thread::scope(|scope| {
+                for (share, next) in shares.iter().zip(next.iter_mut()) {
+                    scope.spawn(|| file(share, next));
+                }
+            });
+        } else if let (Some(share), Some(next)) = (shares.first(), next.first_mut()) {
+            file(share, next);
+        }
+        // SAFETY: the shares' entries, `total` of them, were written each to
+        // its own slot below `total`, within the capacity reserved above.
+        unsafe { sorted.set_len(total as usize) };
+        debug_assert!(sorted.iter().all(|p| p.flags == PhotonFate::Stored as u32));
+    }
+}
+
+/// The sorted entries, written by several threads at disjoint slots.
+#[derive(Clone, Copy)]
+struct SharedSlots(*mut Photon);
+
+// SAFETY: the threads that share it write disjoint slots (see its use).
+unsafe impl Send for SharedSlots {}
+// SAFETY: as above; nothing reads through it.
+unsafe impl Sync for SharedSlots {}
+
+impl SharedSlots {
+    /// # Safety
+    /// `slot` is within the vector's capacity, and no other write goes to it.
+    unsafe fn write(self, slot: usize, photon: Photon) {
+        self.0.add(slot).write(photon);
     }
 }
 
@@ -195,6 +274,39 @@ pub fn ordered_bits(f: f32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_threaded_cell_sort_is_the_one_thread_sort() {
+        let grid = Grid::for_radius(Vec3::splat(-1.0), Vec3::splat(1.0), 0.02);
+        let mut state = 12345u32;
+        let mut next = || {
+            state = state.wrapping_mul(747796405).wrapping_add(2891336453);
+            (state >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
+        };
+        let map: Vec<Photon> = (0..100_000)
+            .map(|i| Photon {
+                position: [next(), next(), next()],
+                flags: if i % 7 == 0 {
+                    PhotonFate::Escaped
+                } else {
+                    PhotonFate::Stored
+                } as u32,
+                power: [i as f32, 0.0, 0.0],
+                direction: i,
+            })
+            .collect();
+        let (one, one_starts) = grid.sort_into_cells(&map);
+        let (mut many, mut many_starts) = (Vec::new(), Vec::new());
+        for threads in [2, 3, 8] {
+            grid.sort_into_cells_on(&map, &mut many, &mut many_starts, threads);
+            assert_eq!(many_starts, one_starts, "{threads} threads");
+            assert!(
+                bytemuck::cast_slice::<Photon, u8>(&many)
+                    == bytemuck::cast_slice::<Photon, u8>(&one),
+                "{threads} threads"
+            );
+        }
+    }
 
     #[test]
     fn ordered_bits_keep_the_order_of_floats() {

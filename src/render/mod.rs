@@ -62,6 +62,14 @@ const LOOP_PROBE: u32 = 2;
 use std::sync::Arc;
 use std::time::Instant;
 
+/// The CPU grid sort's output, kept from pass to pass so that no pass
+/// allocates (or page-faults) it anew, and the threads it runs on.
+struct HostSort {
+    sorted: Vec<Photon>,
+    starts: Vec<u32>,
+    threads: usize,
+}
+
 /// One rendered frame: linear radiance (rgba32f, row-major, top row first)
 /// and what it cost.
 pub struct Frame {
@@ -101,6 +109,10 @@ pub struct Renderer {
     frame: ImageBuffers,
     /// Adds a pass into the frame's sums.
     accumulate: ComputePipeline,
+    /// The CPU sort's vectors, kept between passes, and its threads.
+    host_sort: HostSort,
+    /// Why the map is sorted where it is (the stats say it).
+    sort_rule: &'static str,
     /// Passes added into the sums since `reset`, and what they add up to.
     passes: u32,
     /// The pass in progress, or the last one run.
@@ -128,6 +140,17 @@ impl Renderer {
     pub fn new(ctx: &Arc<Context>, scene: &Scene, settings: &Settings) -> Result<Self> {
         settings.validate_for(ctx)?;
         check_scene_ranges(scene)?;
+        // The sort `auto` stands for on this device; from here on the
+        // settings name cpu or gpu.
+        let (sort, sort_rule) = match settings.gather {
+            GatherMode::Naive => (SortMode::Cpu, "the naive gather sorts nothing"),
+            _ => settings.sort.resolve(ctx.info().cpu_device),
+        };
+        let resolved = Settings {
+            sort,
+            ..settings.clone()
+        };
+        let settings = &resolved;
         let map_bytes = settings.photon_count() * PHOTON_BYTES;
         let entries_per_photon = settings.sorted_slots_per_photon();
         let mut gpu_scene = GpuScene::new(
@@ -210,6 +233,12 @@ impl Renderer {
             map,
             frame: ImageBuffers::new(ctx, settings.size.width, settings.size.height)?,
             accumulate: ComputePipeline::new(ctx, "accumulate", shaders::ACCUMULATE, &[])?,
+            sort_rule,
+            host_sort: HostSort {
+                sorted: Vec::new(),
+                starts: Vec::new(),
+                threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            },
             passes: 0,
             pass_index: 0,
             totals: PassTotals::default(),

@@ -140,7 +140,8 @@ impl Renderer {
                 let gathered = self.gather(Some(&sorted))?;
                 (traced, Some(sorted), gathered)
             }
-            (_, SortMode::Gpu) => {
+            (_, SortMode::Gpu | SortMode::Auto) => {
+                // `Renderer::new` resolved auto; gpu is what it is not cpu.
                 let (traced, sorted, gathered) = self.frame_on_device()?;
                 (traced, Some(sorted), gathered)
             }

@@ -298,28 +298,57 @@ impl Renderer {
     /// extent, or by grid cell), and write the stored photons (and the cell
     /// table) into upload staging.
     pub(super) fn sort_on_cpu(&mut self) -> Result<Sorted> {
+        if self.settings.gather == GatherMode::Grid {
+            return self.sort_into_cells_on_cpu();
+        }
         let start = Instant::now();
         let mut map: Vec<Photon> = self.map.photon_download.read_vec()?;
         let copied_out = start.elapsed();
         let start = Instant::now();
-        let (stored, table) = if self.settings.gather == GatherMode::Grid {
-            let (sorted, starts) = self.grid.sort_into_cells(&map);
-            map = sorted;
-            (map.len(), Some(starts))
-        } else {
-            (sort_photon_map(&mut map, self.sort_axis as usize), None)
-        };
+        let stored = sort_photon_map(&mut map, self.sort_axis as usize);
         let sort_ms = ms_since(start);
         let start = Instant::now();
         self.map.photon_upload.write(&map[..stored])?;
-        if let Some(table) = &table {
-            self.map.cell_upload.write(table)?;
-        }
         let host_copy_ms = (copied_out + start.elapsed()).as_secs_f64() * 1e3;
         Ok(Sorted {
             count: stored as u32,
             sort_ms,
             host_copy_ms,
+            gpu_sort_ms: 0.0,
+        })
+    }
+
+    /// The grid's counting sort, on every core, read straight from the
+    /// download staging (no copy out) into vectors kept between passes,
+    /// then written into upload staging in one sequential copy each (which
+    /// write-combined upload memory wants).
+    fn sort_into_cells_on_cpu(&mut self) -> Result<Sorted> {
+        let start = Instant::now();
+        let bytes = self.map.photon_download.read_bytes()?;
+        let whole = bytes.len() - bytes.len() % PHOTON_BYTES as usize;
+        let owned;
+        let map: &[Photon] = match bytemuck::try_cast_slice(&bytes[..whole]) {
+            Ok(map) => map,
+            Err(_) => {
+                owned = bytemuck::pod_collect_to_vec(&bytes[..whole]);
+                &owned
+            }
+        };
+        let scratch = &mut self.host_sort;
+        self.grid.sort_into_cells_on(
+            map,
+            &mut scratch.sorted,
+            &mut scratch.starts,
+            scratch.threads,
+        );
+        let sort_ms = ms_since(start);
+        let start = Instant::now();
+        self.map.photon_upload.write(&scratch.sorted)?;
+        self.map.cell_upload.write(&scratch.starts)?;
+        Ok(Sorted {
+            count: scratch.sorted.len() as u32,
+            sort_ms,
+            host_copy_ms: ms_since(start),
             gpu_sort_ms: 0.0,
         })
     }

@@ -27,6 +27,9 @@ pub struct ProgressiveStats {
     pub alpha: f32,
     /// The gather radius of the last pass, scene units (the first: ε).
     pub final_gather_radius: f32,
+    /// Photons emitted over the passes' GPU and host time (the sum of the
+    /// stages, setup excluded).
+    pub photons_per_second: f64,
 }
 
 /// The settings and what the renderer derived from them.
@@ -34,6 +37,9 @@ pub struct ProgressiveStats {
 pub struct SettingsStats {
     #[serde(flatten)]
     pub settings: Settings,
+    /// Why the map is sorted where `settings.sort` says (`auto` resolved by
+    /// the device, or as asked).
+    pub sort_rule: String,
     /// ε in scene units.
     pub gather_radius: f32,
     pub sort_axis: u32,
@@ -219,6 +225,7 @@ impl Renderer {
             driver: info.driver.clone(),
             settings: SettingsStats {
                 settings: s.clone(),
+                sort_rule: self.sort_rule.into(),
                 gather_radius: self.gather_radius,
                 sort_axis: self.sort_axis,
                 grid_cells: self.grid.dims.into(),
@@ -249,6 +256,7 @@ impl Renderer {
                 passes: self.passes,
                 alpha: s.alpha,
                 final_gather_radius: self.pass_gather_radius(),
+                photons_per_second: emitted as f64 / (total.total / 1e3).max(1e-9),
             },
             timings_ms: mean,
             timings_total_ms: total,
