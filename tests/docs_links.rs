@@ -117,3 +117,33 @@ fn the_link_parser_finds_links_images_and_html() {
         ["docs/a.md#x", "b.png", "https://x.org", "c.gif"]
     );
 }
+
+/// README's table of render flags shows the defaults `Settings::default()`
+/// has (the one definition), so the two cannot drift apart.
+#[test]
+fn the_readme_flag_table_shows_the_real_defaults() {
+    use caustics::render::ModeName;
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let d = caustics::Settings::default();
+    let expected = [
+        ("--photons", d.photon_map_side.to_string()),
+        ("--size", d.size.to_string()),
+        ("--depth", d.trace_depth.to_string()),
+        ("--epsilon", d.gather_radius_fraction.to_string()),
+        ("--alpha", format!("{:.3}", d.alpha)),
+        ("--gather", d.gather.name()),
+        ("--sort", d.sort.name()),
+        ("--emit", d.emit.name()),
+        ("--kernel", d.kernel.name()),
+        ("--aov", d.output.name()),
+        ("--pass2", d.pass2.name()),
+    ];
+    for (flag, default) in expected {
+        let row = readme
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{flag} ")))
+            .unwrap_or_else(|| panic!("README has no row for {flag}"));
+        let cell = row.split(" | ").nth(1).unwrap_or("").trim();
+        assert_eq!(cell, default, "README's default for {flag}: {row}");
+    }
+}

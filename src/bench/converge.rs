@@ -199,7 +199,8 @@ pub fn run_converge(
         width: settings.size.width,
         height: settings.size.height,
         gather: settings.gather.name(),
-        sort: settings.sort.name(),
+        // As the renderer resolved it (`auto` → cpu or gpu).
+        sort: renderer.settings().sort.name(),
         emit: settings.emit.name(),
         epsilon: settings.gather_radius_fraction,
         alpha: settings.alpha,
