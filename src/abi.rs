@@ -107,19 +107,21 @@ shared_constants! {
     BINDING_OWN: u32 = 5;
 
     /// Scene features (`GpuScene::features`): a bit per shape from
-    /// FEATURE_SHAPE_BASE, per light kind from FEATURE_LIGHT_BASE, per
-    /// material kind from FEATURE_MATERIAL_BASE (the water counts as a
-    /// dielectric), and these.
+    /// FEATURE_SHAPE_BASE (8 bits: room for 8 shapes), per light kind from
+    /// FEATURE_LIGHT_BASE (4), per material kind from FEATURE_MATERIAL_BASE
+    /// (4; the water counts as a dielectric), and these. Every bit is its
+    /// own (scene::layout's test): a shared bit compiles a feature's code
+    /// into every pipeline of a scene with the other.
     FEATURE_SHAPE_BASE: u32 = 1;
-    FEATURE_LIGHT_BASE: u32 = 16;
-    FEATURE_MATERIAL_BASE: u32 = 256;
-    FEATURE_WATER: u32 = 4096;
-    FEATURE_TILES: u32 = 8192;
-    FEATURE_AIMED: u32 = 16384;
+    FEATURE_LIGHT_BASE: u32 = 1 << 8;
+    FEATURE_MATERIAL_BASE: u32 = 1 << 12;
+    FEATURE_WATER: u32 = 1 << 16;
+    FEATURE_TILES: u32 = 1 << 17;
+    FEATURE_AIMED: u32 = 1 << 18;
     /// A dispersive material or water: paths carry a wavelength.
-    FEATURE_DISPERSION: u32 = 32768;
+    FEATURE_DISPERSION: u32 = 1 << 19;
     /// The water's surface is the simulated grid (glsl/water_grid.glsl).
-    FEATURE_WATER_GRID: u32 = 65536;
+    FEATURE_WATER_GRID: u32 = 1 << 20;
 
     /// The simulated grid's buffer: WATER_GRID_HEADER words (max |c|, max
     /// |c[i+1][j] - c[i][j]|, max |c[i][j+1] - c[i][j]|, unused), then the

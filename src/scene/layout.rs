@@ -453,3 +453,46 @@ fn primitive(shape: &Shape) -> GpuPrimitive {
         planes: 0,
     }
 }
+
+#[cfg(test)]
+mod feature_tests {
+    use super::*;
+    use crate::abi::{FEATURE_AIMED, FEATURE_WATER_GRID};
+
+    /// Every feature bit is its own: a shape, light or material kind that
+    /// shared a bit with another feature would compile its code into every
+    /// scene that has the other (a convex shape's clipping once rode along
+    /// with every point light).
+    #[test]
+    fn every_feature_has_a_bit_of_its_own() {
+        let shapes = [
+            SHAPE_RECT,
+            SHAPE_PLANE,
+            SHAPE_BOX,
+            SHAPE_SPHERE,
+            SHAPE_CONVEX,
+        ];
+        let lights = [LIGHT_POINT, LIGHT_RECT];
+        let materials = [MATERIAL_DIFFUSE, MATERIAL_MIRROR, MATERIAL_DIELECTRIC];
+        let mut bits: Vec<u32> = shapes.iter().map(|&s| feature_shape(s)).collect();
+        bits.extend(lights.iter().map(|&l| feature_light(l)));
+        bits.extend(materials.iter().map(|&m| feature_material(m)));
+        bits.extend([
+            FEATURE_WATER,
+            FEATURE_TILES,
+            FEATURE_AIMED,
+            FEATURE_DISPERSION,
+            FEATURE_WATER_GRID,
+        ]);
+        for (i, a) in bits.iter().enumerate() {
+            assert_eq!(a.count_ones(), 1, "feature {i}: {a:#x}");
+            for (j, b) in bits[..i].iter().enumerate() {
+                assert_ne!(a, b, "features {j} and {i} share bit {a:#x}");
+            }
+        }
+        // Room for the kinds to come: each field's next kind stays inside it.
+        assert!(feature_shape(SHAPE_CONVEX + 1) < crate::abi::FEATURE_LIGHT_BASE);
+        assert!(feature_light(LIGHT_RECT + 1) < crate::abi::FEATURE_MATERIAL_BASE);
+        assert!(feature_material(MATERIAL_DIELECTRIC + 1) < FEATURE_WATER);
+    }
+}
