@@ -10,7 +10,7 @@ use super::Machine;
 use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::render::ModeName;
-use crate::render::{Budget, Output, Renderer, Settings};
+use crate::render::{Budget, Renderer, Settings};
 use crate::scene::Scene;
 use serde::Serialize;
 use std::fmt::Write;
@@ -28,16 +28,41 @@ pub struct ReferenceImage {
 }
 
 impl ReferenceImage {
-    /// Reads an EXR (or any image the `image` crate reads as floats).
+    /// Reads a floating-point EXR and checks that it can be an exact
+    /// answer: float channels (an 8- or 16-bit image is tone-mapped or
+    /// quantised, not a measurement), every value finite and not negative,
+    /// and a mean above zero (the errors are relative to it).
     pub fn load(path: &Path) -> Result<Self> {
-        let image = image::open(path)
-            .map_err(|e| {
-                Error::InvalidSettings(format!(
-                    "cannot read the reference {}: {e}; give an EXR of the scene's irradiance",
-                    path.display()
-                ))
-            })?
-            .into_rgb32f();
+        let refuse = |why: String| {
+            Error::InvalidSettings(format!(
+                "the reference {} {why}; give a linear float EXR of the quantity rendered \
+                 (e.g. `caustics render --aov irradiance --out ref.exr`)",
+                path.display()
+            ))
+        };
+        let decoded = image::open(path).map_err(|e| refuse(format!("cannot be read ({e})")))?;
+        if !matches!(
+            decoded.color(),
+            image::ColorType::Rgb32F | image::ColorType::Rgba32F
+        ) {
+            return Err(refuse(format!(
+                "holds {:?} pixels, not float ones",
+                decoded.color()
+            )));
+        }
+        let image = decoded.into_rgb32f();
+        let bad = image
+            .pixels()
+            .filter(|p| !p.0.iter().all(|c| c.is_finite() && *c >= 0.0))
+            .count();
+        if bad > 0 {
+            return Err(refuse(format!(
+                "has {bad} pixel(s) that are negative or not finite numbers"
+            )));
+        }
+        if !image.pixels().any(|p| p.0.iter().any(|c| *c > 0.0)) {
+            return Err(refuse("is black everywhere (its mean is 0)".into()));
+        }
         let values = image
             .pixels()
             .map(|p| (p[0] as f64 + p[1] as f64 + p[2] as f64) / 3.0)
@@ -149,10 +174,7 @@ pub fn run_converge(
     mut progress: impl FnMut(&ConvergePoint),
 ) -> Result<ConvergeReport> {
     let start = Instant::now();
-    let settings = Settings {
-        output: Output::Irradiance,
-        ..settings.clone()
-    };
+    let settings = settings.clone();
     let reference = reference.at_size(settings.size.width, settings.size.height)?;
     let mut renderer = Renderer::new(ctx, scene, &settings)?;
     // The error's own cost (readbacks, sums) is kept out of the wall time.

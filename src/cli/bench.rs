@@ -261,7 +261,16 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         b.set_message(label.to_string());
     };
     let markdown = if args.converge {
-        converge(args, &ctx, &scene, &base, &mut progress, &mut outputs)?
+        let file_aov = file.aov;
+        converge(
+            args,
+            &ctx,
+            &scene,
+            &base,
+            file_aov,
+            &mut progress,
+            &mut outputs,
+        )?
     } else if args.animate {
         animate(args, &ctx, &scene, &overrides, &mut progress, &mut outputs)?
     } else if args.transfer {
@@ -284,11 +293,22 @@ fn converge(
     ctx: &Arc<Context>,
     scene: &Scene,
     settings: &Settings,
+    file_aov: Option<caustics::Output>,
     progress: &mut Progress<'_>,
     outputs: &mut Outputs,
 ) -> anyhow::Result<String> {
     let reference_path = args.reference.as_deref().expect("clap requires it");
     let reference = ReferenceImage::load(reference_path)?;
+    // The quantity the reference holds: the flag's or the scene file's
+    // output, and the exact-answer scenes' irradiance without either.
+    let settings = &Settings {
+        output: args
+            .settings
+            .aov
+            .or(file_aov)
+            .unwrap_or(caustics::Output::Irradiance),
+        ..settings.clone()
+    };
     let budget = Budget {
         passes: args.passes,
         seconds: Some(args.seconds.unwrap_or(60.0)),

@@ -57,7 +57,7 @@ pub(super) fn pick_device(
         .into_iter()
         .map(|d| {
             let info = describe(instance, d);
-            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+            // SAFETY: the instance is alive and `device` is one of its physical devices.
             let kind = unsafe { instance.get_physical_device_properties(d) }.device_type;
             (d, info, device_rank(kind))
         })
@@ -104,12 +104,12 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
     let mut props2 = vk::PhysicalDeviceProperties2::default()
         .push_next(&mut driver)
         .push_next(&mut subgroup);
-    // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+    // SAFETY: the instance is alive and `device` is one of its physical devices.
     unsafe { instance.get_physical_device_properties2(device, &mut props2) };
     let props = props2.properties;
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
     let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
-    // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+    // SAFETY: the instance is alive and `device` is one of its physical devices.
     unsafe { instance.get_physical_device_features2(device, &mut f2) };
     let extensions =
         unsafe { instance.enumerate_device_extension_properties(device) }.unwrap_or_default();
@@ -128,7 +128,7 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
     if props.limits.timestamp_compute_and_graphics == vk::FALSE {
         problems.push("timestamps on compute queues are not supported".into());
     }
-    // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+    // SAFETY: the instance is alive and `device` is one of its physical devices.
     let memory = unsafe { instance.get_physical_device_memory_properties(device) };
     let memory_types = memory_types(&memory);
     let c_str = |s: Result<&CStr, _>| {
@@ -157,7 +157,7 @@ pub(super) fn describe(instance: &ash::Instance, device: vk::PhysicalDevice) -> 
         max_memory_allocation_size: {
             let mut m3 = vk::PhysicalDeviceMaintenance3Properties::default();
             let mut p = vk::PhysicalDeviceProperties2::default().push_next(&mut m3);
-            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+            // SAFETY: the instance is alive and `device` is one of its physical devices.
             unsafe { instance.get_physical_device_properties2(device, &mut p) };
             m3.max_memory_allocation_size
         },

@@ -64,14 +64,14 @@ impl Context {
         });
         let physical_device = pick_device(&partial.instance, wanted.as_deref())?;
         let info = describe(&partial.instance, physical_device);
-        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        // SAFETY: the instance is alive and the physical device is one of its own.
         let properties = unsafe {
             partial
                 .instance
                 .get_physical_device_properties(physical_device)
         };
 
-        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        // SAFETY: the instance is alive and the physical device is one of its own.
         let queue_family = unsafe {
             partial
                 .instance
@@ -96,14 +96,14 @@ impl Context {
             .queue_create_infos(&queue_info)
             .enabled_extension_names(&device_extensions)
             .push_next(&mut features13);
-        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        // SAFETY: the create info and the features and names it points to outlive the call.
         let device = unsafe {
             partial
                 .instance
                 .create_device(physical_device, &device_info, None)
         }
         .map_err(|r| GpuError::vulkan("vkCreateDevice", r))?;
-        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        // SAFETY: the queue family and index were requested at device creation.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
 
         let submission = match Submission::new(&device, queue_family) {
@@ -156,7 +156,7 @@ impl Context {
 
     /// Every device the loader reports, usable or not.
     pub fn list_devices() -> Result<Vec<DeviceInfo>, GpuError> {
-        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        // SAFETY: loading the system Vulkan loader runs its initialisation, which is sound to run once here.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| GpuError::NoLoader(e.to_string()))?;
         let app_info = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
         let instance = unsafe {
@@ -230,7 +230,7 @@ impl Submission {
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(queue_family)
             .flags(vk::CommandPoolCreateFlags::TRANSIENT);
-        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        // SAFETY: the device is alive and the create info is complete.
         let pool = vk_check("vkCreateCommandPool", unsafe {
             device.create_command_pool(&pool_info, None)
         })?;
@@ -243,13 +243,13 @@ impl Submission {
             .command_pool(pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
-        // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+        // SAFETY: the pool was just created on this device.
         let made = vk_check("vkAllocateCommandBuffers", unsafe {
             device.allocate_command_buffers(&alloc_info)
         })
         .map(|buffers| this.cmd = buffers[0])
         .and_then(|()| {
-            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+            // SAFETY: the device is alive and the create info is complete.
             vk_check("vkCreateFence", unsafe {
                 device.create_fence(&vk::FenceCreateInfo::default(), None)
             })

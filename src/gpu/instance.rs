@@ -60,7 +60,7 @@ impl PartialInstance {
                 .push_next(&mut instance_messenger);
         }
         let instance =
-            // SAFETY: the device is alive (its Context outlives every owner through an Arc) and the info passed is complete and valid for the call.
+            // SAFETY: the create info and everything it points to outlive the call.
             unsafe { entry.create_instance(&create_info, None) }.map_err(instance_error)?;
 
         let debug_utils = if validation {
