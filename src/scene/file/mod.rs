@@ -131,6 +131,46 @@ position = [0, 0, 2]
 intensity = 1.0
 "#;
 
+    /// An array of the wrong length is refused, naming the field and both
+    /// lengths, not cut to the length the field takes.
+    #[test]
+    fn arrays_of_the_wrong_length_are_refused() {
+        for (from, to, field) in [
+            (
+                "origin = [0, -2, 2]",
+                "origin = [0, -2, 2, 7]",
+                "camera.origin",
+            ),
+            ("origin = [0, -2, 2]", "origin = [0, -2]", "camera.origin"),
+            (
+                "position = [0, 0, 2]",
+                "position = [0, 0, 2, 1]",
+                "light[0].position",
+            ),
+        ] {
+            let e = error(&MINIMAL.replace(from, to));
+            assert_eq!(e.field, field, "{e}");
+            assert!(e.message.contains("exactly 3"), "{e}");
+        }
+        let shapes = [
+            ("kind = \"convex\"\nplanes = [[1, 0, 0, 1, 9], [-1, 0, 0, 1], [0, 1, 0, 1], [0, -1, 0, 1], [0, 0, 1, 1], [0, 0, -1, 1]]", "exactly 4"),
+            ("kind = \"prism\"\nvertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]\naxis = [0, 0, 1]", "exactly 3"),
+        ];
+        for (shape, length) in shapes {
+            let text = format!(
+                "{MINIMAL}\n[materials.glass]\nkind = \"dielectric\"\nior = 1.5\n\n[[surface]]\n{shape}\nmaterial = \"glass\"\n"
+            );
+            let e = error(&text);
+            assert!(e.field.starts_with("surface[0]"), "{e}");
+            assert!(e.message.contains(length), "{e}");
+        }
+        let wave = format!(
+            "{MINIMAL}\n[water]\nrest_height = 0.5\nior = 1.33\nwaves = [{{ amplitude = 0.01, k = [1, 2, 3], phase = 0 }}]\n"
+        );
+        let e = error(&wave);
+        assert!(e.message.contains("exactly 2"), "{e}");
+    }
+
     #[test]
     fn minimal_file_parses_with_defaults() {
         let file = parse(MINIMAL, Path::new("m.toml")).unwrap();

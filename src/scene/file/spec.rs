@@ -48,7 +48,7 @@ pub(super) struct LightSpec {
     pub(super) normal: Option<V3>,
     pub(super) edge_u: Option<V3>,
     pub(super) edge_v: Option<V3>,
-    pub(super) size: Option<[Positive; 2]>,
+    pub(super) size: Option<Exactly<Positive, 2>>,
     pub(super) radiance: Option<NonNegative>,
     pub(super) power: Option<NonNegative>,
     pub(super) color: Option<Rgb>,
@@ -113,9 +113,9 @@ pub(super) struct SurfaceSpec {
     pub(super) max: Option<V3>,
     pub(super) radius: Option<Positive>,
     /// convex: [nx, ny, nz, offset] per bounding plane, normals outward
-    pub(super) planes: Option<Vec<[Finite; 4]>>,
+    pub(super) planes: Option<Vec<Exactly<Finite, 4>>>,
     /// prism: the triangle it sweeps, and the sweep
-    pub(super) vertices: Option<[V3; 3]>,
+    pub(super) vertices: Option<Exactly<V3, 3>>,
     pub(super) axis: Option<V3>,
 }
 

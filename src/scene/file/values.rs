@@ -5,6 +5,7 @@ use crate::limits::{shown, MAX_MAGNITUDE, MIN_POSITIVE};
 use glam::{Vec2, Vec3};
 use serde::de::{self, Deserializer};
 use serde::Deserialize;
+use std::fmt;
 
 pub(super) use crate::limits::NumberVisitor;
 
@@ -100,9 +101,46 @@ impl<'de, const LO: u32, const HI: u32> Deserialize<'de> for Count<LO, HI> {
 /// `[x, y, z]`, finite.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct V3(pub(super) Vec3);
+/// Exactly `N` values: an array with more or fewer is refused with both
+/// lengths (serde's arrays would drop the extra ones).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Exactly<T, const N: usize>(pub(super) [T; N]);
+
+impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exactly<T, N> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor<T, const N: usize>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>, const N: usize> de::Visitor<'de> for Visitor<T, N> {
+            type Value = Exactly<T, N>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                write!(f, "an array of {N}")
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+                let mut values = Vec::with_capacity(N);
+                while values.len() < N {
+                    match seq.next_element::<T>()? {
+                        Some(v) => values.push(v),
+                        None => break,
+                    }
+                }
+                let mut count = values.len();
+                while seq.next_element::<de::IgnoredAny>()?.is_some() {
+                    count += 1;
+                }
+                match <[T; N]>::try_from(values) {
+                    Ok(array) if count == N => Ok(Exactly(array)),
+                    _ => Err(de::Error::custom(format!(
+                        "expected an array of exactly {N} values, got {count}"
+                    ))),
+                }
+            }
+        }
+        d.deserialize_seq(Visitor::<T, N>(std::marker::PhantomData))
+    }
+}
+
 impl<'de> Deserialize<'de> for V3 {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let [x, y, z] = <[Finite; 3]>::deserialize(d)?;
+        let Exactly([x, y, z]) = Exactly::<Finite, 3>::deserialize(d)?;
         Ok(V3(Vec3::new(x.0, y.0, z.0)))
     }
 }
@@ -112,7 +150,7 @@ impl<'de> Deserialize<'de> for V3 {
 pub(super) struct V2(pub(super) Vec2);
 impl<'de> Deserialize<'de> for V2 {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let [x, y] = <[Finite; 2]>::deserialize(d)?;
+        let Exactly([x, y]) = Exactly::<Finite, 2>::deserialize(d)?;
         Ok(V2(Vec2::new(x.0, y.0)))
     }
 }

@@ -107,7 +107,7 @@ fn rect_edges(l: &LightSpec, fields: &Fields<'_>) -> Built<(Vec3, Vec3)> {
                 }
             }
         }
-        (None, None, Some([w, h])) => {
+        (None, None, Some(Exactly([w, h]))) => {
             let n = fields.require("normal", l.normal)?.0.normalize_or_zero();
             if n == Vec3::ZERO {
                 return Err(fields.invalid("`normal` is zero".into()));

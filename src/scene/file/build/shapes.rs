@@ -92,12 +92,12 @@ fn build_convex(fields: &Fields<'_>, s: &SurfaceSpec) -> Built<Convex> {
         let planes: Vec<(Vec3, f32)> = fields
             .require_ref("planes", s.planes.as_ref())?
             .iter()
-            .map(|[x, y, z, d]| (Vec3::new(x.0, y.0, z.0), d.0))
+            .map(|Exactly([x, y, z, d])| (Vec3::new(x.0, y.0, z.0), d.0))
             .collect();
         Convex::new(&planes)
     } else {
         reject_all_but(fields, s, &["vertices", "axis"])?;
-        let [a, b, c] = *fields.require_ref("vertices", s.vertices.as_ref())?;
+        let Exactly([a, b, c]) = *fields.require_ref("vertices", s.vertices.as_ref())?;
         let axis = fields.require("axis", s.axis)?.0;
         Convex::prism(a.0, b.0, c.0, axis)
     };
