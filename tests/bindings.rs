@@ -12,31 +12,29 @@ use caustics::gpu::{
 use caustics::shaders;
 use common::validated;
 
-/// Binds test_fill's resources by `names` (a buffer each); the panic's
-/// message if the bind is refused.
+/// Binds test_fill's resources by `names` (a buffer each, or the image),
+/// under the validation layer (a refused bind leaves no message either);
+/// the panic's message if the bind is refused.
 fn bind(names: &[&str], image: bool) -> Result<(), String> {
-    std::panic::catch_unwind(|| {
-        let ctx = caustics::gpu::Context::new(&caustics::gpu::ContextOptions {
-            validation: false,
-            device_name: None,
-        })
-        .unwrap();
-        let pipeline = ComputePipeline::new(&ctx, "test fill", shaders::TEST_FILL, &[]).unwrap();
-        let buffer =
-            Buffer::new(&ctx, "b", 16, BufferUsage::STORAGE, MemoryKind::DeviceLocal).unwrap();
-        let target = StorageImage::new(&ctx, "image", 4, 4).unwrap();
-        let resource = if image {
-            Binding::Image(&target)
-        } else {
-            Binding::Buffer(&buffer)
-        };
-        let named: Vec<(&str, Binding)> = names.iter().map(|n| (*n, resource)).collect();
-        let _: Result<(), GpuError> = ctx.submit_and_wait(|rec| {
-            rec.bind(&pipeline, &named, &[0; 8]);
-            Ok(())
-        });
+    validated(|ctx| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let pipeline = ComputePipeline::new(ctx, "test fill", shaders::TEST_FILL, &[]).unwrap();
+            let buffer =
+                Buffer::new(ctx, "b", 16, BufferUsage::STORAGE, MemoryKind::DeviceLocal).unwrap();
+            let target = StorageImage::new(ctx, "image", 4, 4).unwrap();
+            let resource = if image {
+                Binding::Image(&target)
+            } else {
+                Binding::Buffer(&buffer)
+            };
+            let named: Vec<(&str, Binding)> = names.iter().map(|n| (*n, resource)).collect();
+            let _: Result<(), GpuError> = ctx.submit_and_wait(|rec| {
+                rec.bind(&pipeline, &named, &[0; 8]);
+                Ok(())
+            });
+        }))
+        .map_err(|panic| panic.downcast_ref::<String>().cloned().unwrap_or_default())
     })
-    .map_err(|panic| panic.downcast_ref::<String>().cloned().unwrap_or_default())
 }
 
 #[test]

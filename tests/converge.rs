@@ -1,7 +1,8 @@
 //! `caustics bench --converge`: the error against an exact answer of the
 //! same quantity. A reference that cannot be one (not float, non-finite or
 //! negative values, black, another size) is refused in one line, exit 2;
-//! the shipped exact-answer scene converges toward its reference.
+//! the shipped exact-answer scene converges toward its reference, under the
+//! validation layer with no message.
 
 mod common;
 
@@ -16,6 +17,26 @@ fn write_exr(path: &Path, side: u32, value: impl Fn(u32) -> f32) {
         .unwrap()
         .save(path)
         .unwrap();
+}
+
+/// `bench --converge` of `scene` against `reference` is refused, mentioning
+/// `mentions`.
+fn refused(scene: &str, reference: &Path, mentions: &str) {
+    let args = [
+        "bench",
+        "--converge",
+        "--scene",
+        scene,
+        "--reference",
+        reference.to_str().unwrap(),
+        "--size",
+        "64",
+        "--photons",
+        "16",
+        "--passes",
+        "1",
+    ];
+    common::assert_usage_error(&args, mentions);
 }
 
 #[test]
@@ -41,41 +62,13 @@ fn references_that_cannot_be_the_answer_are_refused() {
         let path = dir.join(name);
         let side = if name == "odd.exr" { 100 } else { 64 };
         write_exr(&path, side, value);
-        let args = [
-            "bench",
-            "--converge",
-            "--scene",
-            scene,
-            "--reference",
-            path.to_str().unwrap(),
-            "--size",
-            "64",
-            "--photons",
-            "16",
-            "--passes",
-            "1",
-        ];
-        common::assert_usage_error(&args, mentions);
+        refused(scene, &path, mentions);
     }
     let png = dir.join("tone-mapped.png");
     image::RgbImage::from_pixel(64, 64, image::Rgb([128, 128, 128]))
         .save(&png)
         .unwrap();
-    let args = [
-        "bench",
-        "--converge",
-        "--scene",
-        scene,
-        "--reference",
-        png.to_str().unwrap(),
-        "--size",
-        "64",
-        "--photons",
-        "16",
-        "--passes",
-        "1",
-    ];
-    common::assert_usage_error(&args, "not float");
+    refused(scene, &png, "not float");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -99,6 +92,7 @@ fn the_exact_answer_scene_converges_toward_its_reference() {
         "2",
         "--json",
         json.to_str().unwrap(),
+        "--validate",
     ]);
     assert!(out.status.success(), "{}", common::stderr(&out));
     let report: serde_json::Value =

@@ -74,16 +74,10 @@ fn the_photon_array_strides_by_the_photon() {
 
 #[test]
 fn push_constant_blocks_are_their_rust_structs() {
-    const PUSH_CONSTANT: u32 = 9;
     let layouts = abi::struct_layouts();
     let mut shared = 0;
     for (shader, module) in modules() {
-        let blocks: Vec<u32> = module
-            .variables
-            .values()
-            .filter(|(_, storage)| *storage == PUSH_CONSTANT)
-            .map(|(pointer, _)| module.types[pointer][2])
-            .collect();
+        let blocks = module.push_constant_blocks();
         assert!(blocks.len() <= 1, "{shader}: {} push blocks", blocks.len());
         // The pipeline reads the block's size; where the block holds one of
         // abi's structs, that is the struct the host pushes.

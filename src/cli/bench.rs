@@ -261,16 +261,8 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         b.set_message(label.to_string());
     };
     let markdown = if args.converge {
-        let file_aov = file.aov;
-        converge(
-            args,
-            &ctx,
-            &scene,
-            &base,
-            file_aov,
-            &mut progress,
-            &mut outputs,
-        )?
+        let aov = overrides.aov;
+        converge(args, &ctx, &scene, &base, aov, &mut progress, &mut outputs)?
     } else if args.animate {
         animate(args, &ctx, &scene, &overrides, &mut progress, &mut outputs)?
     } else if args.transfer {
@@ -292,22 +284,18 @@ fn converge(
     args: &BenchArgs,
     ctx: &Arc<Context>,
     scene: &Scene,
-    settings: &Settings,
-    file_aov: Option<caustics::Output>,
+    base: &Settings,
+    aov: Option<caustics::Output>,
     progress: &mut Progress<'_>,
     outputs: &mut Outputs,
 ) -> anyhow::Result<String> {
     let reference_path = args.reference.as_deref().expect("clap requires it");
     let reference = ReferenceImage::load(reference_path)?;
-    // The quantity the reference holds: the flag's or the scene file's
-    // output, and the exact-answer scenes' irradiance without either.
+    // The quantity the reference holds: the merged flags' and scene file's
+    // output if either gives one, else the exact-answer scenes' irradiance.
     let settings = &Settings {
-        output: args
-            .settings
-            .aov
-            .or(file_aov)
-            .unwrap_or(caustics::Output::Irradiance),
-        ..settings.clone()
+        output: aov.unwrap_or(caustics::Output::Irradiance),
+        ..base.clone()
     };
     let budget = Budget {
         passes: args.passes,

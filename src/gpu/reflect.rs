@@ -199,13 +199,20 @@ impl Module {
         })
     }
 
-    /// The size of the push-constant block, 0 without one: the last
-    /// member's end, as the shader reads it.
-    pub fn push_constant_bytes(&self) -> u32 {
+    /// The push-constant blocks' struct ids (a shader has at most one).
+    pub fn push_constant_blocks(&self) -> Vec<u32> {
         self.variables
             .values()
             .filter(|(_, storage)| *storage == STORAGE_PUSH_CONSTANT)
             .filter_map(|(pointer, _)| self.types.get(pointer).map(|t| t[2]))
+            .collect()
+    }
+
+    /// The size of the push-constant block, 0 without one: the last
+    /// member's end, as the shader reads it.
+    pub fn push_constant_bytes(&self) -> u32 {
+        self.push_constant_blocks()
+            .into_iter()
             .map(|block| {
                 let members = self.types[&block].len() - 1;
                 (0..members as u32)

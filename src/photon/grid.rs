@@ -189,17 +189,13 @@ impl Grid {
             }
             counts
         };
-        let mut next: Vec<Vec<u32>> = if shares.len() > 1 {
-            std::thread::scope(|scope| {
-                let counting: Vec<_> = shares.iter().map(|s| scope.spawn(|| count(s))).collect();
-                counting
-                    .into_iter()
-                    .map(|h| h.join().expect("count"))
-                    .collect()
-            })
-        } else {
-            shares.iter().map(|s| count(s)).collect()
-        };
+        let mut next: Vec<Vec<u32>> = std::thread::scope(|scope| {
+            let counting: Vec<_> = shares.iter().map(|s| scope.spawn(|| count(s))).collect();
+            counting
+                .into_iter()
+                .map(|h| h.join().expect("count"))
+                .collect()
+        });
         starts.clear();
         starts.resize(cells + 1, 0);
         let mut total = 0u32;
@@ -227,15 +223,11 @@ impl Grid {
                 }
             }
         };
-        if shares.len() > 1 {
-            std::thread::scope(|scope| {
-                for (share, next) in shares.iter().zip(next.iter_mut()) {
-                    scope.spawn(|| file(share, next));
-                }
-            });
-        } else if let (Some(share), Some(next)) = (shares.first(), next.first_mut()) {
-            file(share, next);
-        }
+        std::thread::scope(|scope| {
+            for (share, next) in shares.iter().zip(next.iter_mut()) {
+                scope.spawn(|| file(share, next));
+            }
+        });
         // SAFETY: the shares' entries, `total` of them, were written each to
         // its own slot below `total`, within the capacity reserved above.
         unsafe { sorted.set_len(total as usize) };
