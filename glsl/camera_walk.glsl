@@ -78,6 +78,22 @@ DiffuseHit diffuse_hit(uint i) {
     return hit;
 }
 
+// SPPM: the pixel's visible point, the hit whose path weighs most (the
+// first of equals); its photons set the pixel's radius.
+uint primary_hit() {
+    uint best = 0u;
+    float most = -1.0;
+    for (uint i = 0u; i < diffuse_count; ++i) {
+        vec3 w = diffuse_hit(i).weight;
+        float m = max(w.x, max(w.y, w.z));
+        if (m > most) {
+            most = m;
+            best = i;
+        }
+    }
+    return best;
+}
+
 // Radiance paths: at a dielectric both the reflected and the refracted ray
 // are followed, weighted by Fresnel; a diffuse hit ends its branch. Returns
 // the sky's share.

@@ -53,9 +53,10 @@ DirectResult direct_result_at(usamplerBuffer texels, uint i) {
 }
 
 GatherResult gather_result_at(usamplerBuffer texels, uint i) {
-    uvec4 a = texelFetch(texels, int(2u * i));
-    uvec4 b = texelFetch(texels, int(2u * i + 1u));
-    return GatherResult(texel_xyz(a), a.w, b.x, b.y, b.z, b.w);
+    uvec4 a = texelFetch(texels, int(3u * i));
+    uvec4 b = texelFetch(texels, int(3u * i + 1u));
+    uvec4 c = texelFetch(texels, int(3u * i + 2u));
+    return GatherResult(texel_xyz(a), a.w, b.x, b.y, uintBitsToFloat(b.z), b.w, texel_xyz(c), c.w);
 }
 
 // lavapipe (llvmpipe) ends every loop of an invocation once its loops have

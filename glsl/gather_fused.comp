@@ -9,6 +9,7 @@
 #include "camera_walk.glsl"
 #include "shading.glsl"
 #include "photon_gather.glsl"
+#include "sppm.glsl"
 
 layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
@@ -17,6 +18,55 @@ layout(binding = BINDING_OWN + 0, rgba32f) uniform writeonly image2D radiance_im
 // PIXEL_DONE, or PIXEL_CUT_SHORT if the loop limit was reached). The host
 // clears it first, so a pixel that never got here (cut off) reads 0.
 layout(std430, binding = BINDING_OWN + 1) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
+// SPPM: each pixel's statistics, read and written by its own invocation.
+layout(std430, binding = BINDING_OWN + 2) buffer PixelStats { PixelStatistics pixel_stats[]; };
+
+// The pixel's radiance without its photons' share, which goes into its
+// statistics instead (the image is the mean of this over passes plus
+// tau / (passes pi R^2)).
+vec3 shade_sppm(uint index, vec3 value) {
+    PixelStatistics s = sppm_before(pixel_stats[index]);
+    uint primary = primary_hit();
+    float r = s.radius;
+    // The pixel's first visible point: one scan picks the radius and
+    // gathers the primary hit (box kernel; the cone's weights need the
+    // radius first, so it scans again); its other hits gather within it.
+    bool fresh = r == 0.0 && diffuse_count > 0u;
+    FirstGather first = FirstGather(0.0, vec3(0.0), 0u);
+    if (fresh) {
+        DiffuseHit d = diffuse_hit(primary);
+        first = first_scan(d.position, d.normal);
+        r = first.radius;
+    }
+    uint take = fresh ? GATHER_HALF : ALL_PHOTONS;
+    vec3 flux = vec3(0.0);
+    uint found = 0u;
+    for (uint i = 0u; i < diffuse_count; ++i) {
+        DiffuseHit d = diffuse_hit(i);
+        vec3 power;
+        uint count;
+        if (fresh && i == primary && KERNEL == KERNEL_BOX) {
+            power = first.power;
+            count = first.found;
+            contributing += count;
+        } else {
+            uint before = contributing;
+            power = photon_power_within(d.position, d.normal, r, take);
+            count = contributing - before;
+        }
+        flux += photon_weight(d.weight) * power;
+        if (i == primary) {
+            found = count;
+        }
+        vec3 direct = vec3(0.0);
+        if (DIRECT_FROM_PHOTONS == 0u) {
+            direct = direct_irradiance(d.position, d.normal);
+        }
+        value += hit_radiance(d.weight, direct);
+    }
+    pixel_stats[index] = sppm_update(s, r, flux * kernel_norm(), float(found));
+    return value;
+}
 
 void main() {
     load_scene_arrays();
@@ -24,17 +74,22 @@ void main() {
     if (!in_band(pixel)) {
         return;
     }
+    uint index = pixel.y * params.width + pixel.x;
     vec3 value = walk_camera_path(pixel);
-    for (uint i = 0u; i < diffuse_count; ++i) {
-        DiffuseHit d = diffuse_hit(i);
-        vec3 irradiance = gather_photons(d.position, d.normal);
-        if (DIRECT_FROM_PHOTONS == 0u) {
-            irradiance = direct_irradiance(d.position, d.normal) + irradiance;
+    if (ESTIMATOR == ESTIMATOR_SPPM) {
+        value = shade_sppm(index, value);
+    } else {
+        for (uint i = 0u; i < diffuse_count; ++i) {
+            DiffuseHit d = diffuse_hit(i);
+            vec3 irradiance = gather_photons(d.position, d.normal);
+            if (DIRECT_FROM_PHOTONS == 0u) {
+                irradiance = direct_irradiance(d.position, d.normal) + irradiance;
+            }
+            value += hit_radiance(d.weight, irradiance);
         }
-        value += hit_radiance(d.weight, irradiance);
     }
     imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
-    gather_counts[pixel.y * params.width + pixel.x] =
+    gather_counts[index] =
         uvec4(visited, diffuse_count, contributing,
               PIXEL_DONE + loop_limit_reached(params.loop_probe));
 }

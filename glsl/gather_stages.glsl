@@ -17,6 +17,14 @@ layout(constant_id = SPEC_ID_OUTPUT_KIND) const uint OUTPUT_KIND = OUTPUT_RADIAN
 layout(constant_id = SPEC_ID_DIRECT_FROM_PHOTONS) const uint DIRECT_FROM_PHOTONS = 0u;
 // Specular bounces followed along a camera path, 1 to 4.
 layout(constant_id = SPEC_ID_TRACE_DEPTH) const uint TRACE_DEPTH = 4u;
+// How the photons' share is estimated: a radius a pass, or a pixel's own.
+layout(constant_id = SPEC_ID_ESTIMATOR) const uint ESTIMATOR = ESTIMATOR_PPPM;
+
+// The density kernel's normalisation: pi over the integral of K over the
+// unit disc (the box's 1; the cone's 1 / (1 - 2/3)).
+float kernel_norm() {
+    return KERNEL == KERNEL_CONE ? 3.0 : 1.0;
+}
 
 // A path tree ends in at most 2^TRACE_DEPTH diffuse hits (its leaves).
 const uint MAX_DIFFUSE_HITS = 1u << TRACE_DEPTH;

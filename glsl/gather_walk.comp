@@ -47,9 +47,13 @@ void main() {
     if (diffuse_count == 0u) {
         first_hit = 0u;
     }
+    uint primary = ESTIMATOR == ESTIMATOR_SPPM ? primary_hit() : 0u;
+    uint index = pixel.y * params.width + pixel.x;
     for (uint i = 0u; i < diffuse_count; ++i) {
         DiffuseHit d = diffuse_hit(i);
-        hits[first_hit + i] = ShadingPoint(d.position, 0u, d.normal, 0u, d.weight, 0u);
+        hits[first_hit + i] = ShadingPoint(d.position, index, d.normal, first_hit + primary,
+                                           d.weight, 0u);
     }
-    pixel_paths[band_slot(pixel)] = PixelPath(sky, first_hit, diffuse_count, cut_short, 0u, 0u);
+    pixel_paths[band_slot(pixel)] =
+        PixelPath(sky, first_hit, diffuse_count, cut_short, primary, 0u);
 }

@@ -72,18 +72,82 @@ uint upper_bound(float key, uint count) {
     return lo;
 }
 
-// Adds photon i's share of the density estimate at p.
-void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
+// Which of two halves of the map a photon is in: a bit of its position
+// and direction that has nothing to do with where it is (the mantissas'
+// last bits), so each half is a thinning of the map at half its density,
+// independent of the other. SPPM picks a pixel's first radius from one
+// half and gathers that pass from the other, so the radius owes nothing
+// to the photons it is then counted by (the same photons for both bias
+// the estimate up: a ball grown until it holds K holds more than its
+// share).
+uint photon_half(Photon ph) {
+    uvec3 b = floatBitsToUint(ph.position);
+    return (b.x ^ b.y ^ b.z ^ ph.direction) & 1u;
+}
+
+// A gather over the whole map; or only one half of it (SPPM's pass that
+// also picked the radius, from the other).
+#define ALL_PHOTONS 2u
+
+// Adds photon i's share of the density estimate at p (if it is in `take`).
+void visit(uint i, vec3 p, vec3 n, float r, uint take, inout vec3 sum) {
     Photon ph = photon(i);
     vec3 d = ph.position - p;
     float d2 = dot(d, d);
     // Only photons that arrived at the side the normal faces: keeps a wall's
     // photons out of the floor next to it.
-    if (ph.flags == PHOTON_STORED && d2 < r * r && arrives_against(ph.direction, n)) {
+    if (ph.flags == PHOTON_STORED && d2 < r * r && arrives_against(ph.direction, n)
+        && (take == ALL_PHOTONS || photon_half(ph) == take)) {
         sum += KERNEL == KERNEL_CONE ? ph.power * (1.0 - sqrt(d2) / r) : ph.power;
         contributing += 1u;
     }
     visited += 1u;
+}
+
+// The slots of the map that hold every photon within r of p (r at most
+// the grid's reach): the whole map (naive), the sorted range of the
+// r-slab, or the cells of p's row of the grid that the ball spans in x.
+// Each photon is filed in every row of cells (y, z) within reach of it
+// (grid_rows_of), so the photons within r of p are all in p's own row;
+// cells are in linear order, x fastest, so those of the row that the ball
+// spans are one contiguous range of the map. One range a query: on a SIMD
+// device each range costs the vector its busiest lane's photons, so their
+// number is what the gather costs.
+uvec2 photon_range(vec3 p, float r) {
+    if (GATHER_MODE == GATHER_GRID) {
+        ivec3 c = grid_cell_coords(p, params.grid_min, params.inv_cell_size, params.grid_dims);
+        int last_x = int(params.grid_dims.x) - 1;
+        int x0 = clamp(int(floor((p.x - r - params.grid_min.x) * params.inv_cell_size.x)), 0, last_x);
+        int x1 = clamp(int(floor((p.x + r - params.grid_min.x) * params.inv_cell_size.x)), 0, last_x);
+        uint row = grid_cell_index(ivec3(0, c.yz), params.grid_dims);
+        return uvec2(cell_start(row + uint(x0)), cell_start(row + uint(x1) + 1u));
+    }
+    if (GATHER_MODE == GATHER_SORTED) {
+        float key = p[params.sort_axis];
+        return uvec2(lower_bound(key - r, params.photon_count),
+                     upper_bound(key + r, params.photon_count));
+    }
+    return uvec2(0u, params.photon_count);
+}
+
+// The kernel-weighted power of the photons within r of p (the box kernel's
+// plain sum, or Jensen's cone K = 1 - d / r), unnormalised, over the map or
+// one half of it (`take`, whose photons then count twice).
+vec3 photon_power_within(vec3 p, vec3 n, float r, uint take) {
+    uvec2 range = photon_range(p, r);
+    vec3 sum = vec3(0.0);
+    uint i = range.x;
+    if (GATHER_MODE != GATHER_GRID) {
+        for (; i + SCAN_CHUNK <= range.y; i += SCAN_CHUNK) {
+            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
+                visit(i + k, p, n, r, take, sum);
+            }
+        }
+    }
+    for (; i < range.y; ++i) {
+        visit(i, p, n, r, take, sum);
+    }
+    return take == ALL_PHOTONS ? sum : 2.0 * sum;
 }
 
 // Irradiance from the photons near p (W/m^2 per channel): the density
@@ -92,44 +156,99 @@ void visit(uint i, vec3 p, vec3 n, float r, inout vec3 sum) {
 // by 1 / (1 - 2/3)).
 vec3 gather_photons(vec3 p, vec3 n) {
     float r = params.gather_radius;
-    vec3 sum = vec3(0.0);
-    if (GATHER_MODE == GATHER_GRID) {
-        // Each photon is filed in every row of cells (y, z) within reach of
-        // it (grid_rows_of), so the photons within ε of p are all in p's own
-        // row; cells are in linear order, x fastest, so those of the row
-        // that the ball spans in x are one contiguous range of the map. One
-        // range a query: on a SIMD device each range costs the vector its
-        // busiest lane's photons, so their number is what the gather costs.
-        float reach = params.grid_reach;
-        ivec3 c = grid_cell_coords(p, params.grid_min, params.inv_cell_size, params.grid_dims);
-        int last_x = int(params.grid_dims.x) - 1;
-        int x0 = clamp(int(floor((p.x - reach - params.grid_min.x) * params.inv_cell_size.x)), 0, last_x);
-        int x1 = clamp(int(floor((p.x + reach - params.grid_min.x) * params.inv_cell_size.x)), 0, last_x);
-        uint row = grid_cell_index(ivec3(0, c.yz), params.grid_dims);
-        uint end = cell_start(row + uint(x1) + 1u);
-        for (uint i = cell_start(row + uint(x0)); i < end; ++i) {
-            visit(i, p, n, r, sum);
-        }
-    } else {
-        uint begin = 0u;
-        uint end = params.photon_count;
-        if (GATHER_MODE == GATHER_SORTED) {
-            float key = p[params.sort_axis];
-            begin = lower_bound(key - r, params.photon_count);
-            end = upper_bound(key + r, params.photon_count);
-        }
-        uint i = begin;
-        for (; i + SCAN_CHUNK <= end; i += SCAN_CHUNK) {
-            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
-                visit(i + k, p, n, r, sum);
+    return photon_power_within(p, n, r, ALL_PHOTONS) * (kernel_norm() / (PI * r * r));
+}
+
+// The half of the map SPPM's first radius is picked from; the pass that
+// picks it gathers from the other.
+#define RADIUS_HALF 0u
+#define GATHER_HALF 1u
+
+// What SPPM's first scan at a visible point finds: the first radius (from
+// RADIUS_HALF) and, within it, GATHER_HALF's box-kernel power (counted
+// twice, for the half it stands for) and its photons.
+struct FirstGather {
+    float radius;
+    vec3 power;
+    uint found;
+};
+
+// Counts photon i in each of first_scan's balls it lies in: RADIUS_HALF's
+// photons by number, GATHER_HALF's by number and power.
+void first_visit(uint i, vec3 p, vec3 n, float eps2, inout uint within[SPPM_RADIUS_STEPS],
+                 inout uint found[SPPM_RADIUS_STEPS], inout vec3 power[SPPM_RADIUS_STEPS]) {
+    Photon ph = photon(i);
+    vec3 d = ph.position - p;
+    float d2 = dot(d, d);
+    if (ph.flags == PHOTON_STORED && d2 < eps2 && arrives_against(ph.direction, n)) {
+        bool picks = photon_half(ph) == RADIUS_HALF;
+        float bound = eps2;
+        [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
+            uint inside = d2 < bound ? 1u : 0u;
+            if (picks) {
+                within[j] += inside;
+            } else {
+                found[j] += inside;
+                power[j] += inside != 0u ? ph.power : vec3(0.0);
             }
-        }
-        for (; i < end; ++i) {
-            visit(i, p, n, r, sum);
+            bound *= 0.5;
         }
     }
-    float norm = KERNEL == KERNEL_CONE ? 3.0 : 1.0;
-    return sum * (norm / (PI * r * r));
+    visited += 1u;
+}
+
+// SPPM's first radius at a visible point, grown while the light around
+// it looks flat (src/render/sppm.rs `first_radius`, its twin), and what the
+// pass gathers within it: one scan of the ball of radius eps =
+// params.gather_radius counts the photons within each of the radii r_j =
+// eps 2^(-j/2), j < SPPM_RADIUS_STEPS. From the smallest ball out, each
+// ring between r_j and r_(j-1) has the ball's area, so its count of
+// RADIUS_HALF's photons and the ball's estimate the same number where the
+// density is flat; the first ring whose count differs from its ball's by
+// more than SPPM_RADIUS_KAPPA standard deviations stops the growth, and that
+// ball is the radius (eps if none does). A caustic line or cusp stops it;
+// flat light lets it grow. GATHER_HALF's photons in the chosen ball are the
+// pass's gather, independent of the choice (the caller counts them as
+// contributing).
+FirstGather first_scan(vec3 p, vec3 n) {
+    float eps = params.gather_radius;
+    float eps2 = eps * eps;
+    uint within[SPPM_RADIUS_STEPS];
+    uint found[SPPM_RADIUS_STEPS];
+    vec3 power[SPPM_RADIUS_STEPS];
+    [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
+        within[j] = 0u;
+        found[j] = 0u;
+        power[j] = vec3(0.0);
+    }
+    uvec2 range = photon_range(p, eps);
+    uint i = range.x;
+    if (GATHER_MODE != GATHER_GRID) {
+        for (; i + SCAN_CHUNK <= range.y; i += SCAN_CHUNK) {
+            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
+                first_visit(i + k, p, n, eps2, within, found, power);
+            }
+        }
+    }
+    for (; i < range.y; ++i) {
+        first_visit(i, p, n, eps2, within, found, power);
+    }
+    uint stop = 0u;
+    [[unroll]] for (uint j = SPPM_RADIUS_STEPS - 1u; j > 0u; --j) {
+        float ball = float(within[j]);
+        float ring = float(within[j - 1u]) - ball;
+        if (stop == 0u && abs(ring - ball) > SPPM_RADIUS_KAPPA * sqrt(ring + ball + 1.0)) {
+            stop = j;
+        }
+    }
+    FirstGather first = FirstGather(sqrt(eps2 * exp2(-float(stop))), vec3(0.0), 0u);
+    [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
+        if (j == stop) {
+            first.power = 2.0 * power[j];
+            first.found = found[j];
+        }
+    }
+    return first;
 }
 
 #endif

@@ -72,4 +72,10 @@ vec3 hit_radiance(vec3 weight, vec3 irradiance) {
                                             : weight * (irradiance + scene.ambient_irradiance);
 }
 
+// The weight a hit's gathered irradiance takes on its way along the path
+// (SPPM keeps it apart from the rest of hit_radiance's sum).
+vec3 photon_weight(vec3 weight) {
+    return OUTPUT_KIND == OUTPUT_IRRADIANCE ? vec3(1.0) : weight;
+}
+
 #endif

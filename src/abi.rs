@@ -147,6 +147,10 @@ shared_constants! {
     KERNEL_CONE: u32 = 1;
     OUTPUT_RADIANCE: u32 = 0;
     OUTPUT_IRRADIANCE: u32 = 1;
+    /// `render::Estimator`: progressive (a global radius a pass) or
+    /// stochastic progressive photon mapping (a radius a pixel).
+    ESTIMATOR_PPPM: u32 = 0;
+    ESTIMATOR_SPPM: u32 = 1;
     SORT_KEY_COORD: u32 = 0;
     SORT_KEY_CELL: u32 = 1;
 
@@ -180,6 +184,14 @@ shared_constants! {
     LINEAR_GROUP: u32 = 64;
     SCAN_GROUP: u32 = 256;
     HIT_GROUP_SIZE: u32 = 64;
+
+    /// SPPM's first radius at a pixel's visible point: one of
+    /// SPPM_RADIUS_STEPS radii, ε·2^(-j/2) for j = 0, 1, ..., grown from the
+    /// smallest until a ring's photon count differs from its ball's by
+    /// more than SPPM_RADIUS_KAPPA standard deviations
+    /// (`render::sppm::first_radius`).
+    SPPM_RADIUS_KAPPA: f32 = 3.0;
+    SPPM_RADIUS_STEPS: u32 = 10;
 }
 
 /// How a field of a shared struct is declared in GLSL.
@@ -494,6 +506,12 @@ shared_structs! {
         /// The render's seed, the same in every pass (each pixel's sequence
         /// of camera samples is keyed by it).
         pub seed: u32,
+        /// SPPM: the share of a pass's photons a pixel's count keeps
+        /// (`Settings::alpha`).
+        pub alpha: f32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub _pad2: u32,
     }
 
     "AccumulateParams" =>
@@ -549,8 +567,9 @@ shared_structs! {
         pub hit_count: u32,
         /// 1: the device's loop limit cut the walk short
         pub loop_limit: u32,
+        /// SPPM: which of its hits (from 0) is the pixel's visible point
+        pub primary_hit: u32,
         pub _pad0: u32,
-        pub _pad1: u32,
     }
 
     "ShadingPoint" =>
@@ -558,10 +577,12 @@ shared_structs! {
     #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
     pub struct ShadingPoint {
         pub position: [f32; 3],
-        pub _pad0: u32,
+        /// the image's pixel (row-major) whose path ends here
+        pub pixel: u32,
         /// facing the path
         pub normal: [f32; 3],
-        pub _pad1: u32,
+        /// SPPM: the queue slot of that pixel's visible point
+        pub primary_slot: u32,
         /// path weight * albedo / pi; 1 for the irradiance output
         pub weight: [f32; 3],
         pub _pad2: u32,
@@ -586,8 +607,28 @@ shared_structs! {
         pub contributing: u32,
         /// 1: the device's loop limit cut its shadow rays or gather short
         pub loop_limit: u32,
+        /// SPPM: the radius it gathered with (its pixel's)
+        pub radius: f32,
+        pub _pad0: u32,
+        /// SPPM: the photons' share, kernel-weighted power times the path's
+        /// weight, apart from `radiance` (which is then the rest)
+        pub photon_flux: [f32; 3],
+        pub _pad1: u32,
+    }
+
+    "PixelStatistics" =>
+    /// SPPM's state of one pixel across passes (Hachisuka & Jensen 2009):
+    /// its photon count N, its radius R and the flux τ gathered within R,
+    /// rescaled to it; the pixel's photon estimate is τ / (passes π R²).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+    pub struct PixelStatistics {
+        pub flux: [f32; 3],
+        pub photons: f32,
+        /// 0 until the pixel's first visible point sets it
+        pub radius: f32,
         pub _pad0: u32,
         pub _pad1: u32,
+        pub _pad2: u32,
     }
 
     "HitQueue" =>
@@ -692,6 +733,8 @@ spec_constants! {
         pub direct_from_photons: u32 => DIRECT_FROM_PHOTONS,
         /// Specular bounces followed along a camera path.
         pub trace_depth: u32 => TRACE_DEPTH,
+        /// `render::Estimator`: the gather radius global or per pixel.
+        pub estimator: u32 => ESTIMATOR,
         /// The scene's lights, primitives and waves: the loops over them get
         /// constant bounds (glsl/scene.glsl).
         pub light_count: u32 => LIGHT_COUNT,

@@ -23,7 +23,7 @@ pub mod spectrum;
 
 pub use error::{Error, Result};
 pub use render::{
-    Budget, DirectLight, Emission, Frame, GatherMode, Kernel, Output, Pass2, Renderer, Settings,
-    SortMode, Stats,
+    Budget, DirectLight, Emission, Estimator, Frame, GatherMode, Kernel, Output, Pass2, Renderer,
+    Settings, SortMode, Stats,
 };
 pub use scene::{LightChoice, Scene};

@@ -128,6 +128,27 @@ pub enum Output {
     Irradiance = abi::OUTPUT_IRRADIANCE,
 }
 
+/// How the passes of a progressive render estimate the photons' share:
+/// the gather radius one for the whole image, shrinking by a schedule, or
+/// one for each pixel, shrinking as its photons arrive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+#[repr(u32)]
+pub enum Estimator {
+    /// Progressive photon mapping (Knaus & Zwicker 2011): pass i gathers
+    /// within r_i everywhere, r²_{i+1} = r²_i (i + α) / (i + 1), r_1 = ε;
+    /// the image is the passes' mean, and each pass stands alone.
+    Pppm = abi::ESTIMATOR_PPPM,
+    /// Stochastic progressive photon mapping (Hachisuka & Jensen 2009):
+    /// each pixel keeps its photon count, flux and radius across passes;
+    /// the first radius holds a few photons (at most ε), and it shrinks
+    /// where photons arrive: bright caustic lines sharpen fast, dim pixels
+    /// keep their reach.
+    #[default]
+    Sppm = abi::ESTIMATOR_SPPM,
+}
+
 /// Where direct light comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
@@ -162,5 +183,6 @@ modes!(
     Pass2,
     Kernel,
     Output,
-    DirectLight
+    DirectLight,
+    Estimator
 );

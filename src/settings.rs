@@ -9,7 +9,7 @@ use crate::limits::{
     Alpha, GatherRadiusFraction, ImageSide, In, Limit, PhotonMapSide, Time, TraceDepth,
 };
 use crate::modes::{
-    DirectLight, Emission, GatherMode, Kernel, Mode, ModeName, Output, Pass2, SortMode,
+    DirectLight, Emission, Estimator, GatherMode, Kernel, Mode, ModeName, Output, Pass2, SortMode,
 };
 use std::fmt;
 use std::str::FromStr;
@@ -242,8 +242,13 @@ render_settings! {
     size => size: ImageSize = ImageSize::square(512);
     /// Trace depth: specular bounces followed along a camera path, 1 to 4.
     depth => trace_depth: In<TraceDepth> = 2;
-    /// Gather radius ε as a fraction of the scene size; the first pass's radius.
+    /// Gather radius ε as a fraction of the scene size: the first pass's
+    /// radius (pppm), or the most a pixel's first radius may be (sppm).
     epsilon => gather_radius_fraction: In<GatherRadiusFraction> = 0.008;
+    /// sppm: a radius, photon count and flux per pixel, kept across passes
+    /// (the radius shrinks where photons arrive); pppm: one radius a pass
+    /// for the whole image by the schedule of --alpha, passes independent.
+    estimator => estimator: Estimator = Estimator::Sppm;
     /// naive: scan every photon; sorted: binary-search the sorted map for
     /// the ε-slab (the paper's); grid: visit the grid cells the ε-ball
     /// overlaps.
@@ -269,8 +274,9 @@ render_settings! {
     pass2 => pass2: Pass2 = Pass2::Fused;
     /// Seed of every random number.
     seed => seed: Seed = 1;
-    /// Progressive rendering's α in (0, 1): pass i + 1 gathers with
-    /// r² = r_i² (i + α) / (i + 1).
+    /// Progressive rendering's α in (0, 1): the share of a pass's photons
+    /// a pixel keeps (sppm: N' = N + αM, R'² = R² N' / (N + M)), or pass
+    /// i + 1 gathers with r² = r_i² (i + α) / (i + 1) (pppm).
     alpha => alpha: In<Alpha> = DEFAULT_ALPHA;
     /// Time of the water simulation, s.
     time => time: In<Time> = 0.0;
@@ -306,10 +312,11 @@ impl Settings {
     }
 
     /// The paper's settings: its map size, emitted everywhere, sorted on
-    /// the CPU through staging, the ε-slab of the sorted range, its ε. The
-    /// defaults differ only in what makes a progressive
-    /// render converge faster here (more photons a pass, aimed emission,
-    /// the grid gather, the GPU sort, a smaller first radius).
+    /// the CPU through staging, the ε-slab of the sorted range, its ε, one
+    /// radius for the whole image. The defaults differ only in what makes
+    /// a progressive render converge faster here (more photons a pass,
+    /// aimed emission, the grid gather, the sort by device, a smaller ε,
+    /// a radius per pixel).
     pub fn paper() -> Self {
         Self {
             photon_map_side: 256,
@@ -317,6 +324,8 @@ impl Settings {
             gather: GatherMode::Sorted,
             sort: SortMode::Cpu,
             emit: Emission::Uniform,
+            // One radius for every pixel, ε in the first pass.
+            estimator: Estimator::Pppm,
             ..Self::default()
         }
     }

@@ -188,7 +188,7 @@ pub fn run_converge(
             passes: renderer.passes(),
             photons: frame.stats.photons.emitted,
             wall_s,
-            gather_radius: renderer.pass_gather_radius(),
+            gather_radius: frame.stats.progressive.final_gather_radius,
             error: reference.error_of(&frame.radiance),
         };
         progress(&point);

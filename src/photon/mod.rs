@@ -38,6 +38,15 @@ impl Photon {
         decode_direction(self.direction)
     }
 
+    /// Which half of the map the photon is in (0 or 1): `photon_half` in
+    /// glsl/photon_gather.glsl, a bit of its position and direction that
+    /// does not depend on where it is (SPPM picks a first radius from one
+    /// half and gathers from the other).
+    pub fn half(&self) -> u32 {
+        let [x, y, z] = self.position.map(f32::to_bits);
+        (x ^ y ^ z ^ self.direction) & 1
+    }
+
     /// Whether the photon travelled against `n`: arrived at the side `n`
     /// faces (`arrives_against` in glsl/photon_encoding.glsl).
     pub fn arrives_against(&self, n: glam::Vec3) -> bool {

@@ -1,8 +1,10 @@
 //! The buffers a frame is made of, grouped by the data they hold: the photon
 //! map on its way through the CPU round trip (or the GPU sort), and the image
-//! with its gather counts and their sums over progressive passes.
+//! with its gather counts and their sums over progressive passes (and SPPM's
+//! per-pixel statistics).
 
 use super::settings::GATHER_COUNT_BYTES;
+use crate::abi::PixelStatistics;
 use crate::error::Result;
 use crate::gpu::{Buffer, BufferUsage, Context, MemoryKind, StorageImage, TexelFormat};
 use std::sync::Arc;
@@ -79,14 +81,26 @@ pub(super) struct ImageBuffers {
     /// gather counts (device-local).
     pub radiance_sum: Buffer,
     pub count_sum: Buffer,
+    /// SPPM: each pixel's statistics across passes (`PixelStatistics`),
+    /// and their readback; a placeholder record each otherwise.
+    pub pixel_stats: Buffer,
+    pub pixel_stats_readback: Buffer,
 }
 
 impl ImageBuffers {
-    pub fn new(ctx: &Arc<Context>, width: u32, height: u32) -> Result<Self> {
+    pub fn new(ctx: &Arc<Context>, width: u32, height: u32, per_pixel: bool) -> Result<Self> {
         let image = StorageImage::new(ctx, "radiance", width, height)?;
         let image_bytes = image.byte_size();
         let count_bytes = width as u64 * height as u64 * GATHER_COUNT_BYTES;
+        let stats_records = if per_pixel {
+            width as u64 * height as u64
+        } else {
+            1
+        };
+        let stats_bytes = stats_records * std::mem::size_of::<PixelStatistics>() as u64;
         Ok(Self {
+            pixel_stats: device(ctx, "pixel statistics", stats_bytes, STORAGE | SRC)?,
+            pixel_stats_readback: readback(ctx, "pixel statistics readback", stats_bytes)?,
             image_readback: readback(ctx, "radiance readback", image_bytes)?,
             image,
             gather_counts: device(ctx, "gather counts", count_bytes, STORAGE | SRC | DST)?,

@@ -73,6 +73,8 @@ pub struct GatherTargets<'a> {
     /// The simulated water's current grid (a placeholder without one).
     pub water_grid: &'a Buffer,
     pub gather_counts: &'a Buffer,
+    /// SPPM's per-pixel statistics (`PixelStatistics`).
+    pub pixel_stats: &'a Buffer,
 }
 
 pub struct GatherPass {
@@ -168,6 +170,7 @@ impl GatherPass {
                         ("cell_start_texels", Binding::Texels(targets.cell_starts)),
                         ("radiance_image", Binding::Image(targets.image)),
                         ("GatherCounts", Binding::Buffer(targets.gather_counts)),
+                        ("PixelStats", Binding::Buffer(targets.pixel_stats)),
                         ("scene_texels", Binding::Texels(targets.scene)),
                         ("water_grid", Binding::Texels(targets.water_grid)),
                     ],
@@ -372,6 +375,7 @@ impl Stages {
                 ("Queue", Binding::Buffer(&self.queue)),
                 ("direct_results", Binding::Texels(&self.direct_results)),
                 ("GatherResults", Binding::Buffer(&self.gather_results)),
+                ("PixelStats", Binding::Buffer(targets.pixel_stats)),
                 ("scene_texels", Binding::Texels(targets.scene)),
                 ("water_grid", Binding::Texels(targets.water_grid)),
             ],
@@ -391,6 +395,7 @@ impl Stages {
                 ("gather_results", Binding::Texels(&self.gather_results)),
                 ("radiance_image", Binding::Image(targets.image)),
                 ("GatherCounts", Binding::Buffer(targets.gather_counts)),
+                ("PixelStats", Binding::Buffer(targets.pixel_stats)),
             ],
             push,
         );

@@ -18,6 +18,19 @@ impl Renderer {
         self.copy_out(&self.map.sorted_photons)
     }
 
+    /// SPPM's per-pixel statistics after the last pass (one placeholder
+    /// record with the pppm estimator).
+    pub fn pixel_statistics(&self) -> Result<Vec<crate::abi::PixelStatistics>> {
+        self.copy_out(&self.frame.pixel_stats)
+    }
+
+    /// The last pass's own gather counts per pixel (photons tested, gather
+    /// queries, photons within the radius, PIXEL_DONE), before they were
+    /// added into the sums.
+    pub fn pass_gather_counts(&self) -> Result<Vec<[u32; 4]>> {
+        self.copy_out(&self.frame.gather_counts)
+    }
+
     /// The grid gather's cell table of the last frame.
     pub fn cell_starts(&self) -> Result<Vec<u32>> {
         self.copy_out(&self.map.cell_starts)
@@ -91,6 +104,10 @@ impl Renderer {
             pass_index: self.pass_index,
             pass_seed: pass_seed(s.seed, self.pass_index),
             seed: s.seed,
+            alpha: s.alpha,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
         }
     }
 

@@ -7,6 +7,7 @@
 //! - `Renderer` (here): the pipelines and buffers of one scene and settings;
 //! - `stages`: one pass's stages; `gather_pass`: pass 2, fused or staged;
 //! - `progressive`: passes, their radii and seeds, the sums read back;
+//!   `sppm`: the per-pixel statistics' host side;
 //! - `stats`: what a frame reports; `inspect`: what tests look into.
 //!
 //! The push constants and records shared with the shaders are `crate::abi`'s.
@@ -16,6 +17,7 @@ mod gather_pass;
 mod inspect;
 pub mod progressive;
 mod settings;
+pub mod sppm;
 mod stages;
 mod stats;
 pub mod water_sim;
@@ -28,7 +30,7 @@ pub use crate::limits::{
     MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
 };
 pub use crate::modes::{
-    DirectLight, Emission, GatherMode, Kernel, ModeName, Output, Pass2, SortMode,
+    DirectLight, Emission, Estimator, GatherMode, Kernel, ModeName, Output, Pass2, SortMode,
 };
 pub use crate::settings::{
     help_with_default, ImageSize, RenderOverrides, Seed, SettingValue, Settings,
@@ -37,7 +39,8 @@ pub use progressive::{Budget, DEFAULT_ALPHA};
 pub use settings::max_photon_map_side;
 use settings::{check_scene_ranges, storage_limit, PHOTON_BYTES, WORKGROUP_SIDE};
 pub use stats::{
-    GatherStats, PhotonStats, ProgressiveStats, SettingsStats, Stats, Timings, TransferStats,
+    GatherStats, PhotonStats, ProgressiveStats, RadiusSpread, SettingsStats, Stats, Timings,
+    TransferStats,
 };
 
 use progressive::{pass_seed, PassTotals};
@@ -231,7 +234,12 @@ impl Renderer {
             gpu_scene,
             emit_cells,
             map,
-            frame: ImageBuffers::new(ctx, settings.size.width, settings.size.height)?,
+            frame: ImageBuffers::new(
+                ctx,
+                settings.size.width,
+                settings.size.height,
+                settings.estimator == Estimator::Sppm,
+            )?,
             accumulate: ComputePipeline::new(ctx, "accumulate", shaders::ACCUMULATE, &[])?,
             sort_rule,
             host_sort: HostSort {
@@ -405,6 +413,7 @@ fn gather_constants(settings: &Settings, gpu_scene: &GpuScene) -> GatherConstant
         output_kind: settings.output as u32,
         direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
         trace_depth: settings.trace_depth,
+        estimator: settings.estimator as u32,
         light_count: scene_count(gpu_scene.light_count),
         primitive_count: scene_count(gpu_scene.primitive_count),
         wave_count: scene_count(gpu_scene.wave_count),

@@ -1,13 +1,17 @@
-//! Progressive photon mapping (Knaus & Zwicker 2011): pass i traces a fresh
-//! photon map and a fresh camera sample in every pixel and gathers with
-//! radius r_i, where r_{i+1}² = r_i² (i + α) / (i + 1) and r_1 = ε; the
-//! image is the mean of the passes, summed on the device. Each pass's
-//! estimate has a bias that shrinks with r_i and a variance that grows more
-//! slowly than its weight in the mean falls, so the mean converges to the
-//! exact answer with no limit on the photons traced in all.
+//! Progressive rendering: pass i traces a fresh photon map and a fresh
+//! camera sample in every pixel. With `Estimator::Pppm` (Knaus & Zwicker
+//! 2011) it gathers with radius r_i, where r_{i+1}² = r_i² (i + α) / (i + 1)
+//! and r_1 = ε; the image is the mean of the passes, summed on the device.
+//! Each pass's estimate has a bias that shrinks with r_i and a variance that
+//! grows more slowly than its weight in the mean falls, so the mean
+//! converges to the exact answer with no limit on the photons traced in all.
+//! With `Estimator::Sppm` each pixel keeps its own radius (`sppm`): the
+//! passes' mean holds what is not photons (sky, shadow rays, ambient), and
+//! the photons' share is each pixel's τ / (passes π R²).
 
 use super::stats::Timings;
 use super::*;
+use crate::abi::PixelStatistics;
 use crate::sampling::pcg_hash;
 
 pub use crate::settings::DEFAULT_ALPHA;
@@ -194,11 +198,25 @@ impl Renderer {
         let counts = self.frame.gather_counts_readback.read_vec::<[u32; 4]>()?;
         let passes = self.passes;
         let inverse = 1.0 / passes as f32;
-        let radiance = if passes == 1 {
+        let mut radiance = if passes == 1 {
             sums
         } else {
             sums.iter().map(|p| p.map(|c| c * inverse)).collect()
         };
+        let mut pixel_radius = None;
+        if self.settings.estimator == Estimator::Sppm {
+            let pixels = self
+                .frame
+                .pixel_stats_readback
+                .read_vec::<PixelStatistics>()?;
+            for (value, s) in radiance.iter_mut().zip(&pixels) {
+                let photons = super::sppm::photon_estimate(s, passes);
+                for (c, p) in value.iter_mut().zip(photons) {
+                    *c += p;
+                }
+            }
+            pixel_radius = super::stats::RadiusSpread::of(pixels.iter().map(|s| s.radius));
+        }
         let (visited, queries, contributing) =
             counts.iter().fold((0u64, 0u64, 0u64), |(v, q, c), n| {
                 (v + n[0] as u64, q + n[1] as u64, c + n[2] as u64)
@@ -224,13 +242,19 @@ impl Renderer {
             width: self.settings.size.width,
             height: self.settings.size.height,
             radiance,
-            stats: self.stats(mean, total, (visited, queries, contributing)),
+            stats: self.stats(mean, total, (visited, queries, contributing), pixel_radius),
         })
     }
 
-    /// The gather radius of the pass in progress (or the last one run).
+    /// The gather radius of the pass in progress (or the last one run):
+    /// pppm's schedule; sppm's bound on every pixel's radius, ε.
     pub fn pass_gather_radius(&self) -> f32 {
-        pass_radius(self.gather_radius, self.settings.alpha, self.pass_index)
+        match self.settings.estimator {
+            Estimator::Pppm => {
+                pass_radius(self.gather_radius, self.settings.alpha, self.pass_index)
+            }
+            Estimator::Sppm => self.gather_radius,
+        }
     }
 
     /// The sums over passes into readback staging; returns its GPU time.
@@ -249,6 +273,11 @@ impl Renderer {
                     Access::ComputeShaderWrite,
                     Access::TransferRead,
                 ),
+                Barrier::buffer(
+                    &self.frame.pixel_stats,
+                    Access::ComputeShaderWrite,
+                    Access::TransferRead,
+                ),
             ]);
             rec.copy_buffer(
                 &self.frame.radiance_sum,
@@ -259,6 +288,11 @@ impl Renderer {
                 &self.frame.count_sum,
                 &self.frame.gather_counts_readback,
                 self.frame.count_sum.size(),
+            );
+            rec.copy_buffer(
+                &self.frame.pixel_stats,
+                &self.frame.pixel_stats_readback,
+                self.frame.pixel_stats.size(),
             );
             rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
             timeline.end(rec, super::stages::stage::READBACK);

@@ -155,6 +155,17 @@ impl Renderer {
                 Access::TransferWrite,
                 Access::ComputeShaderWrite,
             ),
+            // The last pass's statistics, and a snapshot's copy of them.
+            Barrier::buffer(
+                &self.frame.pixel_stats,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            ),
+            Barrier::buffer(
+                &self.frame.pixel_stats,
+                Access::TransferRead,
+                Access::ComputeShaderWrite,
+            ),
         ]);
         let targets = GatherTargets {
             scene: &self.scene_buffer,
@@ -163,6 +174,7 @@ impl Renderer {
             image: &self.frame.image,
             water_grid: self.water_grid_buffer(),
             gather_counts: &self.frame.gather_counts,
+            pixel_stats: &self.frame.pixel_stats,
         };
         self.gather_pass
             .record(rec, &targets, &self.gather_params(photon_count), timeline);

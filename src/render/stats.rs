@@ -25,11 +25,39 @@ pub struct ProgressiveStats {
     pub passes: u32,
     /// Knaus and Zwicker's α: r_{i+1}² = r_i² (i + α) / (i + 1).
     pub alpha: f32,
-    /// The gather radius of the last pass, scene units (the first: ε).
+    /// The gather radius of the last pass, scene units (the first: ε);
+    /// sppm: the pixels' median radius.
     pub final_gather_radius: f32,
+    /// sppm: the pixels' radii after the last pass (those a visible point
+    /// has set), scene units.
+    pub pixel_radius: Option<RadiusSpread>,
     /// Photons emitted over the passes' GPU and host time (the sum of the
     /// stages, setup excluded).
     pub photons_per_second: f64,
+}
+
+/// How a set of radii spreads: its least, median and largest.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct RadiusSpread {
+    pub min: f32,
+    pub median: f32,
+    pub max: f32,
+}
+
+impl RadiusSpread {
+    /// Of the positive radii among `radii` (None if there are none).
+    pub fn of(radii: impl Iterator<Item = f32>) -> Option<Self> {
+        let mut set: Vec<f32> = radii.filter(|&r| r > 0.0).collect();
+        if set.is_empty() {
+            return None;
+        }
+        set.sort_by(f32::total_cmp);
+        Some(Self {
+            min: set[0],
+            median: set[set.len() / 2],
+            max: set[set.len() - 1],
+        })
+    }
 }
 
 /// The settings and what the renderer derived from them.
@@ -165,8 +193,12 @@ impl std::fmt::Display for Stats {
         if self.progressive.passes > 1 {
             writeln!(
                 f,
-                "passes: {} (radius {:.4} → {:.4}, α {:.3}), {:.0} ms a pass, {:.2} s in all",
+                "passes: {} ({} radius {:.4} → {:.4}, α {:.3}), {:.0} ms a pass, {:.2} s in all",
                 self.progressive.passes,
+                match self.settings.settings.estimator {
+                    Estimator::Sppm => "median",
+                    Estimator::Pppm => "",
+                },
                 self.settings.gather_radius,
                 self.progressive.final_gather_radius,
                 self.progressive.alpha,
@@ -213,7 +245,13 @@ impl std::fmt::Display for Stats {
 
 impl Renderer {
     /// What the passes so far report.
-    pub(super) fn stats(&self, mean: Timings, total: Timings, gather: (u64, u64, u64)) -> Stats {
+    pub(super) fn stats(
+        &self,
+        mean: Timings,
+        total: Timings,
+        gather: (u64, u64, u64),
+        pixel_radius: Option<RadiusSpread>,
+    ) -> Stats {
         let s = &self.settings;
         let (visited, queries, contributing) = gather;
         let per_query = |n: u64| n as f64 / queries.max(1) as f64;
@@ -250,12 +288,15 @@ impl Renderer {
             transfer: TransferStats {
                 download_bytes: self.totals.download_bytes,
                 upload_bytes: self.totals.upload_bytes,
-                readback_bytes: self.frame.radiance_sum.size() + self.frame.count_sum.size(),
+                readback_bytes: self.frame.radiance_sum.size()
+                    + self.frame.count_sum.size()
+                    + self.frame.pixel_stats.size(),
             },
             progressive: ProgressiveStats {
                 passes: self.passes,
                 alpha: s.alpha,
-                final_gather_radius: self.pass_gather_radius(),
+                final_gather_radius: pixel_radius.map_or(self.pass_gather_radius(), |r| r.median),
+                pixel_radius,
                 photons_per_second: emitted as f64 / (total.total / 1e3).max(1e-9),
             },
             timings_ms: mean,

@@ -1,0 +1,286 @@
+//! Stochastic progressive photon mapping's per-pixel statistics: the device
+//! against the host twin (`render::sppm`), the update's rules over passes,
+//! fused and staged pass 2 alike, where the radius shrinks, and the energy
+//! of the estimate against the exact floor irradiance.
+
+mod common;
+
+use caustics::abi::{PixelStatistics, MATERIAL_DIFFUSE};
+use caustics::bench::converge::ReferenceImage;
+use caustics::reference::HitMaterial;
+use caustics::reference::{camera_ray, SceneTracer};
+use caustics::render::{sppm, ImageSize};
+use caustics::{Estimator, Output, Pass2, Renderer, Scene, Settings};
+use common::validated;
+use glam::Vec3;
+use std::path::Path;
+
+fn data_scene(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name);
+    caustics::scene::file::load(&path)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene
+}
+
+fn irradiance_settings(side: u32, photon_side: u32) -> Settings {
+    Settings {
+        size: ImageSize::square(side),
+        photon_map_side: photon_side,
+        output: Output::Irradiance,
+        trace_depth: 1,
+        ..Settings::default()
+    }
+}
+
+fn close(a: f32, b: f32, rel: f32) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-12)
+}
+
+#[test]
+fn sppm_is_the_default_and_the_papers_settings_keep_one_radius() {
+    assert_eq!(Settings::default().estimator, Estimator::Sppm);
+    assert_eq!(Settings::paper().estimator, Estimator::Pppm);
+}
+
+#[test]
+fn the_first_pass_matches_its_cpu_twin() {
+    // pool-floor seen from above the floor: each pixel centre's floor point
+    // (pass 0 samples the centres), its first radius from one half of the
+    // pass's photons, the flux and count from the other, then the update.
+    let scene = data_scene("pool-floor.toml");
+    let settings = irradiance_settings(48, 128);
+    validated(|ctx| {
+        let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+        renderer.add_pass().unwrap();
+        let device = renderer.pixel_statistics().unwrap();
+        let photons: Vec<_> = renderer
+            .photon_map()
+            .unwrap()
+            .into_iter()
+            .filter(|p| p.is_stored())
+            .collect();
+        let gpu = *renderer.gpu_scene();
+        let tracer = SceneTracer::new(&gpu);
+        let eps = renderer.gather_radius();
+        let side = settings.size.width;
+        let (mut compared, mut differ) = (0, 0);
+        for i in 0..side * side {
+            let (origin, dir) = camera_ray(&gpu, i % side, i / side, side, side);
+            let Some(hit) = tracer.intersect(origin, dir, 1e30) else {
+                continue;
+            };
+            let HitMaterial::Index(m) = hit.material else {
+                continue;
+            };
+            if gpu.materials[m as usize].kind != MATERIAL_DIFFUSE {
+                continue;
+            }
+            let n = if hit.normal.dot(dir) > 0.0 {
+                -hit.normal
+            } else {
+                hit.normal
+            };
+            let near = |half: u32, r: f32| {
+                photons.iter().filter(move |p| {
+                    let d = Vec3::from(p.position) - hit.position;
+                    p.half() == half && d.dot(d) < r * r && p.arrives_against(n)
+                })
+            };
+            let distances: Vec<f32> = near(0, eps)
+                .map(|p| (Vec3::from(p.position) - hit.position).length_squared())
+                .collect();
+            let r = sppm::first_radius(&distances, eps);
+            let mut flux = [0.0f32; 3];
+            let mut found = 0.0;
+            for p in near(1, r) {
+                for (f, power) in flux.iter_mut().zip(p.power) {
+                    *f += 2.0 * power;
+                }
+                found += 1.0;
+            }
+            let want = sppm::update(PixelStatistics::default(), r, flux, found, settings.alpha);
+            let got = device[i as usize];
+            compared += 1;
+            let same = close(got.radius, want.radius, 1e-5)
+                && got.photons == want.photons
+                && (0..3).all(|c| close(got.flux[c], want.flux[c], 1e-4));
+            if !same {
+                differ += 1;
+                println!("pixel {i}: device {got:?}, twin {want:?}");
+            }
+        }
+        println!("{compared} pixels compared, {differ} differ");
+        assert!(
+            compared as u32 > side * side * 9 / 10,
+            "{compared} floor pixels"
+        );
+        // A photon at the very edge of a ball may fall either way of it by
+        // the last bit of the visible point's position.
+        assert!(differ * 200 <= compared, "{differ} of {compared} differ");
+    });
+}
+
+#[test]
+fn later_passes_follow_the_update_and_a_pixel_without_photons_keeps_its_radius() {
+    // A sparse map (64² photons over 48² pixels): some pixels find none.
+    let scene = data_scene("pool-floor.toml");
+    let settings = irradiance_settings(48, 64);
+    validated(|ctx| {
+        let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+        renderer.add_pass().unwrap();
+        let (mut empty, mut updated) = (0, 0);
+        for _ in 1..4 {
+            let before = renderer.pixel_statistics().unwrap();
+            renderer.add_pass().unwrap();
+            let after = renderer.pixel_statistics().unwrap();
+            let counts = renderer.pass_gather_counts().unwrap();
+            for ((b, a), n) in before.iter().zip(&after).zip(&counts) {
+                if b.radius == 0.0 {
+                    continue;
+                }
+                // One hit a pixel (irradiance at depth 1): its photons
+                // within the radius are the pixel's M.
+                let found = n[2] as f32;
+                if found == 0.0 {
+                    empty += 1;
+                    assert_eq!(
+                        a.radius, b.radius,
+                        "a pixel without photons keeps its radius"
+                    );
+                    assert_eq!(a.photons, b.photons);
+                    continue;
+                }
+                updated += 1;
+                let want = sppm::update(*b, b.radius, [0.0; 3], found, settings.alpha);
+                assert!(close(a.photons, want.photons, 1e-6), "{a:?} {want:?}");
+                assert!(close(a.radius, want.radius, 1e-6), "{a:?} {want:?}");
+                assert!(a.radius < b.radius);
+            }
+        }
+        println!("{updated} updates, {empty} passes without photons");
+        assert!(empty > 0 && updated > 0, "{empty} empty, {updated} updated");
+    });
+}
+
+#[test]
+fn fused_and_staged_pass_2_keep_the_same_statistics() {
+    // The built-in pool, radiance at depth 2: pixels with several hits.
+    let scene = Scene::pool(caustics::LightChoice::Point);
+    let render = |pass2| {
+        let settings = Settings {
+            size: ImageSize::square(40),
+            photon_map_side: 96,
+            pass2,
+            ..Settings::default()
+        };
+        validated(|ctx| {
+            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+            let frame = renderer
+                .render_passes(caustics::Budget::passes(3), |_| true)
+                .unwrap();
+            (
+                frame.radiance,
+                renderer.pixel_statistics().unwrap(),
+                frame.stats.gather.visited,
+            )
+        })
+    };
+    let (fused_image, fused_stats, fused_visited) = render(Pass2::Fused);
+    let (staged_image, staged_stats, staged_visited) = render(Pass2::Staged);
+    assert!(fused_stats.iter().any(|s| s.photons > 0.0));
+    assert_eq!(fused_stats, staged_stats);
+    assert_eq!(fused_image, staged_image);
+    assert_eq!(fused_visited, staged_visited);
+}
+
+#[test]
+fn the_radius_shrinks_most_where_the_light_is_densest() {
+    // pool-sharp's caustic network: after a few passes the brightest pixels
+    // (its lines and cusps) gather within smaller radii than the dimmest.
+    let scene = data_scene("pool-sharp.toml");
+    let settings = irradiance_settings(128, 512);
+    validated(|ctx| {
+        let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+        let frame = renderer
+            .render_passes(caustics::Budget::passes(4), |_| true)
+            .unwrap();
+        let stats = renderer.pixel_statistics().unwrap();
+        let mut pixels: Vec<(f32, f32)> = frame
+            .radiance
+            .iter()
+            .zip(&stats)
+            .filter(|(_, s)| s.radius > 0.0)
+            .map(|(e, s)| (e[0] + e[1] + e[2], s.radius))
+            .collect();
+        pixels.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let tenth = pixels.len() / 10;
+        let mean = |p: &[(f32, f32)]| p.iter().map(|x| x.1).sum::<f32>() / p.len() as f32;
+        let (dim, bright) = (
+            mean(&pixels[..tenth]),
+            mean(&pixels[pixels.len() - tenth..]),
+        );
+        let eps = renderer.gather_radius();
+        println!(
+            "mean radius / ε: dimmest tenth {:.3}, brightest tenth {:.3}",
+            dim / eps,
+            bright / eps
+        );
+        assert!(bright < dim, "bright {bright}, dim {dim}");
+    });
+}
+
+/// Issue 24's aim: the mean over the floor within 0.5 % of the exact
+/// answer's from the first pass, at the defaults, on both references; here
+/// over the interior, ε from the floor's edges, where no gather disc hangs
+/// over the edge (at the edge a disc finds no photons past it, and every
+/// estimator with a radius loses there: 0.45 % of the whole view's mean on
+/// both references, pppm and sppm alike). Not met yet (2026-12-18):
+/// pool-sharp's first pass is 0.61 % low in the interior (a pixel's radius differs from
+/// its neighbours', and a balloon estimator's mean then drifts), its later
+/// passes within 0.4 %; pool-floor within 0.1 % at every pass.
+#[test]
+#[ignore = "issue 24's energy aim, not met yet: pool-sharp's first pass is 0.61 % low"]
+fn the_mean_over_the_floor_keeps_the_exact_energy_at_every_pass() {
+    for name in ["pool-floor", "pool-sharp"] {
+        let scene = data_scene(&format!("{name}.toml"));
+        let reference = ReferenceImage::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/data/{name}_E_512.exr")),
+        )
+        .unwrap();
+        let settings = Settings {
+            output: Output::Irradiance,
+            trace_depth: 1,
+            ..Settings::default()
+        };
+        validated(|ctx| {
+            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+            let side = settings.size.width as usize;
+            let pixel = scene.size() / side as f32;
+            let margin = (renderer.gather_radius() / pixel).ceil() as usize;
+            let interior_mean = |v: &[f64]| {
+                let rows = margin..side - margin;
+                let n = rows.len() * rows.len();
+                let sum: f64 = rows
+                    .clone()
+                    .flat_map(|y| rows.clone().map(move |x| v[y * side + x]))
+                    .sum();
+                sum / n as f64
+            };
+            let exact = interior_mean(&reference.values);
+            for pass in 1..=6 {
+                renderer.add_pass().unwrap();
+                let frame = renderer.frame().unwrap();
+                let values: Vec<f64> = frame
+                    .radiance
+                    .iter()
+                    .map(|p| (p[0] as f64 + p[1] as f64 + p[2] as f64) / 3.0)
+                    .collect();
+                let ratio = interior_mean(&values) / exact;
+                println!("{name} pass {pass}: interior mean / exact {ratio:.4}");
+                assert!((ratio - 1.0).abs() < 0.005, "{name} pass {pass}: {ratio}");
+            }
+        });
+    }
+}
