@@ -157,6 +157,7 @@ pub struct ConvergeReport {
     pub gather: String,
     pub sort: String,
     pub emit: String,
+    pub estimator: String,
     pub epsilon: f32,
     pub alpha: f32,
     pub points: Vec<ConvergePoint>,
@@ -224,6 +225,7 @@ pub fn run_converge(
         // As the renderer resolved it (`auto` → cpu or gpu).
         sort: renderer.settings().sort.name(),
         emit: settings.emit.name(),
+        estimator: settings.estimator.name(),
         epsilon: settings.gather_radius_fraction,
         alpha: settings.alpha,
         points,
@@ -235,7 +237,7 @@ impl ConvergeReport {
         let m = &self.machine;
         let mut out = format!(
             "Convergence of {} against {} on {} ({}; CPU {}, {} cores)\n\n\
-             {}x{}, {}² photons a pass, {} gather, {} sort, {} emission, ε {}, α {:.3}\n\n\
+             {}x{}, {}² photons a pass, {} gather, {} sort, {} emission, {}, ε {}, α {:.3}\n\n\
              | passes | photons | wall s | radius | rel. L1 | rel. RMSE | mean / ref |\n\
              |---:|---:|---:|---:|---:|---:|---:|\n",
             self.scene,
@@ -250,6 +252,7 @@ impl ConvergeReport {
             self.gather,
             self.sort,
             self.emit,
+            self.estimator,
             self.epsilon,
             self.alpha
         );
@@ -273,14 +276,14 @@ impl ConvergeReport {
     pub fn csv(&self) -> String {
         let mut out = String::from(
             "passes,photons,wall_s,gather_radius,relative_l1,relative_rmse,mean_ratio,\
-             photon_map_side,width,height,gather,sort,emit,epsilon,alpha,device,driver,cpu\n",
+             photon_map_side,width,height,gather,sort,emit,estimator,epsilon,alpha,device,driver,cpu\n",
         );
         let m = &self.machine;
         let quote = |s: &str| format!("\"{}\"", s.replace('"', "'"));
         for p in &self.points {
             let _ = writeln!(
                 out,
-                "{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{:.4},{},{},{}",
+                "{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{},{:.4},{},{},{}",
                 p.passes,
                 p.photons,
                 p.wall_s,
@@ -294,6 +297,7 @@ impl ConvergeReport {
                 self.gather,
                 self.sort,
                 self.emit,
+                self.estimator,
                 self.epsilon,
                 self.alpha,
                 quote(&m.device),
