@@ -8,6 +8,7 @@
 pub mod abi;
 pub mod bench;
 pub mod error;
+pub mod files;
 pub mod gpu;
 pub mod limits;
 pub mod modes;

@@ -59,16 +59,17 @@ impl ImageFormat {
 static TEMPORARY_COUNT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
 /// An output file claimed before the work that produces it: the target is
-/// resolved (a symbolic link is written through, to the file it names), it
-/// must not be a folder, and a temporary file of its own is created beside
-/// it up front (so an unwritable path fails before minutes of rendering).
+/// resolved (`files::landing`: its symbolic links followed to the file they
+/// name; never a folder, device, FIFO or socket), and a temporary file of
+/// its own is created beside it up front (so an unwritable path fails
+/// before minutes of rendering).
 /// The bytes go to the temporary (`write`), which `commit` renames over the
 /// target; dropped uncommitted, the temporary is removed and the target is
 /// left as it was.
 pub struct PendingOutput {
     /// As the user named it (for messages).
     target: PathBuf,
-    /// Where it lands: the target, or the file its symbolic link names.
+    /// Where it lands (`files::landing`): canonical folder, links followed.
     resolved: PathBuf,
     temporary: PathBuf,
     file: Option<std::fs::File>,
@@ -113,28 +114,8 @@ impl PendingOutput {
             path: target.to_path_buf(),
             message,
         };
-        if target.file_name().is_none() {
-            return Err(fail("it names no file; give a file name".into()));
-        }
-        // Through a symbolic link to the file it names, as a plain write
-        // would go; a dangling link lands where it points.
-        let resolved = match std::fs::read_link(target) {
-            Ok(link) => target.parent().unwrap_or(Path::new("")).join(link),
-            Err(_) => target.to_path_buf(),
-        };
-        if resolved.is_dir() {
-            return Err(fail("it is a folder; give a file name".into()));
-        }
-        let folder = match resolved.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if !folder.is_dir() {
-            return Err(fail(format!(
-                "the folder {} does not exist; create it first",
-                folder.display()
-            )));
-        }
+        let resolved = crate::files::landing(target).map_err(fail)?;
+        let folder = resolved.parent().unwrap_or(Path::new(".")).to_path_buf();
         let n = TEMPORARY_COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let temporary = folder.join(format!(".caustics-{}-{n}.tmp", std::process::id()));
         let file = std::fs::OpenOptions::new()
@@ -164,15 +145,8 @@ impl PendingOutput {
     /// Fails unless every output names a file of its own (after links
     /// are followed): two outputs on one path would overwrite each other.
     pub fn check_distinct(outputs: &[&PendingOutput]) -> Result<()> {
-        let key = |o: &PendingOutput| {
-            let folder = o
-                .temporary
-                .parent()
-                .map(|p| p.canonicalize().unwrap_or(p.into()));
-            (folder, o.resolved.file_name().map(|n| n.to_os_string()))
-        };
         for (i, a) in outputs.iter().enumerate() {
-            if let Some(b) = outputs[..i].iter().find(|b| key(b) == key(a)) {
+            if let Some(b) = outputs[..i].iter().find(|b| b.resolved == a.resolved) {
                 return Err(Error::InvalidSettings(format!(
                     "{} and {} are the same file; give each output its own name",
                     b.target.display(),

@@ -40,6 +40,7 @@ impl ReferenceImage {
                 path.display()
             ))
         };
+        crate::files::check_input(path).map_err(refuse)?;
         let decoded = image::open(path).map_err(|e| refuse(format!("cannot be read ({e})")))?;
         if !matches!(
             decoded.color(),

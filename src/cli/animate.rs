@@ -120,6 +120,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
         .into());
     }
     let format = ImageFormat::from_path(&sequence.path(0))?;
+    check_outputs_distinct(args, &sequence)?;
     let video = args.video.as_deref().map(VideoOutput::claim).transpose()?;
     interrupt::install(true);
     // The GIF is claimed first: an unwritable path fails before any frame.
@@ -185,6 +186,38 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("wrote {written} frames from {}", first.display());
     Ok(super::validation_verdict(r.validate, &log))
+}
+
+/// Every file the command will write (each frame of the pattern, the GIF,
+/// the video) lands on a file of its own, links followed and folders made
+/// canonical, before any work: `same/%d/../x.png` or a GIF linked to frame
+/// 0 would overwrite one with another.
+fn check_outputs_distinct(args: &AnimateArgs, sequence: &Sequence) -> anyhow::Result<()> {
+    let mut landings: std::collections::HashMap<PathBuf, String> = Default::default();
+    let mut claim = |path: &Path, what: String| -> anyhow::Result<()> {
+        let at = caustics::files::landing(path).map_err(|message| caustics::Error::Output {
+            path: path.to_path_buf(),
+            message,
+        })?;
+        if let Some(other) = landings.insert(at, what.clone()) {
+            return Err(caustics::Error::InvalidSettings(format!(
+                "{other} and {what} are the same file; give each output its own name"
+            ))
+            .into());
+        }
+        Ok(())
+    };
+    for frame in 0..args.frames {
+        let path = sequence.path(frame);
+        claim(&path, format!("frame {frame} ({})", path.display()))?;
+    }
+    if let Some(gif) = &args.gif {
+        claim(gif, format!("--gif {}", gif.display()))?;
+    }
+    if let Some(video) = &args.video {
+        claim(video, format!("--video {}", video.display()))?;
+    }
+    Ok(())
 }
 
 /// One frame: passes until the budget or an interrupt ends them.

@@ -47,6 +47,13 @@ impl fmt::Display for SceneError {
 
 /// Reads and checks a scene file.
 pub fn load(path: &Path) -> Result<SceneFile, SceneError> {
+    // A FIFO or a device would block the read, or never end it.
+    crate::files::check_input(path).map_err(|message| SceneError {
+        file: path.to_path_buf(),
+        location: None,
+        field: String::new(),
+        message: format!("the scene file {message}"),
+    })?;
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {
         file: path.to_path_buf(),
         location: None,
