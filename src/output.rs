@@ -55,6 +55,34 @@ impl ImageFormat {
     }
 }
 
+/// Who is told of each temporary: `created` just before the file is made
+/// (a signal handler that removes temporaries must know a path before it
+/// exists, or a signal between the two leaves it behind), `gone` once it is
+/// renamed into place or removed.
+#[derive(Clone, Copy)]
+pub struct TemporaryWatch {
+    pub created: fn(&Path),
+    pub gone: fn(&Path),
+}
+
+static WATCH: std::sync::OnceLock<TemporaryWatch> = std::sync::OnceLock::new();
+
+/// Tells `watch` of every temporary from now on (set once, by the binary's
+/// signal handling).
+pub fn watch_temporaries(watch: TemporaryWatch) {
+    let _ = WATCH.set(watch);
+}
+
+fn announce(path: &Path, created: bool) {
+    if let Some(w) = WATCH.get() {
+        if created {
+            (w.created)(path)
+        } else {
+            (w.gone)(path)
+        }
+    }
+}
+
 /// Distinguishes the temporaries of one process's outputs.
 static TEMPORARY_COUNT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
@@ -118,11 +146,15 @@ impl PendingOutput {
         let folder = resolved.parent().unwrap_or(Path::new(".")).to_path_buf();
         let n = TEMPORARY_COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let temporary = folder.join(format!(".caustics-{}-{n}.tmp", std::process::id()));
+        announce(&temporary, true);
         let file = std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(&temporary)
-            .map_err(|e| fail(format!("{e}; check that the folder is writable")))?;
+            .map_err(|e| {
+                announce(&temporary, false);
+                fail(format!("{e}; check that the folder is writable"))
+            })?;
         Ok(Self {
             target: target.to_path_buf(),
             resolved,
@@ -179,6 +211,7 @@ impl PendingOutput {
             path: self.target.clone(),
             message: e.to_string(),
         })?;
+        announce(&self.temporary, false);
         self.written = false;
         Ok(())
     }
@@ -307,6 +340,7 @@ impl Drop for PendingOutput {
         if self.temporary.exists() {
             let _ = std::fs::remove_file(&self.temporary);
         }
+        announce(&self.temporary, false);
     }
 }
 

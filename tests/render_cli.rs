@@ -133,3 +133,30 @@ fn snapshots_rewrite_the_output_while_passes_go_on() {
     assert_eq!(names_in(&dir), ["pool.png"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A SIGTERM or SIGHUP while snapshots follow each other as fast as they
+/// can (each claims a new temporary as the last is renamed into place)
+/// leaves no temporary: the handler knows each temporary's path before the
+/// file exists. Twenty signals at spread times (one in twenty hit the gap
+/// before the fix).
+#[test]
+fn a_terminate_between_snapshots_leaves_no_temporary() {
+    for round in 0..20u64 {
+        let dir = scratch_dir("interrupt-snapshot");
+        let out = dir.join("pool.png");
+        let child = spawn_render(&out, &["--passes", "1000000", "--snapshot-every", "1e-9"]);
+        wait_for(|| out.exists());
+        std::thread::sleep(Duration::from_millis(7 * round));
+        let s = if round % 2 == 0 {
+            libc::SIGTERM
+        } else {
+            libc::SIGHUP
+        };
+        signal(&child, s);
+        let result = child.wait_with_output().unwrap();
+        assert_eq!(result.status.code(), Some(128 + s), "round {round}");
+        assert_eq!(names_in(&dir), ["pool.png"], "round {round}");
+        image::open(&out).expect("the last snapshot, whole");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -125,9 +125,6 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     interrupt::install(true);
     // The GIF is claimed first: an unwritable path fails before any frame.
     let mut gif_out = args.gif.as_deref().map(PendingOutput::gif).transpose()?;
-    if let Some(gif) = &gif_out {
-        interrupt::remove_on_exit(gif.temporary_path());
-    }
     let ctx = Context::new(&ContextOptions {
         validation: r.validate,
         device_name: None,
@@ -227,8 +224,9 @@ fn render_frame(renderer: &mut Renderer, budget: &Budget) -> anyhow::Result<Fram
     Ok(frame)
 }
 
-/// A frame written whole to its numbered file (its temporary removed if a
-/// signal stops the process first).
+/// A frame written whole to its numbered file (its temporary, known to the
+/// signal handler before it exists, removed if a signal stops the process
+/// first).
 fn write_frame(
     path: &Path,
     format: ImageFormat,
@@ -236,10 +234,7 @@ fn write_frame(
     exposure: f32,
 ) -> anyhow::Result<()> {
     let (out, _) = PendingOutput::image(path)?;
-    let temporary = out.temporary_path().to_path_buf();
-    interrupt::remove_on_exit(&temporary);
     out.commit_image(format, frame.width, frame.height, &frame.radiance, exposure)?;
-    interrupt::forget(&temporary);
     Ok(())
 }
 

@@ -191,9 +191,6 @@ impl Outputs {
         };
         let claimed = outputs.claimed();
         PendingOutput::check_distinct(&claimed)?;
-        for out in &claimed {
-            super::interrupt::remove_on_exit(out.temporary_path());
-        }
         Ok(outputs)
     }
 
@@ -246,8 +243,9 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     let overrides = args.settings.over(&file);
     let base = Settings::with(&overrides);
     base.validate().map_err(caustics::Error::from)?;
-    let mut outputs = Outputs::claim(args)?;
+    // Installed first: each output's temporary is registered before it exists.
     super::interrupt::install(false);
+    let mut outputs = Outputs::claim(args)?;
 
     let ctx = Context::new(&ContextOptions {
         validation: args.validate,

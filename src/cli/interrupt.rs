@@ -44,6 +44,11 @@ extern "C" fn on_signal(signal: libc::c_int) {
 /// a first SIGINT only sets `requested`.
 pub fn install(graceful: bool) {
     GRACEFUL.store(graceful, Ordering::SeqCst);
+    // Every output's temporary is registered before it is created.
+    caustics::output::watch_temporaries(caustics::output::TemporaryWatch {
+        created: remove_on_exit,
+        gone: forget,
+    });
     for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
         // SAFETY: a zeroed sigaction is valid, and the handler only makes
         // async-signal-safe calls.

@@ -119,9 +119,6 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let mut stats_out = args.stats.as_deref().map(PendingOutput::new).transpose()?;
     let claimed: Vec<&PendingOutput> = std::iter::once(&image_out).chain(&stats_out).collect();
     PendingOutput::check_distinct(&claimed)?;
-    for out in claimed {
-        interrupt::remove_on_exit(out.temporary_path());
-    }
 
     let ctx = Context::new(&ContextOptions {
         validation: args.validate,
@@ -202,10 +199,13 @@ fn render_passes(
 
 /// The mean so far written to the output, and a fresh temporary claimed
 /// for the next.
+/// (The signal handler knows each temporary before it exists:
+/// `interrupt::install`.) A snapshot with a value that is not finite is not
+/// written, as the final image would not be.
 fn snapshot(args: &RenderArgs, frame: &Frame, image_out: &mut PendingOutput) -> anyhow::Result<()> {
+    ensure_finite(frame)?;
     let (next, format) = PendingOutput::image(&args.out)?;
     let done = std::mem::replace(image_out, next);
-    let temporary = done.temporary_path().to_path_buf();
     done.commit_image(
         format,
         frame.width,
@@ -213,9 +213,6 @@ fn snapshot(args: &RenderArgs, frame: &Frame, image_out: &mut PendingOutput) -> 
         &frame.radiance,
         args.exposure,
     )?;
-    // Renamed away: a late signal finds nothing to remove there.
-    interrupt::forget(&temporary);
-    interrupt::remove_on_exit(image_out.temporary_path());
     Ok(())
 }
 
