@@ -79,6 +79,10 @@ pub enum IorError {
         abbe: f32,
         range: (f32, f32),
     },
+    /// An Abbe number with an index of 1 or less, which disperses nothing.
+    AbbeWithoutIndex {
+        n_d: f32,
+    },
     /// A Sellmeier fit that gives no real index from 1 to 10 over the visible.
     Sellmeier(String),
 }
@@ -99,6 +103,11 @@ impl std::fmt::Display for IorError {
                 f,
                 "an Abbe number of {abbe} cannot go with ior {n_d}: give one from {:.1} to {:.1}",
                 range.0, range.1
+            ),
+            IorError::AbbeWithoutIndex { n_d } => write!(
+                f,
+                "an Abbe number needs an ior above 1 (it is {n_d}: such a medium does not \
+                 disperse); give a larger ior, or leave out abbe"
             ),
             IorError::Sellmeier(why) => write!(f, "{why}"),
         }
@@ -163,8 +172,11 @@ impl Ior {
         };
         // V falls as the resonance c moves toward the visible.
         let (c_lo, c_hi) = (1e-6_f64, 0.1_f64);
+        if n_d <= 1.0 {
+            return Err(IorError::AbbeWithoutIndex { n_d });
+        }
         let range = (one_term(c_hi).abbe(), one_term(c_lo).abbe().min(1.0e4));
-        if n_d <= 1.0 || !(range.0..=range.1).contains(&abbe) {
+        if !(range.0..=range.1).contains(&abbe) {
             return Err(IorError::Abbe { n_d, abbe, range });
         }
         let (mut lo, mut hi) = (c_lo, c_hi);

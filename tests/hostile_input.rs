@@ -465,3 +465,61 @@ fn fuzzed_flags_exit_0_or_2_and_leave_no_temporary() {
         .unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Messages that named the wrong thing or no value (issue 25): each now
+/// says what is wrong with the value given and how to fix it, and clips a
+/// long name from the file.
+#[test]
+fn messages_name_the_value_and_the_fix() {
+    let dir = scratch_dir("hostile-messages");
+    let prism = std::fs::read_to_string(scene_path("prism.toml")).unwrap();
+    let out = dir.join("a.png");
+    let out = out.to_str().unwrap();
+    let cases = [
+        // The axis in the triangle's plane (the triangle is in y = -0.3).
+        (
+            prism.replace("axis = [0.0, 0.6, 0.0]", "axis = [0.3, 0.0, 0.0]"),
+            "the axis lies in the triangle's plane",
+        ),
+        // An Abbe number with ior 1.
+        (
+            prism.replace("ior = \"sf11\"", "ior = 1.0\nabbe = 20.0"),
+            "an Abbe number needs an ior above 1",
+        ),
+        // A convex plane whose normal is nearly zero: its value, and the fix.
+        (
+            prism.replace(
+                "kind = \"prism\"\nmaterial = \"flint\"\nvertices = [[-0.15, -0.3, 0.6], [0.15, -0.3, 0.6], [0.0, -0.3, 0.8598]]\naxis = [0.0, 0.6, 0.0]",
+                "kind = \"convex\"\nmaterial = \"flint\"\nplanes = [[1, 0, 0, 1], [-1, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1e-25, 1], [0, 0, -1, 1]]",
+            ),
+            "[0, 0, 1.000e-25] is too short to have a direction",
+        ),
+        // A 10⁵-character material name is echoed clipped.
+        (
+            prism.replace("material = \"flint\"", &format!("material = \"{}\"", "g".repeat(100_000))),
+            "no material named `gggggggggggggggggggggggg…`",
+        ),
+    ];
+    for (text, mentions) in cases {
+        let scene = dir.join("scene.toml");
+        std::fs::write(&scene, text).unwrap();
+        let args = [
+            "render",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--out",
+            out,
+            "--size",
+            "8",
+        ];
+        let err = common::assert_usage_error(&args, mentions);
+        assert!(
+            err.len() < 1000,
+            "{} bytes: {}",
+            err.len(),
+            &err[..200.min(err.len())]
+        );
+    }
+    assert_eq!(names_in(&dir), ["scene.toml"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

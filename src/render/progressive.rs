@@ -231,7 +231,19 @@ impl Renderer {
         self.check_loop_limit(
             "gather",
             cut_short,
-            "use a smaller photon map, a lower --depth, or --gather sorted/grid instead of naive",
+            match self.settings.gather {
+                GatherMode::Naive => {
+                    "use a smaller photon map, a lower --depth, or --gather sorted/grid \
+                     instead of naive"
+                }
+                GatherMode::Sorted => {
+                    "use a smaller photon map, a lower --depth, a smaller --epsilon, or \
+                     --gather grid"
+                }
+                GatherMode::Grid => {
+                    "use a smaller photon map, a lower --depth or a smaller --epsilon"
+                }
+            },
         )?;
         let mut total = self.totals.timings.clone();
         total.readback = readback_ms;

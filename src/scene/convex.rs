@@ -2,6 +2,7 @@
 //! to intersect (a ray clips against each half-space), the shape of a prism.
 
 use crate::abi::MAX_CONVEX_PLANES;
+use crate::limits::shown;
 use glam::{Vec3, Vec4};
 
 /// The points p with dot(n, p) <= d for every plane (n, d), n unit and
@@ -27,7 +28,14 @@ impl Convex {
         for (i, &(n, d)) in planes.iter().enumerate() {
             let len = n.length();
             if len.is_nan() || len <= 1e-6 {
-                return Err(format!("plane {i} has a zero normal"));
+                return Err(format!(
+                    "plane {i}'s normal [{}, {}, {}] is too short to have a direction (length \
+                     {}): give each plane a normal of length 1e-6 or more, pointing outward",
+                    shown(n.x as f64),
+                    shown(n.y as f64),
+                    shown(n.z as f64),
+                    shown(len as f64)
+                ));
             }
             unit.push((n / len).extend(d / len));
         }
@@ -95,6 +103,15 @@ impl Convex {
         let n = (b - a).cross(c - a);
         if n.length_squared() < 1e-12 || axis.length_squared() < 1e-12 {
             return Err("the triangle or the axis is degenerate".into());
+        }
+        // An axis in the triangle's plane sweeps no volume (its side
+        // faces would have no normal).
+        if n.normalize().dot(axis.normalize()).abs() < 1e-3 {
+            return Err(
+                "the axis lies in the triangle's plane, so the prism has no volume: give an \
+                 axis out of the triangle's plane (e.g. along its normal)"
+                    .into(),
+            );
         }
         let centroid = (a + b + c) / 3.0 + 0.5 * axis;
         let mut planes = Vec::new();

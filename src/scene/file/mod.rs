@@ -39,10 +39,41 @@ impl fmt::Display for SceneError {
             write!(f, ":{line}:{column}")?;
         }
         if !self.field.is_empty() {
-            write!(f, ": {}", self.field)?;
+            let parts: Vec<String> = self.field.split('.').map(clip).collect();
+            write!(f, ": {}", parts.join("."))?;
         }
-        write!(f, ": {}", self.message)
+        write!(f, ": {}", clip_quoted(&self.message))
     }
+}
+
+/// The most characters of a name from the file a message echoes
+/// (docs/limits.md): a 50 MB key must not make a 50 MB line.
+const ECHOED_CHARS: usize = 24;
+
+fn clip(s: &str) -> String {
+    if s.chars().count() <= ECHOED_CHARS {
+        s.to_string()
+    } else {
+        format!("{}…", s.chars().take(ECHOED_CHARS).collect::<String>())
+    }
+}
+
+/// `message` with every `quoted` name (ours and serde's quote names so)
+/// clipped to ECHOED_CHARS, and any text after an unclosed quote too.
+fn clip_quoted(message: &str) -> String {
+    let mut out = String::new();
+    for (i, part) in message.split('`').enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        // Odd parts are inside the quotes.
+        out.push_str(&if i % 2 == 1 {
+            clip(part)
+        } else {
+            part.to_string()
+        });
+    }
+    out
 }
 
 /// Reads and checks a scene file.

@@ -125,7 +125,7 @@ impl MaterialNames<'_> {
                         "no material named `{name}`; defined: {}",
                         names
                             .iter()
-                            .map(|s| s.as_str())
+                            .map(|s| format!("`{s}`"))
                             .collect::<Vec<_>>()
                             .join(", ")
                     )
