@@ -523,3 +523,58 @@ fn messages_name_the_value_and_the_fix() {
     assert_eq!(names_in(&dir), ["scene.toml"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Work is bounded by its cost, refused before it starts with its figures
+/// (issue 25): the water simulation's node updates (steps × nodes, drops),
+/// and the photons --passes asks for.
+#[test]
+fn work_past_the_budget_is_refused_before_it_starts() {
+    let dir = scratch_dir("hostile-work");
+    let rain = scene_path("pool-rain.toml");
+    let rain = rain.to_str().unwrap();
+    let out = dir.join("a.png");
+    let out = out.to_str().unwrap();
+    let frames = dir.join("f_%d.png");
+    let frames = frames.to_str().unwrap();
+    let heavy_rain = std::fs::read_to_string(rain)
+        .unwrap()
+        .replace("rain = { rate = 6.0,", "rain = { rate = 1000.0,")
+        .replace("resolution = 256", "resolution = 32");
+    let heavy = dir.join("heavy.toml");
+    std::fs::write(&heavy, heavy_rain).unwrap();
+    let heavy = heavy.to_str().unwrap();
+    let start = std::time::Instant::now();
+    for (args, mentions) in [
+        (
+            vec!["render", "--scene", rain, "--time", "1000", "--out", out],
+            "node updates",
+        ),
+        (
+            vec![
+                "animate", "--scene", rain, "--fps", "0.001", "--frames", "2", "--out", frames,
+            ],
+            "node updates",
+        ),
+        (
+            vec!["render", "--scene", heavy, "--time", "400", "--out", out],
+            "over 333333 drops",
+        ),
+        (
+            vec!["render", "--passes", "4000000", "--out", out],
+            "4.19e12 photons",
+        ),
+        (
+            vec![
+                "animate", "--passes", "100000", "--frames", "20", "--out", frames,
+            ],
+            "for 20 frames",
+        ),
+    ] {
+        assert_refused(&dir, &args, mentions, &["heavy.toml"]);
+    }
+    assert!(
+        start.elapsed().as_secs() < 30,
+        "refused up front, not after the work"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -119,6 +119,15 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
         ))
         .into());
     }
+    r.check_photon_work(&settings, args.frames)?;
+    // The simulation's work to the last frame, before any frame.
+    if let Some(water) = &scene.water {
+        if let Some(sim) = &water.simulation {
+            sim.work_between(water, (start_time as f32).min(0.0), last_time as f32)
+                .and_then(|w| w.check())
+                .map_err(caustics::Error::InvalidSettings)?;
+        }
+    }
     let format = ImageFormat::from_path(&sequence.path(0))?;
     check_outputs_distinct(args, &sequence)?;
     let video = args.video.as_deref().map(VideoOutput::claim).transpose()?;

@@ -53,6 +53,12 @@ pub struct RenderArgs {
     pub(super) quiet: bool,
 }
 
+/// The most photons `--passes` may ask one command to trace (2^40): about
+/// a day and a half on lavapipe, which traces ~8·10⁶ a second here
+/// (2026-12-18). A longer render is asked by `--seconds`, which bounds it by
+/// time instead.
+pub(super) const MAX_PHOTONS_ASKED: f64 = 1_099_511_627_776.0;
+
 impl RenderArgs {
     /// --passes and --seconds, whichever ends first; one pass without either.
     pub(super) fn budget(&self) -> Budget {
@@ -60,6 +66,30 @@ impl RenderArgs {
             passes: self.passes.or(self.seconds.is_none().then_some(1)),
             seconds: self.seconds,
         }
+    }
+
+    /// Fails when `frames` renders of --passes passes (with no --seconds to
+    /// end them sooner) would trace more than MAX_PHOTONS_ASKED photons.
+    pub(super) fn check_photon_work(&self, settings: &Settings, frames: u32) -> anyhow::Result<()> {
+        let (Some(passes), None) = (self.passes, self.seconds) else {
+            return Ok(());
+        };
+        let photons = settings.photon_count() as f64 * passes as f64 * frames as f64;
+        if photons <= MAX_PHOTONS_ASKED {
+            return Ok(());
+        }
+        Err(caustics::Error::InvalidSettings(format!(
+            "--passes {passes} of {} photons{} is {photons:.2e} photons, more than the \
+             {MAX_PHOTONS_ASKED:.2e} one command may ask for (about a day and a half on \
+             lavapipe); give fewer --passes, or --seconds to bound the render by time",
+            settings.photon_count(),
+            if frames > 1 {
+                format!(" for {frames} frames")
+            } else {
+                String::new()
+            }
+        ))
+        .into())
     }
 }
 
@@ -113,6 +143,7 @@ pub(super) fn scene_and_settings(args: &RenderArgs) -> anyhow::Result<(Scene, Se
 pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     let (scene, settings) = scene_and_settings(args)?;
+    args.check_photon_work(&settings, 1)?;
     interrupt::install(true);
     // Claim the outputs first: an unwritable path fails now, not after the render.
     let (mut image_out, format) = PendingOutput::image(&args.out)?;

@@ -110,7 +110,13 @@ impl WaterSim {
             self.steps = 0;
             self.upload_initial()?;
         }
+        let work = self
+            .sim
+            .work_between(&self.water, self.start, time)
+            .and_then(|w| w.check().map(|_| w))
+            .map_err(Error::InvalidSettings)?;
         let target = ((time as f64 - self.start as f64) / self.dt as f64 + 1e-6).floor();
+        debug_assert!(target <= work.steps + 1.0);
         if target > MAX_STEPS as f64 {
             return Err(Error::InvalidSettings(format!(
                 "the water simulation would need {target:.3e} steps of {:.3e} s to reach \

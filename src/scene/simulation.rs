@@ -87,6 +87,40 @@ impl Simulation {
         )
     }
 
+    /// What simulating `water` from `from` to `to` asks of the device
+    /// (`SimulationWork`), counted without doing it; drops are counted up
+    /// to one past what the budget allows.
+    pub fn work_between(
+        &self,
+        water: &Water,
+        from: f32,
+        to: f32,
+    ) -> Result<SimulationWork, String> {
+        let dt = self.stable_step(water)?;
+        let steps = ((to as f64 - from as f64) / dt as f64).max(0.0).floor();
+        let nodes = self.resolution as u64 * self.resolution as u64;
+        let most_drops = (MAX_SIMULATION_WORK / DROP_WORK) as usize + 1;
+        let mut drops = self
+            .drops
+            .iter()
+            .filter(|d| d.time >= from && d.time < to)
+            .count();
+        if let Some(rain) = &self.rain {
+            drops += rain
+                .drops(water, to)
+                .filter(|d| d.time >= from)
+                .take(most_drops)
+                .count();
+        }
+        Ok(SimulationWork {
+            from,
+            to,
+            steps,
+            nodes,
+            drops,
+        })
+    }
+
     /// Every drop that falls in [from, to), given and rain, in time order.
     pub fn drops_between(&self, water: &Water, from: f32, to: f32) -> Vec<Drop> {
         let mut drops: Vec<Drop> = self
@@ -100,6 +134,55 @@ impl Simulation {
         }
         drops.sort_by(|a, b| a.time.total_cmp(&b.time));
         drops
+    }
+}
+
+/// The most a render or an animation may ask of the water simulation, in
+/// node updates (steps × nodes, each drop counted as DROP_WORK): about ten
+/// minutes on lavapipe, which updates ~3·10⁷ nodes a second here (a 1024²
+/// grid took 99 s per second of water, 2026-12-18). Past it the work is
+/// refused before it starts, with its figures and the fix.
+pub const MAX_SIMULATION_WORK: f64 = 2.0e10;
+/// A drop's setup in node updates: 10⁴ drops took 18 s to add.
+pub const DROP_WORK: f64 = 6.0e4;
+
+/// What a span of simulated time costs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulationWork {
+    pub from: f32,
+    pub to: f32,
+    pub steps: f64,
+    pub nodes: u64,
+    pub drops: usize,
+}
+
+impl SimulationWork {
+    /// Node updates in all.
+    pub fn total(&self) -> f64 {
+        self.steps * self.nodes as f64 + self.drops as f64 * DROP_WORK
+    }
+
+    /// Fails, with the figures and the fix, past MAX_SIMULATION_WORK.
+    pub fn check(&self) -> Result<(), String> {
+        if self.total() <= MAX_SIMULATION_WORK {
+            return Ok(());
+        }
+        Err(format!(
+            "simulating the water from t = {} s to {} s is {:.3e} steps of {} nodes and {} drops, \
+             {:.2e} node updates: more than the {MAX_SIMULATION_WORK:.0e} allowed (about ten \
+             minutes on lavapipe); use an earlier --time (or fewer frames, a higher --fps), a \
+             smaller simulation resolution, or fewer drops",
+            self.from,
+            self.to,
+            self.steps,
+            self.nodes,
+            if self.drops > (MAX_SIMULATION_WORK / DROP_WORK) as usize {
+                format!("over {}", (MAX_SIMULATION_WORK / DROP_WORK) as usize)
+            } else {
+                self.drops.to_string()
+            },
+            self.total()
+        ))
     }
 }
 
