@@ -578,3 +578,88 @@ fn work_past_the_budget_is_refused_before_it_starts() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The byte ranges of the innermost arrays of numbers (`[1, 2.5, -3]`) in
+/// a TOML text, outside comments.
+fn number_arrays(text: &str) -> Vec<(usize, usize)> {
+    let mut spans = Vec::new();
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let code = line.split('#').next().unwrap_or("");
+        let mut open = None;
+        for (i, c) in code.char_indices() {
+            match c {
+                '[' => open = Some(i),
+                ']' => {
+                    if let Some(start) = open.take() {
+                        let inner = &code[start + 1..i];
+                        let numeric = !inner.trim().is_empty()
+                            && inner
+                                .chars()
+                                .all(|c| c.is_ascii_digit() || " ,.-+eE".contains(c));
+                        if numeric {
+                            spans.push((offset + start, offset + i + 1));
+                        }
+                    }
+                }
+                _ if !(c.is_ascii_digit() || " ,.-+eE".contains(c)) => open = None,
+                _ => {}
+            }
+        }
+        offset += line.len();
+    }
+    spans
+}
+
+/// Arrays of every length in every shipped scene file's sections (issue
+/// 25): one element fewer, one more, or none; the parser accepts what its
+/// field allows and refuses the rest in one line, never panics.
+#[test]
+fn fuzzed_array_lengths_parse_or_refuse_in_one_line() {
+    let files: Vec<std::path::PathBuf> = std::fs::read_dir(scene_path(""))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .chain(["pool-floor.toml", "pool-sharp.toml"].map(|f| {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/data")
+                .join(f)
+        }))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    let texts: Vec<String> = files
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    let strategy = (0..texts.len(), any::<prop::sample::Index>(), 0..3u8);
+    let mut runner = seeded_runner(400);
+    let (refused, accepted) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    runner
+        .run(&strategy, |(file, at, change)| {
+            let mut text = texts[file].clone();
+            let spans = number_arrays(&text);
+            prop_assume!(!spans.is_empty());
+            let (start, end) = spans[at.index(spans.len())];
+            let inner = text[start + 1..end - 1].to_string();
+            let items: Vec<&str> = inner.split(',').map(str::trim).collect();
+            let changed = match change {
+                0 => items[..items.len() - 1].join(", "),
+                1 => format!("{}, {}", items.join(", "), items[0]),
+                _ => String::new(),
+            };
+            text.replace_range(start..end, &format!("[{changed}]"));
+            match caustics::scene::file::parse(&text, Path::new("fuzz.toml")) {
+                Ok(_) => accepted.set(accepted.get() + 1),
+                Err(e) => {
+                    let message = e.to_string();
+                    prop_assert!(!message.contains('\n'), "{message}");
+                    prop_assert!(message.len() < 400, "{message}");
+                    refused.set(refused.get() + 1);
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    let (refused, accepted) = (refused.get(), accepted.get());
+    println!("{refused} refused, {accepted} accepted");
+    assert!(refused > 100, "{refused} refused, {accepted} accepted");
+}
