@@ -663,3 +663,65 @@ fn fuzzed_array_lengths_parse_or_refuse_in_one_line() {
     println!("{refused} refused, {accepted} accepted");
     assert!(refused > 100, "{refused} refused, {accepted} accepted");
 }
+
+/// Flags that would do nothing are refused (issue 25): the sweep's flags
+/// with --converge, which renders with the render's own settings.
+#[test]
+fn flags_that_do_nothing_are_refused() {
+    let (scene, reference) = common::exact_reference("pool-floor");
+    let (scene, reference) = (scene.to_str().unwrap(), reference.to_str().unwrap());
+    for flag in [
+        ["--gathers", "naive"],
+        ["--sizes", "64"],
+        ["--depths", "1"],
+        ["--sorts", "gpu"],
+        ["--emits", "aimed"],
+        ["--frames", "3"],
+        ["--warmup", "2"],
+        ["--repeats", "3"],
+        ["--budget-s", "5"],
+    ] {
+        let mut args = vec!["bench", "--converge", "--scene", scene, "--reference", reference];
+        args.extend(flag);
+        common::assert_usage_error(&args, "cannot be used with");
+    }
+}
+
+/// The issue's own examples: a 1024² simulated grid asked for t = 300 s
+/// (~8 hours), and, where this process may make one, a character device
+/// as --stats, which must stay a device.
+#[test]
+fn the_issues_examples_of_work_and_devices_are_refused() {
+    let dir = scratch_dir("hostile-examples");
+    let fine = std::fs::read_to_string(scene_path("pool-rain.toml"))
+        .unwrap()
+        .replace("resolution = 256", "resolution = 1024");
+    let scene = dir.join("fine.toml");
+    std::fs::write(&scene, fine).unwrap();
+    let out = dir.join("a.png");
+    let (scene, out) = (scene.to_str().unwrap(), out.to_str().unwrap());
+    assert_refused(
+        &dir,
+        &["render", "--scene", scene, "--time", "300", "--out", out],
+        "node updates",
+        &["fine.toml"],
+    );
+    let device = dir.join("fakenull");
+    let made = std::process::Command::new("mknod")
+        .arg(&device)
+        .args(["c", "1", "3"])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if made {
+        let device = device.to_str().unwrap();
+        let args = ["render", "--size", "8", "--photons", "16", "--out", out, "--stats", device];
+        common::assert_usage_error(&args, "a character device");
+        use std::os::unix::fs::FileTypeExt;
+        let kind = std::fs::symlink_metadata(device).unwrap().file_type();
+        assert!(kind.is_char_device(), "the device node was replaced");
+    } else {
+        println!("mknod not permitted here: the device case is the unit test's");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -21,19 +21,19 @@ use std::sync::Arc;
 pub struct BenchArgs {
     /// Photon-map sides N to sweep (N×N photons), comma-separated
     /// [default: 64,128,256,512; with --transfer 64,128,256,512,1024].
-    #[arg(long, value_parser = parse_sizes)]
+    #[arg(long, value_parser = parse_sizes, conflicts_with = "converge")]
     sizes: Option<List<u32>>,
     /// Trace depths to sweep, comma-separated.
-    #[arg(long, default_value = "1,2,3,4", value_parser = parse_depths)]
+    #[arg(long, default_value = "1,2,3,4", value_parser = parse_depths, conflicts_with = "converge")]
     depths: List<u32>,
     /// Gathers to sweep, comma-separated: naive, sorted, grid.
-    #[arg(long, default_value = "naive,sorted", value_parser = parse_gathers)]
+    #[arg(long, default_value = "naive,sorted", value_parser = parse_gathers, conflicts_with = "converge")]
     gathers: List<GatherMode>,
     /// Sorts to sweep, comma-separated: cpu (the paper's round trip), gpu.
-    #[arg(long, default_value = "cpu", value_parser = parse_sorts)]
+    #[arg(long, default_value = "cpu", value_parser = parse_sorts, conflicts_with = "converge")]
     sorts: List<SortMode>,
     /// Emissions to sweep, comma-separated: uniform (the paper's), aimed.
-    #[arg(long, default_value = "uniform", value_parser = parse_emits)]
+    #[arg(long, default_value = "uniform", value_parser = parse_emits, conflicts_with = "converge")]
     emits: List<Emission>,
     /// Scene file (TOML); without it, the built-in pool.
     #[arg(long)]
@@ -47,17 +47,17 @@ pub struct BenchArgs {
     #[command(flatten)]
     settings: RenderOverrides,
     /// Timed frames per cell, after the warm-up frames.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "converge")]
     frames: u32,
     /// Warm-up frames per cell (the first one compiles the shaders).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "converge")]
     warmup: u32,
     /// A cell whose first frame takes longer than this is not repeated, and
     /// larger maps of its gather and depth are skipped ("—").
-    #[arg(long = "budget-s", default_value_t = 20.0, value_parser = parse_budget)]
+    #[arg(long = "budget-s", default_value_t = 20.0, value_parser = parse_budget, conflicts_with = "converge")]
     budget_s: f64,
     /// Repeats of each standalone sort, and of each transfer (--transfer).
-    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "converge")]
     repeats: u32,
     /// The bus round trip in isolation instead of the sweep.
     #[arg(long, conflicts_with = "converge")]
