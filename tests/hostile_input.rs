@@ -681,7 +681,14 @@ fn flags_that_do_nothing_are_refused() {
         ["--repeats", "3"],
         ["--budget-s", "5"],
     ] {
-        let mut args = vec!["bench", "--converge", "--scene", scene, "--reference", reference];
+        let mut args = vec![
+            "bench",
+            "--converge",
+            "--scene",
+            scene,
+            "--reference",
+            reference,
+        ];
         args.extend(flag);
         common::assert_usage_error(&args, "cannot be used with");
     }
@@ -715,7 +722,17 @@ fn the_issues_examples_of_work_and_devices_are_refused() {
         .is_ok_and(|s| s.success());
     if made {
         let device = device.to_str().unwrap();
-        let args = ["render", "--size", "8", "--photons", "16", "--out", out, "--stats", device];
+        let args = [
+            "render",
+            "--size",
+            "8",
+            "--photons",
+            "16",
+            "--out",
+            out,
+            "--stats",
+            device,
+        ];
         common::assert_usage_error(&args, "a character device");
         use std::os::unix::fs::FileTypeExt;
         let kind = std::fs::symlink_metadata(device).unwrap().file_type();

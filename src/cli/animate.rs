@@ -140,7 +140,9 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     })?;
     let log = ctx.validation_log();
     let budget = r.budget();
+    let simulating = super::render::simulation_spinner(&scene, settings.time, r.quiet);
     let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
+    simulating.finish_and_clear();
     let bar = frame_bar(args.frames, r.quiet);
     let mut gif_frames = Vec::new();
     let mut written = 0;

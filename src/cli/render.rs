@@ -200,7 +200,9 @@ fn render_passes(
     image_out: &mut PendingOutput,
 ) -> anyhow::Result<(Frame, bool)> {
     let budget = args.budget();
+    let simulating = simulation_spinner(scene, settings.time, args.quiet);
     let mut renderer = Renderer::new(ctx, scene, settings)?;
+    simulating.finish_and_clear();
     let bar = ProgressBar::new(&budget, settings.photon_count(), args.quiet);
     let mut last_snapshot = Instant::now();
     let mut interrupted = false;
@@ -245,6 +247,34 @@ fn snapshot(args: &RenderArgs, frame: &Frame, image_out: &mut PendingOutput) -> 
         args.exposure,
     )?;
     Ok(())
+}
+
+/// Node updates past which the water's simulation before the first pass is
+/// long enough (tens of seconds on lavapipe) to show a spinner for.
+const LONG_SIMULATION: f64 = 1.0e9;
+
+/// A spinner with the elapsed time while `Renderer::new` steps a long
+/// simulation to `time` (it reports no steps; the work is known up front).
+pub(super) fn simulation_spinner(scene: &Scene, time: f32, quiet: bool) -> indicatif::ProgressBar {
+    let work = scene.water.as_ref().and_then(|w| {
+        let sim = w.simulation.as_ref()?;
+        sim.work_between(w, time.min(0.0), time).ok()
+    });
+    let Some(work) = work.filter(|w| w.total() > LONG_SIMULATION && !quiet) else {
+        return indicatif::ProgressBar::hidden();
+    };
+    let spinner =
+        indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
+    spinner.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    spinner.set_message(format!(
+        "simulating the water to t = {time} s: {:.2e} steps of {} nodes, {} drops",
+        work.steps, work.nodes, work.drops
+    ));
+    spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+    spinner
 }
 
 /// Every accepted input should render finite values: one that does not is a
