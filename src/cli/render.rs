@@ -5,6 +5,7 @@ use super::interrupt;
 use caustics::gpu::{Context, ContextOptions};
 use caustics::limits::quoted;
 use caustics::output::PendingOutput;
+use caustics::render::film::Film;
 use caustics::render::{Frame, RenderOverrides};
 use caustics::{Budget, LightChoice, Renderer, Scene, Settings};
 use std::path::{Path, PathBuf};
@@ -51,6 +52,17 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(long)]
     pub(super) quiet: bool,
+    /// Also write the film: the running sums and the passes they hold, to
+    /// resume the render later (`--resume`); at the end and with every
+    /// snapshot.
+    #[arg(long)]
+    pub(super) film: Option<PathBuf>,
+    /// Continue the render a film holds (written by --film, with the same
+    /// scene and flags): --passes / --seconds are this run's, the image is
+    /// the mean of all the passes, and the film is written back (to --film
+    /// if given).
+    #[arg(long)]
+    pub(super) resume: Option<PathBuf>,
 }
 
 /// The most photons `--passes` may ask one command to trace (2^40): about
@@ -146,9 +158,15 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     args.check_photon_work(&settings, 1)?;
     interrupt::install(true);
     // Claim the outputs first: an unwritable path fails now, not after the render.
+    let resumed = args.resume.as_deref().map(read_film).transpose()?;
     let (mut image_out, format) = PendingOutput::image(&args.out)?;
     let mut stats_out = args.stats.as_deref().map(PendingOutput::new).transpose()?;
-    let claimed: Vec<&PendingOutput> = std::iter::once(&image_out).chain(&stats_out).collect();
+    let film_target = args.film.as_deref().or(args.resume.as_deref());
+    let mut film_out = film_target.map(PendingOutput::new).transpose()?;
+    let claimed: Vec<&PendingOutput> = std::iter::once(&image_out)
+        .chain(&stats_out)
+        .chain(&film_out)
+        .collect();
     PendingOutput::check_distinct(&claimed)?;
 
     let ctx = Context::new(&ContextOptions {
@@ -156,7 +174,18 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         device_name: None,
     })?;
     let log = ctx.validation_log();
-    let (frame, interrupted) = render_passes(args, &ctx, &scene, &settings, start, &mut image_out)?;
+    let mut outputs = Outputs {
+        image: &mut image_out,
+        film: film_out.as_mut(),
+    };
+    let (frame, film, interrupted) = render_passes(
+        args,
+        &ctx,
+        (&scene, &settings),
+        resumed.as_ref(),
+        start,
+        &mut outputs,
+    )?;
     drop(ctx); // Destroy the device now, so leak reports are counted below.
     ensure_finite(&frame)?;
 
@@ -171,8 +200,14 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     if let Some(out) = stats_out.as_mut() {
         out.write(&serde_json::to_vec_pretty(&frame.stats)?)?;
     }
+    if let (Some(out), Some(film)) = (film_out.as_mut(), &film) {
+        out.write(film)?;
+    }
     image_out.commit()?;
     if let Some(out) = stats_out {
+        out.commit()?;
+    }
+    if let Some(out) = film_out {
         out.commit()?;
     }
     eprintln!("{}", frame.stats);
@@ -189,16 +224,35 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     Ok(super::validation_verdict(args.validate, &log))
 }
 
-/// Passes until the budget or an interrupt ends them (the bool: interrupted),
-/// with a snapshot into `image_out` every `--snapshot-every` seconds.
+/// The outputs a snapshot rewrites.
+struct Outputs<'a> {
+    image: &'a mut PendingOutput,
+    film: Option<&'a mut PendingOutput>,
+}
+
+/// A film file, read and checked (not yet against the render: `resume`).
+fn read_film(path: &Path) -> anyhow::Result<Film> {
+    let name = format!("the film {}", path.display());
+    caustics::files::check_input(path)
+        .map_err(|why| caustics::Error::InvalidSettings(format!("{name} {why}")))?;
+    let bytes = std::fs::read(path).map_err(|e| {
+        caustics::Error::InvalidSettings(format!("{name} cannot be read ({e}); check the path"))
+    })?;
+    Ok(Film::from_bytes(&bytes, &name)?)
+}
+
+/// Passes until the budget or an interrupt ends them (the bool:
+/// interrupted), from a film's if one is resumed, with a snapshot into the
+/// outputs every `--snapshot-every` seconds; the film's bytes too when one
+/// is written.
 fn render_passes(
     args: &RenderArgs,
     ctx: &Arc<Context>,
-    scene: &Scene,
-    settings: &Settings,
+    (scene, settings): (&Scene, &Settings),
+    resumed: Option<&Film>,
     start: Instant,
-    image_out: &mut PendingOutput,
-) -> anyhow::Result<(Frame, bool)> {
+    outputs: &mut Outputs<'_>,
+) -> anyhow::Result<(Frame, Option<Vec<u8>>, bool)> {
     let budget = args.budget();
     let simulating = simulation_spinner(scene, settings.time, args.quiet);
     let mut renderer = Renderer::new(ctx, scene, settings)?;
@@ -206,9 +260,14 @@ fn render_passes(
     let bar = ProgressBar::new(&budget, settings.photon_count(), args.quiet);
     let mut last_snapshot = Instant::now();
     let mut interrupted = false;
-    renderer.reset();
+    match resumed {
+        Some(film) => renderer.resume(scene, film)?,
+        None => renderer.reset(),
+    }
+    // The budget is this run's: passes added to the film's.
+    let first = renderer.passes();
     while budget.allows_another(
-        renderer.passes(),
+        renderer.passes() - first,
         start.elapsed().as_secs_f64(),
         renderer.mean_pass_seconds(),
     ) {
@@ -222,12 +281,22 @@ fn render_passes(
             .snapshot_every
             .is_some_and(|s| last_snapshot.elapsed().as_secs_f64() >= s)
         {
-            snapshot(args, &renderer.frame()?, image_out)?;
+            let film = outputs
+                .film
+                .is_some()
+                .then(|| renderer.film(scene).map(|f| f.to_bytes()))
+                .transpose()?;
+            snapshot(args, &renderer.frame()?, film.as_deref(), outputs)?;
             last_snapshot = Instant::now();
         }
     }
     bar.finish();
-    Ok((renderer.frame()?, interrupted))
+    let film = outputs
+        .film
+        .is_some()
+        .then(|| renderer.film(scene).map(|f| f.to_bytes()))
+        .transpose()?;
+    Ok((renderer.frame()?, film, interrupted))
 }
 
 /// The mean so far written to the output, and a fresh temporary claimed
@@ -235,10 +304,15 @@ fn render_passes(
 /// (The signal handler knows each temporary before it exists:
 /// `interrupt::install`.) A snapshot with a value that is not finite is not
 /// written, as the final image would not be.
-fn snapshot(args: &RenderArgs, frame: &Frame, image_out: &mut PendingOutput) -> anyhow::Result<()> {
+fn snapshot(
+    args: &RenderArgs,
+    frame: &Frame,
+    film: Option<&[u8]>,
+    outputs: &mut Outputs<'_>,
+) -> anyhow::Result<()> {
     ensure_finite(frame)?;
     let (next, format) = PendingOutput::image(&args.out)?;
-    let done = std::mem::replace(image_out, next);
+    let done = std::mem::replace(&mut *outputs.image, next);
     done.commit_image(
         format,
         frame.width,
@@ -246,6 +320,12 @@ fn snapshot(args: &RenderArgs, frame: &Frame, image_out: &mut PendingOutput) -> 
         &frame.radiance,
         args.exposure,
     )?;
+    if let (Some(out), Some(bytes)) = (outputs.film.as_deref_mut(), film) {
+        let next = PendingOutput::new(out.path())?;
+        let mut done = std::mem::replace(out, next);
+        done.write(bytes)?;
+        done.commit()?;
+    }
     Ok(())
 }
 

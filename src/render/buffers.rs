@@ -99,14 +99,15 @@ impl ImageBuffers {
         };
         let stats_bytes = stats_records * std::mem::size_of::<PixelStatistics>() as u64;
         Ok(Self {
-            pixel_stats: device(ctx, "pixel statistics", stats_bytes, STORAGE | SRC)?,
+            // TRANSFER_DST: a film's sums are put back (`Renderer::resume`).
+            pixel_stats: device(ctx, "pixel statistics", stats_bytes, STORAGE | SRC | DST)?,
             pixel_stats_readback: readback(ctx, "pixel statistics readback", stats_bytes)?,
             image_readback: readback(ctx, "radiance readback", image_bytes)?,
             image,
             gather_counts: device(ctx, "gather counts", count_bytes, STORAGE | SRC | DST)?,
             gather_counts_readback: readback(ctx, "gather counts readback", count_bytes)?,
-            radiance_sum: device(ctx, "radiance sum", image_bytes, STORAGE | SRC)?,
-            count_sum: device(ctx, "gather count sum", count_bytes, STORAGE | SRC)?,
+            radiance_sum: device(ctx, "radiance sum", image_bytes, STORAGE | SRC | DST)?,
+            count_sum: device(ctx, "gather count sum", count_bytes, STORAGE | SRC | DST)?,
         })
     }
 }

@@ -13,6 +13,7 @@
 //! The push constants and records shared with the shaders are `crate::abi`'s.
 
 mod buffers;
+pub mod film;
 mod gather_pass;
 mod inspect;
 pub mod progressive;

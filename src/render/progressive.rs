@@ -78,6 +78,9 @@ pub(super) struct PassTotals {
     pub timings: Timings,
     pub download_bytes: u64,
     pub upload_bytes: u64,
+    /// Passes `timings` add up (this process's: a resumed film's earlier
+    /// passes were timed elsewhere).
+    pub timed_passes: u32,
 }
 
 impl Renderer {
@@ -123,7 +126,7 @@ impl Renderer {
 
     /// The mean wall time of the passes since `reset`, s (0 before any).
     pub fn mean_pass_seconds(&self) -> f64 {
-        self.totals.timings.total / 1e3 / self.passes.max(1) as f64
+        self.totals.timings.total / 1e3 / self.totals.timed_passes.max(1) as f64
     }
 
     /// Runs the next pass (a fresh photon map, a fresh camera sample in
@@ -171,6 +174,7 @@ impl Renderer {
             *total += n as u64;
         }
         t.timings = t.timings.plus(&timings);
+        t.timed_passes += 1;
         t.download_bytes += traced.download_bytes;
         t.upload_bytes += gathered.upload_bytes;
         let elapsed_ms = t.timings.total;
@@ -248,7 +252,7 @@ impl Renderer {
         let mut total = self.totals.timings.clone();
         total.readback = readback_ms;
         total.total += ms_since(start);
-        let mut mean = total.scaled(1.0 / passes as f64);
+        let mut mean = total.scaled(1.0 / self.totals.timed_passes.max(1) as f64);
         mean.readback = readback_ms;
         Ok(Frame {
             width: self.settings.size.width,

@@ -1,0 +1,235 @@
+//! A film: the running sums of a progressive render (the image's and the
+//! gather counts' sums, and SPPM's per-pixel statistics), the passes they
+//! hold and the photon fates, with a fingerprint of everything that must
+//! match to add passes to them. `Renderer::film` reads one out;
+//! `Renderer::resume` puts one back, so the passes after it are those an
+//! uninterrupted render would have run, and the sums the same bit for bit.
+//!
+//! The file is our own (`film::FILM_MAGIC`, a JSON header line, then the raw
+//! little-endian arrays), not an EXR: the counts are u32 and the statistics'
+//! bits must come back exactly, and a film is state to resume, not a picture
+//! to view (the render's output is that).
+
+use super::*;
+use crate::abi::PixelStatistics;
+use serde::{Deserialize, Serialize};
+
+/// The first line of every film file.
+pub const FILM_MAGIC: &str = "caustics film 1";
+
+/// What a film's header says.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilmHeader {
+    /// `Renderer::fingerprint`, hex.
+    pub fingerprint: String,
+    pub width: u32,
+    pub height: u32,
+    pub estimator: Estimator,
+    /// The passes the sums hold: 0, 1, …, passes − 1.
+    pub passes: u32,
+    pub photons_per_pass: u64,
+    /// [stored, escaped, direct, exhausted] over the passes.
+    pub fates: [u64; 4],
+    /// Bytes after the header line, and their FNV-1a hash (hex).
+    pub payload_bytes: u64,
+    pub payload_hash: String,
+}
+
+/// A film in memory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    pub header: FilmHeader,
+    pub radiance_sum: Vec<[f32; 4]>,
+    pub count_sum: Vec<[u32; 4]>,
+    pub pixel_stats: Vec<PixelStatistics>,
+}
+
+/// FNV-1a, 64 bits: a fingerprint and a checksum that need no crate and do
+/// not change between builds.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn invalid(why: String) -> Error {
+    Error::InvalidSettings(why)
+}
+
+impl Film {
+    /// The file's bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut payload = Vec::new();
+        payload.extend_from_slice(bytemuck::cast_slice(&self.radiance_sum));
+        payload.extend_from_slice(bytemuck::cast_slice(&self.count_sum));
+        payload.extend_from_slice(bytemuck::cast_slice(&self.pixel_stats));
+        let header = FilmHeader {
+            payload_bytes: payload.len() as u64,
+            payload_hash: format!("{:016x}", fnv1a(&payload)),
+            ..self.header.clone()
+        };
+        let mut out = format!(
+            "{FILM_MAGIC}\n{}\n",
+            serde_json::to_string(&header).expect("a header serializes")
+        )
+        .into_bytes();
+        out.extend_from_slice(&payload);
+        out
+    }
+
+    /// A film from a file's bytes; `name` names it in messages. Refuses a
+    /// file that is not a film, is truncated or altered.
+    pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Self> {
+        let refuse = |why: &str| {
+            invalid(format!(
+                "{name} {why}; give a film written by `caustics render --film`"
+            ))
+        };
+        let mut lines = bytes.splitn(3, |&b| b == b'\n');
+        if lines.next() != Some(FILM_MAGIC.as_bytes()) {
+            return Err(refuse("is not a caustics film"));
+        }
+        let header_line = lines.next().ok_or_else(|| refuse("has no header"))?;
+        let header: FilmHeader = serde_json::from_slice(header_line)
+            .map_err(|_| refuse("has a header that cannot be read"))?;
+        let payload = lines.next().unwrap_or_default();
+        if payload.len() as u64 != header.payload_bytes {
+            return Err(refuse("is truncated or has bytes past its end"));
+        }
+        if format!("{:016x}", fnv1a(payload)) != header.payload_hash {
+            return Err(refuse("is corrupt (its checksum does not match)"));
+        }
+        let pixels = header.width as usize * header.height as usize;
+        let stats_records = match header.estimator {
+            Estimator::Sppm => pixels,
+            Estimator::Pppm => 1,
+        };
+        let sizes = [pixels * 16, pixels * 16, stats_records * 32];
+        if sizes.iter().sum::<usize>() != payload.len() {
+            return Err(refuse("holds sums of another size than its header says"));
+        }
+        let (radiance, rest) = payload.split_at(sizes[0]);
+        let (counts, stats) = rest.split_at(sizes[1]);
+        Ok(Self {
+            header,
+            radiance_sum: bytemuck::pod_collect_to_vec(radiance),
+            count_sum: bytemuck::pod_collect_to_vec(counts),
+            pixel_stats: bytemuck::pod_collect_to_vec(stats),
+        })
+    }
+}
+
+impl Renderer {
+    /// What must match for passes to be added to a film: the code's
+    /// version, the scene, and every setting that changes the image (not
+    /// where the map is sorted, nor how pass 2 is run: the same image).
+    pub fn fingerprint(&self, scene: &Scene) -> String {
+        let settings = Settings {
+            sort: SortMode::Auto,
+            pass2: Pass2::Fused,
+            ..self.settings.clone()
+        };
+        let text = format!(
+            "{}\n{scene:?}\n{}",
+            env!("CARGO_PKG_VERSION"),
+            serde_json::to_string(&settings).unwrap_or_default()
+        );
+        format!("{:016x}", fnv1a(text.as_bytes()))
+    }
+
+    /// The passes so far as a film (read back from the device).
+    pub fn film(&self, scene: &Scene) -> Result<Film> {
+        if self.passes == 0 {
+            return Err(invalid(
+                "no pass has been rendered yet; a film needs one".into(),
+            ));
+        }
+        self.read_back_sums()?;
+        Ok(Film {
+            header: FilmHeader {
+                fingerprint: self.fingerprint(scene),
+                width: self.settings.size.width,
+                height: self.settings.size.height,
+                estimator: self.settings.estimator,
+                passes: self.passes,
+                photons_per_pass: self.settings.photon_count(),
+                fates: self.totals.fates,
+                payload_bytes: 0,
+                payload_hash: String::new(),
+            },
+            radiance_sum: self.frame.image_readback.read_vec()?,
+            count_sum: self.frame.gather_counts_readback.read_vec()?,
+            pixel_stats: self.frame.pixel_stats_readback.read_vec()?,
+        })
+    }
+
+    /// Puts `film`'s sums back on the device: the next pass is its
+    /// `passes`-th, as if the render had never stopped. Refuses a film of
+    /// another scene or settings.
+    pub fn resume(&mut self, scene: &Scene, film: &Film) -> Result<()> {
+        let h = &film.header;
+        if h.fingerprint != self.fingerprint(scene) {
+            return Err(invalid(
+                "the film was rendered from another scene, other settings or another version \
+                 (its fingerprint differs); resume it with the scene file and flags it was \
+                 made with"
+                    .into(),
+            ));
+        }
+        let f = &self.frame;
+        let buffers = [
+            (
+                bytemuck::cast_slice::<_, u8>(&film.radiance_sum),
+                &f.radiance_sum,
+            ),
+            (bytemuck::cast_slice(&film.count_sum), &f.count_sum),
+            (bytemuck::cast_slice(&film.pixel_stats), &f.pixel_stats),
+        ];
+        for (bytes, buffer) in &buffers {
+            if bytes.len() as u64 != buffer.size() {
+                return Err(invalid(
+                    "the film's sums do not fit this render's image".into(),
+                ));
+            }
+        }
+        let total: u64 = buffers.iter().map(|(b, _)| b.len() as u64).sum();
+        let mut staging = Buffer::new(
+            &self.ctx,
+            "film upload",
+            total,
+            BufferUsage::TRANSFER_SRC,
+            MemoryKind::Upload,
+        )?;
+        let mut all = Vec::with_capacity(total as usize);
+        for (bytes, _) in &buffers {
+            all.extend_from_slice(bytes);
+        }
+        staging.write(&all)?;
+        self.ctx.submit_and_wait(|rec| {
+            rec.barrier(&[Barrier::memory(
+                Access::ComputeShaderWrite,
+                Access::TransferWrite,
+            )]);
+            let mut offset = 0;
+            for (bytes, buffer) in &buffers {
+                rec.copy_buffer_region(&staging, offset, buffer, 0, bytes.len() as u64);
+                offset += bytes.len() as u64;
+            }
+            rec.barrier(&[Barrier::memory(
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            )]);
+            Ok(())
+        })?;
+        self.passes = h.passes;
+        self.pass_index = h.passes;
+        self.totals = PassTotals {
+            fates: h.fates,
+            ..PassTotals::default()
+        };
+        Ok(())
+    }
+}
