@@ -7,10 +7,10 @@
 
 #include "gather_stages.glsl"
 
-// The pixel's statistics as this pass finds them: none in the first pass
-// (whatever an earlier render left in the buffer).
+// The pixel's statistics as this pass finds them: none in the render's
+// first pass (whatever an earlier render left in the buffer).
 PixelStatistics sppm_before(PixelStatistics stored) {
-    if (params.pass_index == 0u) {
+    if (params.first_pass != 0u) {
         return PixelStatistics(vec3(0.0), 0.0, 0.0, 0u, 0u, 0u);
     }
     return stored;

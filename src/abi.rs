@@ -509,7 +509,9 @@ shared_structs! {
         /// SPPM: the share of a pass's photons a pixel's count keeps
         /// (`Settings::alpha`).
         pub alpha: f32,
-        pub _pad0: u32,
+        /// 1 in the first pass of this render (SPPM: the statistics start
+        /// over); a part of a render (`--part`) starts past pass 0.
+        pub first_pass: u32,
         pub _pad1: u32,
         pub _pad2: u32,
     }

@@ -29,6 +29,9 @@ enum Command {
     /// Measure: the paper's tables (a sweep of photon-map sizes × trace
     /// depths × gathers), or with --transfer the bus round trip alone.
     Bench(cli::bench::BenchArgs),
+    /// Add the films of a render's parts (`render --part K/N --film F`)
+    /// into one image (and, for complete pppm parts, one film).
+    Merge(cli::merge::MergeArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
         Command::Render(args) => cli::render::render(&args),
         Command::Bench(args) => cli::bench::bench(&args),
         Command::Animate(args) => cli::animate::animate(&args),
+        Command::Merge(args) => cli::merge::merge(&args),
     };
     result.unwrap_or_else(|e| {
         let code = match e.downcast_ref::<caustics::Error>() {

@@ -103,9 +103,15 @@ impl Sequence {
 pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     let r = &args.render;
     let sequence = Sequence::parse(&r.out)?;
-    if r.stats.is_some() || r.snapshot_every.is_some() || r.film.is_some() || r.resume.is_some() {
+    if r.stats.is_some()
+        || r.snapshot_every.is_some()
+        || r.film.is_some()
+        || r.resume.is_some()
+        || r.part.is_some()
+    {
         return Err(caustics::Error::InvalidSettings(
-            "animate writes frames only: leave out --stats, --snapshot-every, --film and --resume"
+            "animate writes frames only: leave out --stats, --snapshot-every, --film, --resume \
+             and --part"
                 .into(),
         )
         .into());

@@ -4,6 +4,7 @@ pub mod animate;
 pub mod bench;
 pub mod devices;
 pub mod interrupt;
+pub mod merge;
 pub mod render;
 
 use caustics::gpu::ValidationLog;

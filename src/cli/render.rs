@@ -6,6 +6,7 @@ use caustics::gpu::{Context, ContextOptions};
 use caustics::limits::quoted;
 use caustics::output::PendingOutput;
 use caustics::render::film::Film;
+use caustics::render::Part;
 use caustics::render::{Frame, RenderOverrides};
 use caustics::{Budget, LightChoice, Renderer, Scene, Settings};
 use std::path::{Path, PathBuf};
@@ -63,6 +64,33 @@ pub struct RenderArgs {
     /// if given).
     #[arg(long)]
     pub(super) resume: Option<PathBuf>,
+    /// Render the K-th of N interleaved subsets of the passes (passes K − 1,
+    /// K − 1 + N, …), e.g. a farm's task index; `caustics merge` adds the
+    /// parts' films.
+    #[arg(long, value_parser = parse_part)]
+    pub(super) part: Option<Part>,
+}
+
+/// `K/N`, 1 ≤ K ≤ N ≤ 1000000.
+pub fn parse_part(s: &str) -> Result<Part, String> {
+    let refuse = || {
+        format!(
+            "{} is not a part; use K/N with 1 <= K <= N <= 1000000, e.g. 3/8",
+            caustics::limits::quoted(s)
+        )
+    };
+    let (k, n) = s.split_once('/').ok_or_else(refuse)?;
+    let (k, n): (u32, u32) = (
+        k.trim().parse().map_err(|_| refuse())?,
+        n.trim().parse().map_err(|_| refuse())?,
+    );
+    if k == 0 || k > n || n > 1_000_000 {
+        return Err(refuse());
+    }
+    Ok(Part {
+        index: k - 1,
+        count: n,
+    })
 }
 
 /// The most photons `--passes` may ask one command to trace (2^40): about
@@ -231,7 +259,7 @@ struct Outputs<'a> {
 }
 
 /// A film file, read and checked (not yet against the render: `resume`).
-fn read_film(path: &Path) -> anyhow::Result<Film> {
+pub(super) fn read_film(path: &Path) -> anyhow::Result<Film> {
     let name = format!("the film {}", path.display());
     caustics::files::check_input(path)
         .map_err(|why| caustics::Error::InvalidSettings(format!("{name} {why}")))?;
@@ -261,8 +289,23 @@ fn render_passes(
     let mut last_snapshot = Instant::now();
     let mut interrupted = false;
     match resumed {
-        Some(film) => renderer.resume(scene, film)?,
-        None => renderer.reset(),
+        Some(film) => {
+            if args.part.is_some_and(|p| p != film.header.part) {
+                return Err(caustics::Error::InvalidSettings(format!(
+                    "--part {}/{} is not the film's part ({}/{}); leave out --part to resume it",
+                    args.part.map_or(0, |p| p.index + 1),
+                    args.part.map_or(0, |p| p.count),
+                    film.header.part.index + 1,
+                    film.header.part.count
+                ))
+                .into());
+            }
+            renderer.resume(scene, film)?
+        }
+        None => {
+            renderer.set_part(args.part.unwrap_or(Part::WHOLE));
+            renderer.reset()
+        }
     }
     // The budget is this run's: passes added to the film's.
     let first = renderer.passes();

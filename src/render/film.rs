@@ -25,8 +25,9 @@ pub struct FilmHeader {
     pub width: u32,
     pub height: u32,
     pub estimator: Estimator,
-    /// The passes the sums hold: 0, 1, …, passes − 1.
+    /// The passes the sums hold: the part's first `passes` (`Part::pass`).
     pub passes: u32,
+    pub part: Part,
     pub photons_per_pass: u64,
     /// [stored, escaped, direct, exhausted] over the passes.
     pub fates: [u64; 4],
@@ -155,6 +156,7 @@ impl Renderer {
                 height: self.settings.size.height,
                 estimator: self.settings.estimator,
                 passes: self.passes,
+                part: self.part,
                 photons_per_pass: self.settings.photon_count(),
                 fates: self.totals.fates,
                 payload_bytes: 0,
@@ -224,12 +226,127 @@ impl Renderer {
             )]);
             Ok(())
         })?;
+        self.part = h.part;
         self.passes = h.passes;
-        self.pass_index = h.passes;
+        self.pass_index = h.part.pass(h.passes.saturating_sub(1));
         self.totals = PassTotals {
             fates: h.fates,
             ..PassTotals::default()
         };
         Ok(())
     }
+}
+
+/// What `merge` makes of parts' films.
+pub struct Merged {
+    pub width: u32,
+    pub height: u32,
+    /// The mean of all the parts' passes (rgba32f, row-major).
+    pub radiance: Vec<[f32; 4]>,
+    /// pppm, every part there with as many passes: the union is the whole
+    /// render's first passes, a film `--resume` continues.
+    pub film: Option<Film>,
+    /// Parts of the N that no film holds.
+    pub missing: Vec<u32>,
+    pub passes: u64,
+}
+
+/// Adds parts of one render: films of one fingerprint, size and estimator,
+/// each a different part of the same N. pppm's passes are independent, so
+/// the merged sums are one render's of all the passes (up to the sums'
+/// order); sppm's parts are independent chains of per-pixel statistics,
+/// each converging on its own, and their photon estimates are averaged,
+/// weighted by their passes (as many independent renders would be). `names`
+/// name the films in messages.
+pub fn merge(films: &[Film], names: &[String]) -> Result<Merged> {
+    let first = films
+        .first()
+        .ok_or_else(|| invalid("no film to merge; give one or more".into()))?;
+    let h0 = &first.header;
+    let mut seen: Vec<Option<usize>> = vec![None; h0.part.count as usize];
+    for (i, film) in films.iter().enumerate() {
+        let h = &film.header;
+        let differs = |field: &str| {
+            invalid(format!(
+                "{} and {} differ in their {field}; merge only parts of one render",
+                names[0], names[i]
+            ))
+        };
+        if h.fingerprint != h0.fingerprint {
+            return Err(differs("fingerprint (scene, settings or version)"));
+        }
+        if h.part.count != h0.part.count {
+            return Err(differs("number of parts (--part K/N's N)"));
+        }
+        let slot = &mut seen[h.part.index as usize];
+        if let Some(j) = *slot {
+            return Err(invalid(format!(
+                "{} and {} are both part {}/{}: their passes overlap; merge each part once",
+                names[j],
+                names[i],
+                h.part.index + 1,
+                h.part.count
+            )));
+        }
+        *slot = Some(i);
+    }
+    let pixels = h0.width as usize * h0.height as usize;
+    let passes: u64 = films.iter().map(|f| f.header.passes as u64).sum();
+    let mut sums = vec![[0.0f64; 4]; pixels];
+    let mut counts = vec![[0u32; 4]; pixels];
+    for film in films {
+        for (s, v) in sums.iter_mut().zip(&film.radiance_sum) {
+            for c in 0..4 {
+                s[c] += v[c] as f64;
+            }
+        }
+        for (s, v) in counts.iter_mut().zip(&film.count_sum) {
+            for c in 0..4 {
+                s[c] = s[c].wrapping_add(v[c]);
+            }
+        }
+        if h0.estimator == Estimator::Sppm {
+            // τ / (π R²) per part: its passes times its photon estimate.
+            for (s, p) in sums.iter_mut().zip(&film.pixel_stats) {
+                let e = super::sppm::photon_estimate(p, 1);
+                for c in 0..3 {
+                    s[c] += e[c] as f64;
+                }
+            }
+        }
+    }
+    let radiance = sums
+        .iter()
+        .map(|s| {
+            let m = s.map(|c| (c / passes as f64) as f32);
+            [m[0], m[1], m[2], 1.0]
+        })
+        .collect();
+    let missing: Vec<u32> = (0..h0.part.count)
+        .filter(|&k| seen[k as usize].is_none())
+        .collect();
+    let whole = missing.is_empty()
+        && h0.estimator == Estimator::Pppm
+        && films.iter().all(|f| f.header.passes == h0.passes);
+    let film = whole.then(|| Film {
+        header: FilmHeader {
+            passes: passes as u32,
+            part: Part::WHOLE,
+            fates: films.iter().fold([0; 4], |a, f| {
+                [0, 1, 2, 3].map(|c| a[c] + f.header.fates[c])
+            }),
+            ..h0.clone()
+        },
+        radiance_sum: sums.iter().map(|s| s.map(|c| c as f32)).collect(),
+        count_sum: counts,
+        pixel_stats: first.pixel_stats.clone(),
+    });
+    Ok(Merged {
+        width: h0.width,
+        height: h0.height,
+        radiance,
+        film,
+        missing,
+        passes,
+    })
 }

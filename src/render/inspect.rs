@@ -105,7 +105,7 @@ impl Renderer {
             pass_seed: pass_seed(s.seed, self.pass_index),
             seed: s.seed,
             alpha: s.alpha,
-            _pad0: 0,
+            first_pass: (self.passes == 0) as u32,
             _pad1: 0,
             _pad2: 0,
         }

@@ -36,7 +36,7 @@ pub use crate::modes::{
 pub use crate::settings::{
     help_with_default, ImageSize, RenderOverrides, Seed, SettingValue, Settings,
 };
-pub use progressive::{Budget, DEFAULT_ALPHA};
+pub use progressive::{Budget, Part, DEFAULT_ALPHA};
 pub use settings::max_photon_map_side;
 use settings::{check_scene_ranges, storage_limit, PHOTON_BYTES, WORKGROUP_SIDE};
 pub use stats::{
@@ -121,6 +121,8 @@ pub struct Renderer {
     passes: u32,
     /// The pass in progress, or the last one run.
     pass_index: u32,
+    /// Which passes this render runs: offset + stride × i (`set_part`).
+    part: Part,
     totals: PassTotals,
     timestamps: TimestampQueries,
     ctx: Arc<Context>,
@@ -250,6 +252,7 @@ impl Renderer {
             },
             passes: 0,
             pass_index: 0,
+            part: Part::WHOLE,
             totals: PassTotals::default(),
             timestamps: TimestampQueries::new(ctx, timestamp_count)?,
             ctx: ctx.clone(),

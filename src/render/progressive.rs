@@ -38,6 +38,25 @@ pub fn pass_radius(epsilon: f32, alpha: f32, pass: u32) -> f32 {
     r2.sqrt() as f32
 }
 
+/// Which passes of one pass sequence a render runs: the `index`-th of
+/// `count` interleaved subsets, passes index, index + count, index + 2
+/// count, … (`--part K/N` is index K − 1 of N). Every part converges like
+/// the whole, and with pppm the parts' sums add up to the whole's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Part {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Part {
+    pub const WHOLE: Part = Part { index: 0, count: 1 };
+
+    /// The pass index of this part's `i`-th pass.
+    pub fn pass(&self, i: u32) -> u32 {
+        self.index + self.count * i
+    }
+}
+
 /// When a progressive render stops: after `passes`, or once another pass
 /// would end past `seconds`, whichever comes first (at least one pass).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -112,10 +131,21 @@ impl Renderer {
         self.frame()
     }
 
-    /// Starts a new progressive image: the next pass is pass 0.
+    /// Renders only `part`'s passes from the next `reset` on.
+    pub fn set_part(&mut self, part: Part) {
+        self.part = part;
+    }
+
+    /// Which passes the render runs.
+    pub fn part(&self) -> Part {
+        self.part
+    }
+
+    /// Starts a new progressive image: the next pass is the part's first
+    /// (pass 0 of a whole render).
     pub fn reset(&mut self) {
         self.passes = 0;
-        self.pass_index = 0;
+        self.pass_index = self.part.pass(0);
         self.totals = PassTotals::default();
     }
 
@@ -134,7 +164,7 @@ impl Renderer {
     /// device; nothing is read back but the photon counters.
     pub fn add_pass(&mut self) -> Result<PassReport> {
         let pass_start = Instant::now();
-        self.pass_index = self.passes;
+        self.pass_index = self.part.pass(self.passes);
         let s = self.settings.clone();
         let (traced, sorted, gathered) = match (s.gather, s.sort) {
             (GatherMode::Naive, _) => {
