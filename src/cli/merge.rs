@@ -3,7 +3,7 @@
 
 use super::render::read_film;
 use caustics::output::PendingOutput;
-use caustics::render::film::merge as merge_films;
+use caustics::render::film::Merger;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -25,13 +25,12 @@ pub struct MergeArgs {
 }
 
 pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
-    let films = args
-        .films
-        .iter()
-        .map(|p| read_film(p))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let names: Vec<String> = args.films.iter().map(|p| p.display().to_string()).collect();
-    let merged = merge_films(&films, &names)?;
+    // One film in memory at a time.
+    let mut merger = Merger::new();
+    for path in &args.films {
+        merger.add(read_film(path)?, &path.display().to_string())?;
+    }
+    let merged = merger.finish()?;
     if args.film.is_some() && merged.film.is_none() {
         return Err(caustics::Error::InvalidSettings(
             "a merged film needs every part, each with as many passes, of a pppm render \
@@ -60,7 +59,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         out.commit()?;
     }
     if !merged.missing.is_empty() {
-        let count = films[0].header.part.count;
+        let count = merged.part_count;
         let list: Vec<String> = merged
             .missing
             .iter()
@@ -80,7 +79,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!(
         "merged {} film(s), {} passes, into {}",
-        films.len(),
+        args.films.len(),
         merged.passes,
         args.out.display()
     );

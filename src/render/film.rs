@@ -249,27 +249,61 @@ pub struct Merged {
     /// Parts of the N that no film holds.
     pub missing: Vec<u32>,
     pub passes: u64,
+    /// The N of the parts' `--part K/N`.
+    pub part_count: u32,
 }
 
-/// Adds parts of one render: films of one fingerprint, size and estimator,
+/// Adds parts of one render, one film at a time (so a merge of many holds
+/// one film and the sums): films of one fingerprint, size and estimator,
 /// each a different part of the same N. pppm's passes are independent, so
 /// the merged sums are one render's of all the passes (up to the sums'
 /// order); sppm's parts are independent chains of per-pixel statistics,
 /// each converging on its own, and their photon estimates are averaged,
-/// weighted by their passes (as many independent renders would be). `names`
-/// name the films in messages.
-pub fn merge(films: &[Film], names: &[String]) -> Result<Merged> {
-    let first = films
-        .first()
-        .ok_or_else(|| invalid("no film to merge; give one or more".into()))?;
-    let h0 = &first.header;
-    let mut seen: Vec<Option<usize>> = vec![None; h0.part.count as usize];
-    for (i, film) in films.iter().enumerate() {
+/// weighted by their passes (as many independent renders would be).
+pub struct Merger {
+    first: Option<(FilmHeader, String, Vec<PixelStatistics>)>,
+    /// The film that holds each part, by name.
+    seen: Vec<Option<String>>,
+    sums: Vec<[f64; 4]>,
+    counts: Vec<[u32; 4]>,
+    passes: u64,
+    fates: [u64; 4],
+    equal_passes: bool,
+}
+
+impl Default for Merger {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Merger {
+    pub fn new() -> Self {
+        Self {
+            first: None,
+            seen: Vec::new(),
+            sums: Vec::new(),
+            counts: Vec::new(),
+            passes: 0,
+            fates: [0; 4],
+            equal_passes: true,
+        }
+    }
+
+    /// Adds `film`, named `name` in messages.
+    pub fn add(&mut self, film: Film, name: &str) -> Result<()> {
         let h = &film.header;
+        if self.first.is_none() {
+            let pixels = h.width as usize * h.height as usize;
+            self.seen = vec![None; h.part.count as usize];
+            self.sums = vec![[0.0; 4]; pixels];
+            self.counts = vec![[0; 4]; pixels];
+            self.first = Some((h.clone(), name.to_string(), film.pixel_stats.clone()));
+        }
+        let (h0, name0, _) = self.first.as_ref().expect("set above");
         let differs = |field: &str| {
             invalid(format!(
-                "{} and {} differ in their {field}; merge only parts of one render",
-                names[0], names[i]
+                "{name0} and {name} differ in their {field}; merge only parts of one render"
             ))
         };
         if h.fingerprint != h0.fingerprint {
@@ -278,75 +312,77 @@ pub fn merge(films: &[Film], names: &[String]) -> Result<Merged> {
         if h.part.count != h0.part.count {
             return Err(differs("number of parts (--part K/N's N)"));
         }
-        let slot = &mut seen[h.part.index as usize];
-        if let Some(j) = *slot {
+        if let Some(other) = &self.seen[h.part.index as usize] {
             return Err(invalid(format!(
-                "{} and {} are both part {}/{}: their passes overlap; merge each part once",
-                names[j],
-                names[i],
+                "{other} and {name} are both part {}/{}: their passes overlap; merge each part once",
                 h.part.index + 1,
                 h.part.count
             )));
         }
-        *slot = Some(i);
-    }
-    let pixels = h0.width as usize * h0.height as usize;
-    let passes: u64 = films.iter().map(|f| f.header.passes as u64).sum();
-    let mut sums = vec![[0.0f64; 4]; pixels];
-    let mut counts = vec![[0u32; 4]; pixels];
-    for film in films {
-        for (s, v) in sums.iter_mut().zip(&film.radiance_sum) {
+        self.seen[h.part.index as usize] = Some(name.to_string());
+        self.equal_passes &= h.passes == h0.passes;
+        let sppm = h0.estimator == Estimator::Sppm;
+        for (i, (s, v)) in self.sums.iter_mut().zip(&film.radiance_sum).enumerate() {
             for c in 0..4 {
                 s[c] += v[c] as f64;
             }
-        }
-        for (s, v) in counts.iter_mut().zip(&film.count_sum) {
-            for c in 0..4 {
-                s[c] = s[c].wrapping_add(v[c]);
-            }
-        }
-        if h0.estimator == Estimator::Sppm {
-            // τ / (π R²) per part: its passes times its photon estimate.
-            for (s, p) in sums.iter_mut().zip(&film.pixel_stats) {
-                let e = super::sppm::photon_estimate(p, 1);
+            if sppm {
+                // τ / (π R²): the part's passes times its photon estimate.
+                let e = super::sppm::photon_estimate(&film.pixel_stats[i], 1);
                 for c in 0..3 {
                     s[c] += e[c] as f64;
                 }
             }
         }
+        for (s, v) in self.counts.iter_mut().zip(&film.count_sum) {
+            for c in 0..4 {
+                s[c] = s[c].wrapping_add(v[c]);
+            }
+        }
+        self.passes += h.passes as u64;
+        for c in 0..4 {
+            self.fates[c] += h.fates[c];
+        }
+        Ok(())
     }
-    let radiance = sums
-        .iter()
-        .map(|s| {
-            let m = s.map(|c| (c / passes as f64) as f32);
-            [m[0], m[1], m[2], 1.0]
+
+    /// The merge of the films added.
+    pub fn finish(self) -> Result<Merged> {
+        let (h0, _, stats) = self
+            .first
+            .ok_or_else(|| invalid("no film to merge; give one or more".into()))?;
+        let passes = self.passes;
+        let radiance = self
+            .sums
+            .iter()
+            .map(|s| {
+                let m = s.map(|c| (c / passes as f64) as f32);
+                [m[0], m[1], m[2], 1.0]
+            })
+            .collect();
+        let missing: Vec<u32> = (0..h0.part.count)
+            .filter(|&k| self.seen[k as usize].is_none())
+            .collect();
+        let whole = missing.is_empty() && h0.estimator == Estimator::Pppm && self.equal_passes;
+        let film = whole.then(|| Film {
+            header: FilmHeader {
+                passes: passes as u32,
+                part: Part::WHOLE,
+                fates: self.fates,
+                ..h0.clone()
+            },
+            radiance_sum: self.sums.iter().map(|s| s.map(|c| c as f32)).collect(),
+            count_sum: self.counts,
+            pixel_stats: stats,
+        });
+        Ok(Merged {
+            width: h0.width,
+            height: h0.height,
+            radiance,
+            film,
+            missing,
+            passes,
+            part_count: h0.part.count,
         })
-        .collect();
-    let missing: Vec<u32> = (0..h0.part.count)
-        .filter(|&k| seen[k as usize].is_none())
-        .collect();
-    let whole = missing.is_empty()
-        && h0.estimator == Estimator::Pppm
-        && films.iter().all(|f| f.header.passes == h0.passes);
-    let film = whole.then(|| Film {
-        header: FilmHeader {
-            passes: passes as u32,
-            part: Part::WHOLE,
-            fates: films.iter().fold([0; 4], |a, f| {
-                [0, 1, 2, 3].map(|c| a[c] + f.header.fates[c])
-            }),
-            ..h0.clone()
-        },
-        radiance_sum: sums.iter().map(|s| s.map(|c| c as f32)).collect(),
-        count_sum: counts,
-        pixel_stats: first.pixel_stats.clone(),
-    });
-    Ok(Merged {
-        width: h0.width,
-        height: h0.height,
-        radiance,
-        film,
-        missing,
-        passes,
-    })
+    }
 }
