@@ -221,3 +221,45 @@ fn a_video_needs_ffmpeg_and_lands_only_when_it_succeeds() {
     assert_eq!(names, ["a.mp4", "bin", "f_0.png", "f_1.png"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--only A..B` renders a share of an animation (issue 26 item 5): each
+/// of its frames is byte for byte the full run's, with simulated water
+/// (stepped from the start to the share's first frame) and with sines.
+#[test]
+fn a_range_of_frames_is_the_full_runs_frames() {
+    for scene in ["pool-rain.toml", "pool.toml"] {
+        let dir = common::scratch_dir("animate-only");
+        std::fs::create_dir_all(dir.join("all")).unwrap();
+        std::fs::create_dir_all(dir.join("share")).unwrap();
+        let scene_path = common::scene_path(scene);
+        let scene_path = scene_path.to_str().unwrap();
+        let run = |out: &str, extra: &[&str]| {
+            let mut args = vec![
+                "animate", "--scene", scene_path, "--frames", "6", "--fps", "12", "--size", "24",
+                "--photons", "32", "--quiet", "--out",
+            ];
+            args.push(out);
+            args.extend(extra);
+            let result = common::caustics_command().current_dir(&dir).args(&args).output().unwrap();
+            assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+        };
+        run("all/f_%d.png", &[]);
+        run("share/f_%d.png", &["--only", "2..4"]);
+        assert_eq!(common::names_in(&dir.join("share")), ["f_2.png", "f_3.png", "f_4.png"]);
+        for k in 2..=4 {
+            let name = format!("f_{k}.png");
+            assert_eq!(
+                std::fs::read(dir.join("all").join(&name)).unwrap(),
+                std::fs::read(dir.join("share").join(&name)).unwrap(),
+                "{scene} frame {k}"
+            );
+        }
+        for (range, mentions) in [("4..2", "is not a frame range"), ("3..6", "past the last")] {
+            let args = ["animate", "--frames", "6", "--out", "x_%d.png", "--only", range];
+            common::assert_usage_error(&args, mentions);
+        }
+        let args = ["animate", "--frames", "6", "--out", "x_%d.png", "--only", "1..2", "--gif", "a.gif"];
+        common::assert_usage_error(&args, "need every frame");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -33,8 +33,32 @@ pub struct AnimateArgs {
     /// defaults for the extension.
     #[arg(long)]
     video: Option<PathBuf>,
+    /// Only frames A to B of the --frames (counted from 0, both included),
+    /// each the same bit for bit as in a run of them all: a farm's share of
+    /// an animation (docs/farm.md).
+    #[arg(long, value_parser = parse_frame_range)]
+    only: Option<(u32, u32)>,
     #[command(flatten)]
     render: RenderArgs,
+}
+
+/// `A..B` with A <= B.
+fn parse_frame_range(s: &str) -> Result<(u32, u32), String> {
+    let refuse = || {
+        format!(
+            "{} is not a frame range; use A..B with A <= B, frames counted from 0, e.g. 60..119",
+            caustics::limits::quoted(s)
+        )
+    };
+    let (a, b) = s.split_once("..").ok_or_else(refuse)?;
+    let (a, b): (u32, u32) = (
+        a.trim().parse().map_err(|_| refuse())?,
+        b.trim().parse().map_err(|_| refuse())?,
+    );
+    if a > b {
+        return Err(refuse());
+    }
+    Ok((a, b))
 }
 
 fn parse_fps(s: &str) -> Result<f64, String> {
@@ -117,8 +141,28 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
         .into());
     }
     let (scene, settings) = scene_and_settings(r)?;
+    let (first_frame, last_frame) = args.only.unwrap_or((0, args.frames - 1));
+    if last_frame >= args.frames {
+        return Err(caustics::Error::InvalidSettings(format!(
+            "--only {first_frame}..{last_frame} is past the last of --frames {} (frame {}); \
+             give a range within it",
+            args.frames,
+            args.frames - 1
+        ))
+        .into());
+    }
+    if args.only.is_some() && (args.gif.is_some() || args.video.is_some()) {
+        return Err(caustics::Error::InvalidSettings(
+            "--gif and --video need every frame; leave them out with --only and encode the \
+             frames once all the parts are written"
+                .into(),
+        )
+        .into());
+    }
+    let frames = first_frame..=last_frame;
+    let frame_count = last_frame - first_frame + 1;
     let start_time = settings.time as f64;
-    let last_time = start_time + (args.frames - 1) as f64 / args.fps;
+    let last_time = start_time + last_frame as f64 / args.fps;
     if last_time.abs() > MAX_TIME as f64 {
         return Err(caustics::Error::InvalidSettings(format!(
             "the last frame's time {last_time:.1} s is out of range; keep --time and \
@@ -126,7 +170,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
         ))
         .into());
     }
-    r.check_photon_work(&settings, args.frames)?;
+    r.check_photon_work(&settings, frame_count)?;
     // The simulation's work to the last frame, before any frame.
     if let Some(water) = &scene.water {
         if let Some(sim) = &water.simulation {
@@ -136,7 +180,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let format = ImageFormat::from_path(&sequence.path(0))?;
-    check_outputs_distinct(args, &sequence)?;
+    check_outputs_distinct(args, &sequence, frames.clone())?;
     let video = args.video.as_deref().map(VideoOutput::claim).transpose()?;
     interrupt::install(true);
     // The GIF is claimed first: an unwritable path fails before any frame.
@@ -150,10 +194,10 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     let simulating = super::render::simulation_spinner(&scene, settings.time, r.quiet);
     let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
     simulating.finish_and_clear();
-    let bar = frame_bar(args.frames, r.quiet);
+    let bar = frame_bar(frame_count, r.quiet);
     let mut gif_frames = Vec::new();
     let mut written = 0;
-    for frame_index in 0..args.frames {
+    for frame_index in frames {
         let time = start_time + frame_index as f64 / args.fps;
         renderer.set_time(time as f32)?;
         if args.fresh_seeds {
@@ -187,14 +231,13 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     if let Some(gif) = gif_out {
         gif.commit()?;
     }
-    if let (Some(video), true) = (&video, written == args.frames) {
+    if let (Some(video), true) = (&video, written == frame_count) {
         video.encode(&r.out, args.fps)?;
     }
-    let first = sequence.path(0);
-    if written < args.frames {
+    let first = sequence.path(first_frame);
+    if written < frame_count {
         eprintln!(
-            "interrupted: wrote {written} of {} frames from {}",
-            args.frames,
+            "interrupted: wrote {written} of {frame_count} frames from {}",
             first.display()
         );
         return Ok(ExitCode::from(130));
@@ -207,7 +250,11 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
 /// the video) lands on a file of its own, links followed and folders made
 /// canonical, before any work: `same/%d/../x.png` or a GIF linked to frame
 /// 0 would overwrite one with another.
-fn check_outputs_distinct(args: &AnimateArgs, sequence: &Sequence) -> anyhow::Result<()> {
+fn check_outputs_distinct(
+    args: &AnimateArgs,
+    sequence: &Sequence,
+    frames: std::ops::RangeInclusive<u32>,
+) -> anyhow::Result<()> {
     let mut landings: std::collections::HashMap<PathBuf, String> = Default::default();
     let mut claim = |path: &Path, what: String| -> anyhow::Result<()> {
         let at = caustics::files::landing(path).map_err(|message| caustics::Error::Output {
@@ -222,7 +269,7 @@ fn check_outputs_distinct(args: &AnimateArgs, sequence: &Sequence) -> anyhow::Re
         }
         Ok(())
     };
-    for frame in 0..args.frames {
+    for frame in frames {
         let path = sequence.path(frame);
         claim(&path, format!("frame {frame} ({})", path.display()))?;
     }
