@@ -235,17 +235,39 @@ fn a_range_of_frames_is_the_full_runs_frames() {
         let scene_path = scene_path.to_str().unwrap();
         let run = |out: &str, extra: &[&str]| {
             let mut args = vec![
-                "animate", "--scene", scene_path, "--frames", "6", "--fps", "12", "--size", "24",
-                "--photons", "32", "--quiet", "--out",
+                "animate",
+                "--scene",
+                scene_path,
+                "--frames",
+                "6",
+                "--fps",
+                "12",
+                "--size",
+                "24",
+                "--photons",
+                "32",
+                "--quiet",
+                "--out",
             ];
             args.push(out);
             args.extend(extra);
-            let result = common::caustics_command().current_dir(&dir).args(&args).output().unwrap();
-            assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+            let result = common::caustics_command()
+                .current_dir(&dir)
+                .args(&args)
+                .output()
+                .unwrap();
+            assert!(
+                result.status.success(),
+                "{}",
+                String::from_utf8_lossy(&result.stderr)
+            );
         };
         run("all/f_%d.png", &[]);
         run("share/f_%d.png", &["--only", "2..4"]);
-        assert_eq!(common::names_in(&dir.join("share")), ["f_2.png", "f_3.png", "f_4.png"]);
+        assert_eq!(
+            common::names_in(&dir.join("share")),
+            ["f_2.png", "f_3.png", "f_4.png"]
+        );
         for k in 2..=4 {
             let name = format!("f_{k}.png");
             assert_eq!(
@@ -255,10 +277,14 @@ fn a_range_of_frames_is_the_full_runs_frames() {
             );
         }
         for (range, mentions) in [("4..2", "is not a frame range"), ("3..6", "past the last")] {
-            let args = ["animate", "--frames", "6", "--out", "x_%d.png", "--only", range];
+            let args = [
+                "animate", "--frames", "6", "--out", "x_%d.png", "--only", range,
+            ];
             common::assert_usage_error(&args, mentions);
         }
-        let args = ["animate", "--frames", "6", "--out", "x_%d.png", "--only", "1..2", "--gif", "a.gif"];
+        let args = [
+            "animate", "--frames", "6", "--out", "x_%d.png", "--only", "1..2", "--gif", "a.gif",
+        ];
         common::assert_usage_error(&args, "need every frame");
         std::fs::remove_dir_all(&dir).unwrap();
     }

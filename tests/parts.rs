@@ -92,6 +92,42 @@ fn four_pppm_parts_merge_into_one_render_of_all_their_passes() {
     println!("largest relative difference: {worst:e}");
     assert!(worst <= 1e-6, "{worst}");
     assert_ne!(exr(&dir.join("p1.exr")), whole);
+    // The four parts' merged film is the whole render's first 8 passes: it
+    // resumes into the 10-pass render.
+    let small = [
+        "--size",
+        "40",
+        "--photons",
+        "96",
+        "--quiet",
+        "--estimator",
+        "pppm",
+    ];
+    let merge = [
+        "merge", "p1.film", "p2.film", "p3.film", "p4.film", "--out", "m.exr", "--film", "m.film",
+    ];
+    wait_ok(run(&dir, &merge));
+    let mut resume = vec![
+        "render",
+        "--passes",
+        "2",
+        "--resume",
+        "m.film",
+        "--out",
+        "resumed.exr",
+    ];
+    resume.extend(small);
+    wait_ok(run(&dir, &resume));
+    let mut ten = vec!["render", "--passes", "10", "--out", "ten.exr"];
+    ten.extend(small);
+    wait_ok(run(&dir, &ten));
+    let (resumed, ten) = (exr(&dir.join("resumed.exr")), exr(&dir.join("ten.exr")));
+    let worst = resumed
+        .iter()
+        .zip(&ten)
+        .map(|(m, w)| (m - w).abs() / w.abs().max(1e-6))
+        .fold(0.0f32, f32::max);
+    assert!(worst <= 1e-6, "resumed merged film: {worst}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
