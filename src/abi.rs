@@ -529,14 +529,17 @@ shared_structs! {
 
     "WaterStepParams" =>
     /// Push constants of glsl/water_step.comp: one leapfrog step of the
-    /// damped wave equation, next = (2 c - keep prev + cx dxx c + cy dyy c) scale.
+    /// damped wave equation, next = c + keep (c - prev) + (cx dxx c + cy
+    /// dyy c) scale: (2 c - (1 - h) prev + ...) / (1 + h) with h = damping
+    /// dt / 2, written so that a level surface (c = prev, no curvature)
+    /// stays exactly level in floating point.
     #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
     pub struct WaterStepParams {
         pub side: u32,
         /// (speed dt / dx)^2 and (speed dt / dy)^2
         pub cx: f32,
         pub cy: f32,
-        /// 1 - damping dt / 2 and 1 / (1 + damping dt / 2)
+        /// (1 - h) / (1 + h) and 1 / (1 + h)
         pub keep: f32,
         pub scale: f32,
         pub _pad0: u32,

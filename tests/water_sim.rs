@@ -53,6 +53,32 @@ fn the_volume_is_kept_without_damping() {
     assert!((after - before).abs() < 1e-5, "{before} -> {after}");
 }
 
+/// With light damping the level surface (the grid's mean height) is
+/// neutral: the step's old form rounded its factor to 1 + d, which the
+/// scheme amplifies by 1 / damping dt, and pool-rain's whole surface rose
+/// e^15 in 120 s (its photons then missed the water).
+#[test]
+fn a_level_surface_stays_level_under_light_damping() {
+    let scene = simulated_pool(simulation(64, 0.05, Vec::new()));
+    let (before, after, amplitude) = validated(|ctx| {
+        let mut renderer = Renderer::new(ctx, &scene, &small_settings()).unwrap();
+        let before = renderer.water_grid().unwrap().unwrap();
+        renderer.water_sim_mut().unwrap().step_by(40_000).unwrap();
+        let after = renderer.water_grid().unwrap().unwrap();
+        (mean_height(&before), mean_height(&after), after[0])
+    });
+    println!(
+        "mean height {before:.3e} m -> {after:.3e} m after 40000 steps (max |c| {amplitude:.4} m)"
+    );
+    // The old form moved this level by 112 % (1.99e-6 -> -2.4e-7 m); this
+    // one keeps it to rounding (10 %, the sines' own rounding).
+    assert!(
+        (after - before).abs() < 0.25 * before.abs(),
+        "{before} -> {after}"
+    );
+    assert!(amplitude < 0.05, "the surface grew: max |c| {amplitude}");
+}
+
 /// Flat water 0.5 m deep over [-1, 1]², a drop at the centre at t = 0.
 fn drop_scene(resolution: u32) -> Scene {
     let mut scene = simulated_pool(simulation(

@@ -155,8 +155,8 @@ impl WaterSim {
                 side: self.side,
                 cx: (speed * self.dt / dx).powi(2),
                 cy: (speed * self.dt / dy).powi(2),
-                keep: 1.0 - half_damping,
-                scale: 1.0 / (1.0 + half_damping),
+                keep: ((1.0 - half_damping as f64) / (1.0 + half_damping as f64)) as f32,
+                scale: (1.0 / (1.0 + half_damping as f64)) as f32,
                 ..Default::default()
             };
             let groups = self.side.div_ceil(WORKGROUP_SIDE);
