@@ -32,9 +32,8 @@ void main() {
     float dxx = at(id.x + 1, id.y) - 2.0 * c + at(id.x - 1, id.y);
     float dyy = at(id.x, id.y + 1) - 2.0 * c + at(id.x, id.y - 1);
     // (2c - (1 - h) prev + L) / (1 + h) as c + keep (c - prev) + L scale:
-    // the same number, but a level surface stays level bit for bit. The
-    // first form rounds its level mode's factor to 1 + d (d ~ 1e-7), which
-    // the scheme amplifies by 1 / (2h): with little damping the whole
-    // surface rose e^15 in 120 s of pool-rain.
+    // the same number, but a level surface stays level bit for bit (the
+    // first form rounds the level mode's factor off 1, and the scheme
+    // amplifies that by 1 / (2h) when damping is light).
     next[k] = c + params.keep * (c - previous[k]) + (params.cx * dxx + params.cy * dyy) * params.scale;
 }

@@ -236,12 +236,11 @@ fn the_radius_shrinks_most_where_the_light_is_densest() {
 /// over the interior, ε from the floor's edges, where no gather disc hangs
 /// over the edge (at the edge a disc finds no photons past it, and every
 /// estimator with a radius loses there: 0.45 % of the whole view's mean on
-/// both references, pppm and sppm alike). Not met yet (2026-12-18):
-/// pool-sharp's first pass is 0.61 % low in the interior (a pixel's radius differs from
-/// its neighbours', and a balloon estimator's mean then drifts), its later
-/// passes within 0.4 %; pool-floor within 0.1 % at every pass.
+/// both references, pppm and sppm alike). Not met yet on pool-sharp: a
+/// pixel's radius differs from its neighbours', and a balloon estimator's
+/// mean then drifts (figures: docs/convergence/README.md).
 #[test]
-#[ignore = "issue 24's energy aim, not met yet: pool-sharp's first pass is 0.61 % low"]
+#[ignore = "issue 24's energy aim, not met yet on pool-sharp (docs/convergence)"]
 fn the_mean_over_the_floor_keeps_the_exact_energy_at_every_pass() {
     for name in ["pool-floor", "pool-sharp"] {
         let scene = data_scene(&format!("{name}.toml"));

@@ -54,9 +54,8 @@ fn the_volume_is_kept_without_damping() {
 }
 
 /// With light damping the level surface (the grid's mean height) is
-/// neutral: the step's old form rounded its factor to 1 + d, which the
-/// scheme amplifies by 1 / damping dt, and pool-rain's whole surface rose
-/// e^15 in 120 s (its photons then missed the water).
+/// neutral: a step that rounds the level mode's factor off 1 lets the
+/// scheme amplify it by 1 / (damping dt), and the whole surface drifts.
 #[test]
 fn a_level_surface_stays_level_under_light_damping() {
     let scene = simulated_pool(simulation(64, 0.05, Vec::new()));
@@ -70,8 +69,7 @@ fn a_level_surface_stays_level_under_light_damping() {
     println!(
         "mean height {before:.3e} m -> {after:.3e} m after 40000 steps (max |c| {amplitude:.4} m)"
     );
-    // The old form moved this level by 112 % (1.99e-6 -> -2.4e-7 m); this
-    // one keeps it to rounding (10 %, the sines' own rounding).
+    // Kept to rounding; the drifting form moved it past itself (08d9731).
     assert!(
         (after - before).abs() < 0.25 * before.abs(),
         "{before} -> {after}"

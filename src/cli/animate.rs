@@ -50,11 +50,7 @@ fn parse_frame_range(s: &str) -> Result<(u32, u32), String> {
             caustics::limits::quoted(s)
         )
     };
-    let (a, b) = s.split_once("..").ok_or_else(refuse)?;
-    let (a, b): (u32, u32) = (
-        a.trim().parse().map_err(|_| refuse())?,
-        b.trim().parse().map_err(|_| refuse())?,
-    );
+    let (a, b) = super::render::parse_pair(s, "..").ok_or_else(refuse)?;
     if a > b {
         return Err(refuse());
     }

@@ -71,6 +71,12 @@ pub struct RenderArgs {
     pub(super) part: Option<Part>,
 }
 
+/// Two whole numbers either side of `separator` (`3/8`, `60..119`).
+pub(super) fn parse_pair(s: &str, separator: &str) -> Option<(u32, u32)> {
+    let (a, b) = s.split_once(separator)?;
+    Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+}
+
 /// `K/N`, 1 ≤ K ≤ N ≤ 1000000.
 pub fn parse_part(s: &str) -> Result<Part, String> {
     let refuse = || {
@@ -79,11 +85,7 @@ pub fn parse_part(s: &str) -> Result<Part, String> {
             caustics::limits::quoted(s)
         )
     };
-    let (k, n) = s.split_once('/').ok_or_else(refuse)?;
-    let (k, n): (u32, u32) = (
-        k.trim().parse().map_err(|_| refuse())?,
-        n.trim().parse().map_err(|_| refuse())?,
-    );
+    let (k, n) = parse_pair(s, "/").ok_or_else(refuse)?;
     if k == 0 || k > n || n > 1_000_000 {
         return Err(refuse());
     }
@@ -93,10 +95,9 @@ pub fn parse_part(s: &str) -> Result<Part, String> {
     })
 }
 
-/// The most photons `--passes` may ask one command to trace (2^40): about
-/// a day and a half on lavapipe, which traces ~8·10⁶ a second here
-/// (2026-12-18). A longer render is asked by `--seconds`, which bounds it by
-/// time instead.
+/// The most photons `--passes` may ask one command to trace (2^40, about
+/// a day and a half on lavapipe: docs/limits.md). A longer render is asked
+/// by `--seconds`, which bounds it by time instead.
 pub(super) const MAX_PHOTONS_ASKED: f64 = 1_099_511_627_776.0;
 
 impl RenderArgs {
@@ -324,22 +325,28 @@ fn render_passes(
             .snapshot_every
             .is_some_and(|s| last_snapshot.elapsed().as_secs_f64() >= s)
         {
-            let film = outputs
-                .film
-                .is_some()
-                .then(|| renderer.film(scene).map(|f| f.to_bytes()))
-                .transpose()?;
-            snapshot(args, &renderer.frame()?, film.as_deref(), outputs)?;
+            let (frame, film) = frame_and_film(&renderer, scene, outputs.film.is_some())?;
+            snapshot(args, &frame, film.as_deref(), outputs)?;
             last_snapshot = Instant::now();
         }
     }
     bar.finish();
-    let film = outputs
-        .film
-        .is_some()
-        .then(|| renderer.film(scene).map(|f| f.to_bytes()))
-        .transpose()?;
-    Ok((renderer.frame()?, film, interrupted))
+    let (frame, film) = frame_and_film(&renderer, scene, outputs.film.is_some())?;
+    Ok((frame, film, interrupted))
+}
+
+/// The mean of the passes so far, and the film's bytes when one is
+/// written (one readback for both).
+fn frame_and_film(
+    renderer: &Renderer,
+    scene: &Scene,
+    with_film: bool,
+) -> anyhow::Result<(Frame, Option<Vec<u8>>)> {
+    if !with_film {
+        return Ok((renderer.frame()?, None));
+    }
+    let (frame, film) = renderer.frame_and_film(scene)?;
+    Ok((frame, Some(film.to_bytes())))
 }
 
 /// The mean so far written to the output, and a fresh temporary claimed

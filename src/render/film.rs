@@ -1,7 +1,7 @@
 //! A film: the running sums of a progressive render (the image's and the
 //! gather counts' sums, and SPPM's per-pixel statistics), the passes they
 //! hold and the photon fates, with a fingerprint of everything that must
-//! match to add passes to them. `Renderer::film` reads one out;
+//! match to add passes to them. `Renderer::frame_and_film` reads one out;
 //! `Renderer::resume` puts one back, so the passes after it are those an
 //! uninterrupted render would have run, and the sums the same bit for bit.
 //!
@@ -141,14 +141,15 @@ impl Renderer {
         format!("{:016x}", fnv1a(text.as_bytes()))
     }
 
-    /// The passes so far as a film (read back from the device).
-    pub fn film(&self, scene: &Scene) -> Result<Film> {
-        if self.passes == 0 {
-            return Err(invalid(
-                "no pass has been rendered yet; a film needs one".into(),
-            ));
-        }
-        self.read_back_sums()?;
+    /// The frame and the film of the passes so far, from one readback (an
+    /// error before the first pass, as `frame`).
+    pub fn frame_and_film(&self, scene: &Scene) -> Result<(Frame, Film)> {
+        let frame = self.frame()?;
+        Ok((frame, self.film_from_readback(scene)?))
+    }
+
+    /// The film of the sums the last readback left in staging.
+    fn film_from_readback(&self, scene: &Scene) -> Result<Film> {
         Ok(Film {
             header: FilmHeader {
                 fingerprint: self.fingerprint(scene),

@@ -35,7 +35,7 @@ pub fn update(
     }
 }
 
-/// `first_radius`: the ball grown while the light around the point looks
+/// `first_scan`'s radius: the ball grown while the light around the point looks
 /// flat. From the squared distances of the photons within `eps` (those of
 /// the half it picks from), the counts n_j within r_j = eps·2^(-j/2),
 /// j < SPPM_RADIUS_STEPS. Going out from the smallest ball, the ring between

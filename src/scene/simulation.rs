@@ -139,11 +139,10 @@ impl Simulation {
 
 /// The most a render or an animation may ask of the water simulation, in
 /// node updates (steps × nodes, each drop counted as DROP_WORK): about ten
-/// minutes on lavapipe, which updates ~3·10⁷ nodes a second here (a 1024²
-/// grid took 99 s per second of water, 2026-12-18). Past it the work is
-/// refused before it starts, with its figures and the fix.
+/// minutes on lavapipe (the rates it rests on: docs/limits.md). Past it the
+/// work is refused before it starts, with its figures and the fix.
 pub const MAX_SIMULATION_WORK: f64 = 2.0e10;
-/// A drop's setup in node updates: 10⁴ drops took 18 s to add.
+/// A drop's setup, in the node updates that take as long.
 pub const DROP_WORK: f64 = 6.0e4;
 
 /// What a span of simulated time costs.
