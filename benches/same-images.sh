@@ -20,8 +20,11 @@ cases+=("--passes 1" "--passes 3" "--passes 2 --pass2 staged" "--passes 2 --sort
 differ=0
 for i in "${!cases[@]}"; do
   c=${cases[$i]}
+  # A scene the old binary cannot read (a feature it predates) is skipped.
   # shellcheck disable=SC2086
-  "$old" render $c "${extra[@]}" --quiet --out "$work/old$i.exr" 2>/dev/null
+  if ! "$old" render $c "${extra[@]}" --quiet --out "$work/old$i.exr" 2>/dev/null; then
+    echo "new only $c"; continue
+  fi
   # shellcheck disable=SC2086
   "$new" render $c "${extra[@]}" --quiet --out "$work/new$i.exr" 2>/dev/null
   if cmp -s "$work/old$i.exr" "$work/new$i.exr"; then

@@ -113,11 +113,12 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
             if (kind != MATERIAL_DIFFUSE && node.level >= TRACE_DEPTH) {
                 // trace depth exhausted
             } else if (is_material(MATERIAL_MIRROR, kind)) {
-                vec3 n = facing_normal(node.dir, hit.normal);
+                vec3 n = mirror_normal(node.dir, hit);
                 vec3 rw = node.weight * material_at(hit.material).color;
                 if (worth_tracing(rw)) {
-                    node = PathNode(hit.position + SURFACE_EPSILON * n, node.level + 1u,
-                                    reflect(node.dir, n), rw, node.spectral);
+                    node = PathNode(
+                        hit.position + SURFACE_EPSILON * facing_geometric(node.dir, hit),
+                        node.level + 1u, reflect(node.dir, n), rw, node.spectral);
                     followed = true;
                 }
             } else if (is_material(MATERIAL_DIELECTRIC, kind)) {
@@ -125,7 +126,7 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
                 vec3 weight = spectral_node_weight(node, hit, spectral);
                 Interface f = dielectric_interface(node.dir, hit, spectral ? path_lambda : 0.0);
                 float reflected = f.reflectance;
-                PathNode r = PathNode(hit.position + SURFACE_EPSILON * f.normal, node.level + 1u,
+                PathNode r = PathNode(hit.position + SURFACE_EPSILON * f.geometric, node.level + 1u,
                                       reflect(node.dir, f.normal), weight * reflected, spectral);
                 bool follow_r = worth_tracing(r.weight);
                 // Radiance crossing into the camera's medium scales by
@@ -140,7 +141,7 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
                             }
                         }
                     }
-                    node = PathNode(hit.position - SURFACE_EPSILON * f.normal, node.level + 1u,
+                    node = PathNode(hit.position - SURFACE_EPSILON * f.geometric, node.level + 1u,
                                     normalize(refract(node.dir, f.normal, f.eta)), tw, spectral);
                     followed = true;
                 } else if (follow_r) {
@@ -148,7 +149,7 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
                     followed = true;
                 }
             } else {
-                add_diffuse_hit(hit.position, facing_normal(node.dir, hit.normal),
+                add_diffuse_hit(hit.position, diffuse_normal(node.dir, hit),
                                 node.weight * diffuse_albedo(hit) / PI);
             }
         }
@@ -181,13 +182,12 @@ void walk_irradiance(vec3 origin, vec3 dir) {
         }
         uint kind = material_kind(hit.material);
         if (kind == MATERIAL_DIFFUSE) {
-            add_diffuse_hit(hit.position, facing_normal(dir, hit.normal), weight);
+            add_diffuse_hit(hit.position, diffuse_normal(dir, hit), weight);
             return;
         }
         if (is_material(MATERIAL_MIRROR, kind)) {
-            vec3 n = facing_normal(dir, hit.normal);
-            dir = reflect(dir, n);
-            origin = hit.position + SURFACE_EPSILON * n;
+            origin = hit.position + SURFACE_EPSILON * facing_geometric(dir, hit);
+            dir = reflect(dir, mirror_normal(dir, hit));
             continue;
         }
         if (picks_wavelength(hit, lambda)) {
@@ -197,10 +197,10 @@ void walk_irradiance(vec3 origin, vec3 dir) {
         Interface f = dielectric_interface(dir, hit, lambda);
         if (f.reflectance >= 1.0) {
             dir = reflect(dir, f.normal);
-            origin = hit.position + SURFACE_EPSILON * f.normal;
+            origin = hit.position + SURFACE_EPSILON * f.geometric;
         } else {
             dir = normalize(refract(dir, f.normal, f.eta));
-            origin = hit.position - SURFACE_EPSILON * f.normal;
+            origin = hit.position - SURFACE_EPSILON * f.geometric;
         }
     }
 }

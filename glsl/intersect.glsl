@@ -54,7 +54,7 @@ bool intersect_convex(Primitive prim, vec3 o, vec3 d, float t_best, out float t,
 }
 
 // The nearest t in (0, t_best) where the ray meets the primitive, with the
-// geometric normal there; false if none.
+// geometric normal there; false if none. Meshes are intersect_mesh's.
 bool intersect_primitive(Primitive prim, vec3 o, vec3 d, float t_best, out float t, out vec3 n) {
     t = t_best;
     n = vec3(0.0, 0.0, 1.0);
@@ -129,25 +129,53 @@ Hit intersect_scene(vec3 o, vec3 d, float t_max) {
     hit.material = HIT_NONE;
     hit.position = vec3(0.0);
     hit.normal = vec3(0.0, 0.0, 1.0);
+    // The mesh triangle hit (~0u: none), its weights, and whether smooth.
+    uint triangle = ~0u;
+    vec3 weights = vec3(0.0);
+    bool smooth_mesh = false;
     [[unroll]] for (uint i = 0u; i < primitive_count(); ++i) {
         Primitive prim = primitive(i);
         float t;
+        if (is_shape(prim, SHAPE_MESH)) {
+            uint tri;
+            vec3 w;
+            if (intersect_mesh(prim, o, d, hit.t, false, t, tri, w)) {
+                hit.t = t;
+                hit.material = prim.material;
+                triangle = tri;
+                weights = w;
+                smooth_mesh = prim.radius > 0.0;
+            }
+            continue;
+        }
         vec3 n;
         if (intersect_primitive(prim, o, d, hit.t, t, n)) {
             hit.t = t;
             hit.normal = n;
             hit.material = prim.material;
+            triangle = ~0u;
         }
     }
     float t_water;
     if (intersect_water(o, d, hit.t, t_water)) {
         hit.t = t_water;
         hit.material = HIT_WATER;
+        triangle = ~0u;
     }
+    hit.shading = hit.normal;
     if (hit.material != HIT_NONE) {
         hit.position = o + hit.t * d;
         if (scene_has(FEATURE_WATER) && hit.material == HIT_WATER) {
             hit.normal = water_normal(hit.position.xy);
+            hit.shading = hit.normal;
+        }
+        if (scene_has(FEATURE_SHAPE(SHAPE_MESH)) && triangle != ~0u) {
+            hit.normal = triangle_normal(triangle);
+            hit.shading = hit.normal;
+            if (smooth_mesh) {
+                vec3 s = triangle_shading_normal(triangle, weights);
+                hit.shading = dot(s, hit.normal) < 0.0 ? -s : s;
+            }
         }
     }
     return hit;
@@ -189,9 +217,18 @@ bool occluded(vec3 from, vec3 to) {
         return true;
     }
     [[unroll]] for (uint i = 0u; i < primitive_count(); ++i) {
+        Primitive prim = primitive(i);
         float t;
+        if (is_shape(prim, SHAPE_MESH)) {
+            uint tri;
+            vec3 w;
+            if (intersect_mesh(prim, from, d, t_max, true, t, tri, w)) {
+                return true;
+            }
+            continue;
+        }
         vec3 n;
-        if (intersect_primitive(primitive(i), from, d, t_max, t, n)) {
+        if (intersect_primitive(prim, from, d, t_max, t, n)) {
             return true;
         }
     }

@@ -30,11 +30,49 @@ float fresnel_dielectric(float cos_i, float eta) {
 // A dielectric interface (the water, or a glass surface in air) as seen by a
 // ray travelling along d.
 struct Interface {
-    vec3 normal;     // facing the incoming ray
+    vec3 normal;     // facing the incoming ray: the shading normal where it holds
+    vec3 geometric;  // the geometric normal facing the incoming ray (offsets go along it)
     float eta;       // n_incident / n_transmitted
     float cos_i;
     float reflectance;
 };
+
+// Whether the shading normal `ns` (on the side of `ng`, the geometric normal
+// facing the ray) can scatter the ray: it faces the ray, and the reflection
+// stays on the ray's side of the surface and the refraction (eta > 0) goes
+// through it. Where it cannot, the geometric normal scatters, so that a
+// smooth mesh never leaks light through its triangles.
+bool shading_holds(vec3 d, vec3 ng, vec3 ns, float eta) {
+    if (!scene_has(FEATURE_SHAPE(SHAPE_MESH))) {
+        return true;
+    }
+    if (dot(d, ns) >= 0.0 || dot(reflect(d, ns), ng) <= 0.0) {
+        return false;
+    }
+    if (eta <= 0.0) {
+        return true;
+    }
+    vec3 t = refract(d, ns, eta);
+    return t == vec3(0.0) || dot(t, ng) < 0.0;
+}
+
+// A mirror's normal facing the ray: the shading normal where it holds.
+vec3 mirror_normal(vec3 d, Hit hit) {
+    vec3 ng = dot(d, hit.normal) < 0.0 ? hit.normal : -hit.normal;
+    vec3 ns = dot(d, hit.normal) < 0.0 ? hit.shading : -hit.shading;
+    return shading_holds(d, ng, ns, 0.0) ? ns : ng;
+}
+
+// The shading normal on the side the ray came from (by the geometric
+// normal): a diffuse surface's.
+vec3 diffuse_normal(vec3 d, Hit hit) {
+    return dot(d, hit.normal) < 0.0 ? hit.shading : -hit.shading;
+}
+
+// The geometric normal on the side the ray came from.
+vec3 facing_geometric(vec3 d, Hit hit) {
+    return dot(d, hit.normal) < 0.0 ? hit.normal : -hit.normal;
+}
 
 // At the wavelength `lambda` (nm) where the material is dispersive and a
 // wavelength has been picked (lambda > 0), else at its one index.
@@ -47,17 +85,15 @@ Interface dielectric_interface(vec3 d, Hit hit, float lambda) {
         }
     }
     Interface f;
+    // Inside or outside by the geometric normal: only it is the surface.
     bool entering = dot(d, hit.normal) < 0.0;
-    f.normal = entering ? hit.normal : -hit.normal;
+    f.geometric = entering ? hit.normal : -hit.normal;
     f.eta = entering ? 1.0 / ior : ior;
+    vec3 shading = entering ? hit.shading : -hit.shading;
+    f.normal = shading_holds(d, f.geometric, shading, f.eta) ? shading : f.geometric;
     f.cos_i = clamp(-dot(d, f.normal), 0.0, 1.0);
     f.reflectance = fresnel_dielectric(f.cos_i, f.eta);
     return f;
-}
-
-// The normal on the side the ray came from.
-vec3 facing_normal(vec3 d, vec3 n) {
-    return dot(d, n) < 0.0 ? n : -n;
 }
 
 vec3 diffuse_albedo(Hit hit) {

@@ -137,19 +137,18 @@ void main() {
             // power: the expected flux splits as R : 1 - R.
             if (rng_next(rng) < f.reflectance) {
                 dir = reflect(dir, f.normal);
-                origin = hit.position + SURFACE_EPSILON * f.normal;
+                origin = hit.position + SURFACE_EPSILON * f.geometric;
             } else {
                 dir = normalize(refract(dir, f.normal, f.eta));
-                origin = hit.position - SURFACE_EPSILON * f.normal;
+                origin = hit.position - SURFACE_EPSILON * f.geometric;
             }
             specular = true;
             continue;
         }
         if (is_material(MATERIAL_MIRROR, kind)) {
-            vec3 n = facing_normal(dir, hit.normal);
             power *= material_at(hit.material).color;
-            dir = reflect(dir, n);
-            origin = hit.position + SURFACE_EPSILON * n;
+            origin = hit.position + SURFACE_EPSILON * facing_geometric(dir, hit);
+            dir = reflect(dir, mirror_normal(dir, hit));
             specular = true;
             continue;
         }

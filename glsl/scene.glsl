@@ -120,7 +120,8 @@ vec3 spectrum_weight_at(uint bin) {
 struct Hit {
     float t;
     vec3 position;
-    vec3 normal;    // geometric: outward for boxes and spheres, up for water
+    vec3 normal;    // geometric: outward for boxes, spheres and meshes, up for water
+    vec3 shading;   // a smooth mesh's interpolated normal, on the normal's side; else the normal
     uint material;
 };
 
@@ -166,6 +167,7 @@ Wave wave(uint i) {
 }
 
 #include "water.glsl"
+#include "mesh.glsl"
 #include "intersect.glsl"
 #include "spectrum.glsl"
 #include "materials.glsl"

@@ -74,6 +74,20 @@ shared_constants! {
     SHAPE_SPHERE: u32 = 3;
     /// A convex polyhedron: the intersection of half-spaces (`GpuPlane`s).
     SHAPE_CONVEX: u32 = 4;
+    /// A triangle mesh: its BVH's nodes, triangles and normals in the mesh
+    /// texels (`GpuBvhNode`, `GpuTriangle`, `GpuTriangleNormals`).
+    SHAPE_MESH: u32 = 5;
+    /// A mesh's BVH is threaded (no stack to traverse it): every node says
+    /// where to go when its box is missed or its leaf is done, the next
+    /// node after its subtree, or BVH_END. A node whose `count` has
+    /// BVH_INTERIOR is interior: its first child is the next node and
+    /// `first` is where to go on a miss. Otherwise it is a leaf of
+    /// `count >> BVH_LEAF_SHIFT` triangles from `first`, and
+    /// `count & BVH_NEXT_MASK` is where to go after it.
+    BVH_INTERIOR: u32 = 0x80000000;
+    BVH_LEAF_SHIFT: u32 = 27;
+    BVH_NEXT_MASK: u32 = 0x07ffffff;
+    BVH_END: u32 = 0x07ffffff;
 
     /// The scene's fixed-size arrays.
     MAX_LIGHTS: u32 = 8;
@@ -104,7 +118,8 @@ shared_constants! {
     BINDING_WATER_GRID: u32 = 2;
     BINDING_PHOTON_TEXELS: u32 = 3;
     BINDING_CELL_START_TEXELS: u32 = 4;
-    BINDING_OWN: u32 = 5;
+    BINDING_MESH_TEXELS: u32 = 5;
+    BINDING_OWN: u32 = 6;
 
     /// Scene features (`GpuScene::features`): a bit per shape from
     /// FEATURE_SHAPE_BASE (8 bits: room for 8 shapes), per light kind from
@@ -361,7 +376,8 @@ shared_structs! {
     /// lengths, so dot(q, b) is q's coordinate along b in [-1/2, 1/2]; n = unit
     /// normal, b x c), plane (a = point, n = unit normal), box (a = min,
     /// b = max), sphere (a = centre, radius), convex (a = min, b = max of its
-    /// bounds, `planes`).
+    /// bounds, `planes`), mesh (a = min, b = max of its bounds, `planes` =
+    /// its BVH's root node, radius 1 if smooth, else 0).
     #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
     pub struct GpuPrimitive {
         pub a: [f32; 3],
@@ -435,6 +451,12 @@ shared_structs! {
         pub water_dispersion: u32,
         /// nodes per side of the simulated grid (0: the sines)
         pub water_grid_side: u32,
+        /// where the meshes' triangles and their normals start in the mesh
+        /// texels (the BVH nodes start at 0)
+        pub mesh_triangles_texel: u32,
+        pub mesh_normals_texel: u32,
+        pub _pad_mesh0: u32,
+        pub _pad_mesh1: u32,
         pub lights: [GpuLight; MAX_LIGHTS as usize],
         pub materials: [GpuMaterial; MAX_MATERIALS as usize],
         pub primitives: [GpuPrimitive; MAX_PRIMITIVES as usize],
@@ -687,6 +709,52 @@ shared_structs! {
     }
 }
 
+/// A node of a mesh's bounding volume hierarchy (`BVH_INTERIOR`): two
+/// texels of the mesh buffer, which glsl/mesh.glsl reads as `lo`, `first`
+/// (texel 0) and `hi`, `count` (texel 1). Read as texels, not declared in
+/// GLSL: the assertions below hold the layout it reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[repr(C)]
+pub struct GpuBvhNode {
+    pub lo: [f32; 3],
+    pub first: u32,
+    pub hi: [f32; 3],
+    pub count: u32,
+}
+
+/// A mesh triangle's corners in world space: three texels, a corner each.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[repr(C)]
+pub struct GpuTriangle {
+    pub v0: [f32; 3],
+    pub _pad0: u32,
+    pub v1: [f32; 3],
+    pub _pad1: u32,
+    pub v2: [f32; 3],
+    pub _pad2: u32,
+}
+
+/// A smooth mesh triangle's unit shading normals at its corners: three
+/// texels, as `GpuTriangle`'s corners.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[repr(C)]
+pub struct GpuTriangleNormals {
+    pub n0: [f32; 3],
+    pub _pad0: u32,
+    pub n1: [f32; 3],
+    pub _pad1: u32,
+    pub n2: [f32; 3],
+    pub _pad2: u32,
+}
+
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(offset_of!(GpuBvhNode, first) == 12 && offset_of!(GpuBvhNode, hi) == 16);
+    assert!(offset_of!(GpuBvhNode, count) == 28 && size_of::<GpuBvhNode>() == 32);
+    assert!(offset_of!(GpuTriangle, v1) == 16 && offset_of!(GpuTriangle, v2) == 32);
+    assert!(offset_of!(GpuTriangleNormals, n1) == 16 && offset_of!(GpuTriangleNormals, n2) == 32);
+};
+
 /// The pipelines' specialization constants, written once: field i is
 /// `constant_id = i`, its GLSL name after `=>`; build.rs writes
 /// `#define SPEC_ID_<NAME> i` for the shaders' `layout(constant_id = …)`.
@@ -777,6 +845,12 @@ pub fn glsl_scene_texels() -> String {
         ("LIGHT_TEXELS", texel(size_of::<GpuLight>())),
         ("MATERIAL_TEXELS", texel(size_of::<GpuMaterial>())),
         ("PRIMITIVE_TEXELS", texel(size_of::<GpuPrimitive>())),
+        ("BVH_NODE_TEXELS", texel(size_of::<GpuBvhNode>())),
+        ("TRIANGLE_TEXELS", texel(size_of::<GpuTriangle>())),
+        (
+            "TRIANGLE_NORMALS_TEXELS",
+            texel(size_of::<GpuTriangleNormals>()),
+        ),
     ]
     .iter()
     .map(|(name, value)| format!("#define {name} {value}u\n"))

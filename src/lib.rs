@@ -10,6 +10,7 @@ pub mod bench;
 pub mod error;
 pub mod files;
 pub mod gpu;
+pub mod hash;
 pub mod limits;
 pub mod modes;
 pub mod output;

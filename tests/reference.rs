@@ -85,15 +85,7 @@ fn gpu_photon_map_matches_the_cpu_reference() {
             .zip(&cpu)
             .filter(|(g, c)| g.flags == c.flags)
             .count();
-        let close = gpu
-            .iter()
-            .zip(&cpu)
-            .filter(|(g, c)| {
-                g.flags == c.flags
-                    && (!g.is_stored()
-                        || (0..3).all(|i| (g.position[i] - c.position[i]).abs() < 1e-4))
-            })
-            .count();
+        let close = common::agreeing_photons(&gpu, &cpu);
         let stored_cpu = cpu.iter().filter(|p| p.is_stored()).count();
         eprintln!("{light}: {close} of {total} agree within 1e-4, {same_fate} share their fate, {stored_cpu} stored");
         // Enough stored photons for their positions to be a comparison (the

@@ -159,12 +159,11 @@ impl CameraPass<'_> {
                 continue;
             }
             if kind == MATERIAL_MIRROR {
-                let n = facing_normal(d, hit.normal);
                 let rw = weight * v3(self.tracer.material(&hit).unwrap().color);
                 if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < self.stack_size() {
                     stack.push((
-                        hit.position + SURFACE_EPSILON * n,
-                        reflect(d, n),
+                        hit.position + SURFACE_EPSILON * facing_normal(d, hit.normal),
+                        reflect(d, mirror_normal(d, &hit)),
                         rw,
                         level + 1,
                         spectral,
@@ -182,7 +181,7 @@ impl CameraPass<'_> {
                 // first, as in the shader.
                 if rw.max_element() > MIN_PATH_WEIGHT && stack.len() < self.stack_size() {
                     stack.push((
-                        hit.position + SURFACE_EPSILON * f.normal,
+                        hit.position + SURFACE_EPSILON * f.geometric,
                         reflect(d, f.normal),
                         rw,
                         level + 1,
@@ -193,13 +192,13 @@ impl CameraPass<'_> {
                     let tw = weight * (1.0 - reflected) * f.eta * f.eta;
                     if tw.max_element() > MIN_PATH_WEIGHT && stack.len() < self.stack_size() {
                         let t = refract(d, f.normal, f.eta).normalize();
-                        let o = hit.position - SURFACE_EPSILON * f.normal;
+                        let o = hit.position - SURFACE_EPSILON * f.geometric;
                         stack.push((o, t, tw, level + 1, spectral));
                     }
                 }
                 continue;
             }
-            let n = facing_normal(d, hit.normal);
+            let n = diffuse_normal(d, &hit);
             diffuse.push((
                 hit.position,
                 n,
@@ -222,14 +221,13 @@ impl CameraPass<'_> {
             };
             match self.tracer.material_kind(&hit) {
                 MATERIAL_DIFFUSE => {
-                    let n = facing_normal(dir, hit.normal);
+                    let n = diffuse_normal(dir, &hit);
                     return weight
                         * (self.direct(hit.position, n) + self.gathered(hit.position, n));
                 }
                 MATERIAL_MIRROR => {
-                    let n = facing_normal(dir, hit.normal);
-                    dir = reflect(dir, n);
-                    origin = hit.position + SURFACE_EPSILON * n;
+                    origin = hit.position + SURFACE_EPSILON * facing_normal(dir, hit.normal);
+                    dir = reflect(dir, mirror_normal(dir, &hit));
                 }
                 _ => {
                     if self.tracer.picks_wavelength(&hit, lambda) {
@@ -239,10 +237,10 @@ impl CameraPass<'_> {
                     let f = self.tracer.dielectric_interface(dir, &hit, lambda);
                     if f.reflectance >= 1.0 {
                         dir = reflect(dir, f.normal);
-                        origin = hit.position + SURFACE_EPSILON * f.normal;
+                        origin = hit.position + SURFACE_EPSILON * f.geometric;
                     } else {
                         dir = refract(dir, f.normal, f.eta).normalize();
-                        origin = hit.position - SURFACE_EPSILON * f.normal;
+                        origin = hit.position - SURFACE_EPSILON * f.geometric;
                     }
                 }
             }

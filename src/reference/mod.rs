@@ -17,6 +17,7 @@ pub use crate::sampling::Rng;
 use crate::sampling::{rng_init, sobol_2d};
 
 mod gather;
+mod mesh;
 mod photon;
 mod tracer;
 
@@ -51,8 +52,10 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
 
 /// A dielectric interface as a ray meets it.
 pub(super) struct Interface {
-    /// Facing the incoming ray.
+    /// Facing the incoming ray: the shading normal where it holds.
     pub(super) normal: Vec3,
+    /// The geometric normal facing the incoming ray.
+    pub(super) geometric: Vec3,
     /// n_incident / n_transmitted.
     pub(super) eta: f32,
     pub(super) reflectance: f32,
@@ -63,6 +66,41 @@ pub(super) fn facing_normal(d: Vec3, n: Vec3) -> Vec3 {
         n
     } else {
         -n
+    }
+}
+
+/// `shading_holds` in glsl/materials.glsl.
+pub(super) fn shading_holds(d: Vec3, ng: Vec3, ns: Vec3, eta: f32) -> bool {
+    if d.dot(ns) >= 0.0 || reflect(d, ns).dot(ng) <= 0.0 {
+        return false;
+    }
+    if eta <= 0.0 {
+        return true;
+    }
+    let t = refract(d, ns, eta);
+    t == Vec3::ZERO || t.dot(ng) < 0.0
+}
+
+/// `mirror_normal` in glsl/materials.glsl.
+pub(super) fn mirror_normal(d: Vec3, hit: &Hit) -> Vec3 {
+    let (ng, ns) = if d.dot(hit.normal) < 0.0 {
+        (hit.normal, hit.shading)
+    } else {
+        (-hit.normal, -hit.shading)
+    };
+    if shading_holds(d, ng, ns, 0.0) {
+        ns
+    } else {
+        ng
+    }
+}
+
+/// `diffuse_normal` in glsl/materials.glsl.
+pub(super) fn diffuse_normal(d: Vec3, hit: &Hit) -> Vec3 {
+    if d.dot(hit.normal) < 0.0 {
+        hit.shading
+    } else {
+        -hit.shading
     }
 }
 

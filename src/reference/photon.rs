@@ -138,18 +138,17 @@ pub fn trace_photon_through(
                 let f = tracer.dielectric_interface(dir, &hit, lambda);
                 if rng.next_f32() < f.reflectance {
                     dir = reflect(dir, f.normal);
-                    origin = hit.position + SURFACE_EPSILON * f.normal;
+                    origin = hit.position + SURFACE_EPSILON * f.geometric;
                 } else {
                     dir = refract(dir, f.normal, f.eta).normalize();
-                    origin = hit.position - SURFACE_EPSILON * f.normal;
+                    origin = hit.position - SURFACE_EPSILON * f.geometric;
                 }
                 specular = true;
             }
             MATERIAL_MIRROR => {
-                let n = facing_normal(dir, hit.normal);
                 power *= v3(tracer.material(&hit).unwrap().color);
-                dir = reflect(dir, n);
-                origin = hit.position + SURFACE_EPSILON * n;
+                origin = hit.position + SURFACE_EPSILON * facing_normal(dir, hit.normal);
+                dir = reflect(dir, mirror_normal(dir, &hit));
                 specular = true;
             }
             _ => {

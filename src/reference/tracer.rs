@@ -14,16 +14,21 @@ pub enum HitMaterial {
 pub struct Hit {
     pub t: f32,
     pub position: Vec3,
-    /// Geometric: outward for boxes and spheres, up for water.
+    /// Geometric: outward for boxes, spheres and meshes, up for water.
     pub normal: Vec3,
+    /// A smooth mesh's interpolated normal on the normal's side; else the
+    /// normal.
+    pub shading: Vec3,
     pub material: HitMaterial,
 }
 
 /// Ray queries against the scene, as the shaders do them.
 pub struct SceneTracer<'a> {
-    scene: &'a GpuScene,
+    pub(super) scene: &'a GpuScene,
     /// The simulated water's grid buffer (header, then control points).
     grid: Option<&'a [f32]>,
+    /// The mesh texels (`scene::mesh::pack`) as the device holds them.
+    pub(super) meshes: &'a [[u32; 4]],
 }
 
 /// Slab test against the box [lo, hi]: the ray's (t_enter, t_exit).
@@ -35,7 +40,18 @@ pub(super) fn box_interval(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> (f32, f32) {
 
 impl<'a> SceneTracer<'a> {
     pub fn new(scene: &'a GpuScene) -> Self {
-        Self { scene, grid: None }
+        Self {
+            scene,
+            grid: None,
+            meshes: &[],
+        }
+    }
+
+    /// With the scene's meshes, packed as the device holds them
+    /// (`scene::mesh::pack`).
+    pub fn with_meshes(mut self, texels: &'a [u8]) -> Self {
+        self.meshes = bytemuck::cast_slice(texels);
+        self
     }
 
     /// With the simulated water's grid as the device holds it
@@ -44,6 +60,7 @@ impl<'a> SceneTracer<'a> {
         Self {
             scene,
             grid: Some(grid),
+            meshes: &[],
         }
     }
 
@@ -257,11 +274,13 @@ impl<'a> SceneTracer<'a> {
         let d = d / dist;
         let t_max = dist * (1.0 - 1.0e-4);
         self.water_occludes(from, d, t_max)
-            || self
-                .scene
-                .primitives()
-                .iter()
-                .any(|p| self.intersect_primitive(p, from, d, t_max).is_some())
+            || self.scene.primitives().iter().any(|p| {
+                if p.shape == SHAPE_MESH {
+                    self.intersect_mesh(p, from, d, t_max, true).is_some()
+                } else {
+                    self.intersect_primitive(p, from, d, t_max).is_some()
+                }
+            })
     }
 
     /// `intersect_convex` in glsl/intersect.glsl.
@@ -362,6 +381,7 @@ impl<'a> SceneTracer<'a> {
                 Some((th, n))
             }
             SHAPE_CONVEX => self.intersect_convex(prim, o, d, t_best),
+            SHAPE_MESH => unreachable!("meshes are intersect_mesh's"),
             _ => {
                 let oc = o - a;
                 let bb = oc.dot(d);
@@ -380,28 +400,51 @@ impl<'a> SceneTracer<'a> {
         }
     }
 
+    /// `intersect_scene` in glsl/intersect.glsl.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
         let mut t = t_max;
         let mut found: Option<(Vec3, HitMaterial)> = None;
+        // The mesh triangle hit, its weights, and whether smooth.
+        let mut triangle: Option<(u32, Vec3, bool)> = None;
         for prim in self.scene.primitives() {
+            if prim.shape == SHAPE_MESH {
+                if let Some((th, tri, w)) = self.intersect_mesh(prim, o, d, t, false) {
+                    t = th;
+                    found = Some((Vec3::Z, HitMaterial::Index(prim.material)));
+                    triangle = Some((tri, w, prim.radius > 0.0));
+                }
+                continue;
+            }
             if let Some((th, n)) = self.intersect_primitive(prim, o, d, t) {
                 t = th;
                 found = Some((n, HitMaterial::Index(prim.material)));
+                triangle = None;
             }
         }
         if let Some(tw) = self.intersect_water(o, d, t) {
             t = tw;
             found = Some((Vec3::Z, HitMaterial::Water));
+            triangle = None;
         }
         let (mut normal, material) = found?;
         let position = o + t * d;
         if material == HitMaterial::Water {
             normal = self.water_normal(Vec2::new(position.x, position.y));
         }
+        let mut shading = normal;
+        if let Some((tri, weights, smooth)) = triangle {
+            normal = self.triangle_normal(tri);
+            shading = normal;
+            if smooth {
+                let s = self.triangle_shading_normal(tri, weights);
+                shading = if s.dot(normal) < 0.0 { -s } else { s };
+            }
+        }
         Some(Hit {
             t,
             position,
             normal,
+            shading,
             material,
         })
     }
@@ -438,11 +481,18 @@ impl<'a> SceneTracer<'a> {
             ior = crate::spectrum::sellmeier(&s.b, &s.c, lambda);
         }
         let entering = d.dot(hit.normal) < 0.0;
-        let normal = if entering { hit.normal } else { -hit.normal };
+        let geometric = if entering { hit.normal } else { -hit.normal };
+        let shading = if entering { hit.shading } else { -hit.shading };
         let eta = if entering { 1.0 / ior } else { ior };
+        let normal = if shading_holds(d, geometric, shading, eta) {
+            shading
+        } else {
+            geometric
+        };
         let cos_i = (-d.dot(normal)).clamp(0.0, 1.0);
         Interface {
             normal,
+            geometric,
             eta,
             reflectance: fresnel_dielectric(cos_i, eta),
         }

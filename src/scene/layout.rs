@@ -3,6 +3,7 @@
 //! and padding mirror the GLSL exactly; tests/layout.rs checks the offsets
 //! against the compiled SPIR-V.
 
+use super::mesh::MeshLayout;
 use super::{Camera, Ior, Light, Material, Scene, Shape};
 use bytemuck::Zeroable;
 use glam::Vec3;
@@ -22,8 +23,8 @@ pub const SCENE_TEXEL_BYTES: usize = 16;
 pub use abi::{
     GpuDispersion, GpuPlane, GpuSpectrumBin, CAMERA_ORTHOGRAPHIC, CAMERA_PINHOLE, FEATURE_AIMED,
     FEATURE_DISPERSION, FEATURE_TILES, FEATURE_WATER, LIGHT_POINT, LIGHT_RECT, MATERIAL_DIELECTRIC,
-    MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_CONVEX, SHAPE_PLANE, SHAPE_RECT,
-    SHAPE_SPHERE,
+    MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_CONVEX, SHAPE_MESH, SHAPE_PLANE,
+    SHAPE_RECT, SHAPE_SPHERE,
 };
 
 // `GpuScene::features` bits (FEATURE_* in `crate::abi`).
@@ -151,13 +152,21 @@ impl GpuScene {
         *used as u32
     }
 
-    /// The surfaces, each convex shape's planes after the last one's.
+    /// The surfaces, each convex shape's planes after the last one's, each
+    /// mesh's root where [`MeshLayout`] puts it.
     fn add_primitives(&mut self, scene: &Scene) {
         self.primitive_count = scene.surfaces.len() as u32;
+        let meshes = MeshLayout::of(scene.meshes());
+        self.mesh_triangles_texel = meshes.triangles_texel;
+        self.mesh_normals_texel = meshes.normals_texel;
+        let mut roots = meshes.roots.iter();
         let mut planes = 0usize;
         for (j, s) in scene.surfaces.iter().enumerate() {
             let mut g = primitive(&s.shape);
             g.material = s.material as u32;
+            if let Shape::Mesh(_) = &s.shape {
+                g.planes = *roots.next().expect("a root per mesh");
+            }
             if let Shape::Convex(convex) = &s.shape {
                 g.planes = planes as u32 | (convex.planes().len() as u32) << 16;
                 for p in convex.planes() {
@@ -441,6 +450,11 @@ fn primitive(shape: &Shape) -> GpuPrimitive {
             let (lo, hi) = convex.bounds();
             (SHAPE_CONVEX, lo, hi, zero, 0.0, zero)
         }
+        Shape::Mesh(mesh) => {
+            let (lo, hi) = mesh.bounds();
+            let smooth = if mesh.normals.is_some() { 1.0 } else { 0.0 };
+            (SHAPE_MESH, lo, hi, zero, smooth, zero)
+        }
     };
     GpuPrimitive {
         a: a.into(),
@@ -471,6 +485,7 @@ mod feature_tests {
             SHAPE_BOX,
             SHAPE_SPHERE,
             SHAPE_CONVEX,
+            SHAPE_MESH,
         ];
         let lights = [LIGHT_POINT, LIGHT_RECT];
         let materials = [MATERIAL_DIFFUSE, MATERIAL_MIRROR, MATERIAL_DIELECTRIC];
@@ -491,7 +506,7 @@ mod feature_tests {
             }
         }
         // Room for the kinds to come: each field's next kind stays inside it.
-        assert!(feature_shape(SHAPE_CONVEX + 1) < crate::abi::FEATURE_LIGHT_BASE);
+        assert!(feature_shape(SHAPE_MESH + 1) < crate::abi::FEATURE_LIGHT_BASE);
         assert!(feature_light(LIGHT_RECT + 1) < crate::abi::FEATURE_MATERIAL_BASE);
         assert!(feature_material(MATERIAL_DIELECTRIC + 1) < FEATURE_WATER);
     }

@@ -7,6 +7,7 @@ mod convex;
 pub mod emission;
 pub mod file;
 pub mod layout;
+pub mod mesh;
 pub mod simulation;
 mod waves;
 
@@ -14,6 +15,7 @@ pub use crate::spectrum::Ior;
 pub use convex::Convex;
 pub use layout::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWave};
 pub use layout::{MAX_LIGHTS, MAX_MATERIALS, MAX_PRIMITIVES, MAX_WAVES, SCENE_TEXEL_BYTES};
+pub use mesh::Mesh;
 pub use simulation::{Drop, Rain, Simulation};
 pub use waves::{angular_frequency, Wave, GRAVITY};
 
@@ -141,6 +143,8 @@ pub enum Shape {
     /// A convex polyhedron: the points inside all of its planes (closed and
     /// bounded; a prism is five).
     Convex(Convex),
+    /// Triangles, in world space, with their BVH.
+    Mesh(std::sync::Arc<Mesh>),
 }
 
 impl Shape {
@@ -162,6 +166,7 @@ impl Shape {
                 *centre + Vec3::splat(*radius),
             )),
             Shape::Convex(convex) => Some(convex.bounds()),
+            Shape::Mesh(mesh) => Some(mesh.bounds()),
         }
     }
 }
@@ -325,6 +330,14 @@ impl Scene {
         } else {
             2
         }
+    }
+
+    /// The meshes, in the order of the surfaces.
+    pub fn meshes(&self) -> impl Iterator<Item = &Mesh> + Clone {
+        self.surfaces.iter().filter_map(|s| match &s.shape {
+            Shape::Mesh(mesh) => Some(&**mesh),
+            _ => None,
+        })
     }
 
     /// Total emitted power of all lights per channel, W.

@@ -169,3 +169,15 @@ pub fn assert_usage_error(args: &[&str], mentions: &str) -> String {
     assert!(!err.contains("panicked"), "{args:?}: {err}");
     err
 }
+
+/// How many photon slots two maps agree on: the same fate, and for a stored
+/// photon the same position within 1e-4 m.
+pub fn agreeing_photons(a: &[caustics::photon::Photon], b: &[caustics::photon::Photon]) -> usize {
+    a.iter()
+        .zip(b)
+        .filter(|(g, c)| {
+            g.flags == c.flags
+                && (!g.is_stored() || (0..3).all(|i| (g.position[i] - c.position[i]).abs() < 1e-4))
+        })
+        .count()
+}

@@ -94,7 +94,8 @@ pub fn load(path: &Path) -> Result<SceneFile, SceneError> {
     parse(&text, path)
 }
 
-/// Parses scene-file text; `file` only names it in errors.
+/// Parses scene-file text; `file` names it in errors, and its folder is
+/// where the paths it holds (meshes) start.
 pub fn parse(text: &str, file: &Path) -> Result<SceneFile, SceneError> {
     let located = |span: Option<Range<usize>>, field: String, message: String| SceneError {
         file: file.to_path_buf(),
@@ -115,7 +116,8 @@ pub fn parse(text: &str, file: &Path) -> Result<SceneFile, SceneError> {
                 .join("; ");
             located(inner.span(), field, message)
         })?;
-    build(spec).map_err(|e| located(Some(e.span), e.field, e.message))
+    let base = file.parent().unwrap_or(Path::new(""));
+    build(spec, base).map_err(|e| located(Some(e.span), e.field, e.message))
 }
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {

@@ -117,6 +117,15 @@ pub(super) struct SurfaceSpec {
     /// prism: the triangle it sweeps, and the sweep
     pub(super) vertices: Option<Exactly<V3, 3>>,
     pub(super) axis: Option<V3>,
+    /// mesh: the OBJ or PLY file (relative to the scene file), its shading,
+    /// and where it goes: scale, then rotate, then translate, or a matrix
+    pub(super) file: Option<String>,
+    pub(super) smooth: Option<bool>,
+    pub(super) scale: Option<Scale>,
+    pub(super) rotate: Option<Rotate>,
+    pub(super) translate: Option<V3>,
+    /// row-major, the last row [0, 0, 0, 1]
+    pub(super) matrix: Option<Exactly<Exactly<Finite, 4>, 4>>,
 }
 
 #[derive(Deserialize)]

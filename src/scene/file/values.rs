@@ -233,4 +233,24 @@ kind_enum!(ShapeKind {
     Sphere = "sphere",
     Convex = "convex",
     Prism = "prism",
+    Mesh = "mesh",
 });
+
+/// A mesh's `scale`: one factor, or one per axis (a negative one mirrors).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(untagged, expecting = "a scale: a positive number, or [x, y, z]")]
+pub(super) enum Scale {
+    Uniform(Positive),
+    Axes(V3),
+}
+
+/// A mesh's `rotate`: Euler angles in degrees, or an axis and an angle.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a rotation: [x, y, z] degrees about the fixed axes x, then y, then z, or { axis = [x, y, z], degrees = a }"
+)]
+pub(super) enum Rotate {
+    Euler(V3),
+    AxisAngle { axis: V3, degrees: Finite },
+}

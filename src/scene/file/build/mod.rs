@@ -14,6 +14,7 @@ use lights::build_light;
 use materials::build_material;
 use shapes::build_shape;
 use std::ops::Range;
+use std::path::Path;
 use toml::Spanned;
 
 /// An error found after parsing: in the table at `span`.
@@ -27,6 +28,7 @@ pub(super) type Built<T> = Result<T, Invalid>;
 
 /// Checks a table's kind-specific fields: those the kind needs are present,
 /// and none belongs to another kind.
+#[derive(Clone)]
 struct Fields<'a> {
     span: Range<usize>,
     field: String,
@@ -63,14 +65,15 @@ impl Fields<'_> {
     }
 }
 
-pub(super) fn build(spec: SceneSpec) -> Built<SceneFile> {
+/// `base`: the folder the file's own paths (meshes) are relative to.
+pub(super) fn build(spec: SceneSpec, base: &Path) -> Built<SceneFile> {
     let camera = build_camera(&spec.camera)?;
     let materials = spec
         .materials
         .iter()
         .map(|(name, m)| build_material(name, m))
         .collect::<Result<Vec<_>, _>>()?;
-    let (surfaces, floor_extent) = build_surfaces(&spec)?;
+    let (surfaces, floor_extent) = build_surfaces(&spec, base)?;
     let lights = spec
         .light
         .iter()
@@ -161,7 +164,7 @@ impl MaterialNames<'_> {
 type FloorExtent = Option<(Vec2, Vec2, f32)>;
 
 /// The floor, the walls and every [[surface]], with their materials' indices.
-fn build_surfaces(spec: &SceneSpec) -> Built<(Vec<Surface>, FloorExtent)> {
+fn build_surfaces(spec: &SceneSpec, base: &Path) -> Built<(Vec<Surface>, FloorExtent)> {
     let materials = MaterialNames {
         spec,
         names: spec.materials.keys().collect(),
@@ -208,7 +211,7 @@ fn build_surfaces(spec: &SceneSpec) -> Built<(Vec<Surface>, FloorExtent)> {
         let field = format!("surface[{i}]");
         let material =
             materials.index(&s.get_ref().material, s.span(), format!("{field}.material"))?;
-        let shape = build_shape(s, &field, materials.spec(material))?;
+        let shape = build_shape(s, &field, materials.spec(material), base)?;
         surfaces.push(Surface { shape, material });
     }
     Ok((surfaces, floor_extent))

@@ -1,17 +1,20 @@
-//! `[[surface]]` tables: rectangles, planes, boxes, spheres, convex shapes
-//! and prisms.
+//! `[[surface]]` tables: rectangles, planes, boxes, spheres, convex shapes,
+//! prisms and meshes.
 
 use super::{Built, Fields};
 use crate::scene::file::spec::*;
 use crate::scene::file::values::*;
+use crate::scene::mesh::{self, Mesh, Shading};
 use crate::scene::{Convex, Shape};
-use glam::Vec3;
+use glam::{Affine3A, EulerRot, Mat4, Quat, Vec3, Vec4};
+use std::path::Path;
 use toml::Spanned;
 
 pub(super) fn build_shape(
     surface: &Spanned<SurfaceSpec>,
     field: &str,
     material: &MaterialSpec,
+    base: &Path,
 ) -> Built<Shape> {
     let s = surface.get_ref();
     let fields = Fields {
@@ -22,12 +25,12 @@ pub(super) fn build_shape(
     };
     let closed = matches!(
         s.kind,
-        ShapeKind::Box | ShapeKind::Sphere | ShapeKind::Convex | ShapeKind::Prism
+        ShapeKind::Box | ShapeKind::Sphere | ShapeKind::Convex | ShapeKind::Prism | ShapeKind::Mesh
     );
     if material.kind == MaterialKind::Dielectric && !closed {
         return Err(fields.invalid(format!(
-            "material `{}` is a dielectric, which needs a closed surface (box, sphere, convex \
-             or prism) to enclose its medium",
+            "material `{}` is a dielectric, which needs a closed surface (box, sphere, convex, \
+             prism or mesh) to enclose its medium",
             s.material
         )));
     }
@@ -81,8 +84,95 @@ pub(super) fn build_shape(
             }
         }
         ShapeKind::Convex | ShapeKind::Prism => Shape::Convex(build_convex(&fields, s)?),
+        ShapeKind::Mesh => {
+            let mesh = build_mesh(&fields, s, base)?;
+            if material.kind == MaterialKind::Dielectric && !mesh.closed {
+                tracing::warn!(
+                    "{field}: the mesh {} is not closed (an edge without its twin, or faces \
+                     wound both ways), so its dielectric has no inside everywhere; it is \
+                     rendered as it is",
+                    mesh.name
+                );
+            }
+            Shape::Mesh(std::sync::Arc::new(mesh))
+        }
     };
     Ok(shape)
+}
+
+/// The most characters of a mesh file's name that a message shows.
+const SHOWN_PATH_CHARS: usize = 120;
+
+/// A `mesh`: its file read, placed by its transform, checked, its BVH built.
+fn build_mesh(fields: &Fields<'_>, s: &SurfaceSpec, base: &Path) -> Built<Mesh> {
+    reject_all_but(
+        fields,
+        s,
+        &["file", "smooth", "scale", "rotate", "translate", "matrix"],
+    )?;
+    let file = fields.require_ref("file", s.file.as_ref())?;
+    let mut shown: String = file.chars().take(SHOWN_PATH_CHARS).collect();
+    if shown.len() < file.len() {
+        shown.push('…');
+    }
+    let file_field = Fields {
+        field: format!("{}.file", fields.field),
+        ..fields.clone()
+    };
+    let transform = mesh_transform(fields, s)?;
+    let shading = if s.smooth.unwrap_or(true) {
+        Shading::Smooth
+    } else {
+        Shading::Flat
+    };
+    let path = base.join(file);
+    let raw = mesh::load::read(&path).map_err(|e| file_field.invalid(format!("{shown}: {e}")))?;
+    Mesh::new(&shown, raw, transform, shading)
+        .map_err(|e| file_field.invalid(format!("{shown}: {e}")))
+}
+
+/// scale, then rotate, then translate; or the matrix alone.
+fn mesh_transform(fields: &Fields<'_>, s: &SurfaceSpec) -> Built<Affine3A> {
+    if let Some(Exactly(rows)) = &s.matrix {
+        if s.scale.is_some() || s.rotate.is_some() || s.translate.is_some() {
+            return Err(fields
+                .invalid("give either `matrix` or `scale`/`rotate`/`translate`, not both".into()));
+        }
+        let row = |i: usize| {
+            let Exactly(r) = rows[i];
+            Vec4::new(r[0].0, r[1].0, r[2].0, r[3].0)
+        };
+        if row(3) != Vec4::W {
+            return Err(fields.invalid(format!(
+                "the matrix's last row is {}; a placement's is [0, 0, 0, 1]",
+                row(3)
+            )));
+        }
+        let m = Mat4::from_cols(row(0), row(1), row(2), row(3)).transpose();
+        return Ok(Affine3A::from_mat4(m));
+    }
+    let scale = match s.scale {
+        None => Vec3::ONE,
+        Some(Scale::Uniform(k)) => Vec3::splat(k.0),
+        Some(Scale::Axes(v)) => v.0,
+    };
+    let rotation = match s.rotate {
+        None => Quat::IDENTITY,
+        Some(Rotate::Euler(V3(v))) => {
+            let r = v * (std::f32::consts::PI / 180.0);
+            Quat::from_euler(EulerRot::ZYX, r.z, r.y, r.x)
+        }
+        Some(Rotate::AxisAngle { axis, degrees }) => {
+            let Some(axis) = axis.0.try_normalize() else {
+                return Err(fields.invalid("`rotate`'s axis is zero".into()));
+            };
+            Quat::from_axis_angle(axis, degrees.0.to_radians())
+        }
+    };
+    let translate = s.translate.map_or(Vec3::ZERO, |t| t.0);
+    Ok(Affine3A::from_scale_rotation_translation(
+        scale, rotation, translate,
+    ))
 }
 
 /// A `convex` shape from its planes, or a `prism` from its triangle and sweep.
@@ -118,6 +208,12 @@ fn reject_all_but(fields: &Fields<'_>, s: &SurfaceSpec, keep: &[&str]) -> Built<
         ("planes", s.planes.is_some()),
         ("vertices", s.vertices.is_some()),
         ("axis", s.axis.is_some()),
+        ("file", s.file.is_some()),
+        ("smooth", s.smooth.is_some()),
+        ("scale", s.scale.is_some()),
+        ("rotate", s.rotate.is_some()),
+        ("translate", s.translate.is_some()),
+        ("matrix", s.matrix.is_some()),
     ];
     let others: Vec<(&str, bool)> = present
         .into_iter()
