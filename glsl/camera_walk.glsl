@@ -107,7 +107,7 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
         Hit hit = intersect_scene(node.origin, node.dir, INF);
         bool followed = false;  // node is now one of its children
         if (hit.material == HIT_NONE) {
-            sky += node.weight * scene.sky_radiance;
+            sky += node.weight * escaped_radiance(node.dir);
         } else {
             uint kind = material_kind(hit.material);
             if (kind != MATERIAL_DIFFUSE && node.level >= TRACE_DEPTH) {

@@ -112,6 +112,14 @@ void main() {
         } else {
             dir = cosine_hemisphere(light.normal, u.x, u.y);
         }
+    } else if (scene_has(FEATURE_LIGHT(LIGHT_SUN)) && light.kind == LIGHT_SUN) {
+        // A point of the disc upstream (uniform by area), a direction of
+        // the cone; every photon carries the same irradiance times area.
+        vec2 at = emission_pair(light, j, index, 1u);
+        float r = sqrt(at.x);
+        float phi = 2.0 * PI * at.y;
+        origin = light.position + r * (cos(phi) * light.edge_u + sin(phi) * light.edge_v);
+        dir = sun_ray_direction(light, emission_pair(light, j, index, 0u));
     } else {
         origin = light.position;
         vec2 u = emission_pair(light, j, index, 0u);

@@ -70,8 +70,38 @@ Light light_at(uint l) {
     vec4 n = scene_texel(at + 3u);
     uvec4 e = texelFetch(scene_texels, int(at + 4u));
     uvec4 p = texelFetch(scene_texels, int(at + 5u));
+    vec4 k = scene_texel(at + 6u);
     return Light(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w, uintBitsToFloat(c.xyz),
-                 c.w, n.xyz, n.w, uintBitsToFloat(e.xyz), e.w, uintBitsToFloat(p.xyz), p.w);
+                 c.w, n.xyz, n.w, uintBitsToFloat(e.xyz), e.w, uintBitsToFloat(p.xyz), p.w, k.x,
+                 k.y, k.z, k.w);
+}
+
+// A direction of a sun's light (it travels along -toward-the-sun), uniform
+// over the solid angle of its cone at u in [0, 1)^2: the axis itself for a
+// directional light.
+vec3 sun_ray_direction(Light light, vec2 u) {
+    float cos_t = 1.0 - u.x * (1.0 - light.cone_cos);
+    float sin_t = sqrt(max(0.0, 1.0 - cos_t * cos_t));
+    float phi = 2.0 * PI * u.y;
+    vec3 a = normalize(light.edge_u);
+    vec3 b = normalize(light.edge_v);
+    return normalize(cos_t * light.normal + sin_t * (cos(phi) * a + sin(phi) * b));
+}
+
+// What a ray leaving the scene along d sees: the sky, and each sun whose
+// disc it looks into (a directional light is seen by none).
+vec3 escaped_radiance(vec3 d) {
+    vec3 l = scene.sky_radiance;
+    if (scene_has(FEATURE_LIGHT(LIGHT_SUN))) {
+        [[dont_unroll]] for (uint i = 0u; i < light_count(); ++i) {
+            Light light = light_at(i);
+            if (light.kind == LIGHT_SUN && light.cone_solid_angle > 0.0 &&
+                -dot(d, light.normal) >= light.cone_cos) {
+                l += light.emission / light.cone_solid_angle;
+            }
+        }
+    }
+    return l;
 }
 
 Material material_at(uint m) {

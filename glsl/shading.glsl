@@ -33,6 +33,21 @@ vec3 direct_irradiance(vec3 p, vec3 n) {
             }
             continue;
         }
+        if (scene_has(FEATURE_LIGHT(LIGHT_SUN)) && light.kind == LIGHT_SUN) {
+            // One direction of the cone: its axis in pass 0, a random one
+            // in later passes (the average over passes integrates the disc).
+            vec3 w = -light.normal;
+            if (params.pass_index != 0u && light.cone_cos < 1.0) {
+                w = -sun_ray_direction(light, vec2(rng_next(rng), rng_next(rng)));
+            }
+            float cos_theta = dot(n, w);
+            // Out past the disc its photons leave, upstream of the scene.
+            float reach = 2.0 * length(light.position - p);
+            if (cos_theta > 0.0 && !occluded(from, from + reach * w)) {
+                e += light.emission * cos_theta;
+            }
+            continue;
+        }
         if (!scene_has(FEATURE_LIGHT(LIGHT_RECT))) {
             continue;
         }

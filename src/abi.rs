@@ -63,6 +63,8 @@ shared_constants! {
 
     LIGHT_POINT: u32 = 0;
     LIGHT_RECT: u32 = 1;
+    /// A distant disc of the sky (the sun): parallel light within a cone.
+    LIGHT_SUN: u32 = 2;
     CAMERA_PINHOLE: u32 = 0;
     CAMERA_ORTHOGRAPHIC: u32 = 1;
     MATERIAL_DIFFUSE: u32 = 0;
@@ -327,19 +329,22 @@ shared_structs! {
     "Light" =>
     #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
     pub struct GpuLight {
-        /// point: position; rect: centre
+        /// point: position; rect: centre; sun: the centre of the disc its
+        /// photons leave, upstream of the scene
         pub position: [f32; 3],
         pub kind: u32,
-        /// rect: full edge vectors; the rect is centre +- edge / 2
+        /// rect: full edge vectors; the rect is centre +- edge / 2; sun: the
+        /// disc's radii (the disc is centre + a edge_u + b edge_v, a² + b² <= 1)
         pub edge_u: [f32; 3],
         /// this light emits photons [begin, end) of the map
         pub photon_begin: u32,
         pub edge_v: [f32; 3],
         pub photon_end: u32,
-        /// rect: the side it emits into
+        /// rect: the side it emits into; sun: the direction its light travels
         pub normal: [f32; 3],
         pub area: f32,
-        /// point: intensity W/sr; rect: radiance W/(m^2 sr); per channel
+        /// point: intensity W/sr; rect: radiance W/(m^2 sr); sun: irradiance
+        /// W/m^2 across its rays; per channel
         pub emission: [f32; 3],
         /// aimed emission: this light's cells in the emission table
         pub emit_cell_offset: u32,
@@ -349,6 +354,12 @@ shared_structs! {
         pub photon_power: [f32; 3],
         /// 0: uniform emission
         pub emit_cell_count: u32,
+        /// sun: cos of the cone's half angle, and its solid angle (0: a
+        /// directional light, whose direction is -normal)
+        pub cone_cos: f32,
+        pub cone_solid_angle: f32,
+        pub _pad0: f32,
+        pub _pad1: f32,
     }
 
     "Material" =>

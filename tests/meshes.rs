@@ -315,16 +315,7 @@ fn gpu_photon_map_matches_the_cpu_reference_on_meshes() {
             emit,
             ..small_settings()
         };
-        let (gpu, gpu_scene, params, cells) = validated(|ctx| {
-            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
-            renderer.render().unwrap();
-            (
-                renderer.photon_map().unwrap(),
-                *renderer.gpu_scene(),
-                renderer.photon_pass_params(),
-                renderer.emit_cells().to_vec(),
-            )
-        });
+        let (gpu, gpu_scene, params, cells) = common::gpu_photon_pass(&scene, &settings);
         let texels = mesh::pack(scene.meshes());
         let tracer = SceneTracer::new(&gpu_scene).with_meshes(&texels);
         let cpu = trace_photon_map_through(&tracer, &gpu_scene, &params, &cells);

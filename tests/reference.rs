@@ -63,18 +63,7 @@ fn gpu_photon_map_matches_the_cpu_reference() {
             emit,
             ..small_settings()
         };
-        let (gpu, gpu_scene, params, cells) = validated(|ctx| {
-            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
-            renderer.render().unwrap();
-            let map = renderer.photon_map().unwrap();
-            let cells = renderer.emit_cells().to_vec();
-            (
-                map,
-                *renderer.gpu_scene(),
-                renderer.photon_pass_params(),
-                cells,
-            )
-        });
+        let (gpu, gpu_scene, params, cells) = common::gpu_photon_pass(&scene, &settings);
         assert_eq!(cells.is_empty(), emit == Emission::Uniform, "{light}");
         let cpu = trace_photon_map(&gpu_scene, &params, &cells);
         assert_eq!(cpu.len(), gpu.len());

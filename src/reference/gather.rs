@@ -91,6 +91,16 @@ impl CameraPass<'_> {
         let from = p + SURFACE_EPSILON * n;
         for light in self.scene.lights() {
             let light_pos = v3(light.position);
+            if light.kind == LIGHT_SUN {
+                // Pass 0: the cone's axis (glsl/shading.glsl).
+                let w = -v3(light.normal);
+                let cos_theta = n.dot(w);
+                let reach = 2.0 * (light_pos - p).length();
+                if cos_theta > 0.0 && self.visible(from, from + reach * w) {
+                    e += v3(light.emission) * cos_theta;
+                }
+                continue;
+            }
             if light.kind != LIGHT_RECT {
                 let to_light = light_pos - p;
                 let r2 = to_light.dot(to_light);
@@ -151,7 +161,7 @@ impl CameraPass<'_> {
         let mut diffuse = Vec::new();
         while let Some((o, d, weight, level, spectral)) = stack.pop() {
             let Some(hit) = self.tracer.intersect(o, d, 1.0e30) else {
-                radiance += weight * v3(self.scene.sky_radiance);
+                radiance += weight * escaped_radiance(self.scene, d);
                 continue;
             };
             let kind = self.tracer.material_kind(&hit);

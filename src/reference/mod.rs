@@ -104,6 +104,29 @@ pub(super) fn diffuse_normal(d: Vec3, hit: &Hit) -> Vec3 {
     }
 }
 
+/// `sun_ray_direction` in glsl/scene.glsl.
+pub(super) fn sun_ray_direction(light: &GpuLight, u: Vec2) -> Vec3 {
+    let cos_t = 1.0 - u.x * (1.0 - light.cone_cos);
+    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    let (a, b) = (v3(light.edge_u).normalize(), v3(light.edge_v).normalize());
+    (cos_t * v3(light.normal) + sin_t * (phi.cos() * a + phi.sin() * b)).normalize()
+}
+
+/// `escaped_radiance` in glsl/scene.glsl.
+pub(super) fn escaped_radiance(scene: &GpuScene, d: Vec3) -> Vec3 {
+    let mut l = v3(scene.sky_radiance);
+    for light in scene.lights() {
+        if light.kind == LIGHT_SUN
+            && light.cone_solid_angle > 0.0
+            && -d.dot(v3(light.normal)) >= light.cone_cos
+        {
+            l += v3(light.emission) / light.cone_solid_angle;
+        }
+    }
+    l
+}
+
 pub(super) fn reflect(d: Vec3, n: Vec3) -> Vec3 {
     d - 2.0 * n.dot(d) * n
 }

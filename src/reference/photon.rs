@@ -101,6 +101,13 @@ pub fn trace_photon_through(
         } else {
             (origin, cosine_hemisphere(v3(light.normal), u.x, u.y))
         }
+    } else if light.kind == LIGHT_SUN {
+        let at = emission_pair(light, j as u32, index, params.seed, 1);
+        let (r, phi) = (at.x.sqrt(), 2.0 * PI * at.y);
+        let origin =
+            v3(light.position) + r * (phi.cos() * v3(light.edge_u) + phi.sin() * v3(light.edge_v));
+        let u = emission_pair(light, j as u32, index, params.seed, 0);
+        (origin, sun_ray_direction(light, u))
     } else {
         let u = emission_pair(light, j as u32, index, params.seed, 0);
         let dir = if aimed {

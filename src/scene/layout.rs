@@ -22,9 +22,9 @@ pub const SCENE_TEXEL_BYTES: usize = 16;
 
 pub use abi::{
     GpuDispersion, GpuPlane, GpuSpectrumBin, CAMERA_ORTHOGRAPHIC, CAMERA_PINHOLE, FEATURE_AIMED,
-    FEATURE_DISPERSION, FEATURE_TILES, FEATURE_WATER, LIGHT_POINT, LIGHT_RECT, MATERIAL_DIELECTRIC,
-    MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_CONVEX, SHAPE_MESH, SHAPE_PLANE,
-    SHAPE_RECT, SHAPE_SPHERE,
+    FEATURE_DISPERSION, FEATURE_TILES, FEATURE_WATER, LIGHT_POINT, LIGHT_RECT, LIGHT_SUN,
+    MATERIAL_DIELECTRIC, MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_CONVEX, SHAPE_MESH,
+    SHAPE_PLANE, SHAPE_RECT, SHAPE_SPHERE,
 };
 
 // `GpuScene::features` bits (FEATURE_* in `crate::abi`).
@@ -192,6 +192,16 @@ impl GpuScene {
             return table;
         };
         for (gpu, light) in self.lights.iter_mut().zip(&scene.lights) {
+            if let Light::Sun {
+                direction,
+                angular_diameter,
+                disc_radius,
+                ..
+            } = light
+            {
+                aim_sun(gpu, *direction, *angular_diameter, *disc_radius, &boxes);
+                continue;
+            }
             let Some(map) = projection_map(light, &boxes) else {
                 continue;
             };
@@ -200,6 +210,7 @@ impl GpuScene {
                 Light::Point { .. } => map.solid_angle() / (4.0 * std::f32::consts::PI),
                 // Cosine-weighted before (pdf cos θ / π); the shader applies cos θ.
                 Light::Rect { .. } => map.solid_angle() / std::f32::consts::PI,
+                Light::Sun { .. } => unreachable!("aimed above"),
             };
             gpu.emit_cell_offset = table.len() as u32;
             gpu.emit_cell_count = map.cells.len() as u32;
@@ -380,6 +391,38 @@ fn check_counts(scene: &Scene) -> Result<(), TooMany> {
     Ok(())
 }
 
+/// A sun aimed: its photons leave the smaller disc that covers only the
+/// specular objects' bounding ball, each carrying the same irradiance over
+/// that disc's area (no cell table: the disc is the aim).
+fn aim_sun(
+    gpu: &mut GpuLight,
+    direction: Vec3,
+    angular_diameter: f32,
+    full: f32,
+    boxes: &[(Vec3, Vec3)],
+) {
+    if boxes.is_empty() {
+        return;
+    }
+    let lo = boxes.iter().fold(Vec3::INFINITY, |a, b| a.min(b.0));
+    let hi = boxes.iter().fold(Vec3::NEG_INFINITY, |a, b| a.max(b.1));
+    let (centre, radius) = super::sun_disc(
+        direction,
+        angular_diameter,
+        0.5 * (lo + hi),
+        0.5 * (hi - lo).length(),
+    );
+    if radius >= full {
+        return;
+    }
+    let shrink = radius / full;
+    gpu.position = centre.into();
+    gpu.edge_u = (Vec3::from(gpu.edge_u) * shrink).into();
+    gpu.edge_v = (Vec3::from(gpu.edge_v) * shrink).into();
+    gpu.area *= shrink * shrink;
+    gpu.photon_power = (Vec3::from(gpu.photon_power) * (shrink * shrink)).into();
+}
+
 /// A light with photons `begin..end` of the map.
 fn gpu_light(light: &Light, begin: u32, end: u32) -> GpuLight {
     let per_photon = if end > begin {
@@ -418,6 +461,25 @@ fn gpu_light(light: &Light, begin: u32, end: u32) -> GpuLight {
             g.edge_v = (*edge_v).into();
             g.normal = edge_u.cross(*edge_v).normalize().into();
             g.emission = (*radiance * *color).into();
+        }
+        Light::Sun {
+            direction,
+            angular_diameter,
+            irradiance,
+            color,
+            disc_centre,
+            disc_radius,
+        } => {
+            g.kind = LIGHT_SUN;
+            g.position = (*disc_centre).into();
+            let travel = -*direction;
+            let (u, v) = travel.any_orthonormal_pair();
+            g.edge_u = (u * *disc_radius).into();
+            g.edge_v = (v * *disc_radius).into();
+            g.normal = travel.into();
+            g.emission = (*irradiance * *color).into();
+            g.cone_cos = (0.5 * angular_diameter).cos();
+            g.cone_solid_angle = 2.0 * std::f32::consts::PI * (1.0 - g.cone_cos);
         }
     }
     g
@@ -487,7 +549,7 @@ mod feature_tests {
             SHAPE_CONVEX,
             SHAPE_MESH,
         ];
-        let lights = [LIGHT_POINT, LIGHT_RECT];
+        let lights = [LIGHT_POINT, LIGHT_RECT, LIGHT_SUN];
         let materials = [MATERIAL_DIFFUSE, MATERIAL_MIRROR, MATERIAL_DIELECTRIC];
         let mut bits: Vec<u32> = shapes.iter().map(|&s| feature_shape(s)).collect();
         bits.extend(lights.iter().map(|&l| feature_light(l)));
@@ -507,7 +569,7 @@ mod feature_tests {
         }
         // Room for the kinds to come: each field's next kind stays inside it.
         assert!(feature_shape(SHAPE_MESH + 1) < crate::abi::FEATURE_LIGHT_BASE);
-        assert!(feature_light(LIGHT_RECT + 1) < crate::abi::FEATURE_MATERIAL_BASE);
+        assert!(feature_light(LIGHT_SUN + 1) < crate::abi::FEATURE_MATERIAL_BASE);
         assert!(feature_material(MATERIAL_DIELECTRIC + 1) < FEATURE_WATER);
     }
 }

@@ -61,6 +61,22 @@ pub enum Light {
         radiance: f32,
         color: Vec3,
     },
+    /// A distant disc of the sky: light arriving from within a cone of
+    /// `angular_diameter` about `direction` (0: a directional light). Its
+    /// photons leave a disc upstream of the scene that covers all of it
+    /// (`Scene::fit_sun_discs`).
+    Sun {
+        /// Unit, toward the sun.
+        direction: Vec3,
+        /// Radians.
+        angular_diameter: f32,
+        /// W/m² across its rays (per channel, times `color`).
+        irradiance: f32,
+        color: Vec3,
+        /// The disc its photons leave: centre and radius, m.
+        disc_centre: Vec3,
+        disc_radius: f32,
+    },
 }
 
 impl Light {
@@ -74,15 +90,32 @@ impl Light {
             Light::Rect {
                 radiance, color, ..
             } => PI * radiance * self.area() * *color,
+            Light::Sun {
+                irradiance, color, ..
+            } => irradiance * self.area() * *color,
         }
     }
 
+    /// A rect's area; the disc a sun's photons leave.
     pub fn area(&self) -> f32 {
         match self {
             Light::Point { .. } => 0.0,
             Light::Rect { edge_u, edge_v, .. } => edge_u.cross(*edge_v).length(),
+            Light::Sun { disc_radius, .. } => PI * disc_radius * disc_radius,
         }
     }
+}
+
+/// The disc upstream of the ball (`centre`, `radius`) that every ray from
+/// within the sun's cone through the ball crosses: 2 radii upstream, the
+/// ball's radius and the cone's spread over the way down.
+pub fn sun_disc(direction: Vec3, angular_diameter: f32, centre: Vec3, radius: f32) -> (Vec3, f32) {
+    let distance = 2.0 * radius.max(1e-3);
+    let spread = (0.5 * angular_diameter).tan() * 2.0 * distance;
+    (
+        centre + distance * direction,
+        radius * 1.001 + spread + 1e-4,
+    )
 }
 
 /// Which light the built-in pool uses.
@@ -338,6 +371,27 @@ impl Scene {
             Shape::Mesh(mesh) => Some(&**mesh),
             _ => None,
         })
+    }
+
+    /// Places each sun's photon disc upstream of the whole scene, wide
+    /// enough that every ray of its cone that can reach the scene's bounds
+    /// leaves it; call once the surfaces and the water are in place.
+    pub fn fit_sun_discs(&mut self) {
+        let (lo, hi) = self.bounds();
+        let (centre, radius) = (0.5 * (lo + hi), 0.5 * (hi - lo).length());
+        for light in &mut self.lights {
+            if let Light::Sun {
+                direction,
+                angular_diameter,
+                disc_centre,
+                disc_radius,
+                ..
+            } = light
+            {
+                (*disc_centre, *disc_radius) =
+                    sun_disc(*direction, *angular_diameter, centre, radius);
+            }
+        }
     }
 
     /// Total emitted power of all lights per channel, W.

@@ -181,3 +181,27 @@ pub fn agreeing_photons(a: &[caustics::photon::Photon], b: &[caustics::photon::P
         })
         .count()
 }
+
+/// One pass of `scene` under validation: the photon map it traced, and what
+/// the CPU reference needs to trace the same (the scene as uploaded, the
+/// photon pass's constants, the aimed-emission table).
+pub fn gpu_photon_pass(
+    scene: &caustics::Scene,
+    settings: &caustics::Settings,
+) -> (
+    Vec<caustics::photon::Photon>,
+    caustics::scene::layout::GpuScene,
+    caustics::abi::PhotonPassParams,
+    Vec<u32>,
+) {
+    validated(|ctx| {
+        let mut renderer = caustics::Renderer::new(ctx, scene, settings).unwrap();
+        renderer.render().unwrap();
+        (
+            renderer.photon_map().unwrap(),
+            *renderer.gpu_scene(),
+            renderer.photon_pass_params(),
+            renderer.emit_cells().to_vec(),
+        )
+    })
+}

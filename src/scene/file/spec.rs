@@ -52,6 +52,14 @@ pub(super) struct LightSpec {
     pub(super) radiance: Option<NonNegative>,
     pub(super) power: Option<NonNegative>,
     pub(super) color: Option<Rgb>,
+    /// sun: toward it, or its elevation and azimuth (degrees)
+    pub(super) direction: Option<V3>,
+    pub(super) elevation: Option<Finite>,
+    pub(super) azimuth: Option<Finite>,
+    /// sun: degrees
+    pub(super) angular_diameter: Option<Finite>,
+    /// sun: W/m² across its rays
+    pub(super) irradiance: Option<NonNegative>,
 }
 
 #[derive(Deserialize)]

@@ -1,4 +1,4 @@
-//! `[[light]]` tables: point and rectangle lights in physical units.
+//! `[[light]]` tables: point, rectangle and sun lights in physical units.
 
 use super::{Built, Fields};
 use crate::scene::file::spec::*;
@@ -17,7 +17,17 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
         what: "light",
     };
     let color = l.color.map_or(Vec3::ONE, |c| c.0);
+    if l.kind != LightKind::Sun {
+        fields.reject(&[
+            ("direction", l.direction.is_some()),
+            ("elevation", l.elevation.is_some()),
+            ("azimuth", l.azimuth.is_some()),
+            ("angular_diameter", l.angular_diameter.is_some()),
+            ("irradiance", l.irradiance.is_some()),
+        ])?;
+    }
     let light = match l.kind {
+        LightKind::Sun => build_sun(l, &fields, color)?,
         LightKind::Point => {
             fields.reject(&[
                 ("centre", l.centre.is_some()),
@@ -77,6 +87,61 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
         return Err(fields.invalid("the light emits no power; give it a positive power".into()));
     }
     Ok(light)
+}
+
+/// The sun's widest disc, degrees: beyond it the light is not a sun.
+const MAX_SUN_DEGREES: f32 = 20.0;
+
+/// A sun: its direction (a vector toward it, or elevation and azimuth:
+/// degrees above the horizon, and counter-clockwise from +x), its angular
+/// diameter (default the sun's 0.53°; 0: a directional light) and its
+/// irradiance. The disc its photons leave is fitted to the scene later.
+fn build_sun(l: &LightSpec, fields: &Fields<'_>, color: Vec3) -> Built<Light> {
+    fields.reject(&[
+        ("position", l.position.is_some()),
+        ("intensity", l.intensity.is_some()),
+        ("centre", l.centre.is_some()),
+        ("normal", l.normal.is_some()),
+        ("edge_u", l.edge_u.is_some()),
+        ("edge_v", l.edge_v.is_some()),
+        ("size", l.size.is_some()),
+        ("radiance", l.radiance.is_some()),
+        ("power", l.power.is_some()),
+    ])?;
+    let direction = match (l.direction, l.elevation, l.azimuth) {
+        (Some(d), None, None) => d.0.try_normalize().ok_or_else(|| {
+            fields.invalid("`direction` is zero; give the direction toward the sun".into())
+        })?,
+        (None, Some(e), Some(a)) => {
+            let (e, a) = (e.0.to_radians(), a.0.to_radians());
+            Vec3::new(e.cos() * a.cos(), e.cos() * a.sin(), e.sin())
+        }
+        _ => return Err(fields.invalid(
+            "give the sun as `direction` (toward it), or as `elevation` and `azimuth` (degrees)"
+                .into(),
+        )),
+    };
+    if direction.z <= 0.0 {
+        return Err(fields.invalid(format!(
+            "the sun is at or below the horizon (elevation {:.1}°); z is up: give it an elevation above 0",
+            direction.z.clamp(-1.0, 1.0).asin().to_degrees()
+        )));
+    }
+    let degrees = l.angular_diameter.map_or(0.53, |d| d.0);
+    if !(0.0..=MAX_SUN_DEGREES).contains(&degrees) {
+        return Err(fields.invalid(format!(
+            "angular_diameter {degrees}° is out of range; use 0 (a directional light) to \
+             {MAX_SUN_DEGREES}°, e.g. the sun's 0.53"
+        )));
+    }
+    Ok(Light::Sun {
+        direction,
+        angular_diameter: degrees.to_radians(),
+        irradiance: fields.require("irradiance", l.irradiance)?.0,
+        color,
+        disc_centre: Vec3::ZERO,
+        disc_radius: 1.0,
+    })
 }
 
 /// A rectangle light's edges, given as `edge_u` and `edge_v` (with an

@@ -92,16 +92,18 @@ pub(super) fn build(spec: SceneSpec, base: &Path) -> Built<SceneFile> {
         .as_ref()
         .map(|w| build_water(w, floor_extent.map(|(min, max, _)| (min, max))))
         .transpose()?;
+    let mut scene = Scene {
+        camera,
+        lights,
+        materials,
+        surfaces,
+        water,
+        ambient_irradiance: spec.ambient.map_or(0.0, |a| a.0),
+        sky_radiance: spec.sky.map_or(Vec3::ZERO, |s| s.0),
+    };
+    scene.fit_sun_discs();
     Ok(SceneFile {
-        scene: Scene {
-            camera,
-            lights,
-            materials,
-            surfaces,
-            water,
-            ambient_irradiance: spec.ambient.map_or(0.0, |a| a.0),
-            sky_radiance: spec.sky.map_or(Vec3::ZERO, |s| s.0),
-        },
+        scene,
         render: spec.render.clone(),
     })
 }

@@ -1,0 +1,218 @@
+//! The sun: a distant disc's parallel light, in physical units against
+//! analytic answers (the floor under flat water: E·cos θᵢ·T(θᵢ); a bare
+//! floor: E·cos θᵢ), the GPU's photons against the CPU reference's, and its
+//! bad inputs refused.
+
+mod common;
+
+use caustics::reference::trace_photon_map;
+use caustics::scene::{pool, Camera, Ior, Light, Material, Scene, Surface, Water};
+use caustics::{Emission, Output, Renderer, Settings};
+use common::flat_water::fresnel;
+use common::{caustics, scene_file, scratch_dir, small_settings, validated};
+use glam::{Vec2, Vec3};
+
+const IRRADIANCE: f32 = 1000.0;
+const ELEVATION_DEGREES: f32 = 40.0;
+
+/// A floor over [-1.5, 1.5]² under a sun at 40° (optionally flat water of
+/// index 1.33 over [-2, 2]² at z = 0.5), seen from above.
+fn sun_scene(water: bool, angular_diameter_degrees: f32) -> Scene {
+    let e = ELEVATION_DEGREES.to_radians();
+    let mut scene = Scene {
+        camera: Camera::Orthographic {
+            origin: Vec3::new(0.0, 0.0, 2.0),
+            direction: -Vec3::Z,
+            up: Vec3::Y,
+            width: 2.4,
+            height: 2.4,
+        },
+        lights: vec![Light::Sun {
+            direction: Vec3::new(e.cos() * 0.6, e.cos() * 0.8, e.sin()),
+            angular_diameter: angular_diameter_degrees.to_radians(),
+            irradiance: IRRADIANCE,
+            color: Vec3::ONE,
+            disc_centre: Vec3::ZERO,
+            disc_radius: 1.0,
+        }],
+        materials: vec![Material::Diffuse {
+            albedo: Vec3::splat(0.5),
+            tiles: None,
+        }],
+        surfaces: vec![Surface {
+            shape: pool::floor(Vec2::splat(-1.5), Vec2::splat(1.5), 0.0),
+            material: 0,
+        }],
+        water: water.then(|| Water {
+            min: Vec2::splat(-2.0),
+            max: Vec2::splat(2.0),
+            rest_height: 0.5,
+            ior: Ior::Constant(1.33),
+            waves: Vec::new(),
+            simulation: None,
+        }),
+        ambient_irradiance: 0.0,
+        sky_radiance: Vec3::ZERO,
+    };
+    scene.fit_sun_discs();
+    scene
+}
+
+/// The mean floor irradiance over [-0.6, 0.6]² after `passes` passes.
+fn central_mean(scene: &Scene, passes: u32) -> f64 {
+    let settings = Settings {
+        photon_map_side: 1024,
+        size: caustics::render::ImageSize {
+            width: 64,
+            height: 64,
+        },
+        output: Output::Irradiance,
+        emit: Emission::Uniform,
+        estimator: caustics::render::Estimator::Pppm,
+        seed: 11,
+        ..Settings::default()
+    };
+    let image = validated(|ctx| {
+        let mut renderer = Renderer::new(ctx, scene, &settings).unwrap();
+        let mut frame = None;
+        for _ in 0..passes {
+            frame = Some(renderer.render().unwrap());
+        }
+        frame.unwrap().radiance
+    });
+    // Pixels 16..48 of 64 span [-0.6, 0.6] of the 2.4 m view.
+    let mut sum = 0.0f64;
+    for y in 16..48 {
+        for x in 16..48 {
+            sum += image[y * 64 + x][1] as f64;
+        }
+    }
+    sum / (32.0 * 32.0)
+}
+
+/// Under flat water the floor receives the sun's irradiance times cos θᵢ
+/// (its beam spread over the horizontal) times the Fresnel transmittance:
+/// within 0.5 %, for a directional light and for the sun's 0.53° disc.
+#[test]
+fn flat_water_under_the_sun_gives_e_cos_t() {
+    let theta_i = (90.0 - ELEVATION_DEGREES as f64).to_radians();
+    let exact = IRRADIANCE as f64 * theta_i.cos() * (1.0 - fresnel(theta_i, 1.33));
+    for degrees in [0.0, 0.53] {
+        let mean = central_mean(&sun_scene(true, degrees), 6);
+        let error = (mean - exact) / exact;
+        eprintln!(
+            "angular diameter {degrees}°: floor {mean:.3} W/m², exact {exact:.3} ({:+.3} %)",
+            100.0 * error
+        );
+        assert!(error.abs() <= 0.005, "{degrees}°: {mean} against {exact}");
+    }
+}
+
+/// A bare floor in the sun: its shadow rays give E·cos θᵢ.
+#[test]
+fn a_bare_floor_in_the_sun_gets_e_cos_theta() {
+    let exact = IRRADIANCE as f64 * (90.0 - ELEVATION_DEGREES as f64).to_radians().cos();
+    for degrees in [0.0, 0.53] {
+        let mean = central_mean(&sun_scene(false, degrees), 2);
+        assert!(
+            ((mean - exact) / exact).abs() <= 1e-4,
+            "{degrees}°: {mean} against {exact}"
+        );
+    }
+}
+
+/// The sunlit pool's photons are the CPU reference's, uniform and aimed.
+#[test]
+fn gpu_photon_map_matches_the_cpu_reference_in_the_sun() {
+    let scene = scene_file("pool-sun.toml");
+    for emit in [Emission::Uniform, Emission::Aimed] {
+        let settings = Settings {
+            photon_map_side: 128,
+            seed: 5,
+            emit,
+            ..small_settings()
+        };
+        let (gpu, gpu_scene, params, cells) = common::gpu_photon_pass(&scene, &settings);
+        let cpu = trace_photon_map(&gpu_scene, &params, &cells);
+        let close = common::agreeing_photons(&gpu, &cpu);
+        let stored = cpu.iter().filter(|p| p.is_stored()).count();
+        eprintln!("{emit:?}: {close} of {} agree, {stored} stored", gpu.len());
+        assert!(stored >= 1000, "{emit:?}: {stored} stored");
+        assert!(
+            close as f64 >= 0.999 * gpu.len() as f64,
+            "{emit:?}: {close} agree"
+        );
+    }
+}
+
+/// Every bad sun is one line, exit 2, no image.
+#[test]
+fn bad_suns_are_refused_in_one_line() {
+    let dir = scratch_dir("sun-bad");
+    let out = dir.join("out.png");
+    let head = "[camera]\nkind = \"pinhole\"\norigin = [0, -2, 2]\ntarget = [0, 0, 0]\n\n[materials.floor]\nkind = \"diffuse\"\nalbedo = 0.5\n\n[floor]\nmin = [-1, -1]\nmax = [1, 1]\nmaterial = \"floor\"\n\n[[light]]\nkind = \"sun\"\n";
+    let cases: &[(&str, &str)] = &[
+        (
+            "direction = [0, 1, -0.2]\nirradiance = 1000",
+            "below the horizon",
+        ),
+        (
+            "elevation = 0\nazimuth = 10\nirradiance = 1000",
+            "below the horizon",
+        ),
+        (
+            "elevation = 30\nirradiance = 1000",
+            "`elevation` and `azimuth`",
+        ),
+        (
+            "direction = [0, 0, 1]\nelevation = 30\nazimuth = 0\nirradiance = 1000",
+            "as `direction`",
+        ),
+        (
+            "direction = [0, 0, 0]\nirradiance = 1000",
+            "`direction` is zero",
+        ),
+        ("direction = [0, 0, 1]", "needs `irradiance`"),
+        (
+            "direction = [0, 0, 1]\nirradiance = 1000\nangular_diameter = -1",
+            "angular_diameter -1",
+        ),
+        (
+            "direction = [0, 0, 1]\nirradiance = 1000\nangular_diameter = 30",
+            "angular_diameter 30",
+        ),
+        (
+            "direction = [0, 0, 1]\nirradiance = 1000\nposition = [0, 0, 3]",
+            "`position` is not a field of a sun",
+        ),
+        ("direction = [0, 0, 1]\nirradiance = 0", "no power"),
+    ];
+    for (fields, words) in cases {
+        let scene = dir.join("sun.toml");
+        std::fs::write(&scene, format!("{head}{fields}\n")).unwrap();
+        let output = caustics(&[
+            "render",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{fields}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{fields}: {stderr}");
+        assert!(
+            stderr.contains(words),
+            "{fields}: `{words}` not in {stderr}"
+        );
+        assert!(!out.exists());
+    }
+    // A directional light (0°) is a sun too.
+    std::fs::write(
+        dir.join("sun.toml"),
+        format!("{head}elevation = 60\nazimuth = 30\nirradiance = 500\nangular_diameter = 0\n"),
+    )
+    .unwrap();
+    assert!(caustics::scene::file::load(&dir.join("sun.toml")).is_ok());
+    let _ = std::fs::remove_dir_all(&dir);
+}
