@@ -154,6 +154,14 @@ fn gpu_image_matches_the_cpu_reference_gather() {
             Kernel::Cone,
             Output::Irradiance,
         ),
+        // The sun's shadow rays, and its glints off the water.
+        (
+            "pool-sun",
+            scene_file("pool-sun.toml"),
+            2,
+            Kernel::Box,
+            Output::Radiance,
+        ),
     ];
     for (light, scene, depth, kernel, output) in cases {
         let settings = Settings {

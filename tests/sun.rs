@@ -121,6 +121,46 @@ fn a_bare_floor_in_the_sun_gets_e_cos_theta() {
     }
 }
 
+/// A camera looking into the sun sees its radiance, E over its cone's solid
+/// angle, on top of the sky; a directional light is not seen.
+#[test]
+fn the_sun_is_seen_with_its_radiance() {
+    for degrees in [0.53f32, 0.0] {
+        let mut scene = sun_scene(false, degrees);
+        let Light::Sun { direction, .. } = scene.lights[0] else {
+            unreachable!()
+        };
+        scene.sky_radiance = Vec3::splat(0.5);
+        scene.camera = Camera::Pinhole {
+            origin: Vec3::new(0.0, 0.0, 1.0),
+            target: Vec3::new(0.0, 0.0, 1.0) + direction,
+            up: Vec3::Z,
+            fov_y_degrees: 0.1,
+        };
+        let settings = Settings {
+            photon_map_side: 64,
+            size: caustics::render::ImageSize {
+                width: 8,
+                height: 8,
+            },
+            ..small_settings()
+        };
+        let frame = common::render_validated(&scene, &settings);
+        let half = (0.5 * degrees).to_radians();
+        let seen = if degrees > 0.0 {
+            IRRADIANCE / (2.0 * std::f32::consts::PI * (1.0 - half.cos()))
+        } else {
+            0.0
+        };
+        let centre = frame.radiance[4 * 8 + 4][1];
+        assert!(
+            (centre - (0.5 + seen)).abs() <= 1e-3 * (0.5 + seen),
+            "{degrees}°: {centre}, expected {}",
+            0.5 + seen
+        );
+    }
+}
+
 /// The sunlit pool's photons are the CPU reference's, uniform and aimed.
 #[test]
 fn gpu_photon_map_matches_the_cpu_reference_in_the_sun() {
