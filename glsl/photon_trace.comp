@@ -24,14 +24,6 @@ vec3 uniform_sphere(float u, float v) {
     return vec3(r * cos(a), r * sin(a), z);
 }
 
-// Cosine-weighted direction around n.
-vec3 cosine_hemisphere(vec3 n, float u, float v) {
-    float r = sqrt(u);
-    float a = 2.0 * PI * v;
-    vec3 t = normalize(abs(n.x) < 0.9 ? cross(n, vec3(1.0, 0.0, 0.0)) : cross(n, vec3(0.0, 1.0, 0.0)));
-    vec3 b = cross(n, t);
-    return normalize(r * cos(a) * t + r * sin(a) * b + sqrt(max(0.0, 1.0 - u)) * n);
-}
 
 // Aimed emission: a direction uniform over the light's marked cells, the
 // cell picked by u.x and placed in it by a random z and by u.y.
@@ -112,6 +104,22 @@ void main() {
         } else {
             dir = cosine_hemisphere(light.normal, u.x, u.y);
         }
+    } else if (scene_has(FEATURE_LIGHT(LIGHT_SKY)) && light.kind == LIGHT_SKY) {
+        // A direction above the horizon, uniform by solid angle (pdf
+        // 1 / 2pi), through a point of the ball's cross-section across it,
+        // upstream; every photon carries L times that area times 2pi / N.
+        vec2 u = emission_pair(light, j, index, 0u);
+        float sin_t = sqrt(max(0.0, 1.0 - u.x * u.x));
+        float phi = 2.0 * PI * u.y;
+        vec3 toward = vec3(sin_t * cos(phi), sin_t * sin(phi), u.x);
+        vec2 at = emission_pair(light, j, index, 1u);
+        float r = sqrt(at.x) * light.ball_radius;
+        float a = 2.0 * PI * at.y;
+        vec3 t = normalize(abs(toward.x) < 0.9 ? cross(toward, vec3(1.0, 0.0, 0.0))
+                                              : cross(toward, vec3(0.0, 1.0, 0.0)));
+        vec3 b = cross(toward, t);
+        origin = light.position + 2.0 * light.ball_radius * toward + r * (cos(a) * t + sin(a) * b);
+        dir = -toward;
     } else if (scene_has(FEATURE_LIGHT(LIGHT_SUN)) && light.kind == LIGHT_SUN) {
         // A point of the disc upstream (uniform by area), a direction of
         // the cone; every photon carries the same irradiance times area.

@@ -76,6 +76,15 @@ Light light_at(uint l) {
                  k.y, k.z, k.w);
 }
 
+// Cosine-weighted direction around n.
+vec3 cosine_hemisphere(vec3 n, float u, float v) {
+    float r = sqrt(u);
+    float a = 2.0 * PI * v;
+    vec3 t = normalize(abs(n.x) < 0.9 ? cross(n, vec3(1.0, 0.0, 0.0)) : cross(n, vec3(0.0, 1.0, 0.0)));
+    vec3 b = cross(n, t);
+    return normalize(r * cos(a) * t + r * sin(a) * b + sqrt(max(0.0, 1.0 - u)) * n);
+}
+
 // A direction of a sun's light (it travels along -toward-the-sun), uniform
 // over the solid angle of its cone at u in [0, 1)^2: the axis itself for a
 // directional light.
@@ -88,16 +97,20 @@ vec3 sun_ray_direction(Light light, vec2 u) {
     return normalize(cos_t * light.normal + sin_t * (cos(phi) * a + sin(phi) * b));
 }
 
-// What a ray leaving the scene along d sees: the sky, and each sun whose
-// disc it looks into (a directional light is seen by none).
+// What a ray leaving the scene along d sees: the sky colour, each sun
+// whose disc it looks into (a directional light is seen by none), and each
+// sky light above the horizon.
 vec3 escaped_radiance(vec3 d) {
     vec3 l = scene.sky_radiance;
-    if (scene_has(FEATURE_LIGHT(LIGHT_SUN))) {
+    if (scene_has(FEATURE_LIGHT(LIGHT_SUN)) || scene_has(FEATURE_LIGHT(LIGHT_SKY))) {
         [[dont_unroll]] for (uint i = 0u; i < light_count(); ++i) {
             Light light = light_at(i);
             if (light.kind == LIGHT_SUN && light.cone_solid_angle > 0.0 &&
                 -dot(d, light.normal) >= light.cone_cos) {
                 l += light.emission / light.cone_solid_angle;
+            }
+            if (light.kind == LIGHT_SKY && d.z > 0.0) {
+                l += light.emission;
             }
         }
     }

@@ -48,6 +48,29 @@ vec3 direct_irradiance(vec3 p, vec3 n) {
             }
             continue;
         }
+        bool jitter = params.pass_index != 0u;
+        if (scene_has(FEATURE_LIGHT(LIGHT_SKY)) && light.kind == LIGHT_SKY) {
+            // Cosine-weighted directions, one in each cell of a grid (the
+            // cells' centres in pass 0, random points later): each that
+            // reaches the sky adds L pi / samples.
+            float reach = 2.0 * (light.ball_radius + length(light.position - p));
+            float seen = 0.0;
+            [[dont_unroll]] for (int i = 0; i < RECT_LIGHT_SAMPLES; ++i) {
+                [[dont_unroll]] for (int j = 0; j < RECT_LIGHT_SAMPLES; ++j) {
+                    vec2 u = vec2(0.5);
+                    if (jitter) {
+                        u = vec2(rng_next(rng), rng_next(rng));
+                    }
+                    vec2 s = (vec2(i, j) + u) / float(RECT_LIGHT_SAMPLES);
+                    vec3 w = cosine_hemisphere(n, s.x, s.y);
+                    if (w.z > 0.0 && !occluded(from, from + reach * w)) {
+                        seen += 1.0;
+                    }
+                }
+            }
+            e += light.emission * (PI * seen / float(RECT_LIGHT_SAMPLES * RECT_LIGHT_SAMPLES));
+            continue;
+        }
         if (!scene_has(FEATURE_LIGHT(LIGHT_RECT))) {
             continue;
         }
@@ -56,7 +79,6 @@ vec3 direct_irradiance(vec3 p, vec3 n) {
         // of each cell in later passes, so the average over passes
         // integrates the light's area.
         float sum = 0.0;
-        bool jitter = params.pass_index != 0u;
         [[dont_unroll]] for (int i = 0; i < RECT_LIGHT_SAMPLES; ++i) {
             [[dont_unroll]] for (int j = 0; j < RECT_LIGHT_SAMPLES; ++j) {
                 vec2 u = vec2(0.5);

@@ -65,6 +65,8 @@ shared_constants! {
     LIGHT_RECT: u32 = 1;
     /// A distant disc of the sky (the sun): parallel light within a cone.
     LIGHT_SUN: u32 = 2;
+    /// The sky: a constant radiance from every direction above the horizon.
+    LIGHT_SKY: u32 = 3;
     CAMERA_PINHOLE: u32 = 0;
     CAMERA_ORTHOGRAPHIC: u32 = 1;
     MATERIAL_DIFFUSE: u32 = 0;
@@ -343,8 +345,8 @@ shared_structs! {
         /// rect: the side it emits into; sun: the direction its light travels
         pub normal: [f32; 3],
         pub area: f32,
-        /// point: intensity W/sr; rect: radiance W/(m^2 sr); sun: irradiance
-        /// W/m^2 across its rays; per channel
+        /// point: intensity W/sr; rect, sky: radiance W/(m^2 sr); sun:
+        /// irradiance W/m^2 across its rays; per channel
         pub emission: [f32; 3],
         /// aimed emission: this light's cells in the emission table
         pub emit_cell_offset: u32,
@@ -358,7 +360,9 @@ shared_structs! {
         /// directional light, whose direction is -normal)
         pub cone_cos: f32,
         pub cone_solid_angle: f32,
-        pub _pad0: f32,
+        /// sky: the radius of the ball its photons are aimed at (`position`
+        /// its centre)
+        pub ball_radius: f32,
         pub _pad1: f32,
     }
 

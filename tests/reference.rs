@@ -104,6 +104,19 @@ fn gpu_photon_map_matches_the_cpu_reference() {
     }
 }
 
+/// The built-in pool lit by a constant sky light besides its point light.
+fn pool_under_sky() -> Scene {
+    let mut scene = Scene::pool(LightChoice::Point);
+    scene.lights.push(caustics::scene::Light::Sky {
+        radiance: 0.4,
+        color: glam::Vec3::new(0.8, 0.9, 1.0),
+        ball_centre: glam::Vec3::ZERO,
+        ball_radius: 1.0,
+    });
+    scene.fit_sun_discs();
+    scene
+}
+
 #[test]
 fn gpu_image_matches_the_cpu_reference_gather() {
     use caustics::reference::render_image;
@@ -160,6 +173,14 @@ fn gpu_image_matches_the_cpu_reference_gather() {
             scene_file("pool-sun.toml"),
             2,
             Kernel::Box,
+            Output::Radiance,
+        ),
+        // A sky light's shadow rays, and the sky seen in the water.
+        (
+            "pool-sky",
+            pool_under_sky(),
+            2,
+            Kernel::Cone,
             Output::Radiance,
         ),
     ];

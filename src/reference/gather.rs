@@ -101,6 +101,23 @@ impl CameraPass<'_> {
                 }
                 continue;
             }
+            if light.kind == LIGHT_SKY {
+                // Pass 0: cosine-weighted directions at the cells' centres.
+                let reach = 2.0 * (light.ball_radius + (light_pos - p).length());
+                let samples = RECT_LIGHT_SAMPLES;
+                let mut seen = 0.0;
+                for i in 0..samples {
+                    for j in 0..samples {
+                        let s = (Vec2::new(i as f32, j as f32) + 0.5) / samples as f32;
+                        let w = super::photon::cosine_hemisphere(n, s.x, s.y);
+                        if w.z > 0.0 && self.visible(from, from + reach * w) {
+                            seen += 1.0;
+                        }
+                    }
+                }
+                e += v3(light.emission) * (PI * seen / (samples * samples) as f32);
+                continue;
+            }
             if light.kind != LIGHT_RECT {
                 let to_light = light_pos - p;
                 let r2 = to_light.dot(to_light);

@@ -123,6 +123,9 @@ pub(super) fn escaped_radiance(scene: &GpuScene, d: Vec3) -> Vec3 {
         {
             l += v3(light.emission) / light.cone_solid_angle;
         }
+        if light.kind == LIGHT_SKY && d.z > 0.0 {
+            l += v3(light.emission);
+        }
     }
     l
 }

@@ -101,6 +101,23 @@ pub fn trace_photon_through(
         } else {
             (origin, cosine_hemisphere(v3(light.normal), u.x, u.y))
         }
+    } else if light.kind == LIGHT_SKY {
+        let u = emission_pair(light, j as u32, index, params.seed, 0);
+        let sin_t = (1.0 - u.x * u.x).max(0.0).sqrt();
+        let phi = 2.0 * PI * u.y;
+        let toward = Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), u.x);
+        let at = emission_pair(light, j as u32, index, params.seed, 1);
+        let (r, a) = (at.x.sqrt() * light.ball_radius, 2.0 * PI * at.y);
+        let t = if toward.x.abs() < 0.9 {
+            toward.cross(Vec3::X)
+        } else {
+            toward.cross(Vec3::Y)
+        }
+        .normalize();
+        let b = toward.cross(t);
+        let origin =
+            v3(light.position) + 2.0 * light.ball_radius * toward + r * (a.cos() * t + a.sin() * b);
+        (origin, -toward)
     } else if light.kind == LIGHT_SUN {
         let at = emission_pair(light, j as u32, index, params.seed, 1);
         let (r, phi) = (at.x.sqrt(), 2.0 * PI * at.y);

@@ -89,8 +89,8 @@ fn hits_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> bool {
 /// nothing.
 pub fn projection_map(light: &Light, boxes: &[(Vec3, Vec3)]) -> Option<ProjectionMap> {
     let (origin, grow) = match light {
-        // A sun is aimed by its disc (`GpuScene::aim_emission`).
-        Light::Sun { .. } => return None,
+        // A sun and a sky are aimed by their discs (`GpuScene::aim_emission`).
+        Light::Sun { .. } | Light::Sky { .. } => return None,
         Light::Point { position, .. } => (*position, Vec3::ZERO),
         Light::Rect {
             centre,

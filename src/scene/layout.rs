@@ -22,9 +22,9 @@ pub const SCENE_TEXEL_BYTES: usize = 16;
 
 pub use abi::{
     GpuDispersion, GpuPlane, GpuSpectrumBin, CAMERA_ORTHOGRAPHIC, CAMERA_PINHOLE, FEATURE_AIMED,
-    FEATURE_DISPERSION, FEATURE_TILES, FEATURE_WATER, LIGHT_POINT, LIGHT_RECT, LIGHT_SUN,
-    MATERIAL_DIELECTRIC, MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_CONVEX, SHAPE_MESH,
-    SHAPE_PLANE, SHAPE_RECT, SHAPE_SPHERE,
+    FEATURE_DISPERSION, FEATURE_TILES, FEATURE_WATER, LIGHT_POINT, LIGHT_RECT, LIGHT_SKY,
+    LIGHT_SUN, MATERIAL_DIELECTRIC, MATERIAL_DIFFUSE, MATERIAL_MIRROR, SHAPE_BOX, SHAPE_CONVEX,
+    SHAPE_MESH, SHAPE_PLANE, SHAPE_RECT, SHAPE_SPHERE,
 };
 
 // `GpuScene::features` bits (FEATURE_* in `crate::abi`).
@@ -202,6 +202,10 @@ impl GpuScene {
                 aim_sun(gpu, *direction, *angular_diameter, *disc_radius, &boxes);
                 continue;
             }
+            if let Light::Sky { ball_radius, .. } = light {
+                aim_sky(gpu, *ball_radius, &boxes);
+                continue;
+            }
             let Some(map) = projection_map(light, &boxes) else {
                 continue;
             };
@@ -210,7 +214,7 @@ impl GpuScene {
                 Light::Point { .. } => map.solid_angle() / (4.0 * std::f32::consts::PI),
                 // Cosine-weighted before (pdf cos θ / π); the shader applies cos θ.
                 Light::Rect { .. } => map.solid_angle() / std::f32::consts::PI,
-                Light::Sun { .. } => unreachable!("aimed above"),
+                Light::Sun { .. } | Light::Sky { .. } => unreachable!("aimed above"),
             };
             gpu.emit_cell_offset = table.len() as u32;
             gpu.emit_cell_count = map.cells.len() as u32;
@@ -423,6 +427,26 @@ fn aim_sun(
     gpu.photon_power = (Vec3::from(gpu.photon_power) * (shrink * shrink)).into();
 }
 
+/// A sky aimed: its photons are aimed at the ball around the specular
+/// objects only, each carrying the same flux over that ball's smaller
+/// cross-section.
+fn aim_sky(gpu: &mut GpuLight, full: f32, boxes: &[(Vec3, Vec3)]) {
+    if boxes.is_empty() {
+        return;
+    }
+    let lo = boxes.iter().fold(Vec3::INFINITY, |a, b| a.min(b.0));
+    let hi = boxes.iter().fold(Vec3::NEG_INFINITY, |a, b| a.max(b.1));
+    let radius = 0.5 * (hi - lo).length() * 1.001 + 1e-4;
+    if radius >= full {
+        return;
+    }
+    let shrink = radius / full;
+    gpu.position = (0.5 * (lo + hi)).into();
+    gpu.ball_radius = radius;
+    gpu.area *= shrink * shrink;
+    gpu.photon_power = (Vec3::from(gpu.photon_power) * (shrink * shrink)).into();
+}
+
 /// A light with photons `begin..end` of the map.
 fn gpu_light(light: &Light, begin: u32, end: u32) -> GpuLight {
     let per_photon = if end > begin {
@@ -480,6 +504,18 @@ fn gpu_light(light: &Light, begin: u32, end: u32) -> GpuLight {
             g.emission = (*irradiance * *color).into();
             g.cone_cos = (0.5 * angular_diameter).cos();
             g.cone_solid_angle = 2.0 * std::f32::consts::PI * (1.0 - g.cone_cos);
+        }
+        Light::Sky {
+            radiance,
+            color,
+            ball_centre,
+            ball_radius,
+        } => {
+            g.kind = LIGHT_SKY;
+            g.position = (*ball_centre).into();
+            g.ball_radius = *ball_radius;
+            g.normal = [0.0, 0.0, 1.0];
+            g.emission = (*radiance * *color).into();
         }
     }
     g
@@ -549,7 +585,7 @@ mod feature_tests {
             SHAPE_CONVEX,
             SHAPE_MESH,
         ];
-        let lights = [LIGHT_POINT, LIGHT_RECT, LIGHT_SUN];
+        let lights = [LIGHT_POINT, LIGHT_RECT, LIGHT_SUN, LIGHT_SKY];
         let materials = [MATERIAL_DIFFUSE, MATERIAL_MIRROR, MATERIAL_DIELECTRIC];
         let mut bits: Vec<u32> = shapes.iter().map(|&s| feature_shape(s)).collect();
         bits.extend(lights.iter().map(|&l| feature_light(l)));
@@ -569,7 +605,7 @@ mod feature_tests {
         }
         // Room for the kinds to come: each field's next kind stays inside it.
         assert!(feature_shape(SHAPE_MESH + 1) < crate::abi::FEATURE_LIGHT_BASE);
-        assert!(feature_light(LIGHT_SUN + 1) < crate::abi::FEATURE_MATERIAL_BASE);
+        assert!(feature_light(LIGHT_SKY + 1) <= crate::abi::FEATURE_MATERIAL_BASE);
         assert!(feature_material(MATERIAL_DIELECTRIC + 1) < FEATURE_WATER);
     }
 }

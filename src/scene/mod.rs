@@ -77,6 +77,17 @@ pub enum Light {
         disc_centre: Vec3,
         disc_radius: f32,
     },
+    /// The sky as a light: a constant radiance from every direction above
+    /// the horizon. Its photons come from every such direction through a
+    /// disc across it that covers the ball around the scene
+    /// (`Scene::fit_sun_discs`).
+    Sky {
+        /// W/(m²·sr) (per channel, times `color`).
+        radiance: f32,
+        color: Vec3,
+        ball_centre: Vec3,
+        ball_radius: f32,
+    },
 }
 
 impl Light {
@@ -93,6 +104,11 @@ impl Light {
             Light::Sun {
                 irradiance, color, ..
             } => irradiance * self.area() * *color,
+            // Through a disc of the ball's cross-section from each of the
+            // hemisphere's 2π sr.
+            Light::Sky {
+                radiance, color, ..
+            } => radiance * self.area() * 2.0 * PI * *color,
         }
     }
 
@@ -102,6 +118,7 @@ impl Light {
             Light::Point { .. } => 0.0,
             Light::Rect { edge_u, edge_v, .. } => edge_u.cross(*edge_v).length(),
             Light::Sun { disc_radius, .. } => PI * disc_radius * disc_radius,
+            Light::Sky { ball_radius, .. } => PI * ball_radius * ball_radius,
         }
     }
 }
@@ -373,7 +390,8 @@ impl Scene {
         })
     }
 
-    /// Places each sun's photon disc upstream of the whole scene, wide
+    /// Places each sun's photon disc upstream of the whole scene (and each
+    /// sky's ball around it), wide
     /// enough that every ray of its cone that can reach the scene's bounds
     /// leaves it; call once the surfaces and the water are in place.
     pub fn fit_sun_discs(&mut self) {
@@ -390,6 +408,14 @@ impl Scene {
             {
                 (*disc_centre, *disc_radius) =
                     sun_disc(*direction, *angular_diameter, centre, radius);
+            }
+            if let Light::Sky {
+                ball_centre,
+                ball_radius,
+                ..
+            } = light
+            {
+                (*ball_centre, *ball_radius) = (centre, radius * 1.001 + 1e-4);
             }
         }
     }

@@ -224,7 +224,7 @@ macro_rules! kind_enum {
 }
 
 kind_enum!(CameraKind { Pinhole = "pinhole", Orthographic = "orthographic" });
-kind_enum!(LightKind { Point = "point", Rect = "rect", Sun = "sun" });
+kind_enum!(LightKind { Point = "point", Rect = "rect", Sun = "sun", Sky = "sky" });
 kind_enum!(MaterialKind { Diffuse = "diffuse", Mirror = "mirror", Dielectric = "dielectric" });
 kind_enum!(ShapeKind {
     Rect = "rect",

@@ -1,4 +1,4 @@
-//! `[[light]]` tables: point, rectangle and sun lights in physical units.
+//! `[[light]]` tables: point, rectangle, sun and sky lights in physical units.
 
 use super::{Built, Fields};
 use crate::scene::file::spec::*;
@@ -28,6 +28,25 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
     }
     let light = match l.kind {
         LightKind::Sun => build_sun(l, &fields, color)?,
+        LightKind::Sky => {
+            fields.reject(&[
+                ("position", l.position.is_some()),
+                ("intensity", l.intensity.is_some()),
+                ("centre", l.centre.is_some()),
+                ("normal", l.normal.is_some()),
+                ("edge_u", l.edge_u.is_some()),
+                ("edge_v", l.edge_v.is_some()),
+                ("size", l.size.is_some()),
+                ("power", l.power.is_some()),
+            ])?;
+            // The ball its photons aim at is fitted to the scene later.
+            Light::Sky {
+                radiance: fields.require("radiance", l.radiance)?.0,
+                color,
+                ball_centre: Vec3::ZERO,
+                ball_radius: 1.0,
+            }
+        }
         LightKind::Point => {
             fields.reject(&[
                 ("centre", l.centre.is_some()),

@@ -1,7 +1,8 @@
-//! The sun: a distant disc's parallel light, in physical units against
-//! analytic answers (the floor under flat water: E·cos θᵢ·T(θᵢ); a bare
-//! floor: E·cos θᵢ), the GPU's photons against the CPU reference's, and its
-//! bad inputs refused.
+//! The sun and the sky as lights, in physical units against analytic
+//! answers (under a sun, the floor under flat water: E·cos θᵢ·T(θᵢ), a bare
+//! floor: E·cos θᵢ; under a constant sky of radiance L, E = πL by shadow
+//! rays and by photons alone), the GPU's photons against the CPU
+//! reference's, and bad inputs refused.
 
 mod common;
 
@@ -60,7 +61,12 @@ fn sun_scene(water: bool, angular_diameter_degrees: f32) -> Scene {
 
 /// The mean floor irradiance over [-0.6, 0.6]² after `passes` passes.
 fn central_mean(scene: &Scene, passes: u32) -> f64 {
+    central_mean_with(scene, passes, caustics::DirectLight::ShadowRays)
+}
+
+fn central_mean_with(scene: &Scene, passes: u32, direct: caustics::DirectLight) -> f64 {
     let settings = Settings {
+        direct,
         photon_map_side: 1024,
         size: caustics::render::ImageSize {
             width: 64,
@@ -161,11 +167,56 @@ fn the_sun_is_seen_with_its_radiance() {
     }
 }
 
+/// The floor of `sun_scene` under a constant sky of radiance 2 instead.
+fn sky_scene(water: bool) -> Scene {
+    let mut scene = sun_scene(water, 0.0);
+    scene.lights = vec![Light::Sky {
+        radiance: 2.0,
+        color: Vec3::ONE,
+        ball_centre: Vec3::ZERO,
+        ball_radius: 1.0,
+    }];
+    scene.fit_sun_discs();
+    scene
+}
+
+/// A bare floor under a constant sky of radiance L receives πL: by its
+/// shadow rays, and by photons alone (every photon stored where it lands:
+/// the sky's power and its photons' directions are right).
+#[test]
+fn a_floor_under_a_constant_sky_gets_pi_l() {
+    let exact = std::f64::consts::PI * 2.0;
+    let rays = central_mean(&sky_scene(false), 2);
+    assert!(
+        ((rays - exact) / exact).abs() <= 1e-4,
+        "shadow rays: {rays} against {exact}"
+    );
+    let photons = central_mean_with(&sky_scene(false), 6, caustics::DirectLight::Photons);
+    let error = (photons - exact) / exact;
+    eprintln!(
+        "photons alone: {photons:.4} W/m², exact {exact:.4} ({:+.3} %)",
+        100.0 * error
+    );
+    assert!(error.abs() <= 0.005, "photons: {photons} against {exact}");
+}
+
 /// The sunlit pool's photons are the CPU reference's, uniform and aimed.
 #[test]
 fn gpu_photon_map_matches_the_cpu_reference_in_the_sun() {
-    let scene = scene_file("pool-sun.toml");
-    for emit in [Emission::Uniform, Emission::Aimed] {
+    let mut sky = scene_file("pool-sun.toml");
+    sky.lights.push(Light::Sky {
+        radiance: 0.4,
+        color: Vec3::new(0.8, 0.9, 1.0),
+        ball_centre: Vec3::ZERO,
+        ball_radius: 1.0,
+    });
+    sky.fit_sun_discs();
+    for (scene, emit) in [
+        (scene_file("pool-sun.toml"), Emission::Uniform),
+        (scene_file("pool-sun.toml"), Emission::Aimed),
+        (sky.clone(), Emission::Uniform),
+        (sky, Emission::Aimed),
+    ] {
         let settings = Settings {
             photon_map_side: 128,
             seed: 5,
@@ -246,6 +297,21 @@ fn bad_suns_are_refused_in_one_line() {
             "{fields}: `{words}` not in {stderr}"
         );
         assert!(!out.exists());
+    }
+    for (fields, words) in [
+        ("kind = \"sky\"\n", "needs `radiance`"),
+        (
+            "kind = \"sky\"\nradiance = 1\nposition = [0, 0, 1]\n",
+            "`position` is not a field of a sky",
+        ),
+        (
+            "kind = \"sky\"\nradiance = 1\ndirection = [0, 0, 1]\n",
+            "`direction` is not a field of a sky",
+        ),
+    ] {
+        let text = head.replace("kind = \"sun\"\n", fields);
+        let e = caustics::scene::file::parse(&text, &dir.join("sky.toml")).unwrap_err();
+        assert!(e.to_string().contains(words), "{fields}: {e}");
     }
     // A directional light (0°) is a sun too.
     std::fs::write(
