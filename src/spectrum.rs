@@ -249,6 +249,46 @@ pub fn xyz_to_linear_srgb(xyz: Vec3) -> Vec3 {
     )
 }
 
+/// Planck's spectral radiance at `lambda_nm` and `kelvin`, up to a constant.
+fn planck(lambda_nm: f64, kelvin: f64) -> f64 {
+    // c2 = hc/k, m·K.
+    const C2: f64 = 1.438_776_877e-2;
+    let l = lambda_nm * 1e-9;
+    1.0 / (l.powi(5) * ((C2 / (l * kelvin)).exp() - 1.0))
+}
+
+/// The colour of a black body at `kelvin` in the renderer's linear sRGB,
+/// by the same spectral weights a dispersive path takes (so equal energy,
+/// near 5500 K, is white), scaled to a luminance of 1.
+pub fn blackbody_rgb(kelvin: f32) -> Vec3 {
+    let weights = spectral_weights();
+    let mut rgb = glam::DVec3::ZERO;
+    for (k, w) in weights.iter().enumerate() {
+        let lambda = LAMBDA_MIN_NM as f64
+            + (LAMBDA_MAX_NM - LAMBDA_MIN_NM) as f64 * (k as f64 + 0.5) / weights.len() as f64;
+        rgb +=
+            glam::DVec3::new(w[0] as f64, w[1] as f64, w[2] as f64) * planck(lambda, kelvin as f64);
+    }
+    let luminance = 0.2126 * rgb.x + 0.7152 * rgb.y + 0.0722 * rgb.z;
+    (rgb / luminance).as_vec3()
+}
+
+/// Lumens per watt of a black body at `kelvin` over the renderer's band
+/// (LAMBDA_MIN_NM to LAMBDA_MAX_NM): 683 lm/W times the mean of V(λ) = ȳ
+/// under its spectrum. The renderer's watts are that band's.
+pub fn luminous_efficacy(kelvin: f32) -> f32 {
+    const STEPS: usize = 400;
+    let (mut lumens, mut watts) = (0.0f64, 0.0f64);
+    for s in 0..STEPS {
+        let lambda = LAMBDA_MIN_NM as f64
+            + (LAMBDA_MAX_NM - LAMBDA_MIN_NM) as f64 * (s as f64 + 0.5) / STEPS as f64;
+        let b = planck(lambda, kelvin as f64);
+        lumens += cie_xyz(lambda as f32).y as f64 * b;
+        watts += b;
+    }
+    (683.0 * lumens / watts) as f32
+}
+
 /// The wavelength a uniform number u in [0, 1) picks.
 pub fn sample_wavelength(u: f32) -> f32 {
     LAMBDA_MIN_NM + (LAMBDA_MAX_NM - LAMBDA_MIN_NM) * u
@@ -294,4 +334,30 @@ pub fn spectral_weights() -> [[f32; 4]; SPECTRUM_BINS as usize] {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod blackbody_tests {
+    use super::*;
+
+    /// The renderer's white is equal energy (`spectral_weights`), which a
+    /// black body at about 5500 K is closest to; 3000 K is warm, 10000 K
+    /// cool; at the sun's 5778 K, nearly flat over the band, a watt makes
+    /// 683 lm times V's equivalent width (~106 nm) over the band's 400 nm:
+    /// about 180 lm.
+    #[test]
+    fn black_bodies_have_their_colours_and_efficacies() {
+        let white = blackbody_rgb(5500.0);
+        assert!(
+            (white.max_element() / white.min_element()) < 1.15,
+            "{white}"
+        );
+        let warm = blackbody_rgb(3000.0);
+        assert!(warm.x > warm.y && warm.y > warm.z, "{warm}");
+        let cool = blackbody_rgb(10000.0);
+        assert!(cool.z > cool.x, "{cool}");
+        let k = luminous_efficacy(5778.0);
+        eprintln!("5500 K {white}, 3000 K {warm}, 10000 K {cool}, 5778 K {k} lm/W");
+        assert!((170.0..220.0).contains(&k), "{k} lm/W");
+    }
 }

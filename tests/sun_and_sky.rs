@@ -263,7 +263,19 @@ fn bad_suns_are_refused_in_one_line() {
             "direction = [0, 0, 0]\nirradiance = 1000",
             "`direction` is zero",
         ),
-        ("direction = [0, 0, 1]", "needs `irradiance`"),
+        ("direction = [0, 0, 1]", "exactly one of `irradiance`"),
+        (
+            "direction = [0, 0, 1]\nirradiance = 1\nilluminance = 1000",
+            "exactly one of `irradiance`",
+        ),
+        (
+            "direction = [0, 0, 1]\nilluminance = 1000\ntemperature = 5000\ncolor = 1",
+            "not both",
+        ),
+        (
+            "direction = [0, 0, 1]\nilluminance = 1000\ntemperature = 500",
+            "temperature 500 K",
+        ),
         (
             "direction = [0, 0, 1]\nirradiance = 1000\nangular_diameter = -1",
             "angular_diameter -1",
@@ -313,6 +325,29 @@ fn bad_suns_are_refused_in_one_line() {
         let e = caustics::scene::file::parse(&text, &dir.join("sky.toml")).unwrap_err();
         assert!(e.to_string().contains(words), "{fields}: {e}");
     }
+    // Lux and a colour temperature: the irradiance over the renderer's band
+    // that makes them, in the black body's colour (luminance 1).
+    let text = head.replace(
+        "kind = \"sun\"\n",
+        "kind = \"sun\"\nelevation = 60\nazimuth = 0\nilluminance = 100000\ntemperature = 5778\n",
+    );
+    let scene = caustics::scene::file::parse(&text, &dir.join("lux.toml"))
+        .unwrap()
+        .scene;
+    let Light::Sun {
+        irradiance, color, ..
+    } = scene.lights[0]
+    else {
+        unreachable!()
+    };
+    let expected = 100000.0 / caustics::spectrum::luminous_efficacy(5778.0);
+    assert!(
+        (irradiance - expected).abs() <= 1e-3 * expected,
+        "{irradiance}"
+    );
+    assert!((400.0..600.0).contains(&irradiance), "{irradiance} W/m²");
+    let luminance = 0.2126 * color.x + 0.7152 * color.y + 0.0722 * color.z;
+    assert!((luminance - 1.0).abs() < 1e-4, "{color}");
     // A directional light (0°) is a sun too.
     std::fs::write(
         dir.join("sun.toml"),

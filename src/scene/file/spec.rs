@@ -58,8 +58,11 @@ pub(super) struct LightSpec {
     pub(super) azimuth: Option<Finite>,
     /// sun: degrees
     pub(super) angular_diameter: Option<Finite>,
-    /// sun: W/m² across its rays
+    /// sun: W/m² across its rays, or lux
     pub(super) irradiance: Option<NonNegative>,
+    pub(super) illuminance: Option<NonNegative>,
+    /// sun: a black body's colour, K, instead of `color`
+    pub(super) temperature: Option<Positive>,
 }
 
 #[derive(Deserialize)]

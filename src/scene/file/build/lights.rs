@@ -24,6 +24,8 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
             ("azimuth", l.azimuth.is_some()),
             ("angular_diameter", l.angular_diameter.is_some()),
             ("irradiance", l.irradiance.is_some()),
+            ("illuminance", l.illuminance.is_some()),
+            ("temperature", l.temperature.is_some()),
         ])?;
     }
     let light = match l.kind {
@@ -110,11 +112,17 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
 
 /// The sun's widest disc, degrees: beyond it the light is not a sun.
 const MAX_SUN_DEGREES: f32 = 20.0;
+/// Colour temperatures a sun may take, K, and the sun's own.
+const MIN_KELVIN: f32 = 1000.0;
+const MAX_KELVIN: f32 = 40000.0;
+const SUN_KELVIN: f32 = 5778.0;
 
 /// A sun: its direction (a vector toward it, or elevation and azimuth:
 /// degrees above the horizon, and counter-clockwise from +x), its angular
-/// diameter (default the sun's 0.53°; 0: a directional light) and its
-/// irradiance. The disc its photons leave is fitted to the scene later.
+/// diameter (default the sun's 0.53°; 0: a directional light), its
+/// irradiance (W/m² over the renderer's 380–780 nm, or lux converted by a
+/// black body's efficacy) and its colour (or a black body's temperature).
+/// The disc its photons leave is fitted to the scene later.
 fn build_sun(l: &LightSpec, fields: &Fields<'_>, color: Vec3) -> Built<Light> {
     fields.reject(&[
         ("position", l.position.is_some()),
@@ -153,10 +161,36 @@ fn build_sun(l: &LightSpec, fields: &Fields<'_>, color: Vec3) -> Built<Light> {
              {MAX_SUN_DEGREES}°, e.g. the sun's 0.53"
         )));
     }
+    // A black body's colour, and the lumens a watt of it makes (the sun's
+    // 5778 K when only a colour is given).
+    let (color, kelvin) = match (l.temperature, l.color) {
+        (Some(_), Some(_)) => {
+            return Err(fields.invalid("give `color` or `temperature`, not both".into()))
+        }
+        (Some(t), None) => {
+            if !(MIN_KELVIN..=MAX_KELVIN).contains(&t.0) {
+                return Err(fields.invalid(format!(
+                    "temperature {} K is out of range; use {MIN_KELVIN} to {MAX_KELVIN} K, e.g. \
+                     the sun's 5778",
+                    t.0
+                )));
+            }
+            (crate::spectrum::blackbody_rgb(t.0), t.0)
+        }
+        (None, _) => (color, SUN_KELVIN),
+    };
+    let irradiance = match (l.irradiance, l.illuminance) {
+        (Some(e), None) => e.0,
+        (None, Some(lux)) => lux.0 / crate::spectrum::luminous_efficacy(kelvin),
+        _ => {
+            return Err(fields
+                .invalid("give exactly one of `irradiance` (W/m²) and `illuminance` (lux)".into()))
+        }
+    };
     Ok(Light::Sun {
         direction,
         angular_diameter: degrees.to_radians(),
-        irradiance: fields.require("irradiance", l.irradiance)?.0,
+        irradiance,
         color,
         disc_centre: Vec3::ZERO,
         disc_radius: 1.0,
