@@ -10,7 +10,7 @@ use caustics::scene::layout::GpuScene;
 use caustics::scene::mesh::{self, make, Mesh, MeshLayout, RawMesh, Shading};
 use caustics::scene::{Camera, Light, Material, Scene, Shape, Surface};
 use caustics::{Emission, Output, Renderer, Settings};
-use common::{caustics, scene_file, scratch_dir, small_settings, validated};
+use common::{scene_file, scratch_dir, small_settings, validated};
 use glam::{Affine3A, Vec3};
 use std::sync::Arc;
 
@@ -494,23 +494,20 @@ fn bad_meshes_are_refused_in_one_line() {
     ];
     for (fields, words) in cases {
         let scene = mesh_scene(&dir, fields);
-        let output = caustics(&[
-            "render",
-            "--scene",
-            scene.to_str().unwrap(),
-            "--passes",
-            "1",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(2), "{fields}: {stderr}");
-        assert_eq!(stderr.trim().lines().count(), 1, "{fields}: {stderr}");
-        for w in *words {
-            assert!(stderr.contains(w), "{fields}: `{w}` not in: {stderr}");
-        }
-        assert!(!out.exists(), "{fields}: an image was written");
+        common::assert_refused_in_one_line(
+            &[
+                "render",
+                "--scene",
+                scene.to_str().unwrap(),
+                "--passes",
+                "1",
+                "--quiet",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            words,
+            &out,
+        );
     }
     // A sphere's table refuses a mesh's fields.
     let text = format!(

@@ -10,7 +10,7 @@ use caustics::reference::trace_photon_map;
 use caustics::scene::{pool, Camera, Ior, Light, Material, Scene, Surface, Water};
 use caustics::{Emission, Output, Renderer, Settings};
 use common::flat_water::fresnel;
-use common::{caustics, scene_file, scratch_dir, small_settings, validated};
+use common::{scene_file, scratch_dir, small_settings, validated};
 use glam::{Vec2, Vec3};
 
 const IRRADIANCE: f32 = 1000.0;
@@ -293,22 +293,18 @@ fn bad_suns_are_refused_in_one_line() {
     for (fields, words) in cases {
         let scene = dir.join("sun.toml");
         std::fs::write(&scene, format!("{head}{fields}\n")).unwrap();
-        let output = caustics(&[
-            "render",
-            "--scene",
-            scene.to_str().unwrap(),
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(2), "{fields}: {stderr}");
-        assert_eq!(stderr.trim().lines().count(), 1, "{fields}: {stderr}");
-        assert!(
-            stderr.contains(words),
-            "{fields}: `{words}` not in {stderr}"
+        common::assert_refused_in_one_line(
+            &[
+                "render",
+                "--scene",
+                scene.to_str().unwrap(),
+                "--quiet",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            &[words],
+            &out,
         );
-        assert!(!out.exists());
     }
     for (fields, words) in [
         ("kind = \"sky\"\n", "needs `radiance`"),

@@ -405,17 +405,11 @@ fn aim_sun(
     full: f32,
     boxes: &[(Vec3, Vec3)],
 ) {
-    if boxes.is_empty() {
+    let Some((lo, hi)) = union(boxes) else {
         return;
-    }
-    let lo = boxes.iter().fold(Vec3::INFINITY, |a, b| a.min(b.0));
-    let hi = boxes.iter().fold(Vec3::NEG_INFINITY, |a, b| a.max(b.1));
-    let (centre, radius) = super::sun_disc(
-        direction,
-        angular_diameter,
-        0.5 * (lo + hi),
-        0.5 * (hi - lo).length(),
-    );
+    };
+    let (ball_centre, ball_radius) = super::bounding_ball(lo, hi);
+    let (centre, radius) = super::sun_disc(direction, angular_diameter, ball_centre, ball_radius);
     if radius >= full {
         return;
     }
@@ -431,20 +425,27 @@ fn aim_sun(
 /// objects only, each carrying the same flux over that ball's smaller
 /// cross-section.
 fn aim_sky(gpu: &mut GpuLight, full: f32, boxes: &[(Vec3, Vec3)]) {
-    if boxes.is_empty() {
+    let Some((lo, hi)) = union(boxes) else {
         return;
-    }
-    let lo = boxes.iter().fold(Vec3::INFINITY, |a, b| a.min(b.0));
-    let hi = boxes.iter().fold(Vec3::NEG_INFINITY, |a, b| a.max(b.1));
-    let radius = 0.5 * (hi - lo).length() * 1.001 + 1e-4;
+    };
+    let (centre, radius) = super::sky_ball(lo, hi);
     if radius >= full {
         return;
     }
     let shrink = radius / full;
-    gpu.position = (0.5 * (lo + hi)).into();
+    gpu.position = centre.into();
     gpu.ball_radius = radius;
     gpu.area *= shrink * shrink;
     gpu.photon_power = (Vec3::from(gpu.photon_power) * (shrink * shrink)).into();
+}
+
+/// The box around `boxes`; `None` for none.
+fn union(boxes: &[(Vec3, Vec3)]) -> Option<(Vec3, Vec3)> {
+    let (first, rest) = boxes.split_first()?;
+    Some(
+        rest.iter()
+            .fold(*first, |(lo, hi), b| (lo.min(b.0), hi.max(b.1))),
+    )
 }
 
 /// A light with photons `begin..end` of the map.

@@ -123,6 +123,18 @@ impl Light {
     }
 }
 
+/// The ball around the box [lo, hi]: its centre and half its diagonal.
+pub fn bounding_ball(lo: Vec3, hi: Vec3) -> (Vec3, f32) {
+    (0.5 * (lo + hi), 0.5 * (hi - lo).length())
+}
+
+/// The ball a sky light's photons aim at around the box [lo, hi]: its
+/// bounding ball, a little wider.
+pub fn sky_ball(lo: Vec3, hi: Vec3) -> (Vec3, f32) {
+    let (centre, radius) = bounding_ball(lo, hi);
+    (centre, radius * 1.001 + 1e-4)
+}
+
 /// The disc upstream of the ball (`centre`, `radius`) that every ray from
 /// within the sun's cone through the ball crosses: 2 radii upstream, the
 /// ball's radius and the cone's spread over the way down.
@@ -396,7 +408,7 @@ impl Scene {
     /// leaves it; call once the surfaces and the water are in place.
     pub fn fit_sun_discs(&mut self) {
         let (lo, hi) = self.bounds();
-        let (centre, radius) = (0.5 * (lo + hi), 0.5 * (hi - lo).length());
+        let (centre, radius) = bounding_ball(lo, hi);
         for light in &mut self.lights {
             if let Light::Sun {
                 direction,
@@ -415,7 +427,7 @@ impl Scene {
                 ..
             } = light
             {
-                (*ball_centre, *ball_radius) = (centre, radius * 1.001 + 1e-4);
+                (*ball_centre, *ball_radius) = sky_ball(lo, hi);
             }
         }
     }

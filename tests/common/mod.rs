@@ -170,6 +170,17 @@ pub fn assert_usage_error(args: &[&str], mentions: &str) -> String {
     err
 }
 
+/// `assert_usage_error`, and the refusal is the one line printed, it
+/// mentions every one of `words`, and `out` was not written.
+pub fn assert_refused_in_one_line(args: &[&str], words: &[&str], out: &std::path::Path) {
+    let err = assert_usage_error(args, words[0]);
+    assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    for w in words {
+        assert!(err.contains(w), "{args:?}: `{w}` not in: {err}");
+    }
+    assert!(!out.exists(), "{args:?}: {} was written", out.display());
+}
+
 /// How many photon slots two maps agree on: the same fate, and for a stored
 /// photon the same position within 1e-4 m.
 pub fn agreeing_photons(a: &[caustics::photon::Photon], b: &[caustics::photon::Photon]) -> usize {

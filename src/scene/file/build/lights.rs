@@ -17,30 +17,10 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
         what: "light",
     };
     let color = l.color.map_or(Vec3::ONE, |c| c.0);
-    if l.kind != LightKind::Sun {
-        fields.reject(&[
-            ("direction", l.direction.is_some()),
-            ("elevation", l.elevation.is_some()),
-            ("azimuth", l.azimuth.is_some()),
-            ("angular_diameter", l.angular_diameter.is_some()),
-            ("irradiance", l.irradiance.is_some()),
-            ("illuminance", l.illuminance.is_some()),
-            ("temperature", l.temperature.is_some()),
-        ])?;
-    }
+    reject_all_but(&fields, l, kind_fields(l.kind))?;
     let light = match l.kind {
         LightKind::Sun => build_sun(l, &fields, color)?,
         LightKind::Sky => {
-            fields.reject(&[
-                ("position", l.position.is_some()),
-                ("intensity", l.intensity.is_some()),
-                ("centre", l.centre.is_some()),
-                ("normal", l.normal.is_some()),
-                ("edge_u", l.edge_u.is_some()),
-                ("edge_v", l.edge_v.is_some()),
-                ("size", l.size.is_some()),
-                ("power", l.power.is_some()),
-            ])?;
             // The ball its photons aim at is fitted to the scene later.
             Light::Sky {
                 radiance: fields.require("radiance", l.radiance)?.0,
@@ -50,14 +30,6 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
             }
         }
         LightKind::Point => {
-            fields.reject(&[
-                ("centre", l.centre.is_some()),
-                ("normal", l.normal.is_some()),
-                ("edge_u", l.edge_u.is_some()),
-                ("edge_v", l.edge_v.is_some()),
-                ("size", l.size.is_some()),
-                ("radiance", l.radiance.is_some()),
-            ])?;
             let intensity = match (l.intensity, l.power) {
                 (Some(i), None) => i.0,
                 (None, Some(p)) => p.0 / (4.0 * PI),
@@ -73,10 +45,6 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
             }
         }
         LightKind::Rect => {
-            fields.reject(&[
-                ("position", l.position.is_some()),
-                ("intensity", l.intensity.is_some()),
-            ])?;
             let centre = fields.require("centre", l.centre)?.0;
             let (edge_u, edge_v) = rect_edges(l, &fields)?;
             let area = edge_u.cross(edge_v).length();
@@ -110,6 +78,50 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
     Ok(light)
 }
 
+/// The fields of a light's kind besides `kind` and `color`.
+fn kind_fields(kind: LightKind) -> &'static [&'static str] {
+    match kind {
+        LightKind::Point => &["position", "intensity", "power"],
+        LightKind::Rect => &[
+            "centre", "normal", "edge_u", "edge_v", "size", "radiance", "power",
+        ],
+        LightKind::Sun => &[
+            "direction",
+            "elevation",
+            "azimuth",
+            "angular_diameter",
+            "irradiance",
+            "illuminance",
+            "temperature",
+        ],
+        LightKind::Sky => &["radiance"],
+    }
+}
+
+/// Refuses every field but `keep` (and `kind`, `color`), naming the first
+/// given in the order below.
+fn reject_all_but(fields: &Fields<'_>, l: &LightSpec, keep: &[&str]) -> Built<()> {
+    let present = [
+        ("direction", l.direction.is_some()),
+        ("elevation", l.elevation.is_some()),
+        ("azimuth", l.azimuth.is_some()),
+        ("angular_diameter", l.angular_diameter.is_some()),
+        ("irradiance", l.irradiance.is_some()),
+        ("illuminance", l.illuminance.is_some()),
+        ("temperature", l.temperature.is_some()),
+        ("position", l.position.is_some()),
+        ("intensity", l.intensity.is_some()),
+        ("centre", l.centre.is_some()),
+        ("normal", l.normal.is_some()),
+        ("edge_u", l.edge_u.is_some()),
+        ("edge_v", l.edge_v.is_some()),
+        ("size", l.size.is_some()),
+        ("radiance", l.radiance.is_some()),
+        ("power", l.power.is_some()),
+    ];
+    fields.reject_all_but(&present, keep)
+}
+
 /// The sun's widest disc, degrees: beyond it the light is not a sun.
 const MAX_SUN_DEGREES: f32 = 20.0;
 /// Colour temperatures a sun may take, K, and the sun's own.
@@ -124,17 +136,6 @@ const SUN_KELVIN: f32 = 5778.0;
 /// black body's efficacy) and its colour (or a black body's temperature).
 /// The disc its photons leave is fitted to the scene later.
 fn build_sun(l: &LightSpec, fields: &Fields<'_>, color: Vec3) -> Built<Light> {
-    fields.reject(&[
-        ("position", l.position.is_some()),
-        ("intensity", l.intensity.is_some()),
-        ("centre", l.centre.is_some()),
-        ("normal", l.normal.is_some()),
-        ("edge_u", l.edge_u.is_some()),
-        ("edge_v", l.edge_v.is_some()),
-        ("size", l.size.is_some()),
-        ("radiance", l.radiance.is_some()),
-        ("power", l.power.is_some()),
-    ])?;
     let direction = match (l.direction, l.elevation, l.azimuth) {
         (Some(d), None, None) => d.0.try_normalize().ok_or_else(|| {
             fields.invalid("`direction` is zero; give the direction toward the sun".into())

@@ -53,6 +53,17 @@ impl Fields<'_> {
         value.ok_or_else(|| self.invalid(format!("a {} {} needs `{name}`", self.kind, self.what)))
     }
 
+    /// `present`: (name, given?) of every kind-specific field of the table;
+    /// refuses the first given that is not in `keep`.
+    fn reject_all_but(&self, present: &[(&str, bool)], keep: &[&str]) -> Built<()> {
+        let others: Vec<(&str, bool)> = present
+            .iter()
+            .copied()
+            .filter(|(name, _)| !keep.contains(name))
+            .collect();
+        self.reject(&others)
+    }
+
     /// `present`: (name, given?) of the fields the kind does not use.
     fn reject(&self, present: &[(&str, bool)]) -> Built<()> {
         match present.iter().find(|(_, given)| *given) {

@@ -215,9 +215,5 @@ fn reject_all_but(fields: &Fields<'_>, s: &SurfaceSpec, keep: &[&str]) -> Built<
         ("translate", s.translate.is_some()),
         ("matrix", s.matrix.is_some()),
     ];
-    let others: Vec<(&str, bool)> = present
-        .into_iter()
-        .filter(|(name, _)| !keep.contains(name))
-        .collect();
-    fields.reject(&others)
+    fields.reject_all_but(&present, keep)
 }
