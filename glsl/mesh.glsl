@@ -1,5 +1,5 @@
 // Triangle meshes: a ray through a mesh's BVH (src/scene/mesh/bvh.rs), the
-// nodes and triangles read as texels of the mesh buffer (nodes from 0,
+// nodes and triangles read from the asset texels (nodes from 0,
 // triangles from scene.mesh_triangles_texel, smooth normals from
 // scene.mesh_normals_texel), threaded: no stack (src/scene/mesh/bvh.rs).
 // The triangle test is watertight (Woop, Benthin and Wald 2013): a ray
@@ -11,10 +11,8 @@
 #ifndef CAUSTICS_MESH_GLSL
 #define CAUSTICS_MESH_GLSL
 
-layout(binding = BINDING_MESH_TEXELS) uniform usamplerBuffer mesh_texels;
-
 vec3 mesh_vec3(uint texel) {
-    return uintBitsToFloat(texelFetch(mesh_texels, int(texel)).xyz);
+    return uintBitsToFloat(texelFetch(asset_texels, int(texel)).xyz);
 }
 
 // The shear that takes the ray to the +z axis through the origin: with
@@ -130,8 +128,8 @@ bool intersect_mesh(Primitive prim, vec3 o, vec3 d, float t_best, bool any_hit, 
             ++tri;
             continue;
         }
-        uvec4 na = texelFetch(mesh_texels, int(BVH_NODE_TEXELS * node));
-        uvec4 nb = texelFetch(mesh_texels, int(BVH_NODE_TEXELS * node + 1u));
+        uvec4 na = texelFetch(asset_texels, int(BVH_NODE_TEXELS * node));
+        uvec4 nb = texelFetch(asset_texels, int(BVH_NODE_TEXELS * node + 1u));
         vec2 span = node_span(o, inv, uintBitsToFloat(na.xyz), uintBitsToFloat(nb.xyz));
         bool hit = span.x <= span.y && span.y > 0.0 && span.x < t;
         bool interior = (nb.w & BVH_INTERIOR) != 0u;

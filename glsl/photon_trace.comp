@@ -108,10 +108,24 @@ void main() {
         // A direction above the horizon, uniform by solid angle (pdf
         // 1 / 2pi), through a point of the ball's cross-section across it,
         // upstream; every photon carries L times that area times 2pi / N.
+        // A map's sky draws the direction from the map instead.
         vec2 u = emission_pair(light, j, index, 0u);
-        float sin_t = sqrt(max(0.0, 1.0 - u.x * u.x));
-        float phi = 2.0 * PI * u.y;
-        vec3 toward = vec3(sin_t * cos(phi), sin_t * sin(phi), u.x);
+        vec3 toward;
+        if (light.map_texel != SKY_MAP_NONE) {
+            // A map's direction by its luminance: the photon carries L / pdf
+            // of it times the area over N (photon_power: the area over N).
+            SkySample s = sky_map_sample(light.map_texel, u);
+            toward = s.direction;
+            if (s.pdf <= 0.0) {
+                finish(index, PHOTON_ESCAPED, light.position, -toward, vec3(0.0));  // a pole
+                return;
+            }
+            power *= s.radiance / s.pdf;
+        } else {
+            float sin_t = sqrt(max(0.0, 1.0 - u.x * u.x));
+            float phi = 2.0 * PI * u.y;
+            toward = vec3(sin_t * cos(phi), sin_t * sin(phi), u.x);
+        }
         vec2 at = emission_pair(light, j, index, 1u);
         float r = sqrt(at.x) * light.ball_radius;
         float a = 2.0 * PI * at.y;

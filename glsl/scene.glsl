@@ -70,11 +70,17 @@ Light light_at(uint l) {
     vec4 n = scene_texel(at + 3u);
     uvec4 e = texelFetch(scene_texels, int(at + 4u));
     uvec4 p = texelFetch(scene_texels, int(at + 5u));
-    vec4 k = scene_texel(at + 6u);
+    uvec4 k = texelFetch(scene_texels, int(at + 6u));
     return Light(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w, uintBitsToFloat(c.xyz),
-                 c.w, n.xyz, n.w, uintBitsToFloat(e.xyz), e.w, uintBitsToFloat(p.xyz), p.w, k.x,
-                 k.y, k.z, k.w);
+                 c.w, n.xyz, n.w, uintBitsToFloat(e.xyz), e.w, uintBitsToFloat(p.xyz), p.w,
+                 uintBitsToFloat(k.x), uintBitsToFloat(k.y), uintBitsToFloat(k.z), k.w);
 }
+
+// What the scene's files hold: the meshes (mesh.glsl), then the sky maps
+// (sky_map.glsl).
+layout(binding = BINDING_ASSET_TEXELS) uniform usamplerBuffer asset_texels;
+
+#include "sky_map.glsl"
 
 // Cosine-weighted direction around n.
 vec3 cosine_hemisphere(vec3 n, float u, float v) {
@@ -98,8 +104,8 @@ vec3 sun_ray_direction(Light light, vec2 u) {
 }
 
 // What a ray leaving the scene along d sees: the sky colour, each sun
-// whose disc it looks into (a directional light is seen by none), and each
-// sky light above the horizon.
+// whose disc it looks into (a directional light is seen by none), each
+// constant sky light above the horizon and each sky map.
 vec3 escaped_radiance(vec3 d) {
     vec3 l = scene.sky_radiance;
     if (scene_has(FEATURE_LIGHT(LIGHT_SUN)) || scene_has(FEATURE_LIGHT(LIGHT_SKY))) {
@@ -109,7 +115,9 @@ vec3 escaped_radiance(vec3 d) {
                 -dot(d, light.normal) >= light.cone_cos) {
                 l += light.emission / light.cone_solid_angle;
             }
-            if (light.kind == LIGHT_SKY && d.z > 0.0) {
+            if (light.kind == LIGHT_SKY && light.map_texel != SKY_MAP_NONE) {
+                l += light.emission * sky_map_lookup(light.map_texel, d).radiance;
+            } else if (light.kind == LIGHT_SKY && d.z > 0.0) {
                 l += light.emission;
             }
         }

@@ -17,6 +17,39 @@ uint shading_rng(vec3 p) {
     return rng_init(params.pass_seed, b.x ^ pcg_hash(b.y ^ pcg_hash(b.z)));
 }
 
+// A sky map's irradiance at `from` (normal n) by multiple importance
+// sampling: the even columns of the grid's cells draw directions from the
+// map, the odd ones cosine-weighted, each strategy's cells a grid of its
+// own over the whole unit square (their centres in pass 0, random points
+// later); each sample that reaches the sky adds L cos / (n p_map + n p_cos),
+// the balance heuristic's weight, n samples each.
+vec3 sky_map_irradiance(uint map, vec3 from, vec3 n, float reach, bool jitter, inout uint rng) {
+    const int columns = RECT_LIGHT_SAMPLES / 2;
+    const float each = float(RECT_LIGHT_SAMPLES * columns);
+    vec3 e = vec3(0.0);
+    [[dont_unroll]] for (int i = 0; i < RECT_LIGHT_SAMPLES; ++i) {
+        [[dont_unroll]] for (int j = 0; j < RECT_LIGHT_SAMPLES; ++j) {
+            vec2 u = vec2(0.5);
+            if (jitter) {
+                u = vec2(rng_next(rng), rng_next(rng));
+            }
+            vec2 s = (vec2(j / 2, i) + u) / vec2(columns, RECT_LIGHT_SAMPLES);
+            SkySample sky;
+            if ((j & 1) == 0) {
+                sky = sky_map_sample(map, s);
+            } else {
+                sky = sky_map_lookup(map, cosine_hemisphere(n, s.x, s.y));
+            }
+            float cos_theta = dot(n, sky.direction);
+            float weight = each * (sky.pdf + max(cos_theta, 0.0) / PI);
+            if (cos_theta > 0.0 && weight > 0.0 && !occluded(from, from + reach * sky.direction)) {
+                e += sky.radiance * (cos_theta / weight);
+            }
+        }
+    }
+    return e;
+}
+
 // Direct irradiance from the lights (W/m^2 per channel).
 vec3 direct_irradiance(vec3 p, vec3 n) {
     vec3 e = vec3(0.0);
@@ -50,10 +83,14 @@ vec3 direct_irradiance(vec3 p, vec3 n) {
         }
         bool jitter = params.pass_index != 0u;
         if (scene_has(FEATURE_LIGHT(LIGHT_SKY)) && light.kind == LIGHT_SKY) {
+            float reach = 2.0 * (light.ball_radius + length(light.position - p));
+            if (light.map_texel != SKY_MAP_NONE) {
+                e += light.emission * sky_map_irradiance(light.map_texel, from, n, reach, jitter, rng);
+                continue;
+            }
             // Cosine-weighted directions, one in each cell of a grid (the
             // cells' centres in pass 0, random points later): each that
             // reaches the sky adds L pi / samples.
-            float reach = 2.0 * (light.ball_radius + length(light.position - p));
             float seen = 0.0;
             [[dont_unroll]] for (int i = 0; i < RECT_LIGHT_SAMPLES; ++i) {
                 [[dont_unroll]] for (int j = 0; j < RECT_LIGHT_SAMPLES; ++j) {

@@ -65,8 +65,14 @@ shared_constants! {
     LIGHT_RECT: u32 = 1;
     /// A distant disc of the sky (the sun): parallel light within a cone.
     LIGHT_SUN: u32 = 2;
-    /// The sky: a constant radiance from every direction above the horizon.
+    /// The sky: a constant radiance from every direction above the horizon,
+    /// or an equirectangular map's over the whole sphere.
     LIGHT_SKY: u32 = 3;
+    /// A sky light's `map_texel` when it has no map.
+    SKY_MAP_NONE: u32 = 0xffffffff;
+    /// A sky map's first texel in the asset texels: width, height, cos and
+    /// sin of its rotation (`scene::sky_map`).
+    SKY_MAP_HEADER_TEXELS: u32 = 1;
     CAMERA_PINHOLE: u32 = 0;
     CAMERA_ORTHOGRAPHIC: u32 = 1;
     MATERIAL_DIFFUSE: u32 = 0;
@@ -78,7 +84,7 @@ shared_constants! {
     SHAPE_SPHERE: u32 = 3;
     /// A convex polyhedron: the intersection of half-spaces (`GpuPlane`s).
     SHAPE_CONVEX: u32 = 4;
-    /// A triangle mesh: its BVH's nodes, triangles and normals in the mesh
+    /// A triangle mesh: its BVH's nodes, triangles and normals in the asset
     /// texels (`GpuBvhNode`, `GpuTriangle`, `GpuTriangleNormals`).
     SHAPE_MESH: u32 = 5;
     /// A mesh's BVH is threaded (no stack to traverse it): every node says
@@ -122,7 +128,8 @@ shared_constants! {
     BINDING_WATER_GRID: u32 = 2;
     BINDING_PHOTON_TEXELS: u32 = 3;
     BINDING_CELL_START_TEXELS: u32 = 4;
-    BINDING_MESH_TEXELS: u32 = 5;
+    /// The meshes (BVH nodes, triangles, normals), then the sky maps.
+    BINDING_ASSET_TEXELS: u32 = 5;
     BINDING_OWN: u32 = 6;
 
     /// Scene features (`GpuScene::features`): a bit per shape from
@@ -191,7 +198,8 @@ shared_constants! {
     RADIX_BITS: u32 = 4;
     RADIX_BUCKETS: u32 = 16;
     RADIX_BLOCK: u32 = 64;
-    /// A rect light's shadow rays: a grid of this many strata per edge.
+    /// A rect light's shadow rays: a grid of this many strata per edge (a
+    /// sky map's: half the columns for each of its two strategies, so even).
     RECT_LIGHT_SAMPLES: i32 = 4;
 
     /// Workgroup sizes: the 2D kernels' side (image and photon-map
@@ -363,7 +371,9 @@ shared_structs! {
         /// sky: the radius of the ball its photons are aimed at (`position`
         /// its centre)
         pub ball_radius: f32,
-        pub _pad1: f32,
+        /// sky: where its map starts in the asset texels (SKY_MAP_NONE:
+        /// a constant radiance)
+        pub map_texel: u32,
     }
 
     "Material" =>
@@ -768,6 +778,8 @@ const _: () = {
     assert!(offset_of!(GpuBvhNode, count) == 28 && size_of::<GpuBvhNode>() == 32);
     assert!(offset_of!(GpuTriangle, v1) == 16 && offset_of!(GpuTriangle, v2) == 32);
     assert!(offset_of!(GpuTriangleNormals, n1) == 16 && offset_of!(GpuTriangleNormals, n2) == 32);
+    // A sky map's shadow rays split the grid's columns between two strategies.
+    assert!(RECT_LIGHT_SAMPLES % 2 == 0);
 };
 
 /// The pipelines' specialization constants, written once: field i is

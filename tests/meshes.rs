@@ -94,7 +94,7 @@ fn the_bvh_finds_what_every_triangle_finds() {
         );
         let gpu = GpuScene::new(&scene, 0.0, 1.0, 1).unwrap();
         let texels = mesh::pack(scene.meshes());
-        let tracer = SceneTracer::new(&gpu).with_meshes(&texels);
+        let tracer = SceneTracer::new(&gpu).with_assets(&texels);
         let prim = gpu.primitives()[0];
         let first = MeshLayout::of(scene.meshes()).first_triangles[0];
         let (centre, size) = (0.5 * (lo + hi), (hi - lo).max_element());
@@ -184,10 +184,7 @@ fn irradiance(scene: &Scene, passes: u32) -> Vec<[f32; 4]> {
     };
     validated(|ctx| {
         let mut renderer = Renderer::new(ctx, scene, &settings).unwrap();
-        let mut frame = None;
-        for _ in 0..passes {
-            frame = Some(renderer.render().unwrap());
-        }
+        let frame = renderer.render_passes(caustics::Budget::passes(passes), |_| true);
         frame.unwrap().radiance
     })
 }
@@ -317,7 +314,7 @@ fn gpu_photon_map_matches_the_cpu_reference_on_meshes() {
         };
         let (gpu, gpu_scene, params, cells) = common::gpu_photon_pass(&scene, &settings);
         let texels = mesh::pack(scene.meshes());
-        let tracer = SceneTracer::new(&gpu_scene).with_meshes(&texels);
+        let tracer = SceneTracer::new(&gpu_scene).with_assets(&texels);
         let cpu = trace_photon_map_through(&tracer, &gpu_scene, &params, &cells);
         let close = common::agreeing_photons(&gpu, &cpu);
         let stored = cpu.iter().filter(|p| p.is_stored()).count();

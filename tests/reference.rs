@@ -110,6 +110,24 @@ fn pool_under_sky() -> Scene {
     scene.lights.push(caustics::scene::Light::Sky {
         radiance: 0.4,
         color: glam::Vec3::new(0.8, 0.9, 1.0),
+        map: None,
+        rotation: 0.0,
+        ball_centre: glam::Vec3::ZERO,
+        ball_radius: 1.0,
+    });
+    scene.fit_sun_discs();
+    scene
+}
+
+/// The built-in pool under a sky map (a bright patch, ground below the
+/// horizon) besides its point light.
+fn pool_under_sky_map() -> Scene {
+    let mut scene = Scene::pool(LightChoice::Point);
+    scene.lights.push(caustics::scene::Light::Sky {
+        radiance: 0.05,
+        color: glam::Vec3::ONE,
+        map: Some(std::sync::Arc::new(common::test_sky_map(0.2))),
+        rotation: 2.0,
         ball_centre: glam::Vec3::ZERO,
         ball_radius: 1.0,
     });
@@ -119,7 +137,7 @@ fn pool_under_sky() -> Scene {
 
 #[test]
 fn gpu_image_matches_the_cpu_reference_gather() {
-    use caustics::reference::render_image;
+    use caustics::reference::{render_image_through, SceneTracer};
     let orthographic_pool = {
         let mut scene = Scene::pool(LightChoice::Point);
         scene.camera = caustics::scene::Camera::Orthographic {
@@ -183,6 +201,14 @@ fn gpu_image_matches_the_cpu_reference_gather() {
             Kernel::Cone,
             Output::Radiance,
         ),
+        // A sky map's: drawn from the map and cosine-weighted.
+        (
+            "pool-sky-map",
+            pool_under_sky_map(),
+            2,
+            Kernel::Box,
+            Output::Radiance,
+        ),
     ];
     for (light, scene, depth, kernel, output) in cases {
         let settings = Settings {
@@ -205,7 +231,9 @@ fn gpu_image_matches_the_cpu_reference_gather() {
             let modes = renderer.gather_constants();
             (frame, map, *renderer.gpu_scene(), params, modes)
         });
-        let cpu = render_image(&gpu_scene, &params, &modes, &map);
+        let assets = caustics::scene::assets::pack(&scene);
+        let tracer = SceneTracer::new(&gpu_scene).with_assets(&assets);
+        let cpu = render_image_through(tracer, &params, &modes, &map);
         let mut worst = 0.0f32;
         let mut within = 0;
         for (g, c) in frame.radiance.iter().zip(&cpu) {

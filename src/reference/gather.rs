@@ -33,8 +33,19 @@ pub fn render_image(
     modes: &GatherConstants,
     photons: &[Photon],
 ) -> Vec<[f32; 4]> {
+    render_image_through(SceneTracer::new(scene), params, modes, photons)
+}
+
+/// `render_image` through `tracer`'s scene (its meshes and sky maps too).
+pub fn render_image_through(
+    tracer: SceneTracer<'_>,
+    params: &GatherParams,
+    modes: &GatherConstants,
+    photons: &[Photon],
+) -> Vec<[f32; 4]> {
+    let scene = tracer.scene;
     let pass = CameraPass {
-        tracer: SceneTracer::new(scene),
+        tracer,
         scene,
         params,
         modes,
@@ -82,6 +93,36 @@ impl CameraPass<'_> {
         !self.tracer.occluded(from, to)
     }
 
+    /// `sky_map_irradiance` in glsl/shading.glsl, pass 0: the cells'
+    /// centres, map and cosine-weighted directions in alternate columns,
+    /// each weighted by the balance heuristic.
+    fn sky_map_irradiance(&self, map: u32, from: Vec3, n: Vec3, reach: f32) -> Vec3 {
+        let samples = RECT_LIGHT_SAMPLES;
+        let columns = samples / 2;
+        let each = (samples * columns) as f32;
+        let mut e = Vec3::ZERO;
+        for i in 0..samples {
+            for j in 0..samples {
+                let s = (Vec2::new((j / 2) as f32, i as f32) + 0.5)
+                    / Vec2::new(columns as f32, samples as f32);
+                let (direction, radiance, pdf) = if j % 2 == 0 {
+                    let sky = sky_map::sample(self.tracer.assets, map, s);
+                    (sky.direction, sky.radiance, sky.pdf)
+                } else {
+                    let d = super::photon::cosine_hemisphere(n, s.x, s.y);
+                    let (radiance, pdf) = sky_map::lookup(self.tracer.assets, map, d);
+                    (d, radiance, pdf)
+                };
+                let cos_theta = n.dot(direction);
+                let weight = each * (pdf + cos_theta.max(0.0) / PI);
+                if cos_theta > 0.0 && weight > 0.0 && self.visible(from, from + reach * direction) {
+                    e += radiance * (cos_theta / weight);
+                }
+            }
+        }
+        e
+    }
+
     /// Direct irradiance by shadow rays (none when the photons carry it).
     fn direct(&self, p: Vec3, n: Vec3) -> Vec3 {
         let mut e = Vec3::ZERO;
@@ -99,6 +140,11 @@ impl CameraPass<'_> {
                 if cos_theta > 0.0 && self.visible(from, from + reach * w) {
                     e += v3(light.emission) * cos_theta;
                 }
+                continue;
+            }
+            if light.kind == LIGHT_SKY && light.map_texel != SKY_MAP_NONE {
+                let reach = 2.0 * (light.ball_radius + (light_pos - p).length());
+                e += v3(light.emission) * self.sky_map_irradiance(light.map_texel, from, n, reach);
                 continue;
             }
             if light.kind == LIGHT_SKY {
@@ -178,7 +224,7 @@ impl CameraPass<'_> {
         let mut diffuse = Vec::new();
         while let Some((o, d, weight, level, spectral)) = stack.pop() {
             let Some(hit) = self.tracer.intersect(o, d, 1.0e30) else {
-                radiance += weight * escaped_radiance(self.scene, d);
+                radiance += weight * escaped_radiance(&self.tracer, d);
                 continue;
             };
             let kind = self.tracer.material_kind(&hit);

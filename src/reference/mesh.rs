@@ -45,7 +45,7 @@ fn node_span(o: Vec3, inv: Vec3, lo: Vec3, hi: Vec3) -> (f32, f32) {
 
 impl SceneTracer<'_> {
     fn mesh_vec3(&self, texel: u32) -> Vec3 {
-        let t = self.meshes[texel as usize];
+        let t = self.assets[texel as usize];
         Vec3::new(
             f32::from_bits(t[0]),
             f32::from_bits(t[1]),
@@ -107,8 +107,8 @@ impl SceneTracer<'_> {
         };
         while node != BVH_END {
             let (na, nb) = (
-                self.meshes[(NODE_TEXELS * node) as usize],
-                self.meshes[(NODE_TEXELS * node + 1) as usize],
+                self.assets[(NODE_TEXELS * node) as usize],
+                self.assets[(NODE_TEXELS * node + 1) as usize],
             );
             let (enter, exit) = node_span(o, inv, bits(na), bits(nb));
             let hit = enter <= exit && exit > 0.0 && enter < t;

@@ -9,7 +9,8 @@ use crate::scene::layout::*;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-use crate::abi::{MARCH_MIN_STEP, ROOT_TOLERANCE, SURFACE_EPSILON, WAVELENGTH_SALT};
+use crate::abi::{MARCH_MIN_STEP, ROOT_TOLERANCE, SKY_MAP_NONE, SURFACE_EPSILON, WAVELENGTH_SALT};
+use crate::scene::sky_map;
 const MARCH_STEPS: usize = crate::abi::MARCH_STEPS as usize;
 const REFINE_STEPS: usize = crate::abi::REFINE_STEPS as usize;
 
@@ -114,7 +115,8 @@ pub(super) fn sun_ray_direction(light: &GpuLight, u: Vec2) -> Vec3 {
 }
 
 /// `escaped_radiance` in glsl/scene.glsl.
-pub(super) fn escaped_radiance(scene: &GpuScene, d: Vec3) -> Vec3 {
+pub(super) fn escaped_radiance(tracer: &SceneTracer<'_>, d: Vec3) -> Vec3 {
+    let scene = tracer.scene;
     let mut l = v3(scene.sky_radiance);
     for light in scene.lights() {
         if light.kind == LIGHT_SUN
@@ -123,7 +125,9 @@ pub(super) fn escaped_radiance(scene: &GpuScene, d: Vec3) -> Vec3 {
         {
             l += v3(light.emission) / light.cone_solid_angle;
         }
-        if light.kind == LIGHT_SKY && d.z > 0.0 {
+        if light.kind == LIGHT_SKY && light.map_texel != SKY_MAP_NONE {
+            l += v3(light.emission) * sky_map::lookup(tracer.assets, light.map_texel, d).0;
+        } else if light.kind == LIGHT_SKY && d.z > 0.0 {
             l += v3(light.emission);
         }
     }

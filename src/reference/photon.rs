@@ -103,9 +103,23 @@ pub fn trace_photon_through(
         }
     } else if light.kind == LIGHT_SKY {
         let u = emission_pair(light, j as u32, index, params.seed, 0);
-        let sin_t = (1.0 - u.x * u.x).max(0.0).sqrt();
-        let phi = 2.0 * PI * u.y;
-        let toward = Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), u.x);
+        let toward = if light.map_texel != SKY_MAP_NONE {
+            let sky = sky_map::sample(tracer.assets, light.map_texel, u);
+            if sky.pdf <= 0.0 {
+                return Photon {
+                    position: [SENTINEL_COORD; 3],
+                    flags: PhotonFate::Escaped as u32,
+                    power: [0.0; 3],
+                    direction: encode_direction(-sky.direction),
+                };
+            }
+            power *= sky.radiance / sky.pdf;
+            sky.direction
+        } else {
+            let sin_t = (1.0 - u.x * u.x).max(0.0).sqrt();
+            let phi = 2.0 * PI * u.y;
+            Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), u.x)
+        };
         let at = emission_pair(light, j as u32, index, params.seed, 1);
         let (r, a) = (at.x.sqrt() * light.ball_radius, 2.0 * PI * at.y);
         let t = if toward.x.abs() < 0.9 {

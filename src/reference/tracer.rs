@@ -27,8 +27,8 @@ pub struct SceneTracer<'a> {
     pub(super) scene: &'a GpuScene,
     /// The simulated water's grid buffer (header, then control points).
     grid: Option<&'a [f32]>,
-    /// The mesh texels (`scene::mesh::pack`) as the device holds them.
-    pub(super) meshes: &'a [[u32; 4]],
+    /// The asset texels (`scene::assets::pack`) as the device holds them.
+    pub(super) assets: &'a [[u32; 4]],
 }
 
 /// Slab test against the box [lo, hi]: the ray's (t_enter, t_exit).
@@ -43,14 +43,14 @@ impl<'a> SceneTracer<'a> {
         Self {
             scene,
             grid: None,
-            meshes: &[],
+            assets: &[],
         }
     }
 
-    /// With the scene's meshes, packed as the device holds them
-    /// (`scene::mesh::pack`).
-    pub fn with_meshes(mut self, texels: &'a [u8]) -> Self {
-        self.meshes = bytemuck::cast_slice(texels);
+    /// With the scene's meshes and sky maps, packed as the device holds
+    /// them (`scene::assets::pack`).
+    pub fn with_assets(mut self, texels: &'a [u8]) -> Self {
+        self.assets = bytemuck::cast_slice(texels);
         self
     }
 
@@ -60,7 +60,7 @@ impl<'a> SceneTracer<'a> {
         Self {
             scene,
             grid: Some(grid),
-            meshes: &[],
+            assets: &[],
         }
     }
 

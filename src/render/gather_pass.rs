@@ -72,7 +72,7 @@ pub struct GatherTargets<'a> {
     pub image: &'a StorageImage,
     /// The simulated water's current grid (a placeholder without one).
     pub water_grid: &'a Buffer,
-    pub meshes: &'a Buffer,
+    pub assets: &'a Buffer,
     pub gather_counts: &'a Buffer,
     /// SPPM's per-pixel statistics (`PixelStatistics`).
     pub pixel_stats: &'a Buffer,
@@ -174,7 +174,7 @@ impl GatherPass {
                         ("PixelStats", Binding::Buffer(targets.pixel_stats)),
                         ("scene_texels", Binding::Texels(targets.scene)),
                         ("water_grid", Binding::Texels(targets.water_grid)),
-                        ("mesh_texels", Binding::Texels(targets.meshes)),
+                        ("asset_texels", Binding::Texels(targets.assets)),
                     ],
                     bytemuck::bytes_of(params),
                 );
@@ -332,7 +332,7 @@ impl Stages {
                 ("Queue", Binding::Buffer(&self.queue)),
                 ("scene_texels", Binding::Texels(targets.scene)),
                 ("water_grid", Binding::Texels(targets.water_grid)),
-                ("mesh_texels", Binding::Texels(targets.meshes)),
+                ("asset_texels", Binding::Texels(targets.assets)),
             ],
             push,
         );
@@ -357,7 +357,7 @@ impl Stages {
                     ("DirectResults", Binding::Buffer(&self.direct_results)),
                     ("scene_texels", Binding::Texels(targets.scene)),
                     ("water_grid", Binding::Texels(targets.water_grid)),
-                    ("mesh_texels", Binding::Texels(targets.meshes)),
+                    ("asset_texels", Binding::Texels(targets.assets)),
                 ],
                 push,
             );
@@ -382,7 +382,7 @@ impl Stages {
                 ("PixelStats", Binding::Buffer(targets.pixel_stats)),
                 ("scene_texels", Binding::Texels(targets.scene)),
                 ("water_grid", Binding::Texels(targets.water_grid)),
-                ("mesh_texels", Binding::Texels(targets.meshes)),
+                ("asset_texels", Binding::Texels(targets.assets)),
             ],
             push,
         );

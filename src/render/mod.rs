@@ -94,9 +94,9 @@ pub struct Renderer {
     water_sim: Option<water_sim::WaterSim>,
     /// What the passes bind as the water grid without a simulation.
     no_water_grid: Buffer,
-    /// The meshes' BVH nodes, triangles and normals (`scene::mesh::pack`;
-    /// one zero texel without meshes), uploaded once.
-    meshes: Buffer,
+    /// The meshes' BVH nodes, triangles and normals, then the sky maps
+    /// (`scene::assets::pack`; one zero texel without either), uploaded once.
+    assets: Buffer,
     emitted_power: [f32; 3],
     gather_radius: f32,
     sort_axis: u32,
@@ -196,13 +196,13 @@ impl Renderer {
         // and the readback's.
         let timestamp_count = stages::timestamp_capacity(&gather_pass);
         let (water_sim, no_water_grid) = water_grids(ctx, scene, settings)?;
-        let meshes = mesh_buffer(ctx, scene)?;
+        let assets = asset_buffer(ctx, scene)?;
         let mut renderer = Self {
             settings: settings.clone(),
             water: scene.water.clone(),
             water_sim,
             no_water_grid,
-            meshes,
+            assets,
             emitted_power: scene.emitted_power().into(),
             gather_radius,
             sort_axis: scene.sort_axis(),
@@ -389,38 +389,39 @@ fn water_grids(
     Ok((sim, placeholder))
 }
 
-/// The scene's meshes on the device, through a staging buffer made for the
-/// one upload; refused when the device cannot index them as texels.
-fn mesh_buffer(ctx: &Arc<Context>, scene: &Scene) -> Result<Buffer> {
-    let layout = crate::scene::mesh::MeshLayout::of(scene.meshes());
-    if layout.triangles_texel / 2 >= crate::abi::BVH_END {
+/// The scene's meshes and sky maps on the device, through a staging buffer
+/// made for the one upload; refused when the device cannot index them as
+/// texels.
+fn asset_buffer(ctx: &Arc<Context>, scene: &Scene) -> Result<Buffer> {
+    let layout = crate::scene::assets::AssetLayout::of(scene);
+    let nodes = layout.meshes.triangles_texel / 2;
+    if nodes >= crate::abi::BVH_END {
         return Err(Error::InvalidSettings(format!(
-            "the scene's meshes have {} BVH nodes, more than the {} a link can name; use \
+            "the scene's meshes have {nodes} BVH nodes, more than the {} a link can name; use \
              meshes with fewer triangles",
-            layout.triangles_texel / 2,
             crate::abi::BVH_END
         )));
     }
-    let texels = layout.texel_count();
+    let texels = layout.texel_count;
     let limit = ctx.info().max_texel_buffer_elements;
     if texels > limit {
         return Err(Error::InvalidSettings(format!(
-            "the scene's meshes take {texels} texels, more than {} can index ({limit}); use \
-             meshes with fewer triangles",
+            "the scene's meshes and sky maps take {texels} texels, more than {} can index \
+             ({limit}); use meshes with fewer triangles or smaller sky maps",
             ctx.info().name
         )));
     }
-    let bytes = crate::scene::mesh::pack(scene.meshes());
+    let bytes = crate::scene::assets::pack(scene);
     let buffer = Buffer::with_texel_view(
         ctx,
-        "meshes",
+        "assets",
         bytes.len() as u64,
         BufferUsage::TRANSFER_DST,
         TexelFormat::Rgba32Uint,
     )?;
     let mut staging = Buffer::new(
         ctx,
-        "mesh upload",
+        "asset upload",
         bytes.len() as u64,
         BufferUsage::TRANSFER_SRC,
         MemoryKind::Upload,

@@ -97,7 +97,7 @@ impl Renderer {
                 ("EmitCells", Binding::Buffer(&self.emit_buffer)),
                 ("scene_texels", Binding::Texels(&self.scene_buffer)),
                 ("water_grid", Binding::Texels(self.water_grid_buffer())),
-                ("mesh_texels", Binding::Texels(&self.meshes)),
+                ("asset_texels", Binding::Texels(&self.assets)),
             ],
             bytemuck::bytes_of(&params),
         );
@@ -174,7 +174,7 @@ impl Renderer {
             cell_starts: &self.map.cell_starts,
             image: &self.frame.image,
             water_grid: self.water_grid_buffer(),
-            meshes: &self.meshes,
+            assets: &self.assets,
             gather_counts: &self.frame.gather_counts,
             pixel_stats: &self.frame.pixel_stats,
         };

@@ -3,7 +3,7 @@
 //! and padding mirror the GLSL exactly; tests/layout.rs checks the offsets
 //! against the compiled SPIR-V.
 
-use super::mesh::MeshLayout;
+use super::assets::AssetLayout;
 use super::{Camera, Ior, Light, Material, Scene, Shape};
 use bytemuck::Zeroable;
 use glam::Vec3;
@@ -96,8 +96,10 @@ impl GpuScene {
 
         let ranges = photon_ranges(&scene.lights, photon_count);
         gpu.light_count = scene.lights.len() as u32;
+        let assets = AssetLayout::of(scene);
         for (j, light) in scene.lights.iter().enumerate() {
             gpu.lights[j] = gpu_light(light, ranges[j], ranges[j + 1]);
+            gpu.lights[j].map_texel = assets.light_maps[j];
         }
 
         let mut dispersions = 0;
@@ -114,7 +116,7 @@ impl GpuScene {
         {
             g.weight = [w[0], w[1], w[2]];
         }
-        gpu.add_primitives(scene);
+        gpu.add_primitives(scene, &assets);
 
         if let Some(water) = &scene.water {
             gpu.has_water = 1;
@@ -153,10 +155,10 @@ impl GpuScene {
     }
 
     /// The surfaces, each convex shape's planes after the last one's, each
-    /// mesh's root where [`MeshLayout`] puts it.
-    fn add_primitives(&mut self, scene: &Scene) {
+    /// mesh's root where [`AssetLayout`] puts it.
+    fn add_primitives(&mut self, scene: &Scene, assets: &AssetLayout) {
         self.primitive_count = scene.surfaces.len() as u32;
-        let meshes = MeshLayout::of(scene.meshes());
+        let meshes = &assets.meshes;
         self.mesh_triangles_texel = meshes.triangles_texel;
         self.mesh_normals_texel = meshes.normals_texel;
         let mut roots = meshes.roots.iter();
@@ -509,10 +511,22 @@ fn gpu_light(light: &Light, begin: u32, end: u32) -> GpuLight {
         Light::Sky {
             radiance,
             color,
+            map,
             ball_centre,
             ball_radius,
+            ..
         } => {
             g.kind = LIGHT_SKY;
+            // Where its map starts is the asset layout's to say.
+            if map.is_some() {
+                // The shader multiplies by L / pdf of each photon's
+                // direction: E[L / pdf] is the map's integral.
+                g.photon_power = if end > begin {
+                    (light.area() * *radiance * *color / (end - begin) as f32).into()
+                } else {
+                    [0.0; 3]
+                };
+            }
             g.position = (*ball_centre).into();
             g.ball_radius = *ball_radius;
             g.normal = [0.0, 0.0, 1.0];

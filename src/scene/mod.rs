@@ -3,12 +3,14 @@
 //! ([`Scene::pool`], the paper's water pool) or read from a TOML file
 //! ([`file`]); uploaded to the GPU as one [`GpuScene`].
 
+pub mod assets;
 mod convex;
 pub mod emission;
 pub mod file;
 pub mod layout;
 pub mod mesh;
 pub mod simulation;
+pub mod sky_map;
 mod waves;
 
 pub use crate::spectrum::Ior;
@@ -17,6 +19,7 @@ pub use layout::{GpuCamera, GpuLight, GpuMaterial, GpuPrimitive, GpuScene, GpuWa
 pub use layout::{MAX_LIGHTS, MAX_MATERIALS, MAX_PRIMITIVES, MAX_WAVES, SCENE_TEXEL_BYTES};
 pub use mesh::Mesh;
 pub use simulation::{Drop, Rain, Simulation};
+pub use sky_map::SkyMap;
 pub use waves::{angular_frequency, Wave, GRAVITY};
 
 use glam::{Vec2, Vec3};
@@ -78,13 +81,18 @@ pub enum Light {
         disc_radius: f32,
     },
     /// The sky as a light: a constant radiance from every direction above
-    /// the horizon. Its photons come from every such direction through a
-    /// disc across it that covers the ball around the scene
-    /// (`Scene::fit_sun_discs`).
+    /// the horizon, or a map's radiance from every direction. Its photons
+    /// come from every such direction through a disc across it that covers
+    /// the ball around the scene (`Scene::fit_sun_discs`).
     Sky {
-        /// W/(m²·sr) (per channel, times `color`).
+        /// W/(m²·sr) (per channel, times `color`); with a map, the scale
+        /// its texels are multiplied by.
         radiance: f32,
         color: Vec3,
+        /// An equirectangular map, turned by `rotation` (radians about +z;
+        /// see `sky_map`).
+        map: Option<std::sync::Arc<SkyMap>>,
+        rotation: f32,
         ball_centre: Vec3,
         ball_radius: f32,
     },
@@ -105,10 +113,16 @@ impl Light {
                 irradiance, color, ..
             } => irradiance * self.area() * *color,
             // Through a disc of the ball's cross-section from each of the
-            // hemisphere's 2π sr.
+            // hemisphere's 2π sr, or of the map's directions.
             Light::Sky {
-                radiance, color, ..
-            } => radiance * self.area() * 2.0 * PI * *color,
+                radiance,
+                color,
+                map,
+                ..
+            } => {
+                let integral = map.as_ref().map_or(Vec3::splat(2.0 * PI), |m| m.integral());
+                radiance * self.area() * integral * *color
+            }
         }
     }
 

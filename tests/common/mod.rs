@@ -216,3 +216,50 @@ pub fn gpu_photon_pass(
         )
     })
 }
+
+/// A 64 × 32 sky map that varies with azimuth and height and holds a small
+/// bright patch (the map's importance sampling has something to find),
+/// below the horizon `ground` (W/(m²·sr)) in a gradient.
+pub fn test_sky_map(ground: f32) -> caustics::scene::SkyMap {
+    use glam::Vec3;
+    let (w, h) = (64u32, 32u32);
+    let radiance = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let phi = std::f32::consts::PI * (1.0 - 2.0 * (x as f32 + 0.5) / w as f32);
+            if y >= h / 2 {
+                Vec3::new(1.0, 0.8, 0.6) * ground * (1.0 + 0.5 * phi.cos())
+            } else if (20..22).contains(&x) && (9..11).contains(&y) {
+                Vec3::new(60.0, 55.0, 40.0)
+            } else {
+                let height = 1.0 - y as f32 / (h / 2) as f32;
+                Vec3::new(0.4, 0.6, 1.0) * (1.0 + 0.6 * phi.cos() + 0.3 * (2.0 * phi).sin())
+                    + Vec3::splat(0.8 * height)
+            }
+        })
+        .collect();
+    caustics::scene::SkyMap::new(w, h, radiance).unwrap()
+}
+
+/// The irradiance a horizontal floor with nothing above it receives from
+/// `map` times `scale`, per channel, exactly (f64): each texel above the
+/// horizon times ∫ cos θ dω over its patch, Δφ (sin² θ₁ − sin² θ₀) / 2.
+pub fn floor_irradiance_under(map: &caustics::scene::SkyMap, scale: f64) -> [f64; 3] {
+    let mut e = [0.0f64; 3];
+    let (w, h) = (map.width as usize, map.height as usize);
+    for r in 0..h / 2 {
+        let (t0, t1) = (
+            std::f64::consts::PI * r as f64 / h as f64,
+            std::f64::consts::PI * (r + 1) as f64 / h as f64,
+        );
+        let patch =
+            2.0 * std::f64::consts::PI / w as f64 * 0.5 * (t1.sin().powi(2) - t0.sin().powi(2));
+        for c in 0..w {
+            let l = map.radiance[r * w + c];
+            for (k, v) in [l.x, l.y, l.z].iter().enumerate() {
+                e[k] += scale * *v as f64 * patch;
+            }
+        }
+    }
+    e
+}

@@ -63,6 +63,11 @@ pub(super) struct LightSpec {
     pub(super) illuminance: Option<NonNegative>,
     /// sun: a black body's colour, K, instead of `color`
     pub(super) temperature: Option<Positive>,
+    /// sky: an equirectangular map, relative to the scene file; degrees
+    /// about +z; the factor its texels are multiplied by
+    pub(super) file: Option<String>,
+    pub(super) rotation: Option<Finite>,
+    pub(super) scale: Option<NonNegative>,
 }
 
 #[derive(Deserialize)]

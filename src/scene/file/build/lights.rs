@@ -3,12 +3,15 @@
 use super::{Built, Fields};
 use crate::scene::file::spec::*;
 use crate::scene::file::values::*;
-use crate::scene::Light;
+use crate::scene::{Light, SkyMap};
 use glam::Vec3;
 use std::f32::consts::PI;
+use std::path::Path;
+use std::sync::Arc;
 use toml::Spanned;
 
-pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Light> {
+/// `base`: the folder the light's `file` is relative to.
+pub(super) fn build_light(light: &Spanned<LightSpec>, field: String, base: &Path) -> Built<Light> {
     let l = light.get_ref();
     let fields = Fields {
         span: light.span(),
@@ -20,15 +23,7 @@ pub(super) fn build_light(light: &Spanned<LightSpec>, field: String) -> Built<Li
     reject_all_but(&fields, l, kind_fields(l.kind))?;
     let light = match l.kind {
         LightKind::Sun => build_sun(l, &fields, color)?,
-        LightKind::Sky => {
-            // The ball its photons aim at is fitted to the scene later.
-            Light::Sky {
-                radiance: fields.require("radiance", l.radiance)?.0,
-                color,
-                ball_centre: Vec3::ZERO,
-                ball_radius: 1.0,
-            }
-        }
+        LightKind::Sky => build_sky(l, &fields, color, base)?,
         LightKind::Point => {
             let intensity = match (l.intensity, l.power) {
                 (Some(i), None) => i.0,
@@ -94,7 +89,7 @@ fn kind_fields(kind: LightKind) -> &'static [&'static str] {
             "illuminance",
             "temperature",
         ],
-        LightKind::Sky => &["radiance"],
+        LightKind::Sky => &["radiance", "file", "rotation", "scale"],
     }
 }
 
@@ -118,6 +113,9 @@ fn reject_all_but(fields: &Fields<'_>, l: &LightSpec, keep: &[&str]) -> Built<()
         ("size", l.size.is_some()),
         ("radiance", l.radiance.is_some()),
         ("power", l.power.is_some()),
+        ("file", l.file.is_some()),
+        ("rotation", l.rotation.is_some()),
+        ("scale", l.scale.is_some()),
     ];
     fields.reject_all_but(&present, keep)
 }
@@ -195,6 +193,46 @@ fn build_sun(l: &LightSpec, fields: &Fields<'_>, color: Vec3) -> Built<Light> {
         color,
         disc_centre: Vec3::ZERO,
         disc_radius: 1.0,
+    })
+}
+
+/// A sky: a constant `radiance` above the horizon, or an equirectangular
+/// OpenEXR map `file` (relative to the scene file) over the whole sphere,
+/// turned `rotation` degrees about +z and its texels times `scale`. The
+/// ball its photons aim at is fitted to the scene later.
+fn build_sky(l: &LightSpec, fields: &Fields<'_>, color: Vec3, base: &Path) -> Built<Light> {
+    let (radiance, map, rotation) = match (&l.file, l.radiance) {
+        (None, Some(radiance)) => {
+            if l.rotation.is_some() || l.scale.is_some() {
+                return Err(fields.invalid(
+                    "`rotation` and `scale` are a sky map's; give the map as `file`, or drop them"
+                        .into(),
+                ));
+            }
+            (radiance.0, None, 0.0)
+        }
+        (Some(file), None) => {
+            let (file_field, shown) = fields.file_field(file);
+            let map = SkyMap::load(&base.join(file))
+                .map_err(|e| file_field.invalid(format!("{shown}: {e}")))?;
+            let rotation = l.rotation.map_or(0.0, |r| r.0.to_radians());
+            (l.scale.map_or(1.0, |s| s.0), Some(Arc::new(map)), rotation)
+        }
+        _ => {
+            return Err(fields.invalid(
+                "give the sky as a constant `radiance` (W/(m²·sr)) or as a map `file` (an \
+                 equirectangular .exr), one of the two"
+                    .into(),
+            ))
+        }
+    };
+    Ok(Light::Sky {
+        radiance,
+        color,
+        map,
+        rotation,
+        ball_centre: Vec3::ZERO,
+        ball_radius: 1.0,
     })
 }
 

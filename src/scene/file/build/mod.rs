@@ -26,6 +26,9 @@ pub(super) struct Invalid {
 
 pub(super) type Built<T> = Result<T, Invalid>;
 
+/// The most characters of a file's name that a message shows.
+const SHOWN_PATH_CHARS: usize = 120;
+
 /// Checks a table's kind-specific fields: those the kind needs are present,
 /// and none belongs to another kind.
 #[derive(Clone)]
@@ -51,6 +54,20 @@ impl Fields<'_> {
 
     fn require_ref<'v, T>(&self, name: &str, value: Option<&'v T>) -> Built<&'v T> {
         value.ok_or_else(|| self.invalid(format!("a {} {} needs `{name}`", self.kind, self.what)))
+    }
+
+    /// The table's `file` field, for messages about the file it names, and
+    /// the name as they show it (cut short past SHOWN_PATH_CHARS).
+    fn file_field(&self, file: &str) -> (Fields<'_>, String) {
+        let mut shown: String = file.chars().take(SHOWN_PATH_CHARS).collect();
+        if shown.len() < file.len() {
+            shown.push('…');
+        }
+        let field = Fields {
+            field: format!("{}.file", self.field),
+            ..self.clone()
+        };
+        (field, shown)
     }
 
     /// `present`: (name, given?) of every kind-specific field of the table;
@@ -89,7 +106,7 @@ pub(super) fn build(spec: SceneSpec, base: &Path) -> Built<SceneFile> {
         .light
         .iter()
         .enumerate()
-        .map(|(i, l)| build_light(l, format!("light[{i}]")))
+        .map(|(i, l)| build_light(l, format!("light[{i}]"), base))
         .collect::<Result<Vec<_>, _>>()?;
     if lights.is_empty() {
         return Err(Invalid {

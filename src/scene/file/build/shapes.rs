@@ -100,9 +100,6 @@ pub(super) fn build_shape(
     Ok(shape)
 }
 
-/// The most characters of a mesh file's name that a message shows.
-const SHOWN_PATH_CHARS: usize = 120;
-
 /// A `mesh`: its file read, placed by its transform, checked, its BVH built.
 fn build_mesh(fields: &Fields<'_>, s: &SurfaceSpec, base: &Path) -> Built<Mesh> {
     reject_all_but(
@@ -111,14 +108,7 @@ fn build_mesh(fields: &Fields<'_>, s: &SurfaceSpec, base: &Path) -> Built<Mesh> 
         &["file", "smooth", "scale", "rotate", "translate", "matrix"],
     )?;
     let file = fields.require_ref("file", s.file.as_ref())?;
-    let mut shown: String = file.chars().take(SHOWN_PATH_CHARS).collect();
-    if shown.len() < file.len() {
-        shown.push('…');
-    }
-    let file_field = Fields {
-        field: format!("{}.file", fields.field),
-        ..fields.clone()
-    };
+    let (file_field, shown) = fields.file_field(file);
     let transform = mesh_transform(fields, s)?;
     let shading = if s.smooth.unwrap_or(true) {
         Shading::Smooth
