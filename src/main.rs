@@ -32,12 +32,16 @@ enum Command {
     /// Add the films of a render's parts (`render --part K/N --film F`)
     /// into one image (and, for complete pppm parts, one film).
     Merge(cli::merge::MergeArgs),
+    /// Open a window that shows the render refining: orbit and zoom with
+    /// the mouse, Space plays the water, P a screenshot, Esc quits.
+    View(cli::view::ViewArgs),
 }
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "warn,winit=error".into()),
         )
         .with_writer(std::io::stderr)
         .init();
@@ -57,6 +61,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => cli::bench::bench(&args),
         Command::Animate(args) => cli::animate::animate(&args),
         Command::Merge(args) => cli::merge::merge(&args),
+        Command::View(args) => cli::view::view(&args),
     };
     result.unwrap_or_else(|e| {
         let code = match e.downcast_ref::<caustics::Error>() {

@@ -183,7 +183,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<ExitCode> {
     let mut gif_out = args.gif.as_deref().map(PendingOutput::gif).transpose()?;
     let ctx = Context::new(&ContextOptions {
         validation: r.validate,
-        device_name: None,
+        ..Default::default()
     })?;
     let log = ctx.validation_log();
     let budget = r.budget();

@@ -249,7 +249,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
 
     let ctx = Context::new(&ContextOptions {
         validation: args.validate,
-        device_name: None,
+        ..Default::default()
     })?;
     let log = ctx.validation_log();
     let mut bar: Option<ProgressBar> = None;

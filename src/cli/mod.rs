@@ -6,6 +6,7 @@ pub mod devices;
 pub mod interrupt;
 pub mod merge;
 pub mod render;
+pub mod view;
 
 use caustics::gpu::ValidationLog;
 use std::process::ExitCode;

@@ -200,7 +200,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<ExitCode> {
 
     let ctx = Context::new(&ContextOptions {
         validation: args.validate,
-        device_name: None,
+        ..Default::default()
     })?;
     let log = ctx.validation_log();
     let mut outputs = Outputs {

@@ -10,8 +10,8 @@ use ash::vk;
 
 /// A command buffer being recorded. Only `Context::submit_and_wait` makes one.
 pub struct Recorder<'a> {
-    ctx: &'a Context,
-    cmd: vk::CommandBuffer,
+    pub(super) ctx: &'a Context,
+    pub(super) cmd: vk::CommandBuffer,
 }
 
 impl Context {
@@ -22,6 +22,17 @@ impl Context {
     /// frame is (at least) two.
     pub fn submit_and_wait<R>(
         &self,
+        record: impl FnOnce(&mut Recorder<'_>) -> Result<R, GpuError>,
+    ) -> Result<R, GpuError> {
+        self.submit_with_semaphores_and_wait(&[], &[], record)
+    }
+
+    /// `submit_and_wait` with the submission waiting on `waits` and
+    /// signalling `signals` (presentation's acquire and present semaphores).
+    pub(super) fn submit_with_semaphores_and_wait<R>(
+        &self,
+        waits: &[vk::SemaphoreSubmitInfo<'_>],
+        signals: &[vk::SemaphoreSubmitInfo<'_>],
         record: impl FnOnce(&mut Recorder<'_>) -> Result<R, GpuError>,
     ) -> Result<R, GpuError> {
         let device = &self.device;
@@ -53,7 +64,10 @@ impl Context {
             device.reset_fences(&[submission.fence])
         })?;
         let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
+        let submit = [vk::SubmitInfo2::default()
+            .wait_semaphore_infos(waits)
+            .command_buffer_infos(&cmd_infos)
+            .signal_semaphore_infos(signals)];
         // SAFETY: `cmd` is executable and only this thread submits it.
         vk_check("vkQueueSubmit2", unsafe {
             device.queue_submit2(self.queue, &submit, submission.fence)

@@ -21,6 +21,10 @@ pub struct ContextOptions {
     /// `None` reads `CAUSTICS_DEVICE`; if that is unset too, the best device
     /// wins (discrete, then integrated, then virtual, then CPU).
     pub device_name: Option<String>,
+    /// Presentation to windows of this display (`gpu::present`): the
+    /// instance gets the display's surface extensions and the device
+    /// VK_KHR_swapchain.
+    pub presentation: Option<raw_window_handle::RawDisplayHandle>,
 }
 
 /// The device and everything that lives as long as it. Shared by `Arc`:
@@ -56,7 +60,13 @@ impl Context {
 
         // From here on, a failure must still destroy the instance: its
         // partial owner's Drop does that.
-        let partial = PartialInstance::create(&entry, options.validation, &log)?;
+        let surface_extensions = match options.presentation {
+            Some(display) => ash_window::enumerate_required_extensions(display)
+                .map_err(|r| GpuError::vulkan("vkEnumerateInstanceExtensionProperties", r))?,
+            None => &[],
+        };
+        let partial =
+            PartialInstance::create(&entry, options.validation, &log, surface_extensions)?;
         let wanted = options.device_name.clone().or_else(|| {
             std::env::var("CAUSTICS_DEVICE")
                 .ok()
@@ -88,7 +98,10 @@ impl Context {
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
-        let device_extensions = [ash::khr::push_descriptor::NAME.as_ptr()];
+        let mut device_extensions = vec![ash::khr::push_descriptor::NAME.as_ptr()];
+        if options.presentation.is_some() {
+            device_extensions.push(ash::khr::swapchain::NAME.as_ptr());
+        }
         let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
             .synchronization2(true)
             .maintenance4(true);
@@ -213,6 +226,19 @@ impl Context {
 
     pub(crate) fn instance(&self) -> &ash::Instance {
         &self.instance
+    }
+
+    pub(crate) fn entry(&self) -> &ash::Entry {
+        &self._entry
+    }
+
+    /// Waits until the queue has finished everything submitted.
+    pub(crate) fn wait_idle(&self) -> Result<(), GpuError> {
+        // SAFETY: the device is alive; the queue is only submitted to under
+        // the submission lock, which a caller of this does not hold.
+        vk_check("vkDeviceWaitIdle", unsafe {
+            self.device.device_wait_idle()
+        })
     }
 }
 

@@ -18,14 +18,16 @@ pub(super) struct PartialInstance {
 
 impl PartialInstance {
     /// An instance for Vulkan 1.3, with the validation layer (and
-    /// synchronization validation, and a messenger into `log`) if asked.
+    /// synchronization validation, and a messenger into `log`) if asked,
+    /// and a display's surface extensions.
     pub(super) fn create(
         entry: &ash::Entry,
         validation: bool,
         log: &std::sync::Arc<ValidationLog>,
+        surface_extensions: &[*const c_char],
     ) -> Result<Self, GpuError> {
         let mut layers: Vec<*const c_char> = Vec::new();
-        let mut extensions: Vec<*const c_char> = Vec::new();
+        let mut extensions: Vec<*const c_char> = surface_extensions.to_vec();
         if validation {
             // SAFETY: the entry (the loaded Vulkan loader) is alive.
             let available = unsafe { entry.enumerate_instance_layer_properties() }

@@ -9,6 +9,7 @@ mod conv;
 mod image;
 mod instance;
 mod pipeline;
+pub mod present;
 pub mod reflect;
 pub mod sync;
 mod timing;

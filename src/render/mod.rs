@@ -311,6 +311,15 @@ impl Renderer {
         self.upload_scene()
     }
 
+    /// Moves the camera for the passes from the next on (start a new
+    /// image with `reset`).
+    pub fn set_camera(&mut self, camera: &crate::scene::Camera) -> Result<()> {
+        let size = self.settings.size;
+        self.gpu_scene.camera =
+            crate::scene::layout::gpu_camera(camera, size.width as f32 / size.height as f32);
+        self.upload_scene()
+    }
+
     /// The grid the passes read as the water (a placeholder without a
     /// simulation).
     fn water_grid_buffer(&self) -> &Buffer {

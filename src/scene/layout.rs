@@ -87,7 +87,7 @@ impl GpuScene {
     pub fn new(scene: &Scene, time: f32, aspect: f32, photon_count: u32) -> Result<Self, TooMany> {
         check_counts(scene)?;
         let mut gpu = GpuScene::zeroed();
-        gpu.camera = camera(&scene.camera, aspect);
+        gpu.camera = gpu_camera(&scene.camera, aspect);
         let (lo, hi) = scene.bounds();
         gpu.bounds_min = lo.into();
         gpu.bounds_max = hi.into();
@@ -283,7 +283,8 @@ fn frame(forward: Vec3, up: Vec3) -> (Vec3, Vec3, Vec3) {
     (forward, right, right.cross(forward))
 }
 
-fn camera(camera: &Camera, aspect: f32) -> GpuCamera {
+/// The camera as the shaders read it, for an image of `aspect` (width over height).
+pub fn gpu_camera(camera: &Camera, aspect: f32) -> GpuCamera {
     let (kind, origin, (forward, right, up), half_width, half_height) = match camera {
         Camera::Pinhole {
             origin,

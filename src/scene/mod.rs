@@ -45,6 +45,55 @@ pub enum Camera {
     },
 }
 
+impl Camera {
+    /// Radians of orbit a pixel of drag turns (`caustics view`).
+    pub const ORBIT_PER_PIXEL: f32 = 0.005;
+    /// The zoom factor a wheel line gives (`caustics view`).
+    pub const ZOOM_PER_LINE: f32 = 0.9;
+
+    /// A drag of (dx, dy) pixels in a viewer: right turns the view right
+    /// (the camera left about its target), down lifts the camera.
+    pub fn drag(&mut self, dx: f32, dy: f32) {
+        self.orbit(-dx * Self::ORBIT_PER_PIXEL, dy * Self::ORBIT_PER_PIXEL);
+    }
+
+    /// `lines` of a wheel in a viewer: forward (positive) comes nearer.
+    pub fn wheel(&mut self, lines: f32) {
+        self.zoom(Self::ZOOM_PER_LINE.powf(lines));
+    }
+
+    /// Turns the camera about the point it looks at (a pinhole's target;
+    /// an orthographic camera about its own origin): `azimuth` radians
+    /// about +z, `elevation` radians up toward +z (kept off the poles).
+    pub fn orbit(&mut self, azimuth: f32, elevation: f32) {
+        let turn = |d: Vec3| {
+            let (r, a) = (d.length(), d.y.atan2(d.x) + azimuth);
+            let e = (d.z / r).clamp(-1.0, 1.0).asin() + elevation;
+            let e = e.clamp(-1.5, 1.5);
+            r * Vec3::new(e.cos() * a.cos(), e.cos() * a.sin(), e.sin())
+        };
+        match self {
+            Camera::Pinhole { origin, target, .. } => *origin = *target + turn(*origin - *target),
+            Camera::Orthographic { direction, .. } => *direction = -turn(-*direction),
+        }
+    }
+
+    /// Moves a pinhole toward what it looks at (an orthographic camera's
+    /// window shrinks): `factor` < 1 nearer, > 1 farther.
+    pub fn zoom(&mut self, factor: f32) {
+        let factor = factor.clamp(0.01, 100.0);
+        match self {
+            Camera::Pinhole { origin, target, .. } => {
+                *origin = *target + (*origin - *target) * factor
+            }
+            Camera::Orthographic { width, height, .. } => {
+                *width *= factor;
+                *height *= factor;
+            }
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
     /// Emits uniformly in all directions.

@@ -14,7 +14,7 @@ use std::sync::Arc;
 pub fn run_validated<R>(body: impl FnOnce(&Arc<Context>) -> R) -> (R, Vec<ValidationMessage>) {
     let ctx = Context::new(&ContextOptions {
         validation: true,
-        device_name: None,
+        ..Default::default()
     })
     .expect(
         "a Vulkan device with validation (install mesa-vulkan-drivers and vulkan-validationlayers)",

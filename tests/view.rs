@@ -1,0 +1,124 @@
+//! `caustics view` under Xvfb (`xvfb-run`, installed by .ci/run): a
+//! scripted session (orbit, zoom, resize and swapchain recreation, minimise
+//! and restore, frames presented) with the validation layer and no message,
+//! its screenshot the offline render of the same camera bit for bit; and
+//! without a display, one line and exit 2.
+
+mod common;
+
+use caustics::output::tone_map;
+use caustics::{LightChoice, Renderer, Scene, Settings};
+use common::{caustics_command, scratch_dir, stderr, validated};
+
+const SIZE: u32 = 64;
+const PHOTONS: u32 = 32;
+
+/// A session that moves, resizes, hides and shows the window, then stands
+/// still for three passes and takes a screenshot.
+const SCRIPT: &str = "\
+frames 2
+orbit 40 -12   # a drag: the camera turns about its target
+frames 2
+resize 200 150
+frames 2
+minimise
+frames 1
+restore
+zoom 2
+frames 3
+screenshot shot
+quit
+";
+
+/// Frames the script shows, and the passes since its last move.
+const FRAMES: u32 = 10;
+const STILL_PASSES: u32 = 3;
+
+#[test]
+fn a_scripted_session_is_clean_and_its_screenshot_is_the_render() {
+    let dir = scratch_dir("view-session");
+    std::fs::write(dir.join("session.txt"), SCRIPT).unwrap();
+    let out = std::process::Command::new("xvfb-run")
+        .current_dir(&dir)
+        .env_remove("RUST_LOG")
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["-a", env!("CARGO_BIN_EXE_caustics"), "view"])
+        .args([
+            "--size",
+            &SIZE.to_string(),
+            "--photons",
+            &PHOTONS.to_string(),
+        ])
+        .args(["--validate", "--script", "session.txt"])
+        .output()
+        .expect("xvfb-run (apt-get install xvfb xauth) runs the viewer");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("validation: 0 message(s)"), "{err}");
+    assert!(err.contains(&format!("presented {FRAMES} frames")), "{err}");
+    assert!(
+        err.contains(&format!("wrote shot.png ({STILL_PASSES} passes)")),
+        "{err}"
+    );
+
+    // The same camera, moved as the script moved it, rendered offline.
+    let mut scene = Scene::pool(LightChoice::default());
+    scene.camera.drag(40.0, -12.0);
+    scene.camera.wheel(2.0);
+    let settings = Settings {
+        size: caustics::render::ImageSize {
+            width: SIZE,
+            height: SIZE,
+        },
+        photon_map_side: PHOTONS,
+        ..Settings::default()
+    };
+    let frame = validated(|ctx| {
+        let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+        renderer
+            .render_passes(caustics::Budget::passes(STILL_PASSES), |_| true)
+            .unwrap()
+    });
+    let png = image::open(dir.join("shot.png")).unwrap().into_rgb8();
+    assert_eq!(png.dimensions(), (SIZE, SIZE));
+    assert!(
+        png.as_raw() == &tone_map(&frame.radiance, 1.0),
+        "the screenshot's PNG is not the render's"
+    );
+    let exr = image::open(dir.join("shot.exr")).unwrap().into_rgba32f();
+    let rendered: Vec<f32> = frame.radiance.iter().flatten().copied().collect();
+    assert!(
+        exr.as_raw() == &rendered,
+        "the screenshot's EXR is not the render's"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Without a display: one line that says so and points at `render`, exit 2.
+#[test]
+fn without_a_display_view_says_so_in_one_line() {
+    let out = caustics_command()
+        .args(["view", "--size", "16", "--photons", "8"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("no display") && err.contains("caustics render"),
+        "{err}"
+    );
+}
+
+/// A script with a line that is not an action is refused before any window.
+#[test]
+fn a_bad_script_is_refused_in_one_line() {
+    let dir = scratch_dir("view-script");
+    let script = dir.join("bad.txt");
+    std::fs::write(&script, "frames 2\nspin 3\n").unwrap();
+    let err = common::assert_usage_error(&["view", "--script", script.to_str().unwrap()], "line 2");
+    assert!(err.contains("`spin 3`"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
