@@ -1,6 +1,6 @@
 //! `caustics view` under Xvfb (`xvfb-run`, installed by .ci/run): a
-//! scripted session (orbit, zoom, resize and swapchain recreation, minimise
-//! and restore, frames presented) with the validation layer and no message,
+//! scripted session (orbit, zoom, the light moved, resize and swapchain
+//! recreation, minimise and restore, frames presented) with the validation layer and no message,
 //! its screenshot the offline render of the same camera bit for bit; and
 //! without a display, one line and exit 2.
 
@@ -24,6 +24,7 @@ frames 2
 minimise
 frames 1
 restore
+light 1 -1 0   # two key presses: the light moves along +x and -y
 zoom 2
 frames 3
 screenshot shot
@@ -64,6 +65,7 @@ fn a_scripted_session_is_clean_and_its_screenshot_is_the_render() {
     // The same camera, moved as the script moved it, rendered offline.
     let mut scene = Scene::pool(LightChoice::default());
     scene.camera.drag(40.0, -12.0);
+    scene.nudge_light(0, glam::Vec3::new(1.0, -1.0, 0.0));
     scene.camera.wheel(2.0);
     let settings = Settings {
         size: caustics::render::ImageSize {
@@ -120,5 +122,41 @@ fn a_bad_script_is_refused_in_one_line() {
     std::fs::write(&script, "frames 2\nspin 3\n").unwrap();
     let err = common::assert_usage_error(&["view", "--script", script.to_str().unwrap()], "line 2");
     assert!(err.contains("`spin 3`"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A right-click on simulated water drops a drop there and plays the
+/// water: the session stays clean.
+#[test]
+fn a_click_drops_a_drop_on_simulated_water() {
+    let dir = scratch_dir("view-drop");
+    std::fs::write(
+        dir.join("drop.txt"),
+        "frames 1\ndrop 32 40\nframes 3\nquit\n",
+    )
+    .unwrap();
+    let scene = common::scene_path("pool-rain.toml");
+    let out = std::process::Command::new("xvfb-run")
+        .current_dir(&dir)
+        .env_remove("RUST_LOG")
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["-a", env!("CARGO_BIN_EXE_caustics"), "view"])
+        .args(["--scene", scene.to_str().unwrap()])
+        .args([
+            "--size",
+            "64",
+            "--photons",
+            "32",
+            "--validate",
+            "--script",
+            "drop.txt",
+        ])
+        .output()
+        .expect("xvfb-run (apt-get install xvfb xauth) runs the viewer");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("a drop at ("), "{err}");
+    assert!(err.contains("validation: 0 message(s)"), "{err}");
+    assert!(err.contains("presented 4 frames"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

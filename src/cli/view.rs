@@ -1,6 +1,7 @@
 //! `caustics view`: a window that shows the render as it refines. Dragging
 //! with the left button orbits the camera about what it looks at, the
-//! wheel zooms, Space plays or pauses the water (`--time` runs), P writes a
+//! wheel zooms, the arrows and Page Up / Down move the first light, a
+//! right-click drops a drop on simulated water, Space plays or pauses the water (`--time` runs), P writes a
 //! screenshot (PNG and EXR, the same bytes `caustics render` writes for the
 //! same camera and passes), Esc quits. While anything moves, each frame is
 //! one pass from a new image; when still, passes accumulate, as `render
@@ -8,7 +9,8 @@
 //!
 //! `--script FILE` feeds the same actions from a file, one a line (tests
 //! drive the window with it under Xvfb): `frames N`, `orbit DX DY` (a drag
-//! of that many pixels), `zoom LINES` (wheel lines), `resize W H`,
+//! of that many pixels), `zoom LINES` (wheel lines), `light DX DY DZ` (key
+//! presses), `drop X Y` (a right-click there), `resize W H`,
 //! `minimise`, `restore`, `screenshot PATH` (PATH.png and PATH.exr),
 //! `quit`; `#` starts a comment. `--record F.gif` keeps every frame shown
 //! and writes them as an animated GIF on quitting.
@@ -20,7 +22,9 @@ use caustics::gpu::{Context, ContextOptions, ValidationLog};
 use caustics::output::{tone_map, ImageFormat, PendingOutput};
 use caustics::render::RenderOverrides;
 use caustics::scene::Camera;
+use caustics::Scene;
 use caustics::{LightChoice, Renderer, Settings};
+use glam::Vec3;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -69,6 +73,10 @@ enum Action {
     Frames(u32),
     Orbit(f32, f32),
     Zoom(f32),
+    /// Key presses that move the first light (`Light::nudge`).
+    Light(Vec3),
+    /// A right-click at this window pixel: a drop on the simulated water.
+    Drop(f64, f64),
     Resize(u32, u32),
     Minimise(bool),
     Screenshot(PathBuf),
@@ -102,6 +110,13 @@ fn parse_script(path: &Path) -> anyhow::Result<VecDeque<Action>> {
             ("frames", 2) => count(1).map(Action::Frames),
             ("orbit", 3) => number(1).zip(number(2)).map(|(x, y)| Action::Orbit(x, y)),
             ("zoom", 2) => number(1).map(Action::Zoom),
+            ("drop", 3) => number(1)
+                .zip(number(2))
+                .map(|(x, y)| Action::Drop(x as f64, y as f64)),
+            ("light", 4) => number(1)
+                .zip(number(2))
+                .zip(number(3))
+                .map(|((x, y), z)| Action::Light(Vec3::new(x, y, z))),
             ("resize", 3) => count(1)
                 .zip(count(2))
                 .filter(|(w, h)| (1..=16384).contains(w) && (1..=16384).contains(h))
@@ -115,7 +130,8 @@ fn parse_script(path: &Path) -> anyhow::Result<VecDeque<Action>> {
         let action = action.ok_or_else(|| {
             caustics::Error::InvalidSettings(format!(
                 "--script {}: line {}: `{line}` is not an action; use frames N, orbit DX DY, \
-                 zoom LINES, resize W H, minimise, restore, screenshot PATH or quit",
+                 zoom LINES, light DX DY DZ, drop X Y, resize W H, minimise, restore, screenshot PATH \
+                 or quit",
                 path.display(),
                 n + 1
             ))
@@ -154,6 +170,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
     let mut viewer = Viewer {
         ctx,
         renderer,
+        scene: scene.clone(),
         camera: scene.camera.clone(),
         settings,
         exposure: args.exposure,
@@ -168,6 +185,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
         time: 0.0,
         last_frame: Instant::now(),
         drag: None,
+        cursor: None,
         presented: 0,
         first_shown: None,
         recorded: record.as_ref().map(|_| Vec::new()),
@@ -232,6 +250,8 @@ fn verdict(validate: bool, log: &Arc<ValidationLog>) -> ExitCode {
 struct Viewer {
     ctx: Arc<Context>,
     renderer: Renderer,
+    /// The scene as it stands: its lights where the keys have moved them.
+    scene: Scene,
     camera: Camera,
     settings: Settings,
     exposure: f32,
@@ -251,6 +271,8 @@ struct Viewer {
     last_frame: Instant,
     /// The cursor's last position while the left button is down.
     drag: Option<(f64, f64)>,
+    /// The cursor's last position in the window.
+    cursor: Option<(f64, f64)>,
     presented: u64,
     /// When the first frame was shown: the mean frame time counts from it.
     first_shown: Option<Instant>,
@@ -277,6 +299,12 @@ impl Viewer {
                 self.camera.wheel(lines);
                 self.moved = true;
             }
+            Action::Light(steps) => {
+                self.scene.nudge_light(0, steps);
+                self.renderer.set_lights(&self.scene)?;
+                self.moved = true;
+            }
+            Action::Drop(x, y) => self.drop_at(x, y),
             Action::Resize(w, h) => {
                 if let Some(window) = &self.window {
                     let _ = window.request_inner_size(PhysicalSize::new(w, h));
@@ -291,6 +319,59 @@ impl Viewer {
             Action::Quit => event_loop.exit(),
         }
         Ok(())
+    }
+
+    /// A drop where the camera ray through window pixel (x, y) meets the
+    /// water's rest plane, if the scene simulates its water; the water
+    /// plays from then on.
+    fn drop_at(&mut self, x: f64, y: f64) {
+        let Some(water) = self.scene.water.as_ref() else {
+            return;
+        };
+        let Some(window) = &self.window else {
+            return;
+        };
+        // The image sits centred in the window.
+        let size = self.settings.size;
+        let inner = window.inner_size();
+        let px = x - (inner.width as f64 - size.width as f64) / 2.0;
+        let py = y - (inner.height as f64 - size.height as f64) / 2.0;
+        if px < 0.0 || py < 0.0 || px >= size.width as f64 || py >= size.height as f64 {
+            return;
+        }
+        let (origin, d) = caustics::reference::camera_ray(
+            self.renderer.gpu_scene(),
+            px as u32,
+            py as u32,
+            size.width,
+            size.height,
+        );
+        let t = (water.rest_height - origin.z) / d.z;
+        let at = (origin + t * d).truncate();
+        let inside = t > 0.0 && at.cmpge(water.min).all() && at.cmple(water.max).all();
+        if let (true, Some(sim)) = (inside, self.renderer.water_sim_mut()) {
+            let drop = sim.add_drop(at);
+            eprintln!(
+                "a drop at ({:.3}, {:.3}) m, t = {:.3} s",
+                at.x, at.y, drop.time
+            );
+            self.playing = true;
+        }
+    }
+
+    /// The cursor moved to (x, y): with the left button down, an orbit.
+    fn dragged(&mut self, event_loop: &ActiveEventLoop, x: f64, y: f64) -> anyhow::Result<()> {
+        let Some((from_x, from_y)) = self.drag else {
+            return Ok(());
+        };
+        self.drag = Some((x, y));
+        if from_x.is_nan() {
+            return Ok(());
+        }
+        self.act(
+            event_loop,
+            Action::Orbit((x - from_x) as f32, (y - from_y) as f32),
+        )
     }
 
     /// PATH.png and PATH.exr of the image as it stands, written as `render`
@@ -434,6 +515,10 @@ impl ApplicationHandler for Viewer {
                         self.playing = !self.playing;
                         Ok(())
                     }
+                    Key::Named(key) if light_key(key).is_some() => {
+                        let steps = light_key(key).expect("a light key");
+                        self.act(event_loop, Action::Light(steps))
+                    }
                     Key::Character(c) if c.eq_ignore_ascii_case("p") => {
                         let name = format!("caustics-view-{}", std::process::id());
                         self.act(event_loop, Action::Screenshot(PathBuf::from(name)))
@@ -453,18 +538,21 @@ impl ApplicationHandler for Viewer {
                 }
                 Ok(())
             }
-            WindowEvent::CursorMoved { position, .. } => match self.drag {
-                Some((x, y)) => {
-                    self.drag = Some((position.x, position.y));
-                    if x.is_nan() {
-                        Ok(())
-                    } else {
-                        let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
-                        self.act(event_loop, Action::Orbit(dx, dy))
-                    }
+            WindowEvent::MouseInput {
+                state: ElementState::Pressed,
+                button: MouseButton::Right,
+                ..
+            } => {
+                if let Some((x, y)) = self.cursor {
+                    self.act(event_loop, Action::Drop(x, y))
+                } else {
+                    Ok(())
                 }
-                None => Ok(()),
-            },
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor = Some((position.x, position.y));
+                self.dragged(event_loop, position.x, position.y)
+            }
             WindowEvent::MouseWheel { delta, .. } => {
                 let lines = match delta {
                     MouseScrollDelta::LineDelta(_, y) => y,
@@ -508,6 +596,20 @@ impl ApplicationHandler for Viewer {
             event_loop.exit();
         }
     }
+}
+
+/// The arrows move the first light along x and y (a sun's azimuth and
+/// elevation), Page Up and Page Down along z.
+fn light_key(key: NamedKey) -> Option<Vec3> {
+    Some(match key {
+        NamedKey::ArrowLeft => Vec3::NEG_X,
+        NamedKey::ArrowRight => Vec3::X,
+        NamedKey::ArrowDown => Vec3::NEG_Y,
+        NamedKey::ArrowUp => Vec3::Y,
+        NamedKey::PageDown => Vec3::NEG_Z,
+        NamedKey::PageUp => Vec3::Z,
+        _ => return None,
+    })
 }
 
 fn interrupted() -> bool {

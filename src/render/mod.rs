@@ -311,6 +311,45 @@ impl Renderer {
         self.upload_scene()
     }
 
+    /// Moves the lights to `scene`'s (the renderer's scene otherwise: the
+    /// same surfaces, water and kinds of light) for the passes from the
+    /// next on: their photons' shares and the aimed-emission table anew.
+    /// Start a new image with `reset`.
+    pub fn set_lights(&mut self, scene: &Scene) -> Result<()> {
+        let size = self.settings.size;
+        let mut gpu_scene = GpuScene::new(
+            scene,
+            self.settings.time,
+            size.width as f32 / size.height as f32,
+            self.settings.photon_count() as u32,
+        )?;
+        gpu_scene.camera = self.gpu_scene.camera;
+        let emit_cells = match self.settings.emit {
+            Emission::Aimed => gpu_scene.aim_emission(scene),
+            Emission::Uniform => Vec::new(),
+        };
+        let cell_bytes = (emit_cells.len().max(1) * 4) as u64;
+        if cell_bytes > self.emit_buffer.size() {
+            self.emit_buffer = Buffer::new(
+                &self.ctx,
+                "emission cells",
+                cell_bytes,
+                BufferUsage::STORAGE | BufferUsage::TRANSFER_DST,
+                MemoryKind::DeviceLocal,
+            )?;
+            self.scene_staging = Buffer::new(
+                &self.ctx,
+                "scene upload",
+                std::mem::size_of::<GpuScene>() as u64 + cell_bytes,
+                BufferUsage::TRANSFER_SRC,
+                MemoryKind::Upload,
+            )?;
+        }
+        self.gpu_scene = gpu_scene;
+        self.emit_cells = emit_cells;
+        self.upload_scene()
+    }
+
     /// Moves the camera for the passes from the next on (start a new
     /// image with `reset`).
     pub fn set_camera(&mut self, camera: &crate::scene::Camera) -> Result<()> {

@@ -128,6 +128,27 @@ impl WaterSim {
         self.steps_to(target as u64)
     }
 
+    /// A drop at `centre` (m, on the water), falling in the next step: the
+    /// rain's amplitude and radius, or 1 cm and two grid spacings without
+    /// rain. Returns it.
+    pub fn add_drop(&mut self, centre: glam::Vec2) -> crate::scene::Drop {
+        let spacing = self.sim.spacing(&self.water);
+        let (amplitude, radius) = self
+            .sim
+            .rain
+            .map_or((0.01, 2.0 * spacing.0.max(spacing.1)), |r| {
+                (r.amplitude, r.radius)
+            });
+        let drop = crate::scene::Drop {
+            centre,
+            time: self.time() + 0.5 * self.dt,
+            amplitude,
+            radius,
+        };
+        self.sim.drops.push(drop);
+        drop
+    }
+
     /// Runs `count` more steps.
     pub fn step_by(&mut self, count: u64) -> Result<()> {
         self.steps_to(self.steps + count)

@@ -148,6 +148,30 @@ pub enum Light {
 }
 
 impl Light {
+    /// A viewer's nudge of the light by `steps` (a key press each, x and y
+    /// on the floor, z up): a point or rect light moves `reach` metres a
+    /// step; a sun turns 5° of azimuth a step of x and 2° of elevation a
+    /// step of y (kept between 1° and 89°); a sky turns its map 5° a step
+    /// of x. `Scene::nudge_light` fits the suns' discs again after.
+    pub fn nudge(&mut self, steps: Vec3, reach: f32) {
+        match self {
+            Light::Point { position, .. } => *position += steps * reach,
+            Light::Rect { centre, .. } => *centre += steps * reach,
+            Light::Sun { direction, .. } => {
+                let azimuth = direction.y.atan2(direction.x) + (5.0 * steps.x).to_radians();
+                let elevation = (direction.z.clamp(-1.0, 1.0).asin()
+                    + (2.0 * steps.y).to_radians())
+                .clamp(1f32.to_radians(), 89f32.to_radians());
+                *direction = Vec3::new(
+                    elevation.cos() * azimuth.cos(),
+                    elevation.cos() * azimuth.sin(),
+                    elevation.sin(),
+                );
+            }
+            Light::Sky { rotation, .. } => *rotation += (5.0 * steps.x).to_radians(),
+        }
+    }
+
     /// Total emitted power per channel, W: 4πI for a point light, πLA for a
     /// Lambertian rectangle.
     pub fn power(&self) -> Vec3 {
@@ -493,6 +517,15 @@ impl Scene {
                 (*ball_centre, *ball_radius) = sky_ball(lo, hi);
             }
         }
+    }
+
+    /// A viewer's nudge of light `index` (`Light::nudge`): a point or rect
+    /// light moves 5 % of the scene's size a step; the suns' discs are
+    /// fitted again.
+    pub fn nudge_light(&mut self, index: usize, steps: Vec3) {
+        let reach = 0.05 * self.size();
+        self.lights[index].nudge(steps, reach);
+        self.fit_sun_discs();
     }
 
     /// Total emitted power of all lights per channel, W.
