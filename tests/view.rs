@@ -25,6 +25,7 @@ minimise
 frames 1
 restore
 light 1 -1 0   # two key presses: the light moves along +x and -y
+pan 10 5       # a middle-button drag
 zoom 2
 frames 3
 screenshot shot
@@ -66,6 +67,7 @@ fn a_scripted_session_is_clean_and_its_screenshot_is_the_render() {
     let mut scene = Scene::pool(LightChoice::default());
     scene.camera.drag(40.0, -12.0);
     scene.nudge_light(0, glam::Vec3::new(1.0, -1.0, 0.0));
+    scene.camera.pan(10.0, 5.0);
     scene.camera.wheel(2.0);
     let settings = Settings {
         size: caustics::render::ImageSize {

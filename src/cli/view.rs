@@ -1,6 +1,6 @@
 //! `caustics view`: a window that shows the render as it refines. Dragging
-//! with the left button orbits the camera about what it looks at, the
-//! wheel zooms, the arrows and Page Up / Down move the first light, a
+//! with the left button orbits the camera about what it looks at, with the
+//! middle one pans, the wheel zooms, the arrows and Page Up / Down move the first light, a
 //! right-click drops a drop on simulated water, Space plays or pauses the water (`--time` runs), P writes a
 //! screenshot (PNG and EXR, the same bytes `caustics render` writes for the
 //! same camera and passes), Esc quits. While anything moves, each frame is
@@ -9,7 +9,7 @@
 //!
 //! `--script FILE` feeds the same actions from a file, one a line (tests
 //! drive the window with it under Xvfb): `frames N`, `orbit DX DY` (a drag
-//! of that many pixels), `zoom LINES` (wheel lines), `light DX DY DZ` (key
+//! of that many pixels), `pan DX DY`, `zoom LINES` (wheel lines), `light DX DY DZ` (key
 //! presses), `drop X Y` (a right-click there), `resize W H`,
 //! `minimise`, `restore`, `screenshot PATH` (PATH.png and PATH.exr),
 //! `quit`; `#` starts a comment. `--record F.gif` keeps every frame shown
@@ -72,6 +72,7 @@ const MAX_RECORDED_FRAMES: usize = 1000;
 enum Action {
     Frames(u32),
     Orbit(f32, f32),
+    Pan(f32, f32),
     Zoom(f32),
     /// Key presses that move the first light (`Light::nudge`).
     Light(Vec3),
@@ -109,6 +110,7 @@ fn parse_script(path: &Path) -> anyhow::Result<VecDeque<Action>> {
         let action = match (words[0], words.len()) {
             ("frames", 2) => count(1).map(Action::Frames),
             ("orbit", 3) => number(1).zip(number(2)).map(|(x, y)| Action::Orbit(x, y)),
+            ("pan", 3) => number(1).zip(number(2)).map(|(x, y)| Action::Pan(x, y)),
             ("zoom", 2) => number(1).map(Action::Zoom),
             ("drop", 3) => number(1)
                 .zip(number(2))
@@ -130,7 +132,7 @@ fn parse_script(path: &Path) -> anyhow::Result<VecDeque<Action>> {
         let action = action.ok_or_else(|| {
             caustics::Error::InvalidSettings(format!(
                 "--script {}: line {}: `{line}` is not an action; use frames N, orbit DX DY, \
-                 zoom LINES, light DX DY DZ, drop X Y, resize W H, minimise, restore, screenshot PATH \
+                 pan DX DY, zoom LINES, light DX DY DZ, drop X Y, resize W H, minimise, restore, screenshot PATH \
                  or quit",
                 path.display(),
                 n + 1
@@ -269,8 +271,9 @@ struct Viewer {
     /// The water's time, s.
     time: f32,
     last_frame: Instant,
-    /// The cursor's last position while the left button is down.
-    drag: Option<(f64, f64)>,
+    /// While the left (orbit) or middle (pan) button is down: which, and
+    /// the cursor's last position.
+    drag: Option<(MouseButton, f64, f64)>,
     /// The cursor's last position in the window.
     cursor: Option<(f64, f64)>,
     presented: u64,
@@ -293,6 +296,10 @@ impl Viewer {
             Action::Frames(n) => self.waiting_frames = n,
             Action::Orbit(dx, dy) => {
                 self.camera.drag(dx, dy);
+                self.moved = true;
+            }
+            Action::Pan(dx, dy) => {
+                self.camera.pan(dx, dy);
                 self.moved = true;
             }
             Action::Zoom(lines) => {
@@ -359,19 +366,23 @@ impl Viewer {
         }
     }
 
-    /// The cursor moved to (x, y): with the left button down, an orbit.
+    /// The cursor moved to (x, y): with the left button down an orbit,
+    /// with the middle one a pan.
     fn dragged(&mut self, event_loop: &ActiveEventLoop, x: f64, y: f64) -> anyhow::Result<()> {
-        let Some((from_x, from_y)) = self.drag else {
+        let Some((button, from_x, from_y)) = self.drag else {
             return Ok(());
         };
-        self.drag = Some((x, y));
+        self.drag = Some((button, x, y));
         if from_x.is_nan() {
             return Ok(());
         }
-        self.act(
-            event_loop,
-            Action::Orbit((x - from_x) as f32, (y - from_y) as f32),
-        )
+        let (dx, dy) = ((x - from_x) as f32, (y - from_y) as f32);
+        let action = if button == MouseButton::Middle {
+            Action::Pan(dx, dy)
+        } else {
+            Action::Orbit(dx, dy)
+        };
+        self.act(event_loop, action)
     }
 
     /// PATH.png and PATH.exr of the image as it stands, written as `render`
@@ -528,13 +539,14 @@ impl ApplicationHandler for Viewer {
             }
             WindowEvent::MouseInput {
                 state,
-                button: MouseButton::Left,
+                button: button @ (MouseButton::Left | MouseButton::Middle),
                 ..
             } => {
                 if state == ElementState::Released {
                     self.drag = None;
                 } else {
-                    self.drag = Some((f64::NAN, f64::NAN));
+                    let (x, y) = self.cursor.unwrap_or((f64::NAN, f64::NAN));
+                    self.drag = Some((button, x, y));
                 }
                 Ok(())
             }

@@ -57,6 +57,36 @@ impl Camera {
         self.orbit(-dx * Self::ORBIT_PER_PIXEL, dy * Self::ORBIT_PER_PIXEL);
     }
 
+    /// A pan of (dx, dy) pixels in a viewer (a middle-button drag): the
+    /// camera and what it looks at slide across the view, the scene
+    /// following the cursor, 0.2 % of the distance to the target a pixel
+    /// (of an orthographic window's height).
+    pub fn pan(&mut self, dx: f32, dy: f32) {
+        const PAN_PER_PIXEL: f32 = 0.002;
+        let slide = |forward: Vec3, up: Vec3, scale: f32| {
+            let right = forward.cross(up).normalize_or_zero();
+            let up = right.cross(forward).normalize_or_zero();
+            (-dx * right + dy * up) * (scale * PAN_PER_PIXEL)
+        };
+        match self {
+            Camera::Pinhole {
+                origin, target, up, ..
+            } => {
+                let to = *target - *origin;
+                let by = slide(to.normalize_or_zero(), *up, to.length());
+                *origin += by;
+                *target += by;
+            }
+            Camera::Orthographic {
+                origin,
+                direction,
+                up,
+                height,
+                ..
+            } => *origin += slide(direction.normalize_or_zero(), *up, *height),
+        }
+    }
+
     /// `lines` of a wheel in a viewer: forward (positive) comes nearer.
     pub fn wheel(&mut self, lines: f32) {
         self.zoom(Self::ZOOM_PER_LINE.powf(lines));
