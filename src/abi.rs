@@ -574,6 +574,23 @@ shared_structs! {
         pub _pad0: u32,
     }
 
+    "DisplayParams" =>
+    /// Push constants of glsl/display.comp: the viewer's frame.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct DisplayParams {
+        pub width: u32,
+        pub height: u32,
+        /// passes in the sums (at least 1)
+        pub passes: u32,
+        /// 1: add SPPM's photon estimate from the pixel statistics
+        pub sppm: u32,
+        pub exposure: f32,
+        /// 1: pack blue, green, red, alpha (the window's byte order)
+        pub blue_first: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+    }
+
     "WaterStepParams" =>
     /// Push constants of glsl/water_step.comp: one leapfrog step of the
     /// damped wave equation, next = c + keep (c - prev) + (cx dxx c + cy

@@ -7,8 +7,9 @@
 //! one kernel (`GATHER_FUSED`) or as four stages (`GATHER_WALK`,
 //! `GATHER_DIRECT`, `GATHER_PHOTONS`, `GATHER_RESOLVE`: render/gather_pass.rs);
 //! the GPU sort (`RADIX_*`, `PHOTON_PERMUTE`, `CELL_TABLE_SCAN`); progressive
-//! rendering's sums (`ACCUMULATE`); the water simulation (`WATER_STEP`,
-//! `WATER_DROP`, `WATER_BOUNDS`: render/water_sim.rs); and patterns for tests
+//! rendering's sums (`ACCUMULATE`); the viewer's frame (`DISPLAY`); the
+//! water simulation (`WATER_STEP`, `WATER_DROP`, `WATER_BOUNDS`:
+//! render/water_sim.rs); and patterns for tests
 //! and the transfer study (`TEST_FILL`, `TEST_IMAGE`).
 
 include!(concat!(env!("OUT_DIR"), "/shaders.rs"));

@@ -162,3 +162,72 @@ fn a_click_drops_a_drop_on_simulated_water() {
     assert!(err.contains("presented 4 frames"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The window's pixels, tone-mapped on the device (glsl/display.comp), are
+/// `output::tone_map` of `Renderer::frame`, packed: red first or blue first,
+/// for SPPM (the photon estimate added) and for probabilistic PPM, within
+/// one step of a byte where the device's exp and pow round otherwise.
+#[test]
+fn the_device_tone_maps_the_frame_as_the_host_does() {
+    use caustics::gpu::{Buffer, BufferUsage, MemoryKind};
+    for estimator in [
+        caustics::render::Estimator::Sppm,
+        caustics::render::Estimator::Pppm,
+    ] {
+        let settings = Settings {
+            size: caustics::render::ImageSize {
+                width: SIZE,
+                height: SIZE,
+            },
+            photon_map_side: PHOTONS,
+            estimator,
+            ..Settings::default()
+        };
+        let scene = Scene::pool(LightChoice::default());
+        let (host, red_first, blue_first) = validated(|ctx| {
+            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+            renderer.reset();
+            for _ in 0..3 {
+                renderer.add_pass().unwrap();
+            }
+            let host = tone_map(&renderer.frame().unwrap().radiance, 0.8);
+            let mut packed = |blue: bool| {
+                let pixels = Buffer::new(
+                    ctx,
+                    "pixels",
+                    4 * (SIZE * SIZE) as u64,
+                    BufferUsage::STORAGE | BufferUsage::TRANSFER_SRC,
+                    MemoryKind::Readback,
+                )
+                .unwrap();
+                renderer.display(&pixels, 0.8, blue).unwrap();
+                pixels.read_vec::<u32>().unwrap()
+            };
+            (host, packed(false), packed(true))
+        });
+        let mut worst = 0;
+        let mut differ = 0;
+        for (i, (r, b)) in red_first.iter().zip(&blue_first).enumerate() {
+            let (r, b) = (r.to_le_bytes(), b.to_le_bytes());
+            assert_eq!(
+                (r[3], [r[0], r[1], r[2]]),
+                (255, [b[2], b[1], b[0]]),
+                "pixel {i}"
+            );
+            for c in 0..3 {
+                let d = (r[c] as i32 - host[3 * i + c] as i32).abs();
+                worst = worst.max(d);
+                differ += usize::from(d != 0);
+            }
+        }
+        eprintln!(
+            "{estimator:?}: {differ} of {} bytes differ, by at most {worst}",
+            host.len()
+        );
+        assert!(worst <= 1, "{estimator:?}: a byte {worst} apart");
+        assert!(
+            differ * 1000 <= host.len(),
+            "{estimator:?}: {differ} bytes differ"
+        );
+    }
+}

@@ -18,7 +18,7 @@
 use super::render::{load_scene, parse_exposure};
 use anyhow::Context as _;
 use caustics::gpu::present::{Presented, Surface, Swapchain};
-use caustics::gpu::{Context, ContextOptions, ValidationLog};
+use caustics::gpu::{Buffer, BufferUsage, Context, ContextOptions, MemoryKind, ValidationLog};
 use caustics::output::{tone_map, ImageFormat, PendingOutput};
 use caustics::render::RenderOverrides;
 use caustics::scene::Camera;
@@ -180,6 +180,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
         waiting_frames: 0,
         window: None,
         swapchain: None,
+        pixels: None,
         stale: false,
         minimised: false,
         moved: false,
@@ -202,6 +203,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
         ctx,
         renderer,
         swapchain,
+        pixels,
         window,
         error,
         presented,
@@ -213,6 +215,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
     // The swapchain before its window, the device last, so that leak
     // reports count below.
     drop(swapchain);
+    drop(pixels);
     drop(window);
     drop(renderer);
     drop(ctx);
@@ -261,6 +264,8 @@ struct Viewer {
     /// Frames a script's `frames N` still waits for.
     waiting_frames: u32,
     swapchain: Option<Swapchain>,
+    /// The frame as the window's pixels, packed on the device.
+    pixels: Option<Buffer>,
     window: Option<Arc<Window>>,
     /// The window changed size: the swapchain is remade before a frame.
     stale: bool,
@@ -459,20 +464,28 @@ impl Viewer {
         let Some(swapchain) = self.swapchain.as_mut() else {
             return Ok(());
         };
-        let frame = self.renderer.frame()?;
-        let rgb = tone_map(&frame.radiance, self.exposure);
-        let rgba: Vec<u8> = rgb
-            .chunks_exact(3)
-            .flat_map(|p| [p[0], p[1], p[2], 255])
-            .collect();
+        let size = self.settings.size;
+        let pixels = match self.pixels.take() {
+            Some(p) => p,
+            None => Buffer::new(
+                &self.ctx,
+                "window pixels",
+                4 * size.width as u64 * size.height as u64,
+                BufferUsage::STORAGE | BufferUsage::TRANSFER_SRC,
+                MemoryKind::DeviceLocal,
+            )?,
+        };
+        let pixels = &*self.pixels.insert(pixels);
+        self.renderer
+            .display(pixels, self.exposure, swapchain.blue_first())?;
         if let Some(frames) = self
             .recorded
             .as_mut()
             .filter(|f| f.len() < MAX_RECORDED_FRAMES)
         {
-            frames.push(rgb);
+            frames.push(tone_map(&self.renderer.frame()?.radiance, self.exposure));
         }
-        if swapchain.present(&rgba, frame.width, frame.height)? == Presented::Stale {
+        if swapchain.present(pixels, size.width, size.height)? == Presented::Stale {
             self.stale = true;
         } else {
             self.presented += 1;

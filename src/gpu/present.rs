@@ -1,5 +1,6 @@
 //! Presentation: a window's surface and swapchain, and each frame's copy of
-//! a tone-mapped image into one of its images (`caustics view`).
+//! a tone-mapped image (packed by glsl/display.comp) into one of its
+//! images (`caustics view`).
 //!
 //! One frame is in flight: the copy's submission is waited for before the
 //! next acquire, so the one acquire semaphore is free again by then; the
@@ -7,7 +8,7 @@
 //! once that image is acquired anew (the only point at which a present is
 //! known to have waited on it).
 
-use super::{vk_check, Buffer, BufferUsage, Context, GpuError, MemoryKind};
+use super::{vk_check, Buffer, Context, GpuError};
 use ash::vk;
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 use std::sync::Arc;
@@ -81,7 +82,6 @@ pub struct Swapchain {
     acquired: vk::Semaphore,
     /// One a swapchain image: the copy into it signals it, its present waits.
     ready: Vec<vk::Semaphore>,
-    staging: Option<Buffer>,
     surface: Surface,
 }
 
@@ -116,7 +116,6 @@ impl Swapchain {
             extent: vk::Extent2D::default(),
             acquired: semaphore()?,
             ready: Vec::new(),
-            staging: None,
             surface,
         };
         Ok(this.resize(width, height)?.then_some(this))
@@ -238,11 +237,26 @@ impl Swapchain {
         }
     }
 
-    /// Shows `rgba` (`width` × `height` sRGB bytes, 4 a pixel, rows top
-    /// down) centred in the next image, black around it, cut where the
-    /// window is smaller.
-    pub fn present(&mut self, rgba: &[u8], width: u32, height: u32) -> Result<Presented, GpuError> {
-        assert_eq!(rgba.len() as u64, 4 * width as u64 * height as u64);
+    /// Whether the window's pixels are blue first (BGRA): how the pixels
+    /// `present` copies must be packed.
+    pub fn blue_first(&self) -> bool {
+        FORMATS
+            .iter()
+            .find(|(f, _)| *f == self.format)
+            .is_some_and(|(_, b)| *b)
+    }
+
+    /// Shows `pixels` (`width` × `height` packed sRGB words, rows top down,
+    /// in the order `blue_first` says; written by a compute shader before)
+    /// centred in the next image, black around it, cut where the window is
+    /// smaller.
+    pub fn present(
+        &mut self,
+        pixels: &Buffer,
+        width: u32,
+        height: u32,
+    ) -> Result<Presented, GpuError> {
+        assert!(pixels.size() >= 4 * width as u64 * height as u64);
         let ctx = self.ctx().clone();
         // SAFETY: the swapchain is alive; the semaphore is unsignalled (its
         // last wait was in a submission that has been waited for).
@@ -261,32 +275,6 @@ impl Swapchain {
         };
         let image = self.images[index as usize];
         let ready = self.ready[index as usize];
-
-        let bytes = rgba.len() as u64;
-        if self.staging.as_ref().is_none_or(|s| s.size() < bytes) {
-            self.staging = Some(Buffer::new(
-                &ctx,
-                "present staging",
-                bytes,
-                BufferUsage::TRANSFER_SRC,
-                MemoryKind::Upload,
-            )?);
-        }
-        let staging = self.staging.as_mut().expect("made above");
-        let blue_first = FORMATS
-            .iter()
-            .find(|(f, _)| *f == self.format)
-            .is_some_and(|(_, b)| *b);
-        if blue_first {
-            let swapped: Vec<u8> = rgba
-                .chunks_exact(4)
-                .flat_map(|p| [p[2], p[1], p[0], p[3]])
-                .collect();
-            staging.write(&swapped)?;
-        } else {
-            staging.write(rgba)?;
-        }
-        let staging = self.staging.as_ref().expect("made above");
 
         // The part of the image that fits, centred both ways.
         let (w, h) = (width.min(self.extent.width), height.min(self.extent.height));
@@ -315,6 +303,11 @@ impl Swapchain {
             .semaphore(ready)
             .stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)];
         ctx.submit_with_semaphores_and_wait(&waits, &signals, |rec| {
+            rec.barrier(&[super::Barrier::buffer(
+                pixels,
+                super::Access::ComputeShaderWrite,
+                super::Access::TransferRead,
+            )]);
             let device = &rec.ctx.device;
             let transition =
                 |from: vk::ImageLayout,
@@ -365,11 +358,11 @@ impl Swapchain {
                 (transfer, write),
                 (transfer, write),
             );
-            // SAFETY: recording; the staging buffer holds `region`'s bytes.
+            // SAFETY: recording; the buffer holds `region`'s pixels.
             unsafe {
                 device.cmd_copy_buffer_to_image(
                     rec.cmd,
-                    staging.raw(),
+                    pixels.raw(),
                     image,
                     vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                     &[region],

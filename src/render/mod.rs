@@ -116,6 +116,8 @@ pub struct Renderer {
     frame: ImageBuffers,
     /// Adds a pass into the frame's sums.
     accumulate: ComputePipeline,
+    /// The viewer's tone mapping (glsl/display.comp), made on first use.
+    display: Option<ComputePipeline>,
     /// The CPU sort's vectors, kept between passes, and its threads.
     host_sort: HostSort,
     /// Why the map is sorted where it is (the stats say it).
@@ -249,6 +251,7 @@ impl Renderer {
                 settings.estimator == Estimator::Sppm,
             )?,
             accumulate: ComputePipeline::new(ctx, "accumulate", shaders::ACCUMULATE, &[])?,
+            display: None,
             sort_rule,
             host_sort: HostSort {
                 sorted: Vec::new(),

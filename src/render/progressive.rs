@@ -149,6 +149,70 @@ impl Renderer {
         self.totals = PassTotals::default();
     }
 
+    /// The image as it stands, tone-mapped on the device into `pixels` (one
+    /// 32-bit word a pixel, red or with `blue_first` blue in its low byte)
+    /// for a window: `frame`'s resolve and `output::tone_map` at `exposure`,
+    /// with no readback. The first call makes its pipeline.
+    pub fn display(&mut self, pixels: &Buffer, exposure: f32, blue_first: bool) -> Result<()> {
+        if self.passes == 0 {
+            return Err(Error::InvalidSettings(
+                "no pass has been rendered yet; call add_pass (or render) first".into(),
+            ));
+        }
+        if self.display.is_none() {
+            self.display = Some(ComputePipeline::new(
+                &self.ctx,
+                "display",
+                crate::shaders::DISPLAY,
+                &[],
+            )?);
+        }
+        let pipeline = self.display.as_ref().expect("made above");
+        let (width, height) = (self.settings.size.width, self.settings.size.height);
+        let params = crate::abi::DisplayParams {
+            width,
+            height,
+            passes: self.passes,
+            sppm: (self.settings.estimator == Estimator::Sppm) as u32,
+            exposure,
+            blue_first: blue_first as u32,
+            ..Default::default()
+        };
+        let frame = &self.frame;
+        self.ctx.submit_and_wait(|rec| {
+            rec.barrier(&[
+                Barrier::buffer(
+                    &frame.radiance_sum,
+                    Access::ComputeShaderWrite,
+                    Access::ComputeShaderRead,
+                ),
+                Barrier::buffer(
+                    &frame.pixel_stats,
+                    Access::ComputeShaderWrite,
+                    Access::ComputeShaderRead,
+                ),
+                // The last frame's copy into the window read it.
+                Barrier::buffer(pixels, Access::TransferRead, Access::ComputeShaderWrite),
+            ]);
+            rec.bind(
+                pipeline,
+                &[
+                    ("RadianceSum", Binding::Buffer(&frame.radiance_sum)),
+                    ("PixelStats", Binding::Buffer(&frame.pixel_stats)),
+                    ("Pixels", Binding::Buffer(pixels)),
+                ],
+                bytemuck::bytes_of(&params),
+            );
+            rec.dispatch(
+                width.div_ceil(crate::abi::WORKGROUP_SIDE),
+                height.div_ceil(crate::abi::WORKGROUP_SIDE),
+                1,
+            );
+            Ok(())
+        })?;
+        Ok(())
+    }
+
     /// Passes added since `reset`.
     pub fn passes(&self) -> u32 {
         self.passes
