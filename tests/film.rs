@@ -91,11 +91,19 @@ fn a_resumed_render_is_the_render_that_never_stopped() {
 
 #[test]
 fn a_render_stopped_by_a_signal_resumes_from_its_last_film() {
+    // Enough passes, and snapshots often enough, that the signal lands
+    // before the whole: on a quiet host a pass of these takes ~15 ms, and
+    // with 12 passes and a snapshot every 0.2 s the first film already
+    // held all 12.
+    const PASSES: u64 = 64;
     let dir = scratch_dir("film-killed");
-    render(&dir, &["--passes", "12", "--out", "full.exr"]);
+    render(
+        &dir,
+        &["--passes", &PASSES.to_string(), "--out", "full.exr"],
+    );
     let mut child = caustics_command()
         .current_dir(&dir)
-        .args(["render", "--passes", "1000000", "--snapshot-every", "0.2"])
+        .args(["render", "--passes", "1000000", "--snapshot-every", "0.05"])
         .args(["--out", "killed.exr", "--film", "killed.film"])
         .args(SMALL)
         .spawn()
@@ -108,8 +116,9 @@ fn a_render_stopped_by_a_signal_resumes_from_its_last_film() {
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
     assert_eq!(child.wait().unwrap().code(), Some(143));
     let done = film_passes(&read(&dir, "killed.film"));
-    assert!((2..12).contains(&done), "{done} passes in the film");
-    let rest = (12 - done).to_string();
+    eprintln!("stopped with {done} of {PASSES} passes in the film");
+    assert!((2..PASSES).contains(&done), "{done} passes in the film");
+    let rest = (PASSES - done).to_string();
     render(
         &dir,
         &[
