@@ -1,4 +1,4 @@
-//! `caustics view` under Xvfb (`xvfb-run`, installed by .ci/run): a
+//! `caustics view` under Xvfb with twm (installed by .ci/run): a
 //! scripted session (orbit, zoom, the light moved, resize and swapchain
 //! recreation, minimise and restore, frames presented) with the validation layer and no message,
 //! its screenshot the offline render of the same camera bit for bit; and
@@ -12,6 +12,25 @@ use common::{caustics_command, scratch_dir, stderr, validated};
 
 const SIZE: u32 = 64;
 const PHOTONS: u32 = 32;
+
+/// `caustics view ARGS` in `dir` on a virtual X server with a window
+/// manager (twm: without one a window is never iconified), to its end.
+fn view_under_xvfb(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new("xvfb-run")
+        .current_dir(dir)
+        .env_remove("RUST_LOG")
+        .env_remove("WAYLAND_DISPLAY")
+        .args([
+            "-a",
+            "sh",
+            "-c",
+            "twm >/dev/null 2>&1 & exec \"$0\" view \"$@\"",
+        ])
+        .arg(env!("CARGO_BIN_EXE_caustics"))
+        .args(args)
+        .output()
+        .expect("xvfb-run and twm (apt-get install xvfb xauth twm) run the viewer")
+}
 
 /// A session that moves, resizes, hides and shows the window, then stands
 /// still for three passes and takes a screenshot.
@@ -40,20 +59,19 @@ const STILL_PASSES: u32 = 3;
 fn a_scripted_session_is_clean_and_its_screenshot_is_the_render() {
     let dir = scratch_dir("view-session");
     std::fs::write(dir.join("session.txt"), SCRIPT).unwrap();
-    let out = std::process::Command::new("xvfb-run")
-        .current_dir(&dir)
-        .env_remove("RUST_LOG")
-        .env_remove("WAYLAND_DISPLAY")
-        .args(["-a", env!("CARGO_BIN_EXE_caustics"), "view"])
-        .args([
+    let (size, photons) = (SIZE.to_string(), PHOTONS.to_string());
+    let out = view_under_xvfb(
+        &dir,
+        &[
             "--size",
-            &SIZE.to_string(),
+            &size,
             "--photons",
-            &PHOTONS.to_string(),
-        ])
-        .args(["--validate", "--script", "session.txt"])
-        .output()
-        .expect("xvfb-run (apt-get install xvfb xauth) runs the viewer");
+            &photons,
+            "--validate",
+            "--script",
+            "session.txt",
+        ],
+    );
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("validation: 0 message(s)"), "{err}");
@@ -138,13 +156,11 @@ fn a_click_drops_a_drop_on_simulated_water() {
     )
     .unwrap();
     let scene = common::scene_path("pool-rain.toml");
-    let out = std::process::Command::new("xvfb-run")
-        .current_dir(&dir)
-        .env_remove("RUST_LOG")
-        .env_remove("WAYLAND_DISPLAY")
-        .args(["-a", env!("CARGO_BIN_EXE_caustics"), "view"])
-        .args(["--scene", scene.to_str().unwrap()])
-        .args([
+    let out = view_under_xvfb(
+        &dir,
+        &[
+            "--scene",
+            scene.to_str().unwrap(),
             "--size",
             "64",
             "--photons",
@@ -152,9 +168,8 @@ fn a_click_drops_a_drop_on_simulated_water() {
             "--validate",
             "--script",
             "drop.txt",
-        ])
-        .output()
-        .expect("xvfb-run (apt-get install xvfb xauth) runs the viewer");
+        ],
+    );
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("a drop at ("), "{err}");
