@@ -13,10 +13,12 @@ use common::{caustics_command, scratch_dir, stderr, validated};
 const SIZE: u32 = 64;
 const PHOTONS: u32 = 32;
 
-/// `caustics view ARGS` in `dir` on a virtual X server with a window
-/// manager (twm: without one a window is never iconified), to its end.
-fn view_under_xvfb(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
-    std::process::Command::new("xvfb-run")
+/// `caustics view --validate --script SCRIPT ARGS` in `dir` on a virtual X
+/// server with a window manager (twm: without one a window is never
+/// iconified), to its end: it must exit 0 with no validation message.
+/// Returns what it printed on stderr.
+fn clean_session(dir: &std::path::Path, script: &str, args: &[&str]) -> String {
+    let out = std::process::Command::new("xvfb-run")
         .current_dir(dir)
         .env_remove("RUST_LOG")
         .env_remove("WAYLAND_DISPLAY")
@@ -27,9 +29,14 @@ fn view_under_xvfb(dir: &std::path::Path, args: &[&str]) -> std::process::Output
             "twm >/dev/null 2>&1 & exec \"$0\" view \"$@\"",
         ])
         .arg(env!("CARGO_BIN_EXE_caustics"))
+        .args(["--validate", "--script", script])
         .args(args)
         .output()
-        .expect("xvfb-run and twm (apt-get install xvfb xauth twm) run the viewer")
+        .expect("xvfb-run and twm (apt-get install xvfb xauth twm) run the viewer");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("validation: 0 message(s)"), "{err}");
+    err
 }
 
 /// A session that moves, resizes, hides and shows the window, then stands
@@ -60,21 +67,11 @@ fn a_scripted_session_is_clean_and_its_screenshot_is_the_render() {
     let dir = scratch_dir("view-session");
     std::fs::write(dir.join("session.txt"), SCRIPT).unwrap();
     let (size, photons) = (SIZE.to_string(), PHOTONS.to_string());
-    let out = view_under_xvfb(
+    let err = clean_session(
         &dir,
-        &[
-            "--size",
-            &size,
-            "--photons",
-            &photons,
-            "--validate",
-            "--script",
-            "session.txt",
-        ],
+        "session.txt",
+        &["--size", &size, "--photons", &photons],
     );
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(0), "{err}");
-    assert!(err.contains("validation: 0 message(s)"), "{err}");
     assert!(err.contains(&format!("presented {FRAMES} frames")), "{err}");
     assert!(
         err.contains(&format!("wrote shot.png ({STILL_PASSES} passes)")),
@@ -156,8 +153,9 @@ fn a_click_drops_a_drop_on_simulated_water() {
     )
     .unwrap();
     let scene = common::scene_path("pool-rain.toml");
-    let out = view_under_xvfb(
+    let err = clean_session(
         &dir,
+        "drop.txt",
         &[
             "--scene",
             scene.to_str().unwrap(),
@@ -165,15 +163,9 @@ fn a_click_drops_a_drop_on_simulated_water() {
             "64",
             "--photons",
             "32",
-            "--validate",
-            "--script",
-            "drop.txt",
         ],
     );
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("a drop at ("), "{err}");
-    assert!(err.contains("validation: 0 message(s)"), "{err}");
     assert!(err.contains("presented 4 frames"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -18,7 +18,7 @@
 use super::render::{load_scene, parse_exposure};
 use anyhow::Context as _;
 use caustics::gpu::present::{Presented, Surface, Swapchain};
-use caustics::gpu::{Buffer, BufferUsage, Context, ContextOptions, MemoryKind, ValidationLog};
+use caustics::gpu::{Buffer, BufferUsage, Context, ContextOptions, MemoryKind};
 use caustics::output::{tone_map, ImageFormat, PendingOutput};
 use caustics::render::RenderOverrides;
 use caustics::scene::Camera;
@@ -238,7 +238,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
         "presented {presented} frames, {:.1} ms a frame after the first",
         mean_frame_ms(first_shown, presented)
     );
-    Ok(verdict(args.validate, &log))
+    Ok(super::validation_verdict(args.validate, &log))
 }
 
 /// The mean time a frame took from the first shown on, ms.
@@ -246,10 +246,6 @@ fn mean_frame_ms(first_shown: Option<Instant>, presented: u64) -> f64 {
     first_shown.map_or(0.0, |t| {
         t.elapsed().as_secs_f64() * 1e3 / presented.saturating_sub(1).max(1) as f64
     })
-}
-
-fn verdict(validate: bool, log: &Arc<ValidationLog>) -> ExitCode {
-    super::validation_verdict(validate, log)
 }
 
 struct Viewer {
@@ -617,7 +613,7 @@ impl ApplicationHandler for Viewer {
             // A script that ends without `quit` leaves the window to the user.
             self.script = None;
         }
-        if interrupted() {
+        if super::interrupt::requested() {
             event_loop.exit();
         }
     }
@@ -635,8 +631,4 @@ fn light_key(key: NamedKey) -> Option<Vec3> {
         NamedKey::PageUp => Vec3::Z,
         _ => return None,
     })
-}
-
-fn interrupted() -> bool {
-    super::interrupt::requested()
 }

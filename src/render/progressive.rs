@@ -154,11 +154,7 @@ impl Renderer {
     /// for a window: `frame`'s resolve and `output::tone_map` at `exposure`,
     /// with no readback. The first call makes its pipeline.
     pub fn display(&mut self, pixels: &Buffer, exposure: f32, blue_first: bool) -> Result<()> {
-        if self.passes == 0 {
-            return Err(Error::InvalidSettings(
-                "no pass has been rendered yet; call add_pass (or render) first".into(),
-            ));
-        }
+        self.require_a_pass()?;
         if self.display.is_none() {
             self.display = Some(ComputePipeline::new(
                 &self.ctx,
@@ -210,6 +206,16 @@ impl Renderer {
             );
             Ok(())
         })?;
+        Ok(())
+    }
+
+    /// The image needs a pass to stand on.
+    fn require_a_pass(&self) -> Result<()> {
+        if self.passes == 0 {
+            return Err(Error::InvalidSettings(
+                "no pass has been rendered yet; call add_pass (or render) first".into(),
+            ));
+        }
         Ok(())
     }
 
@@ -285,11 +291,7 @@ impl Renderer {
     /// The mean of the passes so far, read back from the sums on the
     /// device, with what they cost; an error before the first pass.
     pub fn frame(&self) -> Result<Frame> {
-        if self.passes == 0 {
-            return Err(Error::InvalidSettings(
-                "no pass has been rendered yet; call add_pass (or render) first".into(),
-            ));
-        }
+        self.require_a_pass()?;
         let start = Instant::now();
         let readback_ms = self.read_back_sums()?;
         let sums = self.frame.image_readback.read_vec::<[f32; 4]>()?;

@@ -50,6 +50,9 @@ impl Camera {
     pub const ORBIT_PER_PIXEL: f32 = 0.005;
     /// The zoom factor a wheel line gives (`caustics view`).
     pub const ZOOM_PER_LINE: f32 = 0.9;
+    /// A pan's slide a pixel, as a share of the distance to the target (of
+    /// an orthographic window's height) (`caustics view`).
+    pub const PAN_PER_PIXEL: f32 = 0.002;
 
     /// A drag of (dx, dy) pixels in a viewer: right turns the view right
     /// (the camera left about its target), down lifts the camera.
@@ -59,14 +62,12 @@ impl Camera {
 
     /// A pan of (dx, dy) pixels in a viewer (a middle-button drag): the
     /// camera and what it looks at slide across the view, the scene
-    /// following the cursor, 0.2 % of the distance to the target a pixel
-    /// (of an orthographic window's height).
+    /// following the cursor, PAN_PER_PIXEL a pixel.
     pub fn pan(&mut self, dx: f32, dy: f32) {
-        const PAN_PER_PIXEL: f32 = 0.002;
         let slide = |forward: Vec3, up: Vec3, scale: f32| {
             let right = forward.cross(up).normalize_or_zero();
             let up = right.cross(forward).normalize_or_zero();
-            (-dx * right + dy * up) * (scale * PAN_PER_PIXEL)
+            (-dx * right + dy * up) * (scale * Self::PAN_PER_PIXEL)
         };
         match self {
             Camera::Pinhole {
