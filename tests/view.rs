@@ -1,8 +1,9 @@
-//! `caustics view` under Xvfb with twm (installed by .ci/run): a
-//! scripted session (orbit, zoom, the light moved, resize and swapchain
-//! recreation, minimise and restore, frames presented) with the validation layer and no message,
-//! its screenshot the offline render of the same camera bit for bit; and
-//! without a display, one line and exit 2.
+//! `caustics view` on a virtual X server with twm and on a headless Weston
+//! (both installed by .ci/run): a scripted session (orbit, zoom, the light
+//! moved, resize and swapchain recreation, minimise and restore, frames
+//! presented) with the validation layer and no message, its screenshot the
+//! offline render of the same camera bit for bit; and without a display,
+//! one line and exit 2.
 
 mod common;
 
@@ -13,30 +14,115 @@ use common::{caustics_command, scratch_dir, stderr, validated};
 const SIZE: u32 = 64;
 const PHOTONS: u32 = 32;
 
-/// `caustics view --validate --script SCRIPT ARGS` in `dir` on a virtual X
-/// server with a window manager (twm: without one a window is never
-/// iconified), to its end: it must exit 0 with no validation message.
-/// Returns what it printed on stderr.
-fn clean_session(dir: &std::path::Path, script: &str, args: &[&str]) -> String {
-    let out = std::process::Command::new("xvfb-run")
+/// The display server a scripted session runs on.
+#[derive(Clone, Copy)]
+enum Display {
+    /// A virtual X server with a window manager (twm: without one a
+    /// window is never iconified).
+    X11,
+    /// A headless Weston compositor, and no X server: winit and the
+    /// swapchain take the Wayland path.
+    Wayland,
+}
+
+/// `caustics view --validate --script SCRIPT ARGS` in `dir` on `display`,
+/// to its end: it must exit 0 with no validation message. Returns what it
+/// printed on stderr.
+fn clean_session(display: Display, dir: &std::path::Path, script: &str, args: &[&str]) -> String {
+    let viewer = env!("CARGO_BIN_EXE_caustics");
+    let mut command;
+    let mut _compositor = None;
+    match display {
+        Display::X11 => {
+            command = std::process::Command::new("xvfb-run");
+            command
+                .env_remove("WAYLAND_DISPLAY")
+                .args([
+                    "-a",
+                    "sh",
+                    "-c",
+                    "twm >/dev/null 2>&1 & exec \"$0\" view \"$@\"",
+                ])
+                .arg(viewer);
+        }
+        Display::Wayland => {
+            let weston = Weston::start(dir);
+            command = std::process::Command::new(viewer);
+            command
+                .env_remove("DISPLAY")
+                .env("XDG_RUNTIME_DIR", &weston.runtime_dir)
+                .env("WAYLAND_DISPLAY", Weston::SOCKET)
+                .arg("view");
+            _compositor = Some(weston);
+        }
+    }
+    let out = command
         .current_dir(dir)
         .env_remove("RUST_LOG")
-        .env_remove("WAYLAND_DISPLAY")
-        .args([
-            "-a",
-            "sh",
-            "-c",
-            "twm >/dev/null 2>&1 & exec \"$0\" view \"$@\"",
-        ])
-        .arg(env!("CARGO_BIN_EXE_caustics"))
         .args(["--validate", "--script", script])
         .args(args)
         .output()
-        .expect("xvfb-run and twm (apt-get install xvfb xauth twm) run the viewer");
+        .expect("the viewer runs");
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("validation: 0 message(s)"), "{err}");
     err
+}
+
+/// A headless Weston (installed by .ci/run) serving one session, stopped
+/// when dropped.
+struct Weston {
+    process: std::process::Child,
+    runtime_dir: std::path::PathBuf,
+}
+
+impl Weston {
+    const SOCKET: &'static str = "caustics-test";
+
+    fn start(dir: &std::path::Path) -> Self {
+        use std::os::unix::fs::PermissionsExt;
+        let runtime_dir = dir.join("xdg");
+        std::fs::create_dir_all(&runtime_dir).unwrap();
+        std::fs::set_permissions(&runtime_dir, std::fs::Permissions::from_mode(0o700)).unwrap();
+        let process = std::process::Command::new("weston")
+            .env("XDG_RUNTIME_DIR", &runtime_dir)
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .args([
+                "--backend=headless-backend.so",
+                "--use-pixman",
+                "--no-config",
+                "--idle-time=0",
+                &format!("--socket={}", Self::SOCKET),
+                &format!("--log={}", dir.join("weston.log").display()),
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("weston runs (apt-get install weston)");
+        let this = Self {
+            process,
+            runtime_dir,
+        };
+        let socket = this.runtime_dir.join(Self::SOCKET);
+        let start = std::time::Instant::now();
+        while !socket.exists() {
+            assert!(
+                start.elapsed().as_secs() < 30,
+                "weston opened no socket: see {}",
+                dir.join("weston.log").display()
+            );
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        this
+    }
+}
+
+impl Drop for Weston {
+    fn drop(&mut self) {
+        let _ = self.process.kill();
+        let _ = self.process.wait();
+    }
 }
 
 /// A session that moves, resizes, hides and shows the window, then stands
@@ -64,15 +150,45 @@ const STILL_PASSES: u32 = 3;
 
 #[test]
 fn a_scripted_session_is_clean_and_its_screenshot_is_the_render() {
-    let dir = scratch_dir("view-session");
+    let err = scripted_session(Display::X11, "view-session");
+    assert!(
+        err.contains(&format!("presented {FRAMES} frames,")),
+        "{err}"
+    );
+}
+
+/// The same session on Wayland. Wayland lets no client restore its own
+/// minimised window (winit warns and ignores it), and a compositor may
+/// keep a hidden window's images: frames it took none for go unshown,
+/// never block the session.
+#[test]
+fn a_scripted_session_on_wayland_is_clean_and_its_screenshot_is_the_render() {
+    let err = scripted_session(Display::Wayland, "view-wayland");
+    let counted = |before: &str, after: &str| -> u32 {
+        err.split_once(before)
+            .and_then(|(_, rest)| rest.split_once(after))
+            .map_or(0, |(n, _)| n.parse().unwrap())
+    };
+    let (shown, unshown) = (
+        counted("presented ", " frames"),
+        counted(" frames (", " more not shown"),
+    );
+    // Six frames come before the window is minimised.
+    assert!(shown >= 6 && shown + unshown == FRAMES, "{err}");
+}
+
+/// `SCRIPT` on `display`, its screenshot checked against the offline
+/// render; returns what the viewer printed.
+fn scripted_session(display: Display, name: &str) -> String {
+    let dir = scratch_dir(name);
     std::fs::write(dir.join("session.txt"), SCRIPT).unwrap();
     let (size, photons) = (SIZE.to_string(), PHOTONS.to_string());
     let err = clean_session(
+        display,
         &dir,
         "session.txt",
         &["--size", &size, "--photons", &photons],
     );
-    assert!(err.contains(&format!("presented {FRAMES} frames")), "{err}");
     assert!(
         err.contains(&format!("wrote shot.png ({STILL_PASSES} passes)")),
         "{err}"
@@ -111,6 +227,7 @@ fn a_scripted_session_is_clean_and_its_screenshot_is_the_render() {
         "the screenshot's EXR is not the render's"
     );
     let _ = std::fs::remove_dir_all(&dir);
+    err
 }
 
 /// Without a display: one line that says so and points at `render`, exit 2.
@@ -154,6 +271,7 @@ fn a_click_drops_a_drop_on_simulated_water() {
     .unwrap();
     let scene = common::scene_path("pool-rain.toml");
     let err = clean_session(
+        Display::X11,
         &dir,
         "drop.txt",
         &[

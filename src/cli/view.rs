@@ -190,6 +190,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
         drag: None,
         cursor: None,
         presented: 0,
+        skipped: 0,
         first_shown: None,
         recorded: record.as_ref().map(|_| Vec::new()),
         error: None,
@@ -207,6 +208,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
         window,
         error,
         presented,
+        skipped,
         first_shown,
         recorded,
         settings,
@@ -225,7 +227,7 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
     if let (Some(mut out), Some(frames)) = (record.take(), recorded) {
         let size = settings.size;
         // The frame rate the session had, at least 20 ms a frame (GIF's 2 cs).
-        let delay = (mean_frame_ms(first_shown, presented) as u32).max(20);
+        let delay = (mean_frame_ms(first_shown, presented + skipped) as u32).max(20);
         out.write_gif(size.width, size.height, &frames, delay)?;
         out.commit()?;
         eprintln!(
@@ -234,9 +236,14 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<ExitCode> {
             frames.len()
         );
     }
+    let unshown = if skipped > 0 {
+        format!(" ({skipped} more not shown: the window took no image)")
+    } else {
+        String::new()
+    };
     eprintln!(
-        "presented {presented} frames, {:.1} ms a frame after the first",
-        mean_frame_ms(first_shown, presented)
+        "presented {presented} frames{unshown}, {:.1} ms a frame after the first",
+        mean_frame_ms(first_shown, presented + skipped)
     );
     Ok(super::validation_verdict(args.validate, &log))
 }
@@ -278,6 +285,8 @@ struct Viewer {
     /// The cursor's last position in the window.
     cursor: Option<(f64, f64)>,
     presented: u64,
+    /// Frames rendered while the window took no image (hidden).
+    skipped: u64,
     /// When the first frame was shown: the mean frame time counts from it.
     first_shown: Option<Instant>,
     /// With `--record`: every frame shown, tone-mapped RGB.
@@ -481,11 +490,13 @@ impl Viewer {
         {
             frames.push(tone_map(&self.renderer.frame()?.radiance, self.exposure));
         }
-        if swapchain.present(pixels, size.width, size.height)? == Presented::Stale {
-            self.stale = true;
-        } else {
-            self.presented += 1;
-            self.first_shown.get_or_insert_with(Instant::now);
+        match swapchain.present(pixels, size.width, size.height)? {
+            Presented::Shown => {
+                self.presented += 1;
+                self.first_shown.get_or_insert_with(Instant::now);
+            }
+            Presented::Stale => self.stale = true,
+            Presented::Skipped => self.skipped += 1,
         }
         window.set_title(&format!(
             "caustics: {:.1} fps, {} passes, {:.1} M photons",

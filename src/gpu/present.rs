@@ -70,7 +70,14 @@ pub enum Presented {
     Shown,
     /// The window changed: `resize` the swapchain before the next frame.
     Stale,
+    /// The window took no image in time (hidden: a Wayland compositor
+    /// keeps a minimised window's images); this frame is not shown.
+    Skipped,
 }
+
+/// How long a frame waits for an image before it goes unshown: a few
+/// display refreshes, short beside a pass.
+const ACQUIRE_TIMEOUT_NS: u64 = 100_000_000;
 
 /// The surface's swapchain, its images written by copies.
 pub struct Swapchain {
@@ -147,6 +154,18 @@ impl Swapchain {
         let formats = vk_check("vkGetPhysicalDeviceSurfaceFormatsKHR", unsafe {
             loader.get_physical_device_surface_formats(physical, surface)
         })?;
+        // SAFETY: as above.
+        let modes = vk_check("vkGetPhysicalDeviceSurfacePresentModesKHR", unsafe {
+            loader.get_physical_device_surface_present_modes(physical, surface)
+        })?;
+        // Mailbox where offered: passes accumulate at the renderer's pace,
+        // never the display's, and a Wayland FIFO present would block for
+        // as long as the compositor sends no frame callback (a minimised
+        // window). FIFO is always there.
+        let mode = [vk::PresentModeKHR::MAILBOX, vk::PresentModeKHR::FIFO]
+            .into_iter()
+            .find(|m| modes.contains(m))
+            .unwrap_or(vk::PresentModeKHR::FIFO);
         let unsupported = |why: &str| GpuError::Unsupported {
             device: ctx.info().name.clone(),
             why: why.into(),
@@ -197,8 +216,7 @@ impl Swapchain {
             .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
             .pre_transform(caps.current_transform)
             .composite_alpha(alpha)
-            // Always there; the frame rate is the renderer's anyway.
-            .present_mode(vk::PresentModeKHR::FIFO)
+            .present_mode(mode)
             .clipped(true);
         // SAFETY: the create info is complete and its surface alive.
         self.swapchain = vk_check("vkCreateSwapchainKHR", unsafe {
@@ -218,7 +236,7 @@ impl Swapchain {
         }
         self.format = format.format;
         self.extent = extent;
-        tracing::info!(width = extent.width, height = extent.height, format = ?format.format, images = self.images.len(), "swapchain ready");
+        tracing::info!(width = extent.width, height = extent.height, format = ?format.format, mode = ?mode, images = self.images.len(), "swapchain ready");
         Ok(true)
     }
 
@@ -263,7 +281,7 @@ impl Swapchain {
         let acquired = unsafe {
             self.loader.acquire_next_image(
                 self.swapchain,
-                u64::MAX,
+                ACQUIRE_TIMEOUT_NS,
                 self.acquired,
                 vk::Fence::null(),
             )
@@ -271,6 +289,8 @@ impl Swapchain {
         let index = match acquired {
             Ok((index, _suboptimal)) => index,
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => return Ok(Presented::Stale),
+            // Nothing was acquired and the semaphore stays unsignalled.
+            Err(vk::Result::TIMEOUT | vk::Result::NOT_READY) => return Ok(Presented::Skipped),
             Err(r) => return Err(GpuError::vulkan("vkAcquireNextImageKHR", r)),
         };
         let image = self.images[index as usize];
