@@ -571,7 +571,8 @@ shared_structs! {
         pub height: u32,
         /// 1: the sums are set to this pass, not added to.
         pub first_pass: u32,
-        pub _pad0: u32,
+        /// 1 (sppm): the largest pixel radius is taken into its buffer.
+        pub track_radius: u32,
     }
 
     "DisplayParams" =>

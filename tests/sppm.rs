@@ -195,6 +195,64 @@ fn fused_and_staged_pass_2_keep_the_same_statistics() {
     assert_eq!(fused_visited, staged_visited);
 }
 
+/// After the first pass each pass's grid is made for the largest radius
+/// the last one left, not ε: its rows follow the radii down, and no pixel
+/// loses a photon for it (the grid gather's statistics are the binary
+/// search's, which has no grid, pass after pass).
+#[test]
+fn the_grid_follows_the_largest_radius_and_loses_no_photon() {
+    // pool-floor's lit floor: every pixel finds photons, so every radius
+    // shrinks (where one finds none, it keeps ε, and so does the grid).
+    let scene = data_scene("pool-floor.toml");
+    let render = |gather| {
+        let settings = Settings {
+            gather,
+            ..irradiance_settings(40, 256)
+        };
+        validated(|ctx| {
+            let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
+            let eps = renderer.gather_radius();
+            let mut stats = Vec::new();
+            for pass in 0..5 {
+                let before = renderer.pixel_statistics().unwrap();
+                renderer.add_pass().unwrap();
+                let largest = before.iter().map(|s| s.radius).fold(0.0, f32::max);
+                let radius = renderer.pass_gather_radius();
+                if pass == 0 {
+                    assert_eq!(radius, eps);
+                } else {
+                    assert!(largest > 0.0 && largest <= eps, "{largest} against {eps}");
+                    assert_eq!(radius, largest);
+                }
+                if pass == 4 {
+                    assert!(radius < 0.9 * eps, "{radius} against {eps}");
+                }
+                if gather == caustics::GatherMode::Grid {
+                    assert_eq!(
+                        renderer.grid().reach,
+                        caustics::photon::gather_reach(radius)
+                    );
+                }
+                stats.push(renderer.pixel_statistics().unwrap());
+            }
+            (stats, renderer.frame().unwrap().stats.gather.visited)
+        })
+    };
+    let (grid, grid_visited) = render(caustics::GatherMode::Grid);
+    let (sorted, _) = render(caustics::GatherMode::Sorted);
+    for (pass, (g, s)) in grid.iter().zip(&sorted).enumerate() {
+        for (i, (g, s)) in g.iter().zip(s).enumerate() {
+            assert_eq!(g.photons, s.photons, "pass {pass}, pixel {i}");
+            assert!(close(g.radius, s.radius, 1e-6), "pass {pass}, pixel {i}");
+            assert!(
+                (0..3).all(|c| close(g.flux[c], s.flux[c], 1e-4)),
+                "pass {pass}, pixel {i}: {g:?} {s:?}"
+            );
+        }
+    }
+    assert!(grid_visited > 0);
+}
+
 #[test]
 fn the_radius_shrinks_most_where_the_light_is_densest() {
     // pool-sharp's caustic network: after a few passes the brightest pixels

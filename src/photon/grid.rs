@@ -1,6 +1,8 @@
-//! The cell grid of the grid gather: a uniform grid of boxes over the scene
-//! bounds, in linear order (x fastest), whose rows of cells (y, z) are long
-//! along x and more than twice the gather's reach across. Each stored photon
+//! The cell grid of the grid gather: a uniform grid of boxes over the box
+//! the pass's photons span (the host sort) or the scene's bounds (the
+//! device sort), in linear order (x fastest), whose rows of cells (y, z) are
+//! long along x and more than twice the pass's gather reach across (each
+//! pass makes its own, for its radius). Each stored photon
 //! is filed in every row whose span comes within reach of it (one to four),
 //! so that the photons within ε of a query are all in the query's own row,
 //! and the cells of that row its ball spans are one contiguous range of the
@@ -54,13 +56,19 @@ pub struct Grid {
 impl Grid {
     /// The grid for a gather radius.
     pub fn for_radius(lo: Vec3, hi: Vec3, radius: f32) -> Self {
+        Self::for_radius_within(lo, hi, radius, MAX_CELLS)
+    }
+
+    /// The grid for a gather radius, of at most `max_cells` cells.
+    pub fn for_radius_within(lo: Vec3, hi: Vec3, radius: f32, max_cells: u64) -> Self {
         let reach = gather_reach(radius);
         let across = reach * ACROSS_PER_REACH;
-        Self::new(
+        Self::within(
             lo,
             hi,
             Vec3::new(radius * ALONG_PER_RADIUS, across, across),
             reach,
+            max_cells,
         )
     }
 
@@ -68,6 +76,11 @@ impl Grid {
     /// [`MAX_CELLS`], filing photons within `reach` of a row in it. Rows
     /// must be more than `2 reach` across.
     pub fn new(lo: Vec3, hi: Vec3, cell_size: Vec3, reach: f32) -> Self {
+        Self::within(lo, hi, cell_size, reach, MAX_CELLS)
+    }
+
+    /// `new` with at most `max_cells` cells.
+    fn within(lo: Vec3, hi: Vec3, cell_size: Vec3, reach: f32, max_cells: u64) -> Self {
         assert!(
             cell_size.y > 2.0 * reach && cell_size.z > 2.0 * reach,
             "rows of {cell_size} are not wider than twice the reach {reach}"
@@ -77,7 +90,7 @@ impl Grid {
         loop {
             let dims = (extent / cell).ceil().max(Vec3::ONE).as_uvec3();
             let count = dims.x as u64 * dims.y as u64 * dims.z as u64;
-            if count <= MAX_CELLS {
+            if count <= max_cells {
                 return Self {
                     min: lo,
                     cell_size: cell,
@@ -233,6 +246,38 @@ impl Grid {
         unsafe { sorted.set_len(total as usize) };
         debug_assert!(sorted.iter().all(|p| p.flags == PhotonFate::Stored as u32));
     }
+}
+
+/// The box the stored photons of `map` span (`None` if none is stored),
+/// over `threads` threads: a grid over it rather than the scene's bounds
+/// spends no cells on space no photon reached (a floor's photons fill one
+/// layer of rows, not the scene's height). Any box is correct: points
+/// outside it belong to its boundary cells.
+pub fn stored_bounds(map: &[Photon], threads: usize) -> Option<(Vec3, Vec3)> {
+    let bounds = |share: &[Photon]| {
+        share
+            .iter()
+            .filter(|p| p.flags == PhotonFate::Stored as u32)
+            .map(|p| Vec3::from(p.position))
+            .fold(None, |b: Option<(Vec3, Vec3)>, p| {
+                Some(b.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
+            })
+    };
+    let share = map.len().div_ceil(threads.max(1)).max(1);
+    let found: Vec<Option<(Vec3, Vec3)>> = std::thread::scope(|scope| {
+        let parts: Vec<_> = map
+            .chunks(share)
+            .map(|s| scope.spawn(move || bounds(s)))
+            .collect();
+        parts
+            .into_iter()
+            .map(|h| h.join().expect("bounds"))
+            .collect()
+    });
+    found
+        .into_iter()
+        .flatten()
+        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
 }
 
 /// The sorted entries, written by several threads at disjoint slots.

@@ -85,6 +85,10 @@ pub(super) struct ImageBuffers {
     /// and their readback; a placeholder record each otherwise.
     pub pixel_stats: Buffer,
     pub pixel_stats_readback: Buffer,
+    /// SPPM: the largest pixel radius after a pass (its float's bits, a
+    /// maximum taken by glsl/accumulate.comp), and its readback.
+    pub largest_radius: Buffer,
+    pub largest_radius_readback: Buffer,
 }
 
 impl ImageBuffers {
@@ -108,6 +112,8 @@ impl ImageBuffers {
             gather_counts_readback: readback(ctx, "gather counts readback", count_bytes)?,
             radiance_sum: device(ctx, "radiance sum", image_bytes, STORAGE | SRC | DST)?,
             count_sum: device(ctx, "gather count sum", count_bytes, STORAGE | SRC | DST)?,
+            largest_radius: device(ctx, "largest radius", 4, STORAGE | SRC | DST)?,
+            largest_radius_readback: readback(ctx, "largest radius readback", 4)?,
         })
     }
 }

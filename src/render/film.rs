@@ -221,6 +221,13 @@ impl Renderer {
         self.part = h.part;
         self.passes = h.passes;
         self.pass_index = h.part.pass(h.passes.saturating_sub(1));
+        // What the last pass's accumulate would have taken: the next grid
+        // is the uninterrupted render's.
+        self.largest_radius = film
+            .pixel_stats
+            .iter()
+            .map(|s| s.radius)
+            .fold(0.0, f32::max);
         self.totals = PassTotals {
             fates: h.fates,
             ..PassTotals::default()

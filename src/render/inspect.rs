@@ -31,9 +31,12 @@ impl Renderer {
         self.copy_out(&self.frame.gather_counts)
     }
 
-    /// The grid gather's cell table of the last frame.
+    /// The grid gather's cell table of the last frame: its grid's cells'
+    /// starts and the end (the buffer holds room for finer grids).
     pub fn cell_starts(&self) -> Result<Vec<u32>> {
-        self.copy_out(&self.map.cell_starts)
+        let mut table: Vec<u32> = self.copy_out(&self.map.cell_starts)?;
+        table.truncate(self.grid.cell_count() as usize + 1);
+        Ok(table)
     }
 
     /// A device-local buffer copied out through its own readback buffer, so

@@ -100,7 +100,16 @@ pub struct Renderer {
     emitted_power: [f32; 3],
     gather_radius: f32,
     sort_axis: u32,
+    /// The grid of the pass in progress (or the last one run), made for the
+    /// pass's gather radius (`pass_gather_radius`) over `grid_bounds`, of
+    /// at most `max_grid_cells` cells (what the cell table holds).
     grid: Grid,
+    grid_bounds: (glam::Vec3, glam::Vec3),
+    max_grid_cells: u64,
+    /// sppm: the largest pixel radius after the last pass (0: none known),
+    /// and the bound the pass in progress (or the last one run) took.
+    largest_radius: f32,
+    sppm_bound: f32,
     photon_pass: ComputePipeline,
     gather_pass: GatherPass,
     gather_constants: GatherConstants,
@@ -177,11 +186,12 @@ impl Renderer {
         let gather_radius = settings.gather_radius_fraction * scene.size();
         let (lo, hi) = scene.bounds();
         let grid = Grid::for_radius(lo, hi, gather_radius);
+        let max_grid_cells = max_grid_cells(ctx, settings, &grid)?;
         let map = MapBuffers::new(
             ctx,
             map_bytes,
             map_bytes * entries_per_photon as u64,
-            cell_table_bytes(ctx, settings, &grid)?,
+            cell_table_bytes(settings, max_grid_cells),
         )?;
         let gpu_sort = (settings.sort == SortMode::Gpu)
             .then(|| GpuSort::new(ctx, settings.photon_count() as u32 * entries_per_photon))
@@ -209,6 +219,10 @@ impl Renderer {
             gather_radius,
             sort_axis: scene.sort_axis(),
             grid,
+            grid_bounds: (lo, hi),
+            max_grid_cells,
+            largest_radius: 0.0,
+            sppm_bound: gather_radius,
             photon_pass: ComputePipeline::new(
                 ctx,
                 "photon_trace",
@@ -491,19 +505,28 @@ fn asset_buffer(ctx: &Arc<Context>, scene: &Scene) -> Result<Buffer> {
 
 /// The grid gather's cell table (a placeholder in the other modes), refused
 /// when the device cannot index it as texels.
-fn cell_table_bytes(ctx: &Context, settings: &Settings, grid: &Grid) -> Result<u64> {
-    if settings.gather != GatherMode::Grid {
-        return Ok(16);
-    }
-    let cells = grid.cell_count() as u64 + 1;
-    if cells > ctx.info().max_texel_buffer_elements {
+/// The most cells a pass's grid may have: the first pass's (its radius is
+/// the largest), or while the passes' radii shrink (both estimators) up to
+/// `MAX_CELLS` where the device's texel buffers can index that many.
+fn max_grid_cells(ctx: &Context, settings: &Settings, first: &Grid) -> Result<u64> {
+    let cells = first.cell_count() as u64;
+    let limit = ctx.info().max_texel_buffer_elements;
+    if settings.gather == GatherMode::Grid && cells + 1 > limit {
         return Err(Error::InvalidSettings(format!(
-            "the grid gather's {} cells are more than {} can index; use a larger --epsilon",
-            grid.cell_count(),
+            "the grid gather's {cells} cells are more than {} can index; use a larger --epsilon",
             ctx.info().name
         )));
     }
-    Ok(cells * 4)
+    Ok(cells.max(crate::photon::MAX_CELLS.min(limit - 1)))
+}
+
+/// The cell table's bytes: one start a cell and the end (a placeholder
+/// word without the grid gather).
+fn cell_table_bytes(settings: &Settings, max_cells: u64) -> u64 {
+    if settings.gather != GatherMode::Grid {
+        return 16;
+    }
+    (max_cells + 1) * 4
 }
 
 /// The specialization constants both passes are built with.

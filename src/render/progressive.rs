@@ -235,6 +235,7 @@ impl Renderer {
     pub fn add_pass(&mut self) -> Result<PassReport> {
         let pass_start = Instant::now();
         self.pass_index = self.part.pass(self.passes);
+        self.grid_for_pass();
         let s = self.settings.clone();
         let (traced, sorted, gathered) = match (s.gather, s.sort) {
             (GatherMode::Naive, _) => {
@@ -269,6 +270,9 @@ impl Renderer {
             readback: 0.0,
             total: ms_since(pass_start),
         };
+        if s.estimator == Estimator::Sppm {
+            self.largest_radius = self.frame.largest_radius_readback.read_vec::<f32>()?[0];
+        }
         let t = &mut self.totals;
         for (total, &n) in t.fates.iter_mut().zip(&traced.counts) {
             *total += n as u64;
@@ -359,13 +363,30 @@ impl Renderer {
     }
 
     /// The gather radius of the pass in progress (or the last one run):
-    /// pppm's schedule; sppm's bound on every pixel's radius, ε.
+    /// pppm's schedule; sppm's bound on every pixel's radius: ε in the
+    /// first pass, then the largest radius the pass before left (radii only
+    /// shrink; a pixel first seen later starts within it). The pass's grid
+    /// is made for it, so that rows follow the radii down.
     pub fn pass_gather_radius(&self) -> f32 {
         match self.settings.estimator {
             Estimator::Pppm => {
                 pass_radius(self.gather_radius, self.settings.alpha, self.pass_index)
             }
-            Estimator::Sppm => self.gather_radius,
+            Estimator::Sppm => self.sppm_bound,
+        }
+    }
+
+    /// The pass's radius bound and grid, at its start.
+    fn grid_for_pass(&mut self) {
+        self.sppm_bound = if self.passes > 0 && self.largest_radius > 0.0 {
+            self.largest_radius.min(self.gather_radius)
+        } else {
+            self.gather_radius
+        };
+        if self.settings.gather == GatherMode::Grid {
+            let (lo, hi) = self.grid_bounds;
+            self.grid =
+                Grid::for_radius_within(lo, hi, self.pass_gather_radius(), self.max_grid_cells);
         }
     }
 

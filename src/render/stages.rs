@@ -144,8 +144,26 @@ impl Renderer {
         photon_count: u32,
         timeline: &mut Timeline<'_>,
     ) {
+        // The last pass's copy of the largest radius came before.
+        rec.barrier(&[Barrier::buffer(
+            &self.frame.largest_radius,
+            Access::TransferRead,
+            Access::TransferWrite,
+        )]);
         rec.fill_buffer(&self.frame.gather_counts, 0);
+        rec.fill_buffer(&self.frame.largest_radius, 0);
         rec.barrier(&[
+            Barrier::buffer(
+                &self.frame.largest_radius,
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            ),
+            // The last accumulate read them.
+            Barrier::buffer(
+                &self.frame.pixel_stats,
+                Access::ComputeShaderRead,
+                Access::ComputeShaderWrite,
+            ),
             Barrier::image(
                 &self.frame.image,
                 Access::Nothing,
@@ -191,6 +209,11 @@ impl Renderer {
                 Access::ComputeShaderWrite,
                 Access::ComputeShaderRead,
             ),
+            Barrier::buffer(
+                &self.frame.pixel_stats,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            ),
             // The last pass's sums (or a snapshot's copy of them) first.
             Barrier::buffer(
                 &self.frame.radiance_sum,
@@ -218,7 +241,7 @@ impl Renderer {
             width,
             height,
             first_pass: (self.passes == 0) as u32,
-            _pad0: 0,
+            track_radius: (self.settings.estimator == Estimator::Sppm) as u32,
         };
         rec.bind(
             &self.accumulate,
@@ -227,6 +250,8 @@ impl Renderer {
                 ("PassCounts", Binding::Buffer(&self.frame.gather_counts)),
                 ("RadianceSum", Binding::Buffer(&self.frame.radiance_sum)),
                 ("CountSum", Binding::Buffer(&self.frame.count_sum)),
+                ("PixelStats", Binding::Buffer(&self.frame.pixel_stats)),
+                ("LargestRadius", Binding::Buffer(&self.frame.largest_radius)),
             ],
             bytemuck::bytes_of(&params),
         );
@@ -235,6 +260,17 @@ impl Renderer {
             height.div_ceil(WORKGROUP_SIDE),
             1,
         );
+        rec.barrier(&[Barrier::buffer(
+            &self.frame.largest_radius,
+            Access::ComputeShaderWrite,
+            Access::TransferRead,
+        )]);
+        rec.copy_buffer(
+            &self.frame.largest_radius,
+            &self.frame.largest_radius_readback,
+            4,
+        );
+        rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
         timeline.end(rec, stage::ACCUMULATE);
     }
 
@@ -348,6 +384,11 @@ impl Renderer {
                 &owned
             }
         };
+        // The pass's grid over the box its photons span.
+        if let Some((lo, hi)) = crate::photon::stored_bounds(map, self.host_sort.threads) {
+            self.grid =
+                Grid::for_radius_within(lo, hi, self.pass_gather_radius(), self.max_grid_cells);
+        }
         let scratch = &mut self.host_sort;
         self.grid.sort_into_cells_on(
             map,
@@ -377,7 +418,7 @@ impl Renderer {
         let grid = self.settings.gather == GatherMode::Grid;
         let photon_bytes = sorted.map_or(0, |s| s.count as u64 * PHOTON_BYTES);
         let table_bytes = if grid && sorted.is_some() {
-            self.map.cell_starts.size()
+            (self.grid.cell_count() as u64 + 1) * 4
         } else {
             0
         };
