@@ -253,6 +253,26 @@ fn the_grid_follows_the_largest_radius_and_loses_no_photon() {
     assert!(grid_visited > 0);
 }
 
+/// The grid spans where photons can be stored: pool-floor's floor alone
+/// (one layer of rows, not the water's height above it), and the built-in
+/// pool's diffuse floor and walls within its bounds.
+#[test]
+fn the_grid_spans_the_diffuse_surfaces() {
+    let floor = data_scene("pool-floor.toml");
+    let (lo, hi) = floor.photon_bounds();
+    let (scene_lo, scene_hi) = floor.bounds();
+    assert_eq!((lo.z, hi.z), (0.0, 0.0), "{lo} {hi}");
+    assert!(scene_hi.z > 0.4, "the water is above the floor: {scene_hi}");
+    assert_eq!(
+        (lo.x, lo.y, hi.x, hi.y),
+        (scene_lo.x, scene_lo.y, scene_hi.x, scene_hi.y)
+    );
+    let pool = Scene::pool(caustics::LightChoice::Point);
+    let (lo, hi) = pool.photon_bounds();
+    let (scene_lo, scene_hi) = pool.bounds();
+    assert!(lo.cmpge(scene_lo).all() && hi.cmple(scene_hi).all() && lo.cmplt(hi).all());
+}
+
 #[test]
 fn the_radius_shrinks_most_where_the_light_is_densest() {
     // pool-sharp's caustic network: after a few passes the brightest pixels

@@ -1,6 +1,6 @@
 //! The cell grid of the grid gather: a uniform grid of boxes over the box
-//! the pass's photons span (the host sort) or the scene's bounds (the
-//! device sort), in linear order (x fastest), whose rows of cells (y, z) are
+//! photons can be stored in (`Scene::photon_bounds`), in linear order (x
+//! fastest), whose rows of cells (y, z) are
 //! long along x and more than twice the pass's gather reach across (each
 //! pass makes its own, for its radius). Each stored photon
 //! is filed in every row whose span comes within reach of it (one to four),
@@ -246,38 +246,6 @@ impl Grid {
         unsafe { sorted.set_len(total as usize) };
         debug_assert!(sorted.iter().all(|p| p.flags == PhotonFate::Stored as u32));
     }
-}
-
-/// The box the stored photons of `map` span (`None` if none is stored),
-/// over `threads` threads: a grid over it rather than the scene's bounds
-/// spends no cells on space no photon reached (a floor's photons fill one
-/// layer of rows, not the scene's height). Any box is correct: points
-/// outside it belong to its boundary cells.
-pub fn stored_bounds(map: &[Photon], threads: usize) -> Option<(Vec3, Vec3)> {
-    let bounds = |share: &[Photon]| {
-        share
-            .iter()
-            .filter(|p| p.flags == PhotonFate::Stored as u32)
-            .map(|p| Vec3::from(p.position))
-            .fold(None, |b: Option<(Vec3, Vec3)>, p| {
-                Some(b.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
-            })
-    };
-    let share = map.len().div_ceil(threads.max(1)).max(1);
-    let found: Vec<Option<(Vec3, Vec3)>> = std::thread::scope(|scope| {
-        let parts: Vec<_> = map
-            .chunks(share)
-            .map(|s| scope.spawn(move || bounds(s)))
-            .collect();
-        parts
-            .into_iter()
-            .map(|h| h.join().expect("bounds"))
-            .collect()
-    });
-    found
-        .into_iter()
-        .flatten()
-        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
 }
 
 /// The sorted entries, written by several threads at disjoint slots.

@@ -184,7 +184,7 @@ impl Renderer {
             Emission::Uniform => Vec::new(),
         };
         let gather_radius = settings.gather_radius_fraction * scene.size();
-        let (lo, hi) = scene.bounds();
+        let (lo, hi) = scene.photon_bounds();
         let grid = Grid::for_radius(lo, hi, gather_radius);
         let max_grid_cells = max_grid_cells(ctx, settings, &grid)?;
         let map = MapBuffers::new(

@@ -384,11 +384,6 @@ impl Renderer {
                 &owned
             }
         };
-        // The pass's grid over the box its photons span.
-        if let Some((lo, hi)) = crate::photon::stored_bounds(map, self.host_sort.threads) {
-            self.grid =
-                Grid::for_radius_within(lo, hi, self.pass_gather_radius(), self.max_grid_cells);
-        }
         let scratch = &mut self.host_sort;
         self.grid.sort_into_cells_on(
             map,

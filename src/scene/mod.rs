@@ -491,6 +491,44 @@ impl Scene {
         (lo, hi)
     }
 
+    /// Where photons can be stored: the box of the diffuse surfaces (where
+    /// the photon pass stores them) within `bounds`; an axis-aligned plane
+    /// is flat in its axis, another plane spans `bounds`. The grid
+    /// gather's grid spans it, so that it spends no cells on space no
+    /// photon reaches (a floor's photons fill one layer of rows, not the
+    /// scene's height); `bounds` where no surface is diffuse.
+    pub fn photon_bounds(&self) -> (Vec3, Vec3) {
+        let (outer_lo, outer_hi) = self.bounds();
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        let diffuse = self
+            .surfaces
+            .iter()
+            .filter(|s| matches!(self.materials[s.material], Material::Diffuse { .. }));
+        for surface in diffuse {
+            let (a, b) = match (&surface.shape, surface.shape.bounds()) {
+                (_, Some(box_)) => box_,
+                (Shape::Plane { point, normal }, None) => {
+                    let axis = normal.abs().max_position();
+                    let flat = normal.abs()[axis] >= normal.length() * (1.0 - 1e-6);
+                    let (mut a, mut b) = (outer_lo, outer_hi);
+                    if flat {
+                        a[axis] = point[axis];
+                        b[axis] = point[axis];
+                    }
+                    (a, b)
+                }
+                _ => (outer_lo, outer_hi),
+            };
+            lo = lo.min(a.max(outer_lo));
+            hi = hi.max(b.min(outer_hi));
+        }
+        if lo.x > hi.x || lo.y > hi.y || lo.z > hi.z {
+            return (outer_lo, outer_hi);
+        }
+        (lo, hi)
+    }
+
     /// The scene size that the gather radius is a fraction of: the largest
     /// extent of `bounds`.
     pub fn size(&self) -> f32 {
