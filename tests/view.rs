@@ -89,8 +89,9 @@ impl Weston {
             .env_remove("DISPLAY")
             .env_remove("WAYLAND_DISPLAY")
             .args([
+                // Its no-op renderer: Weston 10's pixman renderer segfaults
+                // in some sessions on a loaded host (docs/viewer.md).
                 "--backend=headless-backend.so",
-                "--use-pixman",
                 "--no-config",
                 "--idle-time=0",
                 &format!("--socket={}", Self::SOCKET),
