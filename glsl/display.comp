@@ -4,7 +4,7 @@
 // `output::tone_map` does, packed as the window's 8-bit pixels for the copy
 // into its swapchain image (gpu::present).
 
-#include "abi.glsl"
+#include "common.glsl"
 
 layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
@@ -13,8 +13,6 @@ layout(std430, binding = 1) readonly buffer PixelStats { PixelStatistics pixel_s
 layout(std430, binding = 2) writeonly buffer Pixels { uint pixels[]; };
 
 layout(push_constant) uniform Push { DisplayParams params; };
-
-const float PI = 3.14159265358979;
 
 float srgb_encode(float linear) {
     float c = clamp(linear, 0.0, 1.0);

@@ -1,16 +1,17 @@
 //! `caustics view`: a window that shows the render as it refines. Dragging
 //! with the left button orbits the camera about what it looks at, with the
-//! middle one pans, the wheel zooms, the arrows and Page Up / Down move the first light, a
-//! right-click drops a drop on simulated water, Space plays or pauses the water (`--time` runs), P writes a
-//! screenshot (PNG and EXR, the same bytes `caustics render` writes for the
-//! same camera and passes), Esc quits. While anything moves, each frame is
+//! middle one pans, the wheel zooms, the arrows and Page Up / Down move the
+//! first light, a right-click drops a drop on simulated water, Space plays
+//! or pauses the water (`--time` runs), P writes a screenshot (PNG and
+//! EXR, the same bytes `caustics render` writes for the same camera and
+//! passes), Esc quits. While anything moves, each frame is
 //! one pass from a new image; when still, passes accumulate, as `render
 //! --seconds` does. The title shows frames a second, passes and photons.
 //!
 //! `--script FILE` feeds the same actions from a file, one a line (tests
 //! drive the window with it under Xvfb): `frames N`, `orbit DX DY` (a drag
-//! of that many pixels), `pan DX DY`, `zoom LINES` (wheel lines), `light DX DY DZ` (key
-//! presses), `drop X Y` (a right-click there), `resize W H`,
+//! of that many pixels), `pan DX DY`, `zoom LINES` (wheel lines), `light
+//! DX DY DZ` (key presses), `drop X Y` (a right-click there), `resize W H`,
 //! `minimise`, `restore`, `screenshot PATH` (PATH.png and PATH.exr),
 //! `quit`; `#` starts a comment. `--record F.gif` keeps every frame shown
 //! and writes them as an animated GIF on quitting.
@@ -546,10 +547,10 @@ impl ApplicationHandler for Viewer {
                         self.playing = !self.playing;
                         Ok(())
                     }
-                    Key::Named(key) if light_key(key).is_some() => {
-                        let steps = light_key(key).expect("a light key");
-                        self.act(event_loop, Action::Light(steps))
-                    }
+                    Key::Named(key) => match light_key(key) {
+                        Some(steps) => self.act(event_loop, Action::Light(steps)),
+                        None => Ok(()),
+                    },
                     Key::Character(c) if c.eq_ignore_ascii_case("p") => {
                         let name = format!("caustics-view-{}", std::process::id());
                         self.act(event_loop, Action::Screenshot(PathBuf::from(name)))

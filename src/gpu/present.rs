@@ -162,10 +162,11 @@ impl Swapchain {
         // never the display's, and a Wayland FIFO present would block for
         // as long as the compositor sends no frame callback (a minimised
         // window). FIFO is always there.
-        let mode = [vk::PresentModeKHR::MAILBOX, vk::PresentModeKHR::FIFO]
-            .into_iter()
-            .find(|m| modes.contains(m))
-            .unwrap_or(vk::PresentModeKHR::FIFO);
+        let mode = if modes.contains(&vk::PresentModeKHR::MAILBOX) {
+            vk::PresentModeKHR::MAILBOX
+        } else {
+            vk::PresentModeKHR::FIFO
+        };
         let unsupported = |why: &str| GpuError::Unsupported {
             device: ctx.info().name.clone(),
             why: why.into(),

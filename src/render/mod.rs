@@ -173,16 +173,7 @@ impl Renderer {
         let settings = &resolved;
         let map_bytes = settings.photon_count() * PHOTON_BYTES;
         let entries_per_photon = settings.sorted_slots_per_photon();
-        let mut gpu_scene = GpuScene::new(
-            scene,
-            settings.time,
-            settings.size.width as f32 / settings.size.height as f32,
-            settings.photon_count() as u32,
-        )?;
-        let emit_cells = match settings.emit {
-            Emission::Aimed => gpu_scene.aim_emission(scene),
-            Emission::Uniform => Vec::new(),
-        };
+        let (gpu_scene, emit_cells) = device_scene(scene, settings)?;
         let gather_radius = settings.gather_radius_fraction * scene.size();
         let (lo, hi) = scene.photon_bounds();
         let grid = Grid::for_radius(lo, hi, gather_radius);
@@ -209,6 +200,7 @@ impl Renderer {
         let timestamp_count = stages::timestamp_capacity(&gather_pass);
         let (water_sim, no_water_grid) = water_grids(ctx, scene, settings)?;
         let assets = asset_buffer(ctx, scene)?;
+        let (emit_buffer, scene_staging) = emission_buffers(ctx, emit_cells.len())?;
         let mut renderer = Self {
             settings: settings.clone(),
             water: scene.water.clone(),
@@ -241,20 +233,8 @@ impl Renderer {
                 BufferUsage::UNIFORM | BufferUsage::TRANSFER_DST,
                 TexelFormat::Rgba32Uint,
             )?,
-            emit_buffer: Buffer::new(
-                ctx,
-                "emission cells",
-                (emit_cells.len().max(1) * 4) as u64,
-                BufferUsage::STORAGE | BufferUsage::TRANSFER_DST,
-                MemoryKind::DeviceLocal,
-            )?,
-            scene_staging: Buffer::new(
-                ctx,
-                "scene upload",
-                (std::mem::size_of::<GpuScene>() + emit_cells.len().max(1) * 4) as u64,
-                BufferUsage::TRANSFER_SRC,
-                MemoryKind::Upload,
-            )?,
+            emit_buffer,
+            scene_staging,
             gpu_scene,
             emit_cells,
             map,
@@ -333,34 +313,10 @@ impl Renderer {
     /// next on: their photons' shares and the aimed-emission table anew.
     /// Start a new image with `reset`.
     pub fn set_lights(&mut self, scene: &Scene) -> Result<()> {
-        let size = self.settings.size;
-        let mut gpu_scene = GpuScene::new(
-            scene,
-            self.settings.time,
-            size.width as f32 / size.height as f32,
-            self.settings.photon_count() as u32,
-        )?;
+        let (mut gpu_scene, emit_cells) = device_scene(scene, &self.settings)?;
         gpu_scene.camera = self.gpu_scene.camera;
-        let emit_cells = match self.settings.emit {
-            Emission::Aimed => gpu_scene.aim_emission(scene),
-            Emission::Uniform => Vec::new(),
-        };
-        let cell_bytes = (emit_cells.len().max(1) * 4) as u64;
-        if cell_bytes > self.emit_buffer.size() {
-            self.emit_buffer = Buffer::new(
-                &self.ctx,
-                "emission cells",
-                cell_bytes,
-                BufferUsage::STORAGE | BufferUsage::TRANSFER_DST,
-                MemoryKind::DeviceLocal,
-            )?;
-            self.scene_staging = Buffer::new(
-                &self.ctx,
-                "scene upload",
-                std::mem::size_of::<GpuScene>() as u64 + cell_bytes,
-                BufferUsage::TRANSFER_SRC,
-                MemoryKind::Upload,
-            )?;
+        if (emit_cells.len().max(1) * 4) as u64 > self.emit_buffer.size() {
+            (self.emit_buffer, self.scene_staging) = emission_buffers(&self.ctx, emit_cells.len())?;
         }
         self.gpu_scene = gpu_scene;
         self.emit_cells = emit_cells;
@@ -503,11 +459,49 @@ fn asset_buffer(ctx: &Arc<Context>, scene: &Scene) -> Result<Buffer> {
     Ok(buffer)
 }
 
-/// The grid gather's cell table (a placeholder in the other modes), refused
-/// when the device cannot index it as texels.
-/// The most cells a pass's grid may have: the first pass's (its radius is
-/// the largest), or while the passes' radii shrink (both estimators) up to
-/// `MAX_CELLS` where the device's texel buffers can index that many.
+/// The scene as the shaders read it, at the settings' time and aspect, and
+/// aimed emission's cell table (empty: uniform).
+fn device_scene(scene: &Scene, settings: &Settings) -> Result<(GpuScene, Vec<u32>)> {
+    let mut gpu_scene = GpuScene::new(
+        scene,
+        settings.time,
+        settings.size.width as f32 / settings.size.height as f32,
+        settings.photon_count() as u32,
+    )?;
+    let emit_cells = match settings.emit {
+        Emission::Aimed => gpu_scene.aim_emission(scene),
+        Emission::Uniform => Vec::new(),
+    };
+    Ok((gpu_scene, emit_cells))
+}
+
+/// The emission table's device buffer and the staging the scene and the
+/// table are uploaded through, for `cells` cells (one placeholder word
+/// for none).
+fn emission_buffers(ctx: &Arc<Context>, cells: usize) -> Result<(Buffer, Buffer)> {
+    let cell_bytes = (cells.max(1) * 4) as u64;
+    Ok((
+        Buffer::new(
+            ctx,
+            "emission cells",
+            cell_bytes,
+            BufferUsage::STORAGE | BufferUsage::TRANSFER_DST,
+            MemoryKind::DeviceLocal,
+        )?,
+        Buffer::new(
+            ctx,
+            "scene upload",
+            std::mem::size_of::<GpuScene>() as u64 + cell_bytes,
+            BufferUsage::TRANSFER_SRC,
+            MemoryKind::Upload,
+        )?,
+    ))
+}
+
+/// The most cells a pass's grid may have: `MAX_CELLS`, or fewer where the
+/// device's texel buffers cannot index that many. The first pass's grid
+/// (the largest radius, so the fewest cells) is refused if even it does
+/// not fit.
 fn max_grid_cells(ctx: &Context, settings: &Settings, first: &Grid) -> Result<u64> {
     let cells = first.cell_count() as u64;
     let limit = ctx.info().max_texel_buffer_elements;
@@ -517,7 +511,7 @@ fn max_grid_cells(ctx: &Context, settings: &Settings, first: &Grid) -> Result<u6
             ctx.info().name
         )));
     }
-    Ok(cells.max(crate::photon::MAX_CELLS.min(limit - 1)))
+    Ok(crate::photon::MAX_CELLS.min(limit - 1))
 }
 
 /// The cell table's bytes: one start a cell and the end (a placeholder

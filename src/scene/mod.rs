@@ -179,19 +179,30 @@ pub enum Light {
 }
 
 impl Light {
+    /// How far a viewer's key press moves a point or rect light, as a
+    /// share of the scene's size (`Scene::nudge_light`).
+    pub const NUDGE_PER_STEP: f32 = 0.05;
+    /// The degrees of azimuth (a step of x) and of elevation (a step of y)
+    /// a key press turns a sun, and of rotation (x) a sky map.
+    pub const SUN_AZIMUTH_PER_STEP: f32 = 5.0;
+    pub const SUN_ELEVATION_PER_STEP: f32 = 2.0;
+    pub const SKY_ROTATION_PER_STEP: f32 = 5.0;
+
     /// A viewer's nudge of the light by `steps` (a key press each, x and y
     /// on the floor, z up): a point or rect light moves `reach` metres a
-    /// step; a sun turns 5° of azimuth a step of x and 2° of elevation a
-    /// step of y (kept between 1° and 89°); a sky turns its map 5° a step
-    /// of x. `Scene::nudge_light` fits the suns' discs again after.
+    /// step; a sun turns SUN_AZIMUTH_PER_STEP a step of x and
+    /// SUN_ELEVATION_PER_STEP a step of y (kept between 1° and 89°); a sky
+    /// turns its map SKY_ROTATION_PER_STEP a step of x.
+    /// `Scene::nudge_light` fits the suns' discs again after.
     pub fn nudge(&mut self, steps: Vec3, reach: f32) {
         match self {
             Light::Point { position, .. } => *position += steps * reach,
             Light::Rect { centre, .. } => *centre += steps * reach,
             Light::Sun { direction, .. } => {
-                let azimuth = direction.y.atan2(direction.x) + (5.0 * steps.x).to_radians();
+                let azimuth = direction.y.atan2(direction.x)
+                    + (Self::SUN_AZIMUTH_PER_STEP * steps.x).to_radians();
                 let elevation = (direction.z.clamp(-1.0, 1.0).asin()
-                    + (2.0 * steps.y).to_radians())
+                    + (Self::SUN_ELEVATION_PER_STEP * steps.y).to_radians())
                 .clamp(1f32.to_radians(), 89f32.to_radians());
                 *direction = Vec3::new(
                     elevation.cos() * azimuth.cos(),
@@ -199,7 +210,9 @@ impl Light {
                     elevation.sin(),
                 );
             }
-            Light::Sky { rotation, .. } => *rotation += (5.0 * steps.x).to_radians(),
+            Light::Sky { rotation, .. } => {
+                *rotation += (Self::SKY_ROTATION_PER_STEP * steps.x).to_radians()
+            }
         }
     }
 
@@ -589,10 +602,10 @@ impl Scene {
     }
 
     /// A viewer's nudge of light `index` (`Light::nudge`): a point or rect
-    /// light moves 5 % of the scene's size a step; the suns' discs are
-    /// fitted again.
+    /// light moves `Light::NUDGE_PER_STEP` of the scene's size a step; the
+    /// suns' discs are fitted again.
     pub fn nudge_light(&mut self, index: usize, steps: Vec3) {
-        let reach = 0.05 * self.size();
+        let reach = Light::NUDGE_PER_STEP * self.size();
         self.lights[index].nudge(steps, reach);
         self.fit_sun_discs();
     }
