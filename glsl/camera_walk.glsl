@@ -57,6 +57,9 @@ struct DiffuseHit {
 // lanes and the members.
 DiffuseHit diffuse[MAX_DIFFUSE_HITS];
 uint diffuse_count = 0u;
+// The camera ray itself (no specular vertex before) met a diffuse surface:
+// then that hit is diffuse[0] and the path's only one.
+bool direct_view = false;
 
 void add_diffuse_hit(vec3 position, vec3 normal, vec3 weight) {
     DiffuseHit hit = DiffuseHit(position, normal, weight);
@@ -151,6 +154,7 @@ vec3 walk_radiance(vec3 origin, vec3 dir) {
             } else {
                 add_diffuse_hit(hit.position, diffuse_normal(node.dir, hit),
                                 node.weight * diffuse_albedo(hit) / PI);
+                direct_view = direct_view || node.level == 0u;
             }
         }
         if (!followed) {
@@ -183,6 +187,7 @@ void walk_irradiance(vec3 origin, vec3 dir) {
         uint kind = material_kind(hit.material);
         if (kind == MATERIAL_DIFFUSE) {
             add_diffuse_hit(hit.position, diffuse_normal(dir, hit), weight);
+            direct_view = level == 0u;
             return;
         }
         if (is_material(MATERIAL_MIRROR, kind)) {
@@ -245,6 +250,34 @@ vec3 walk_camera_path(uvec2 pixel) {
         return vec3(0.0);
     }
     return walk_radiance(origin, dir);
+}
+
+// Light tracing's target in this pixel this pass (glsl/splat.comp), after
+// the walk: its first hit if the camera ray met a diffuse surface first,
+// with the surface area the pixel sees there. A pinhole pixel of extent a
+// (at unit distance) spans the solid angle a cos^3(theta) around a ray
+// theta off the axis, so at distance d it sees a cos^3(theta) d^2 / cos(s)
+// of a surface tilted by s to the ray; an orthographic pixel a / cos(s).
+SplatTarget splat_target() {
+    SplatTarget t = SplatTarget(vec3(0.0), 0u, vec3(0.0), 0.0, vec3(0.0), 0u);
+    if (!direct_view) {
+        return t;
+    }
+    DiffuseHit d = diffuse[0];
+    Camera cam = scene.camera;
+    float extent = 4.0 * cam.half_width * cam.half_height / float(params.width * params.height);
+    float footprint;
+    if (cam.kind == CAMERA_ORTHOGRAPHIC) {
+        footprint = extent / max(abs(dot(d.normal, cam.forward)), 1.0e-3);
+    } else {
+        vec3 v = d.position - cam.origin;
+        float d2 = dot(v, v);
+        vec3 dir = v * inversesqrt(d2);
+        float c = dot(dir, cam.forward);
+        footprint = extent * c * c * c * d2 / max(abs(dot(d.normal, dir)), 1.0e-3);
+    }
+    vec3 weight = OUTPUT_KIND == OUTPUT_IRRADIANCE ? vec3(1.0) : d.weight;
+    return SplatTarget(d.position, 1u, d.normal, footprint, weight, 0u);
 }
 
 #endif

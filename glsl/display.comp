@@ -1,6 +1,8 @@
 #version 460
 // The viewer's frame on the device: the passes' mean plus SPPM's photon
-// estimate (as `Renderer::frame` resolves it on the host), tone-mapped as
+// estimate, combined with light tracing's where the render has it
+// (glsl/splat_combine.glsl, after glsl/splat_weights.comp; as
+// `Renderer::frame` resolves it on the host), tone-mapped as
 // `output::tone_map` does, packed as the window's 8-bit pixels for the copy
 // into its swapchain image (gpu::present).
 
@@ -11,8 +13,33 @@ layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 layout(std430, binding = 0) readonly buffer RadianceSum { vec4 radiance_sum[]; };
 layout(std430, binding = 1) readonly buffer PixelStats { PixelStatistics pixel_stats[]; };
 layout(std430, binding = 2) writeonly buffer Pixels { uint pixels[]; };
+layout(std430, binding = 3) readonly buffer SplatSums { SplatSum splat_sums[]; };
+layout(std430, binding = 4) readonly buffer SplatWeights { vec2 splat_weights[]; };
 
 layout(push_constant) uniform Push { DisplayParams params; };
+
+#include "splat_combine.glsl"
+
+// `combine` in src/render/splat.rs: each half's bins take the largest
+// weight the other half set within the pixel's reach.
+vec3 combined_estimate(uvec2 pixel) {
+    uint i = pixel.y * params.width + pixel.x;
+    vec3 gather = gather_estimate(i);
+    if (!splat_eligible(i)) {
+        return gather;
+    }
+    uint reach = splat_reach(i);
+    vec2 weight = vec2(0.0);
+    for (uint y = max(pixel.y, reach) - reach; y <= min(pixel.y + reach, params.height - 1u); ++y) {
+        for (uint x = max(pixel.x, reach) - reach; x <= min(pixel.x + reach, params.width - 1u); ++x) {
+            weight = max(weight, splat_weights[y * params.width + x]);
+        }
+    }
+    SplatSum p = splat_sums[i];
+    vec3 first = 2.0 * p.value / float(params.passes);
+    vec3 second = 2.0 * p.other_value / float(params.passes);
+    return gather + 0.5 * weight.x * (second - gather) + 0.5 * weight.y * (first - gather);
+}
 
 float srgb_encode(float linear) {
     float c = clamp(linear, 0.0, 1.0);
@@ -35,11 +62,10 @@ void main() {
     if (params.passes > 1u) {
         value *= 1.0 / float(params.passes);
     }
-    if (params.sppm != 0u) {
-        PixelStatistics s = pixel_stats[i];
-        if (s.radius > 0.0) {
-            value += s.flux * (1.0 / (float(params.passes) * PI * s.radius * s.radius));
-        }
+    if (params.splat != 0u) {
+        value += combined_estimate(pixel);
+    } else if (params.sppm != 0u) {
+        value += gather_estimate(i);
     }
     uvec3 b = uvec3(display_byte(value.r), display_byte(value.g), display_byte(value.b));
     if (params.blue_first != 0u) {

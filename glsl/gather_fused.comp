@@ -20,6 +20,8 @@ layout(binding = BINDING_OWN + 0, rgba32f) uniform writeonly image2D radiance_im
 layout(std430, binding = BINDING_OWN + 1) writeonly buffer GatherCounts { uvec4 gather_counts[]; };
 // SPPM: each pixel's statistics, read and written by its own invocation.
 layout(std430, binding = BINDING_OWN + 2) buffer PixelStats { PixelStatistics pixel_stats[]; };
+// Light tracing: what each pixel's camera ray met first (glsl/splat.comp).
+layout(std430, binding = BINDING_OWN + 3) writeonly buffer SplatTargets { SplatTarget splat_targets[]; };
 
 // The pixel's radiance without its photons' share, which goes into its
 // statistics instead (the image is the mean of this over passes plus
@@ -87,6 +89,9 @@ void main() {
             }
             value += hit_radiance(d.weight, irradiance);
         }
+    }
+    if (SPLAT != 0u) {
+        splat_targets[index] = splat_target();
     }
     imageStore(radiance_image, ivec2(pixel), vec4(value, 1.0));
     gather_counts[index] =

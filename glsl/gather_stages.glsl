@@ -19,6 +19,8 @@ layout(constant_id = SPEC_ID_DIRECT_FROM_PHOTONS) const uint DIRECT_FROM_PHOTONS
 layout(constant_id = SPEC_ID_TRACE_DEPTH) const uint TRACE_DEPTH = 4u;
 // How the photons' share is estimated: a radius a pass, or a pixel's own.
 layout(constant_id = SPEC_ID_ESTIMATOR) const uint ESTIMATOR = ESTIMATOR_PPPM;
+// 1: the camera walk writes each pixel's light-tracing target.
+layout(constant_id = SPEC_ID_SPLAT) const uint SPLAT = 0u;
 
 // The density kernel's normalisation: pi over the integral of K over the
 // unit disc (the box's 1; the cone's 1 / (1 - 2/3)).

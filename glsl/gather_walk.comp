@@ -14,6 +14,8 @@ layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 layout(std430, binding = BINDING_OWN + 0) writeonly buffer PixelPaths { PixelPath pixel_paths[]; };
 layout(std430, binding = BINDING_OWN + 1) writeonly buffer Hits { ShadingPoint hits[]; };
 layout(std430, binding = BINDING_OWN + 2) buffer Queue { HitQueue queue; };
+// Light tracing: what each pixel's camera ray met first (glsl/splat.comp).
+layout(std430, binding = BINDING_OWN + 3) writeonly buffer SplatTargets { SplatTarget splat_targets[]; };
 
 // The subgroup's hits take one contiguous run of the queue: one global
 // atomic per subgroup instead of one per pixel, and no workgroup barrier
@@ -53,6 +55,9 @@ void main() {
         DiffuseHit d = diffuse_hit(i);
         hits[first_hit + i] = ShadingPoint(d.position, index, d.normal, first_hit + primary,
                                            d.weight, 0u);
+    }
+    if (SPLAT != 0u) {
+        splat_targets[index] = splat_target();
     }
     pixel_paths[band_slot(pixel)] =
         PixelPath(sky, first_hit, diffuse_count, cut_short, primary, 0u);

@@ -33,4 +33,18 @@ bool arrives_against(uint bits, vec3 n) {
     return dot(d, n) < 0.0;
 }
 
+// Which of two halves of the map a photon is in: a bit of its position
+// and direction that has nothing to do with where it is (the mantissas'
+// last bits), so each half is a thinning of the map at half its density,
+// independent of the other. SPPM picks a pixel's first radius from one
+// half and gathers that pass from the other, so the radius owes nothing
+// to the photons it is then counted by (the same photons for both bias
+// the estimate up: a ball grown until it holds K holds more than its
+// share). Light tracing bins the halves apart, so that the weight one
+// half sets can be applied to the other's value.
+uint photon_half(Photon ph) {
+    uvec3 b = floatBitsToUint(ph.position);
+    return (b.x ^ b.y ^ b.z ^ ph.direction) & 1u;
+}
+
 #endif

@@ -72,19 +72,6 @@ uint upper_bound(float key, uint count) {
     return lo;
 }
 
-// Which of two halves of the map a photon is in: a bit of its position
-// and direction that has nothing to do with where it is (the mantissas'
-// last bits), so each half is a thinning of the map at half its density,
-// independent of the other. SPPM picks a pixel's first radius from one
-// half and gathers that pass from the other, so the radius owes nothing
-// to the photons it is then counted by (the same photons for both bias
-// the estimate up: a ball grown until it holds K holds more than its
-// share).
-uint photon_half(Photon ph) {
-    uvec3 b = floatBitsToUint(ph.position);
-    return (b.x ^ b.y ^ b.z ^ ph.direction) & 1u;
-}
-
 // A gather over the whole map; or only one half of it (SPPM's pass that
 // also picked the radius, from the other).
 #define ALL_PHOTONS 2u

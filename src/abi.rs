@@ -186,6 +186,24 @@ shared_constants! {
     PIXEL_DONE: u32 = 1;
     PIXEL_CUT_SHORT: u32 = 2;
 
+    /// Light tracing's per-pass sums, words a pixel: for each half of the
+    /// map (`photon_half`), SPLAT_HALF_WORDS: each channel's power in fixed
+    /// point as two words (low 0..3, high 4..7, 64 bits: adds in any order
+    /// give the same sum), and the photons binned (word 3).
+    SPLAT_HALF_WORDS: u32 = 8;
+    SPLAT_WORDS: u32 = 16;
+    /// A photon is binned into the pixel it projects to when it lies within
+    /// this many footprint widths of the plane of the pixel's target.
+    SPLAT_PLANE_TOLERANCE: f32 = 1.0;
+    /// The combination of light tracing with the gather
+    /// (`render::splat::combine`): G's bias counts where G and S lie apart
+    /// by more than this many standard deviations of their noise over a
+    /// 3×3 neighbourhood, and a pixel takes the largest weight within
+    /// SPLAT_REACH_RADII gather radii, at most SPLAT_MAX_REACH pixels away.
+    SPLAT_BIAS_KAPPA: f32 = 3.0;
+    SPLAT_REACH_RADII: f32 = 1.5;
+    SPLAT_MAX_REACH: u32 = 8;
+
     /// How far a ray leaves a surface it starts on, m.
     SURFACE_EPSILON: f32 = 1.0e-4;
     /// The water's root finder: march steps, the least step (m), the
@@ -573,6 +591,12 @@ shared_structs! {
         pub first_pass: u32,
         /// 1 (sppm): the largest pixel radius is taken into its buffer.
         pub track_radius: u32,
+        /// 1: light tracing's pass sums are added into the splat sums.
+        pub splat: u32,
+        /// 1 / `SplatParams::quanta_per_watt`
+        pub watts_per_quantum: f32,
+        pub _pad0: u32,
+        pub _pad1: u32,
     }
 
     "DisplayParams" =>
@@ -588,7 +612,8 @@ shared_structs! {
         pub exposure: f32,
         /// 1: pack blue, green, red, alpha (the window's byte order)
         pub blue_first: u32,
-        pub _pad0: u32,
+        /// 1: combine light tracing's estimate (glsl/splat_combine.glsl)
+        pub splat: u32,
         pub _pad1: u32,
     }
 
@@ -697,6 +722,61 @@ shared_structs! {
         /// 0 until the pixel's first visible point sets it
         pub radius: f32,
         pub _pad0: u32,
+        pub _pad1: u32,
+        pub _pad2: u32,
+    }
+
+    "SplatTarget" =>
+    /// Per pixel, this pass: the diffuse point its camera ray meets with no
+    /// specular vertex before it, where light tracing bins the photons that
+    /// land in the pixel (glsl/splat.comp).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+    pub struct SplatTarget {
+        pub position: [f32; 3],
+        /// 1: the ray meets a diffuse surface first; 0: no splat this pass
+        pub direct: u32,
+        /// facing the camera
+        pub normal: [f32; 3],
+        /// the surface area the pixel sees there, m²
+        pub footprint: f32,
+        /// the weight a photon's power takes into the pixel (`photon_weight`)
+        pub weight: [f32; 3],
+        pub _pad0: u32,
+    }
+
+    "SplatParams" =>
+    /// Push constants of glsl/splat.comp.
+    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    pub struct SplatParams {
+        pub camera: GpuCamera,
+        pub width: u32,
+        pub height: u32,
+        /// slots of the map read (sentinels are skipped)
+        pub photon_count: u32,
+        /// fixed-point quanta a watt (`render::splat::quanta_per_watt`)
+        pub quanta_per_watt: f32,
+        /// invocations a row of the dispatch
+        pub row_invocations: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub _pad2: u32,
+    }
+
+    "SplatSum" =>
+    /// Per pixel, over the passes: the light-tracing estimate's sum (each
+    /// pass's binned power times its weight over the footprint) and the
+    /// photons binned, for each half of the map, and the passes whose ray
+    /// met a diffuse surface first.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+    pub struct SplatSum {
+        /// each half of the map's photons (`photon_half`) apart
+        pub value: [f32; 3],
+        pub photons: f32,
+        pub other_value: [f32; 3],
+        pub other_photons: f32,
+        pub direct_passes: u32,
+        /// the last pass's target's footprint, m²
+        pub footprint: f32,
         pub _pad1: u32,
         pub _pad2: u32,
     }
@@ -853,6 +933,8 @@ spec_constants! {
         pub trace_depth: u32 => TRACE_DEPTH,
         /// `render::Estimator`: the gather radius global or per pixel.
         pub estimator: u32 => ESTIMATOR,
+        /// 1: pass 2 writes each pixel's light-tracing target (`Splat`).
+        pub splat: u32 => SPLAT,
         /// The scene's lights, primitives and waves: the loops over them get
         /// constant bounds (glsl/scene.glsl).
         pub light_count: u32 => LIGHT_COUNT,

@@ -26,6 +26,6 @@ pub mod spectrum;
 pub use error::{Error, Result};
 pub use render::{
     Budget, DirectLight, Emission, Estimator, Frame, GatherMode, Kernel, Output, Pass2, Renderer,
-    Settings, SortMode, Stats,
+    Settings, SortMode, Splat, Stats,
 };
 pub use scene::{LightChoice, Scene};

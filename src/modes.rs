@@ -149,6 +149,22 @@ pub enum Estimator {
     Sppm = abi::ESTIMATOR_SPPM,
 }
 
+/// Whether the photons a camera sees directly are also binned into their
+/// pixels (light tracing), beside SPPM's gather.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Splat {
+    /// The gather alone.
+    Off,
+    /// Where a pixel's camera ray meets a diffuse surface first, each
+    /// photon landing in the pixel is binned there too (unbiased, no
+    /// radius), and the pixel combines that with its gather by their
+    /// estimated errors (`render::splat`).
+    #[default]
+    Direct,
+}
+
 /// Where direct light comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
@@ -184,5 +200,6 @@ modes!(
     Kernel,
     Output,
     DirectLight,
-    Estimator
+    Estimator,
+    Splat
 );

@@ -10,6 +10,7 @@ use crate::limits::{
 };
 use crate::modes::{
     DirectLight, Emission, Estimator, GatherMode, Kernel, Mode, ModeName, Output, Pass2, SortMode,
+    Splat,
 };
 use std::fmt;
 use std::str::FromStr;
@@ -249,6 +250,11 @@ render_settings! {
     /// (the radius shrinks where photons arrive); pppm: one radius a pass
     /// for the whole image by the schedule of --alpha, passes independent.
     estimator => estimator: Estimator = Estimator::Sppm;
+    /// sppm: where a pixel sees a diffuse surface directly, also bin the
+    /// photons landing in it (light tracing: unbiased, no radius) and
+    /// combine the two estimates by their errors; off: the gather alone
+    /// (pppm: off unless given).
+    splat => splat: Splat = Splat::Direct;
     /// naive: scan every photon; sorted: binary-search the sorted map for
     /// the ε-slab (the paper's); grid: visit the grid cells the ε-ball
     /// overlaps.
@@ -308,6 +314,9 @@ impl Settings {
         if overrides.emit.is_none() && settings.direct == DirectLight::Photons {
             settings.emit = Emission::Uniform;
         }
+        if overrides.splat.is_none() && settings.estimator == Estimator::Pppm {
+            settings.splat = Splat::Off;
+        }
         settings
     }
 
@@ -326,6 +335,7 @@ impl Settings {
             emit: Emission::Uniform,
             // One radius for every pixel, ε in the first pass.
             estimator: Estimator::Pppm,
+            splat: Splat::Off,
             ..Self::default()
         }
     }
@@ -353,6 +363,13 @@ impl Settings {
         if self.gather == GatherMode::Naive && self.sort == SortMode::Gpu {
             return invalid(
                 "the naive gather does not sort; use --sort gpu with --gather sorted or grid"
+                    .into(),
+            );
+        }
+        if self.splat == Splat::Direct && self.estimator == Estimator::Pppm {
+            return invalid(
+                "--splat direct combines light tracing with SPPM's per-pixel statistics; use \
+                 --estimator sppm with it, or --splat off with --estimator pppm"
                     .into(),
             );
         }
@@ -405,6 +422,10 @@ mod tests {
         assert_eq!(Settings::with(&naive).sort, SortMode::Cpu);
         let photons = file("direct = \"photons\"");
         assert_eq!(Settings::with(&photons).emit, Emission::Uniform);
+        let pppm = file("estimator = \"pppm\"");
+        assert_eq!(Settings::with(&pppm).splat, Splat::Off);
+        let pppm_splat = file("estimator = \"pppm\"\nsplat = \"direct\"");
+        assert!(Settings::with(&pppm_splat).validate().is_err());
         let both = file("gather = \"naive\"\nsort = \"gpu\"");
         assert_eq!(Settings::with(&both).sort, SortMode::Gpu);
         assert!(Settings::with(&both).validate().is_err());

@@ -179,6 +179,7 @@ fn irradiance(scene: &Scene, passes: u32) -> Vec<[f32; 4]> {
         // geometry, not by their noise.
         emit: Emission::Uniform,
         estimator: caustics::render::Estimator::Pppm,
+        splat: caustics::Splat::Off,
         seed: 3,
         ..Settings::default()
     };

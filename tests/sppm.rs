@@ -11,28 +11,9 @@ use caustics::reference::HitMaterial;
 use caustics::reference::{camera_ray, SceneTracer};
 use caustics::render::{sppm, ImageSize};
 use caustics::{Estimator, Output, Pass2, Renderer, Scene, Settings};
-use common::validated;
+use common::{exact_scene, irradiance_settings, validated};
 use glam::Vec3;
 use std::path::Path;
-
-fn data_scene(name: &str) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name);
-    caustics::scene::file::load(&path)
-        .unwrap_or_else(|e| panic!("{e}"))
-        .scene
-}
-
-fn irradiance_settings(side: u32, photon_side: u32) -> Settings {
-    Settings {
-        size: ImageSize::square(side),
-        photon_map_side: photon_side,
-        output: Output::Irradiance,
-        trace_depth: 1,
-        ..Settings::default()
-    }
-}
 
 fn close(a: f32, b: f32, rel: f32) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-12)
@@ -49,7 +30,7 @@ fn the_first_pass_matches_its_cpu_twin() {
     // pool-floor seen from above the floor: each pixel centre's floor point
     // (pass 0 samples the centres), its first radius from one half of the
     // pass's photons, the flux and count from the other, then the update.
-    let scene = data_scene("pool-floor.toml");
+    let scene = exact_scene("pool-floor");
     let settings = irradiance_settings(48, 128);
     validated(|ctx| {
         let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
@@ -125,7 +106,7 @@ fn the_first_pass_matches_its_cpu_twin() {
 #[test]
 fn later_passes_follow_the_update_and_a_pixel_without_photons_keeps_its_radius() {
     // A sparse map (64² photons over 48² pixels): some pixels find none.
-    let scene = data_scene("pool-floor.toml");
+    let scene = exact_scene("pool-floor");
     let settings = irradiance_settings(48, 64);
     validated(|ctx| {
         let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
@@ -203,7 +184,7 @@ fn fused_and_staged_pass_2_keep_the_same_statistics() {
 fn the_grid_follows_the_largest_radius_and_loses_no_photon() {
     // pool-floor's lit floor: every pixel finds photons, so every radius
     // shrinks (where one finds none, it keeps ε, and so does the grid).
-    let scene = data_scene("pool-floor.toml");
+    let scene = exact_scene("pool-floor");
     let render = |gather| {
         let settings = Settings {
             gather,
@@ -258,7 +239,7 @@ fn the_grid_follows_the_largest_radius_and_loses_no_photon() {
 /// pool's diffuse floor and walls within its bounds.
 #[test]
 fn the_grid_spans_the_diffuse_surfaces() {
-    let floor = data_scene("pool-floor.toml");
+    let floor = exact_scene("pool-floor");
     let (lo, hi) = floor.photon_bounds();
     let (scene_lo, scene_hi) = floor.bounds();
     assert_eq!((lo.z, hi.z), (0.0, 0.0), "{lo} {hi}");
@@ -277,7 +258,7 @@ fn the_grid_spans_the_diffuse_surfaces() {
 fn the_radius_shrinks_most_where_the_light_is_densest() {
     // pool-sharp's caustic network: after a few passes the brightest pixels
     // (its lines and cusps) gather within smaller radii than the dimmest.
-    let scene = data_scene("pool-sharp.toml");
+    let scene = exact_scene("pool-sharp");
     let settings = irradiance_settings(128, 512);
     validated(|ctx| {
         let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
@@ -314,14 +295,14 @@ fn the_radius_shrinks_most_where_the_light_is_densest() {
 /// over the interior, ε from the floor's edges, where no gather disc hangs
 /// over the edge (at the edge a disc finds no photons past it, and every
 /// estimator with a radius loses there: 0.45 % of the whole view's mean on
-/// both references, pppm and sppm alike). Not met yet on pool-sharp: a
-/// pixel's radius differs from its neighbours', and a balloon estimator's
-/// mean then drifts (figures: docs/convergence/README.md).
+/// both references, pppm and sppm alike). The gather alone misses it on
+/// pool-sharp (a pixel's radius differs from its neighbours', and a balloon
+/// estimator's mean then drifts); combined with light tracing, which is
+/// the default, it holds (figures: docs/convergence/README.md).
 #[test]
-#[ignore = "issue 24's energy aim, not met yet on pool-sharp (docs/convergence)"]
 fn the_mean_over_the_floor_keeps_the_exact_energy_at_every_pass() {
     for name in ["pool-floor", "pool-sharp"] {
-        let scene = data_scene(&format!("{name}.toml"));
+        let scene = exact_scene(name);
         let reference = ReferenceImage::load(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/data/{name}_E_512.exr")),
         )

@@ -83,6 +83,7 @@ fn central_means(scene: &Scene, passes: u32, direct: caustics::DirectLight) -> V
         output: Output::Irradiance,
         emit: Emission::Uniform,
         estimator: caustics::render::Estimator::Pppm,
+        splat: caustics::Splat::Off,
         seed: 11,
         ..Settings::default()
     };

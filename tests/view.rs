@@ -291,14 +291,16 @@ fn a_click_drops_a_drop_on_simulated_water() {
 
 /// The window's pixels, tone-mapped on the device (glsl/display.comp), are
 /// `output::tone_map` of `Renderer::frame`, packed: red first or blue first,
-/// for SPPM (the photon estimate added) and for probabilistic PPM, within
+/// for SPPM (the photon estimate added, with and without light tracing)
+/// and for probabilistic PPM, within
 /// one step of a byte where the device's exp and pow round otherwise.
 #[test]
 fn the_device_tone_maps_the_frame_as_the_host_does() {
     use caustics::gpu::{Buffer, BufferUsage, MemoryKind};
-    for estimator in [
-        caustics::render::Estimator::Sppm,
-        caustics::render::Estimator::Pppm,
+    for (estimator, splat) in [
+        (caustics::render::Estimator::Sppm, caustics::Splat::Direct),
+        (caustics::render::Estimator::Sppm, caustics::Splat::Off),
+        (caustics::render::Estimator::Pppm, caustics::Splat::Off),
     ] {
         let settings = Settings {
             size: caustics::render::ImageSize {
@@ -307,6 +309,7 @@ fn the_device_tone_maps_the_frame_as_the_host_does() {
             },
             photon_map_side: PHOTONS,
             estimator,
+            splat,
             ..Settings::default()
         };
         let scene = Scene::pool(LightChoice::default());
@@ -347,13 +350,13 @@ fn the_device_tone_maps_the_frame_as_the_host_does() {
             }
         }
         eprintln!(
-            "{estimator:?}: {differ} of {} bytes differ, by at most {worst}",
+            "{estimator:?} {splat:?}: {differ} of {} bytes differ, by at most {worst}",
             host.len()
         );
-        assert!(worst <= 1, "{estimator:?}: a byte {worst} apart");
+        assert!(worst <= 1, "{estimator:?} {splat:?}: a byte {worst} apart");
         assert!(
             differ * 1000 <= host.len(),
-            "{estimator:?}: {differ} bytes differ"
+            "{estimator:?} {splat:?}: {differ} bytes differ"
         );
     }
 }

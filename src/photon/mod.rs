@@ -39,9 +39,9 @@ impl Photon {
     }
 
     /// Which half of the map the photon is in (0 or 1): `photon_half` in
-    /// glsl/photon_gather.glsl, a bit of its position and direction that
+    /// glsl/photon_encoding.glsl, a bit of its position and direction that
     /// does not depend on where it is (SPPM picks a first radius from one
-    /// half and gathers from the other).
+    /// half and gathers from the other; light tracing bins them apart).
     pub fn half(&self) -> u32 {
         let [x, y, z] = self.position.map(f32::to_bits);
         (x ^ y ^ z ^ self.direction) & 1

@@ -4,7 +4,7 @@
 //! per-pixel statistics).
 
 use super::settings::GATHER_COUNT_BYTES;
-use crate::abi::PixelStatistics;
+use crate::abi::{PixelStatistics, SplatSum, SplatTarget, SPLAT_WORDS};
 use crate::error::Result;
 use crate::gpu::{Buffer, BufferUsage, Context, MemoryKind, StorageImage, TexelFormat};
 use std::sync::Arc;
@@ -89,10 +89,26 @@ pub(super) struct ImageBuffers {
     /// maximum taken by glsl/accumulate.comp), and its readback.
     pub largest_radius: Buffer,
     pub largest_radius_readback: Buffer,
+    /// Light tracing (`Splat::Direct`): each pixel's target this pass
+    /// (`SplatTarget`), the pass's fixed-point sums (`SPLAT_WORDS` a pixel),
+    /// the sums over passes (`SplatSum`) and their readback; a placeholder
+    /// record each otherwise.
+    pub splat_targets: Buffer,
+    pub splat_pass: Buffer,
+    pub splat_sums: Buffer,
+    pub splat_sums_readback: Buffer,
+    /// The viewer's light-tracing weights (glsl/splat_weights.comp).
+    pub splat_weights: Buffer,
 }
 
 impl ImageBuffers {
-    pub fn new(ctx: &Arc<Context>, width: u32, height: u32, per_pixel: bool) -> Result<Self> {
+    pub fn new(
+        ctx: &Arc<Context>,
+        width: u32,
+        height: u32,
+        per_pixel: bool,
+        splat: bool,
+    ) -> Result<Self> {
         let image = StorageImage::new(ctx, "radiance", width, height)?;
         let image_bytes = image.byte_size();
         let count_bytes = width as u64 * height as u64 * GATHER_COUNT_BYTES;
@@ -102,6 +118,12 @@ impl ImageBuffers {
             1
         };
         let stats_bytes = stats_records * std::mem::size_of::<PixelStatistics>() as u64;
+        let splat_records = if splat {
+            width as u64 * height as u64
+        } else {
+            1
+        };
+        let splat_sum_bytes = splat_records * std::mem::size_of::<SplatSum>() as u64;
         Ok(Self {
             // TRANSFER_DST: a film's sums are put back (`Renderer::resume`).
             pixel_stats: device(ctx, "pixel statistics", stats_bytes, STORAGE | SRC | DST)?,
@@ -114,6 +136,24 @@ impl ImageBuffers {
             count_sum: device(ctx, "gather count sum", count_bytes, STORAGE | SRC | DST)?,
             largest_radius: device(ctx, "largest radius", 4, STORAGE | SRC | DST)?,
             largest_radius_readback: readback(ctx, "largest radius readback", 4)?,
+            // A texel view: glsl/splat.comp reads the targets as texels.
+            // TRANSFER_SRC here and below: tests copy them out.
+            splat_targets: Buffer::with_texel_view(
+                ctx,
+                "splat targets",
+                splat_records * std::mem::size_of::<SplatTarget>() as u64,
+                STORAGE | SRC,
+                TexelFormat::Rgba32Uint,
+            )?,
+            splat_pass: device(
+                ctx,
+                "splat pass sums",
+                splat_records * SPLAT_WORDS as u64 * 4,
+                STORAGE | SRC | DST,
+            )?,
+            splat_sums: device(ctx, "splat sums", splat_sum_bytes, STORAGE | SRC | DST)?,
+            splat_sums_readback: readback(ctx, "splat sums readback", splat_sum_bytes)?,
+            splat_weights: device(ctx, "splat weights", splat_records * 8, STORAGE)?,
         })
     }
 }

@@ -1,5 +1,6 @@
 //! A film: the running sums of a progressive render (the image's and the
-//! gather counts' sums, and SPPM's per-pixel statistics), the passes they
+//! gather counts' sums, SPPM's per-pixel statistics and light tracing's
+//! sums), the passes they
 //! hold and the photon fates, with a fingerprint of everything that must
 //! match to add passes to them. `Renderer::frame_and_film` reads one out;
 //! `Renderer::resume` puts one back, so the passes after it are those an
@@ -11,11 +12,14 @@
 //! to view (the render's output is that).
 
 use super::*;
-use crate::abi::PixelStatistics;
+use crate::abi::{PixelStatistics, SplatSum};
 use serde::{Deserialize, Serialize};
 
 /// The first line of every film file.
-pub const FILM_MAGIC: &str = "caustics film 1";
+pub const FILM_MAGIC: &str = "caustics film 2";
+
+/// The first line of the films of versions before light tracing.
+const OLDER_FILM_MAGIC: &str = "caustics film 1";
 
 /// What a film's header says.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,6 +29,7 @@ pub struct FilmHeader {
     pub width: u32,
     pub height: u32,
     pub estimator: Estimator,
+    pub splat: Splat,
     /// The passes the sums hold: the part's first `passes` (`Part::pass`).
     pub passes: u32,
     pub part: Part,
@@ -43,6 +48,8 @@ pub struct Film {
     pub radiance_sum: Vec<[f32; 4]>,
     pub count_sum: Vec<[u32; 4]>,
     pub pixel_stats: Vec<PixelStatistics>,
+    /// `Splat::Direct`'s sums (one placeholder record otherwise).
+    pub splat_sums: Vec<SplatSum>,
 }
 
 pub use crate::hash::fnv1a;
@@ -58,6 +65,7 @@ impl Film {
         payload.extend_from_slice(bytemuck::cast_slice(&self.radiance_sum));
         payload.extend_from_slice(bytemuck::cast_slice(&self.count_sum));
         payload.extend_from_slice(bytemuck::cast_slice(&self.pixel_stats));
+        payload.extend_from_slice(bytemuck::cast_slice(&self.splat_sums));
         let header = FilmHeader {
             payload_bytes: payload.len() as u64,
             payload_hash: format!("{:016x}", fnv1a(&payload)),
@@ -81,8 +89,14 @@ impl Film {
             ))
         };
         let mut lines = bytes.splitn(3, |&b| b == b'\n');
-        if lines.next() != Some(FILM_MAGIC.as_bytes()) {
-            return Err(refuse("is not a caustics film"));
+        match lines.next() {
+            Some(magic) if magic == FILM_MAGIC.as_bytes() => {}
+            Some(magic) if magic == OLDER_FILM_MAGIC.as_bytes() => {
+                return Err(refuse(
+                    "was written by an older version (without light tracing's sums)",
+                ))
+            }
+            _ => return Err(refuse("is not a caustics film")),
         }
         let header_line = lines.next().ok_or_else(|| refuse("has no header"))?;
         let header: FilmHeader = serde_json::from_slice(header_line)
@@ -99,17 +113,28 @@ impl Film {
             Estimator::Sppm => pixels,
             Estimator::Pppm => 1,
         };
-        let sizes = [pixels * 16, pixels * 16, stats_records * 32];
+        let splat_records = match header.splat {
+            Splat::Direct => pixels,
+            Splat::Off => 1,
+        };
+        let sizes = [
+            pixels * 16,
+            pixels * 16,
+            stats_records * size_of::<PixelStatistics>(),
+            splat_records * size_of::<SplatSum>(),
+        ];
         if sizes.iter().sum::<usize>() != payload.len() {
             return Err(refuse("holds sums of another size than its header says"));
         }
         let (radiance, rest) = payload.split_at(sizes[0]);
-        let (counts, stats) = rest.split_at(sizes[1]);
+        let (counts, rest) = rest.split_at(sizes[1]);
+        let (stats, splats) = rest.split_at(sizes[2]);
         Ok(Self {
             header,
             radiance_sum: bytemuck::pod_collect_to_vec(radiance),
             count_sum: bytemuck::pod_collect_to_vec(counts),
             pixel_stats: bytemuck::pod_collect_to_vec(stats),
+            splat_sums: bytemuck::pod_collect_to_vec(splats),
         })
     }
 }
@@ -147,6 +172,7 @@ impl Renderer {
                 width: self.settings.size.width,
                 height: self.settings.size.height,
                 estimator: self.settings.estimator,
+                splat: self.settings.splat,
                 passes: self.passes,
                 part: self.part,
                 photons_per_pass: self.settings.photon_count(),
@@ -157,6 +183,7 @@ impl Renderer {
             radiance_sum: self.frame.image_readback.read_vec()?,
             count_sum: self.frame.gather_counts_readback.read_vec()?,
             pixel_stats: self.frame.pixel_stats_readback.read_vec()?,
+            splat_sums: self.frame.splat_sums_readback.read_vec()?,
         })
     }
 
@@ -181,6 +208,7 @@ impl Renderer {
             ),
             (bytemuck::cast_slice(&film.count_sum), &f.count_sum),
             (bytemuck::cast_slice(&film.pixel_stats), &f.pixel_stats),
+            (bytemuck::cast_slice(&film.splat_sums), &f.splat_sums),
         ];
         for (bytes, buffer) in &buffers {
             if bytes.len() as u64 != buffer.size() {
@@ -320,16 +348,28 @@ impl Merger {
         }
         self.seen[h.part.index as usize] = Some(name.to_string());
         self.equal_passes &= h.passes == h0.passes;
-        let sppm = h0.estimator == Estimator::Sppm;
+        // sppm: the part's photon estimate (combined with its light
+        // tracing's, as `Renderer::frame` does), times its passes.
+        let photons = (h0.estimator == Estimator::Sppm).then(|| match h.splat {
+            Splat::Direct => super::splat::combine(
+                (h.width, h.height),
+                h.passes,
+                &film.pixel_stats,
+                &film.splat_sums,
+            ),
+            Splat::Off => film
+                .pixel_stats
+                .iter()
+                .map(|s| super::sppm::photon_estimate(s, h.passes))
+                .collect(),
+        });
         for (i, (s, v)) in self.sums.iter_mut().zip(&film.radiance_sum).enumerate() {
             for c in 0..4 {
                 s[c] += v[c] as f64;
             }
-            if sppm {
-                // τ / (π R²): the part's passes times its photon estimate.
-                let e = super::sppm::photon_estimate(&film.pixel_stats[i], 1);
+            if let Some(photons) = &photons {
                 for c in 0..3 {
-                    s[c] += e[c] as f64;
+                    s[c] += photons[i][c] as f64 * h.passes as f64;
                 }
             }
         }
@@ -373,6 +413,7 @@ impl Merger {
             radiance_sum: self.sums.iter().map(|s| s.map(|c| c as f32)).collect(),
             count_sum: self.counts,
             pixel_stats: stats,
+            splat_sums: vec![SplatSum::default()],
         });
         Ok(Merged {
             width: h0.width,

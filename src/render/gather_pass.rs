@@ -76,6 +76,8 @@ pub struct GatherTargets<'a> {
     pub gather_counts: &'a Buffer,
     /// SPPM's per-pixel statistics (`PixelStatistics`).
     pub pixel_stats: &'a Buffer,
+    /// Light tracing's per-pixel targets (`SplatTarget`).
+    pub splat_targets: &'a Buffer,
 }
 
 pub struct GatherPass {
@@ -172,6 +174,7 @@ impl GatherPass {
                         ("radiance_image", Binding::Image(targets.image)),
                         ("GatherCounts", Binding::Buffer(targets.gather_counts)),
                         ("PixelStats", Binding::Buffer(targets.pixel_stats)),
+                        ("SplatTargets", Binding::Buffer(targets.splat_targets)),
                         ("scene_texels", Binding::Texels(targets.scene)),
                         ("water_grid", Binding::Texels(targets.water_grid)),
                         ("asset_texels", Binding::Texels(targets.assets)),
@@ -330,6 +333,7 @@ impl Stages {
                 ("PixelPaths", Binding::Buffer(&self.pixel_paths)),
                 ("Hits", Binding::Buffer(&self.hits)),
                 ("Queue", Binding::Buffer(&self.queue)),
+                ("SplatTargets", Binding::Buffer(targets.splat_targets)),
                 ("scene_texels", Binding::Texels(targets.scene)),
                 ("water_grid", Binding::Texels(targets.water_grid)),
                 ("asset_texels", Binding::Texels(targets.assets)),

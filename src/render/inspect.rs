@@ -31,6 +31,22 @@ impl Renderer {
         self.copy_out(&self.frame.gather_counts)
     }
 
+    /// Light tracing's targets in the last pass (`SplatTarget`, one
+    /// placeholder record without `Splat::Direct`).
+    pub fn splat_targets(&self) -> Result<Vec<crate::abi::SplatTarget>> {
+        self.copy_out(&self.frame.splat_targets)
+    }
+
+    /// The last pass's own light-tracing sums, `SPLAT_WORDS` a pixel.
+    pub fn pass_splat_words(&self) -> Result<Vec<u32>> {
+        self.copy_out(&self.frame.splat_pass)
+    }
+
+    /// The fixed point the binning's sums are in (`splat::quanta_per_watt`).
+    pub fn splat_quanta_per_watt(&self) -> f32 {
+        self.quanta_per_watt
+    }
+
     /// The grid gather's cell table of the last frame: its grid's cells'
     /// starts and the end (the buffer holds room for finer grids).
     pub fn cell_starts(&self) -> Result<Vec<u32>> {

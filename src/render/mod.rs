@@ -18,6 +18,7 @@ mod gather_pass;
 mod inspect;
 pub mod progressive;
 mod settings;
+pub mod splat;
 pub mod sppm;
 mod stages;
 mod stats;
@@ -31,7 +32,7 @@ pub use crate::limits::{
     MAX_GATHER_RADIUS_FRACTION, MAX_IMAGE_SIDE, MAX_TIME, MIN_GATHER_RADIUS_FRACTION,
 };
 pub use crate::modes::{
-    DirectLight, Emission, Estimator, GatherMode, Kernel, ModeName, Output, Pass2, SortMode,
+    DirectLight, Emission, Estimator, GatherMode, Kernel, ModeName, Output, Pass2, SortMode, Splat,
 };
 pub use crate::settings::{
     help_with_default, ImageSize, RenderOverrides, Seed, SettingValue, Settings,
@@ -46,7 +47,9 @@ pub use stats::{
 
 use progressive::{pass_seed, PassTotals};
 
-use crate::abi::{AccumulateParams, GatherConstants, GatherParams, PhotonPassParams};
+use crate::abi::{
+    AccumulateParams, GatherConstants, GatherParams, PhotonPassParams, SplatParams, LINEAR_GROUP,
+};
 use crate::error::{Error, Result};
 use crate::gpu::{
     Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind, Recorder,
@@ -125,8 +128,13 @@ pub struct Renderer {
     frame: ImageBuffers,
     /// Adds a pass into the frame's sums.
     accumulate: ComputePipeline,
-    /// The viewer's tone mapping (glsl/display.comp), made on first use.
-    display: Option<ComputePipeline>,
+    /// Light tracing's binning (glsl/splat.comp), with `Splat::Direct`.
+    splat: Option<ComputePipeline>,
+    /// The fixed point light tracing bins power in.
+    quanta_per_watt: f32,
+    /// The viewer's tone mapping (glsl/display.comp) and its light-tracing
+    /// weights (glsl/splat_weights.comp), made on first use.
+    display: Option<(ComputePipeline, ComputePipeline)>,
     /// The CPU sort's vectors, kept between passes, and its threads.
     host_sort: HostSort,
     /// Why the map is sorted where it is (the stats say it).
@@ -243,8 +251,13 @@ impl Renderer {
                 settings.size.width,
                 settings.size.height,
                 settings.estimator == Estimator::Sppm,
+                settings.splat == Splat::Direct,
             )?,
             accumulate: ComputePipeline::new(ctx, "accumulate", shaders::ACCUMULATE, &[])?,
+            splat: (settings.splat == Splat::Direct)
+                .then(|| ComputePipeline::new(ctx, "splat", shaders::SPLAT, &[]))
+                .transpose()?,
+            quanta_per_watt: splat::quanta_per_watt(scene.emitted_power(), settings.photon_count()),
             display: None,
             sort_rule,
             host_sort: HostSort {
@@ -540,6 +553,7 @@ fn gather_constants(settings: &Settings, gpu_scene: &GpuScene) -> GatherConstant
         direct_from_photons: (settings.direct == DirectLight::Photons) as u32,
         trace_depth: settings.trace_depth,
         estimator: settings.estimator as u32,
+        splat: (settings.splat == Splat::Direct) as u32,
         light_count: scene_count(gpu_scene.light_count),
         primitive_count: scene_count(gpu_scene.primitive_count),
         wave_count: scene_count(gpu_scene.wave_count),

@@ -11,7 +11,7 @@
 
 use super::stats::Timings;
 use super::*;
-use crate::abi::PixelStatistics;
+use crate::abi::{PixelStatistics, SplatSum};
 use crate::sampling::pcg_hash;
 
 pub use crate::settings::DEFAULT_ALPHA;
@@ -156,14 +156,14 @@ impl Renderer {
     pub fn display(&mut self, pixels: &Buffer, exposure: f32, blue_first: bool) -> Result<()> {
         self.require_a_pass()?;
         if self.display.is_none() {
-            self.display = Some(ComputePipeline::new(
-                &self.ctx,
-                "display",
-                crate::shaders::DISPLAY,
-                &[],
-            )?);
+            let pipeline =
+                |name: &str, spirv: &[u8]| ComputePipeline::new(&self.ctx, name, spirv, &[]);
+            self.display = Some((
+                pipeline("display", crate::shaders::DISPLAY)?,
+                pipeline("splat_weights", crate::shaders::SPLAT_WEIGHTS)?,
+            ));
         }
-        let pipeline = self.display.as_ref().expect("made above");
+        let (display, weights) = self.display.as_ref().expect("made above");
         let (width, height) = (self.settings.size.width, self.settings.size.height);
         let params = crate::abi::DisplayParams {
             width,
@@ -172,9 +172,14 @@ impl Renderer {
             sppm: (self.settings.estimator == Estimator::Sppm) as u32,
             exposure,
             blue_first: blue_first as u32,
+            splat: self.splat.is_some() as u32,
             ..Default::default()
         };
         let frame = &self.frame;
+        let groups = (
+            width.div_ceil(crate::abi::WORKGROUP_SIDE),
+            height.div_ceil(crate::abi::WORKGROUP_SIDE),
+        );
         self.ctx.submit_and_wait(|rec| {
             rec.barrier(&[
                 Barrier::buffer(
@@ -187,23 +192,49 @@ impl Renderer {
                     Access::ComputeShaderWrite,
                     Access::ComputeShaderRead,
                 ),
+                Barrier::buffer(
+                    &frame.splat_sums,
+                    Access::ComputeShaderWrite,
+                    Access::ComputeShaderRead,
+                ),
+                // The last frame's display read the weights.
+                Barrier::buffer(
+                    &frame.splat_weights,
+                    Access::ComputeShaderRead,
+                    Access::ComputeShaderWrite,
+                ),
                 // The last frame's copy into the window read it.
                 Barrier::buffer(pixels, Access::TransferRead, Access::ComputeShaderWrite),
             ]);
+            if self.splat.is_some() {
+                rec.bind(
+                    weights,
+                    &[
+                        ("PixelStats", Binding::Buffer(&frame.pixel_stats)),
+                        ("SplatSums", Binding::Buffer(&frame.splat_sums)),
+                        ("SplatWeights", Binding::Buffer(&frame.splat_weights)),
+                    ],
+                    bytemuck::bytes_of(&params),
+                );
+                rec.dispatch(groups.0, groups.1, 1);
+                rec.barrier(&[Barrier::buffer(
+                    &frame.splat_weights,
+                    Access::ComputeShaderWrite,
+                    Access::ComputeShaderRead,
+                )]);
+            }
             rec.bind(
-                pipeline,
+                display,
                 &[
                     ("RadianceSum", Binding::Buffer(&frame.radiance_sum)),
                     ("PixelStats", Binding::Buffer(&frame.pixel_stats)),
                     ("Pixels", Binding::Buffer(pixels)),
+                    ("SplatSums", Binding::Buffer(&frame.splat_sums)),
+                    ("SplatWeights", Binding::Buffer(&frame.splat_weights)),
                 ],
                 bytemuck::bytes_of(&params),
             );
-            rec.dispatch(
-                width.div_ceil(crate::abi::WORKGROUP_SIDE),
-                height.div_ceil(crate::abi::WORKGROUP_SIDE),
-                1,
-            );
+            rec.dispatch(groups.0, groups.1, 1);
             Ok(())
         })?;
         Ok(())
@@ -266,6 +297,7 @@ impl Renderer {
             gather_direct: gathered.stages.direct,
             gather_photons: gathered.stages.photons,
             gather_resolve: gathered.stages.resolve,
+            splat: gathered.splat_ms,
             accumulate: gathered.accumulate_ms,
             readback: 0.0,
             total: ms_since(pass_start),
@@ -313,9 +345,18 @@ impl Renderer {
                 .frame
                 .pixel_stats_readback
                 .read_vec::<PixelStatistics>()?;
-            for (value, s) in radiance.iter_mut().zip(&pixels) {
-                let photons = super::sppm::photon_estimate(s, passes);
-                for (c, p) in value.iter_mut().zip(photons) {
+            let photons = if self.splat.is_some() {
+                let splats = self.frame.splat_sums_readback.read_vec::<SplatSum>()?;
+                let size = (self.settings.size.width, self.settings.size.height);
+                super::splat::combine(size, passes, &pixels, &splats)
+            } else {
+                pixels
+                    .iter()
+                    .map(|s| super::sppm::photon_estimate(s, passes))
+                    .collect()
+            };
+            for (value, p) in radiance.iter_mut().zip(photons) {
+                for (c, p) in value.iter_mut().zip(p) {
                     *c += p;
                 }
             }
@@ -411,7 +452,17 @@ impl Renderer {
                     Access::ComputeShaderWrite,
                     Access::TransferRead,
                 ),
+                Barrier::buffer(
+                    &self.frame.splat_sums,
+                    Access::ComputeShaderWrite,
+                    Access::TransferRead,
+                ),
             ]);
+            rec.copy_buffer(
+                &self.frame.splat_sums,
+                &self.frame.splat_sums_readback,
+                self.frame.splat_sums.size(),
+            );
             rec.copy_buffer(
                 &self.frame.radiance_sum,
                 &self.frame.image_readback,

@@ -22,15 +22,17 @@ pub(super) mod stage {
     pub const RESOLVE: StageName = "gather resolve";
     /// All of pass 2, in either form.
     pub const PASS_2: [StageName; 5] = [GATHER, WALK, DIRECT, PHOTONS, RESOLVE];
+    /// Light tracing's binning (`Splat::Direct`).
+    pub const SPLAT: StageName = "splat";
     pub const ACCUMULATE: StageName = "accumulate";
     /// The sums over passes copied to host-visible staging.
     pub const READBACK: StageName = "readback";
 }
 
 /// Timestamps a pass's timeline needs at most: the start, the photon pass,
-/// the sort or upload, pass 2's stages and the sums.
+/// the sort or upload, pass 2's stages, the splat and the sums.
 pub(super) fn timestamp_capacity(gather_pass: &GatherPass) -> u32 {
-    1 + 2 + gather_pass.timestamp_count() + 1
+    1 + 2 + gather_pass.timestamp_count() + 2
 }
 
 /// Pass 1's results as the host sees them.
@@ -54,6 +56,7 @@ pub(super) struct Gathered {
     pub(super) upload_ms: f64,
     pub(super) gather_ms: f64,
     pub(super) stages: StageTimes,
+    pub(super) splat_ms: f64,
     pub(super) accumulate_ms: f64,
     pub(super) upload_bytes: u64,
 }
@@ -85,6 +88,12 @@ impl Renderer {
             Barrier::buffer(
                 &self.map.photons,
                 Access::TransferRead,
+                Access::ComputeShaderWrite,
+            ),
+            // ... and its light tracing's.
+            Barrier::buffer(
+                &self.map.photons,
+                Access::ComputeShaderRead,
                 Access::ComputeShaderWrite,
             ),
         ]);
@@ -150,8 +159,15 @@ impl Renderer {
             Access::TransferRead,
             Access::TransferWrite,
         )]);
+        // The last accumulate read the pass's splat sums.
+        rec.barrier(&[Barrier::buffer(
+            &self.frame.splat_pass,
+            Access::ComputeShaderRead,
+            Access::TransferWrite,
+        )]);
         rec.fill_buffer(&self.frame.gather_counts, 0);
         rec.fill_buffer(&self.frame.largest_radius, 0);
+        rec.fill_buffer(&self.frame.splat_pass, 0);
         rec.barrier(&[
             Barrier::buffer(
                 &self.frame.largest_radius,
@@ -185,6 +201,12 @@ impl Renderer {
                 Access::TransferRead,
                 Access::ComputeShaderWrite,
             ),
+            // The last pass's splat and accumulate read the targets.
+            Barrier::buffer(
+                &self.frame.splat_targets,
+                Access::ComputeShaderRead,
+                Access::ComputeShaderWrite,
+            ),
         ]);
         let targets = GatherTargets {
             scene: &self.scene_buffer,
@@ -195,9 +217,11 @@ impl Renderer {
             assets: &self.assets,
             gather_counts: &self.frame.gather_counts,
             pixel_stats: &self.frame.pixel_stats,
+            splat_targets: &self.frame.splat_targets,
         };
         self.gather_pass
             .record(rec, &targets, &self.gather_params(photon_count), timeline);
+        self.record_splat(rec, timeline);
         rec.barrier(&[
             Barrier::image(
                 &self.frame.image,
@@ -235,6 +259,33 @@ impl Renderer {
                 Access::TransferRead,
                 Access::ComputeShaderWrite,
             ),
+            Barrier::buffer(
+                &self.frame.splat_sums,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderWrite,
+            ),
+            Barrier::buffer(
+                &self.frame.splat_sums,
+                Access::TransferRead,
+                Access::ComputeShaderWrite,
+            ),
+            // The pass's splat sums (its binning's, or the fill's where
+            // there is none) and the targets pass 2 wrote.
+            Barrier::buffer(
+                &self.frame.splat_pass,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            ),
+            Barrier::buffer(
+                &self.frame.splat_pass,
+                Access::TransferWrite,
+                Access::ComputeShaderRead,
+            ),
+            Barrier::buffer(
+                &self.frame.splat_targets,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            ),
         ]);
         let (width, height) = (self.settings.size.width, self.settings.size.height);
         let params = AccumulateParams {
@@ -242,6 +293,9 @@ impl Renderer {
             height,
             first_pass: (self.passes == 0) as u32,
             track_radius: (self.settings.estimator == Estimator::Sppm) as u32,
+            splat: self.splat.is_some() as u32,
+            watts_per_quantum: 1.0 / self.quanta_per_watt,
+            ..Default::default()
         };
         rec.bind(
             &self.accumulate,
@@ -252,6 +306,9 @@ impl Renderer {
                 ("CountSum", Binding::Buffer(&self.frame.count_sum)),
                 ("PixelStats", Binding::Buffer(&self.frame.pixel_stats)),
                 ("LargestRadius", Binding::Buffer(&self.frame.largest_radius)),
+                ("SplatPass", Binding::Buffer(&self.frame.splat_pass)),
+                ("SplatTargets", Binding::Buffer(&self.frame.splat_targets)),
+                ("SplatSums", Binding::Buffer(&self.frame.splat_sums)),
             ],
             bytemuck::bytes_of(&params),
         );
@@ -272,6 +329,53 @@ impl Renderer {
         );
         rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
         timeline.end(rec, stage::ACCUMULATE);
+    }
+
+    /// Light tracing: the pass's stored photons binned into the pixels
+    /// whose targets pass 2 just wrote (`Splat::Direct`; nothing otherwise).
+    fn record_splat(&self, rec: &mut Recorder<'_>, timeline: &mut Timeline<'_>) {
+        let Some(splat) = &self.splat else {
+            return;
+        };
+        rec.barrier(&[
+            Barrier::buffer(
+                &self.map.photons,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            ),
+            Barrier::buffer(
+                &self.frame.splat_targets,
+                Access::ComputeShaderWrite,
+                Access::ComputeShaderRead,
+            ),
+            Barrier::buffer(
+                &self.frame.splat_pass,
+                Access::TransferWrite,
+                Access::ComputeShaderWrite,
+            ),
+        ]);
+        let count = self.settings.photon_count() as u32;
+        let (groups_x, groups_y) = splat::dispatch_groups(count);
+        let params = SplatParams {
+            camera: self.gpu_scene.camera,
+            width: self.settings.size.width,
+            height: self.settings.size.height,
+            photon_count: count,
+            quanta_per_watt: self.quanta_per_watt,
+            row_invocations: groups_x * LINEAR_GROUP,
+            ..Default::default()
+        };
+        rec.bind(
+            splat,
+            &[
+                ("photon_texels", Binding::Texels(&self.map.photons)),
+                ("target_texels", Binding::Texels(&self.frame.splat_targets)),
+                ("SplatPass", Binding::Buffer(&self.frame.splat_pass)),
+            ],
+            bytemuck::bytes_of(&params),
+        );
+        rec.dispatch(groups_x, groups_y, 1);
+        timeline.end(rec, stage::SPLAT);
     }
 
     /// Pass 2's times: in all, by stage (staged), and the sums'.
@@ -455,6 +559,7 @@ impl Renderer {
             upload_ms: times.ms(stage::UPLOAD),
             gather_ms,
             stages,
+            splat_ms: times.ms(stage::SPLAT),
             accumulate_ms,
             upload_bytes: photon_bytes + table_bytes,
         })
@@ -514,6 +619,7 @@ impl Renderer {
                 upload_ms: 0.0,
                 gather_ms,
                 stages,
+                splat_ms: times.ms(stage::SPLAT),
                 accumulate_ms,
                 upload_bytes: 0,
             },

@@ -139,6 +139,9 @@ pub struct Timings {
     pub gather_photons: f64,
     /// and each pixel's sum.
     pub gather_resolve: f64,
+    /// GPU timestamps: light tracing's binning of the pass's photons
+    /// (`--splat direct`).
+    pub splat: f64,
     /// GPU timestamps: the pass's image and gather counts added into the
     /// sums over passes.
     pub accumulate: f64,
@@ -164,6 +167,7 @@ macro_rules! each_timing {
             gather_direct: $f($($a.gather_direct),+),
             gather_photons: $f($($a.gather_photons),+),
             gather_resolve: $f($($a.gather_resolve),+),
+            splat: $f($($a.splat),+),
             accumulate: $f($($a.accumulate),+),
             readback: $f($($a.readback),+),
             total: $f($($a.total),+),
@@ -229,15 +233,24 @@ impl std::fmt::Display for Stats {
         if self.settings.settings.sort == SortMode::Gpu {
             write!(
                 f,
-                "ms: photon pass {:.2}, GPU sort {:.2}, gather {:.2}, readback {:.2}, total {:.2}",
-                t.photon_pass, t.gpu_sort, t.gather, t.readback, t.total
+                "ms: photon pass {:.2}, GPU sort {:.2}, gather {:.2}, splat {:.2}, readback {:.2}, \
+                 total {:.2}",
+                t.photon_pass, t.gpu_sort, t.gather, t.splat, t.readback, t.total
             )
         } else {
             write!(
                 f,
                 "ms: photon pass {:.2}, download {:.2}, sort {:.2} (+ host copy {:.2}), upload {:.2}, \
-                 gather {:.2}, readback {:.2}, total {:.2}",
-                t.photon_pass, t.download, t.sort, t.host_copy, t.upload, t.gather, t.readback, t.total
+                 gather {:.2}, splat {:.2}, readback {:.2}, total {:.2}",
+                t.photon_pass,
+                t.download,
+                t.sort,
+                t.host_copy,
+                t.upload,
+                t.gather,
+                t.splat,
+                t.readback,
+                t.total
             )
         }
     }

@@ -121,6 +121,26 @@ pub fn scratch_dir(name: &str) -> std::path::PathBuf {
 }
 
 /// An exact-answer scene of `tests/data` (`"pool-floor"`, `"pool-sharp"`),
+/// loaded.
+pub fn exact_scene(name: &str) -> caustics::Scene {
+    caustics::scene::file::load(&exact_reference(name).0)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene
+}
+
+/// The exact answers' output at `side`² with `photon_side`² photons: the
+/// floor's irradiance, one refraction deep.
+pub fn irradiance_settings(side: u32, photon_side: u32) -> caustics::Settings {
+    caustics::Settings {
+        size: caustics::render::ImageSize::square(side),
+        photon_map_side: photon_side,
+        output: caustics::Output::Irradiance,
+        trace_depth: 1,
+        ..caustics::Settings::default()
+    }
+}
+
+/// An exact-answer scene of `tests/data` (`"pool-floor"`, `"pool-sharp"`),
 /// and its reference irradiance.
 pub fn exact_reference(name: &str) -> (std::path::PathBuf, std::path::PathBuf) {
     let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
