@@ -28,14 +28,14 @@ layout(push_constant) uniform Push { AccumulateParams params; };
 shared uint group_largest;
 
 // This pass's light-tracing estimate at pixel i: its binned power (W, the
-// 64-bit sums' value) over the footprint its target sees.
+// 64-bit sums' value) times its target's weight over the footprint it sees.
 vec3 pass_splat_value(SplatTarget t, uint base) {
     vec3 power = vec3(0.0);
     for (uint c = 0u; c < 3u; ++c) {
         power[c] = (float(splat_words[base + 4u + c]) * 4294967296.0 + float(splat_words[base + c]))
                    * params.watts_per_quantum;
     }
-    return t.direct != 0u ? power / t.footprint : vec3(0.0);
+    return t.direct != 0u ? power * t.weight / t.footprint : vec3(0.0);
 }
 
 SplatSum pass_splat(uint i) {

@@ -68,21 +68,21 @@ void main() {
         return;
     }
     uint index = uint(pixel.y) * params.width + uint(pixel.x);
+    // The target's position, direct flag, normal and footprint (its
+    // weight applies to the whole pixel: glsl/accumulate.comp).
     uvec4 a = texelFetch(target_texels, int(3u * index));
     uvec4 b = texelFetch(target_texels, int(3u * index + 1u));
-    uvec4 c = texelFetch(target_texels, int(3u * index + 2u));
-    SplatTarget t = SplatTarget(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz),
-                                uintBitsToFloat(b.w), uintBitsToFloat(c.xyz), c.w);
-    if (t.direct == 0u || !arrives_against(ph.direction, t.normal)) {
+    vec3 normal = uintBitsToFloat(b.xyz);
+    if (a.w == 0u || !arrives_against(ph.direction, normal)) {
         return;
     }
-    float off_plane = abs(dot(ph.position - t.position, t.normal));
-    if (off_plane > SPLAT_PLANE_TOLERANCE * sqrt(t.footprint) + SURFACE_EPSILON) {
+    float off_plane = abs(dot(ph.position - uintBitsToFloat(a.xyz), normal));
+    if (off_plane > SPLAT_PLANE_TOLERANCE * sqrt(uintBitsToFloat(b.w)) + SURFACE_EPSILON) {
         return;
     }
     // At most 2^56 quanta a photon (2^36 mean photons' worth), so the
     // high word's conversion is defined.
-    vec3 quanta = floor(min(ph.power * t.weight * params.quanta_per_watt, vec3(72057594037927936.0)) + 0.5);
+    vec3 quanta = floor(min(ph.power * params.quanta_per_watt, vec3(72057594037927936.0)) + 0.5);
     uint base = index * SPLAT_WORDS + photon_half(ph) * SPLAT_HALF_WORDS;
     [[unroll]] for (uint c = 0u; c < 3u; ++c) {
         if (quanta[c] > 0.0) {

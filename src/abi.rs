@@ -739,7 +739,7 @@ shared_structs! {
         pub normal: [f32; 3],
         /// the surface area the pixel sees there, m²
         pub footprint: f32,
-        /// the weight a photon's power takes into the pixel (`photon_weight`)
+        /// the weight the pixel's binned power takes (`photon_weight`)
         pub weight: [f32; 3],
         pub _pad0: u32,
     }

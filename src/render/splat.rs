@@ -87,8 +87,7 @@ pub fn bin(
         }
         let (sum, count) = &mut sums[i][ph.half() as usize];
         for (c, sum) in sum.iter_mut().enumerate() {
-            let watts = ph.power[c] * t.weight[c];
-            let quanta = ((watts * quanta_per_watt).min(MAX_QUANTA) + 0.5).floor();
+            let quanta = ((ph.power[c] * quanta_per_watt).min(MAX_QUANTA) + 0.5).floor();
             *sum += quanta as u64;
         }
         *count += 1;
