@@ -20,8 +20,9 @@ layout(push_constant) uniform Push { DisplayParams params; };
 
 #include "splat_combine.glsl"
 
-// `combine` in src/render/splat.rs: each half's bins take the largest
-// weight the other half set within the pixel's reach.
+// `combine` in src/render/splat.rs: each half's bins take the weight the
+// other half set, the pixel's own or the largest of at least
+// SPLAT_SPREAD_WEIGHT within its reach.
 vec3 combined_estimate(uvec2 pixel) {
     uint i = pixel.y * params.width + pixel.x;
     vec3 gather = gather_estimate(i);
@@ -29,10 +30,11 @@ vec3 combined_estimate(uvec2 pixel) {
         return gather;
     }
     uint reach = splat_reach(i);
-    vec2 weight = vec2(0.0);
+    vec2 weight = splat_weights[i];
     for (uint y = max(pixel.y, reach) - reach; y <= min(pixel.y + reach, params.height - 1u); ++y) {
         for (uint x = max(pixel.x, reach) - reach; x <= min(pixel.x + reach, params.width - 1u); ++x) {
-            weight = max(weight, splat_weights[y * params.width + x]);
+            vec2 w = splat_weights[y * params.width + x];
+            weight = max(weight, mix(vec2(0.0), w, greaterThanEqual(w, vec2(SPLAT_SPREAD_WEIGHT))));
         }
     }
     SplatSum p = splat_sums[i];

@@ -198,9 +198,11 @@ shared_constants! {
     /// The combination of light tracing with the gather
     /// (`render::splat::combine`): G's bias counts where G and S lie apart
     /// by more than this many standard deviations of their noise over a
-    /// 3×3 neighbourhood, and a pixel takes the largest weight within
-    /// SPLAT_REACH_RADII gather radii, at most SPLAT_MAX_REACH pixels away.
+    /// 3×3 neighbourhood, and a pixel takes the largest weight of at least
+    /// SPLAT_SPREAD_WEIGHT within SPLAT_REACH_RADII gather radii, at most
+    /// SPLAT_MAX_REACH pixels away, if larger than its own.
     SPLAT_BIAS_KAPPA: f32 = 3.0;
+    SPLAT_SPREAD_WEIGHT: f32 = 0.5;
     SPLAT_REACH_RADII: f32 = 1.5;
     SPLAT_MAX_REACH: u32 = 8;
 

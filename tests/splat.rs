@@ -157,8 +157,8 @@ fn pixels_seen_through_water_keep_the_gather() {
 fn the_combination_sharpens_caustic_lines_and_keeps_the_energy() {
     // Four default passes: on pool-sharp the gather's radius blurs every
     // line and the combination takes the splat there; on pool-floor's
-    // gentle light it keeps mostly the gather. Both keep the mean.
-    for (name, at_most) in [("pool-sharp", 0.7), ("pool-floor", 1.1)] {
+    // gentle light it keeps the gather (within 3 %). Both keep the mean.
+    for (name, at_most) in [("pool-sharp", 0.7), ("pool-floor", 1.03)] {
         let scene = exact_scene(name);
         let exact = reference(name).values;
         let l1 = |splat: Splat| {

@@ -14,7 +14,7 @@
 use crate::abi::{
     GpuCamera, Photon, PixelStatistics, SplatSum, SplatTarget, CAMERA_ORTHOGRAPHIC, LINEAR_GROUP,
     PHOTON_STORED, SPLAT_BIAS_KAPPA, SPLAT_MAX_REACH, SPLAT_PLANE_TOLERANCE, SPLAT_REACH_RADII,
-    SURFACE_EPSILON,
+    SPLAT_SPREAD_WEIGHT, SURFACE_EPSILON,
 };
 use glam::Vec3;
 
@@ -100,8 +100,8 @@ pub fn bin(
 /// estimate S in every pass, else G + w (S − G). The weight is the one that
 /// would minimise the mix's error, (V_G + b²) / (V_S + V_G + b²), with G's
 /// squared bias b² seen only where G and S lie apart beyond their noise
-/// (SPLAT_BIAS_KAPPA), and then taken as the largest within 1.5 gather
-/// radii (SPLAT_REACH_RADII): the photons a blurred line lends its
+/// (SPLAT_BIAS_KAPPA), and where it is large (SPLAT_SPREAD_WEIGHT) taken
+/// by every pixel within 1.5 gather radii (SPLAT_REACH_RADII): the photons a blurred line lends its
 /// neighbours come back where the line's own pixel takes S, so the weight
 /// must not fall off across them (pool-sharp's mean at 4 passes: +0.9 %
 /// with a mean of the weights, +0.3 % with the largest within one radius,
@@ -191,13 +191,17 @@ fn raw_weight(terms: &[Option<Terms>], (w, h): (usize, usize), i: usize) -> f32 
     }
 }
 
-/// The largest of `raw` within `reach` pixels of pixel i (a square).
+/// Pixel i's own weight, or the largest of those of at least
+/// SPLAT_SPREAD_WEIGHT within `reach` pixels (a square): only a bias that
+/// outweighs the splat's noise spreads (weights of noise alone, spread,
+/// cost pool-floor 3.38 % against 3.20 at 16 passes).
 fn largest_within(raw: &[f32], (w, h): (usize, usize), i: usize, reach: usize) -> f32 {
     let (x, y) = (i % w, i / w);
     let columns = x.saturating_sub(reach)..=(x + reach).min(w - 1);
     (y.saturating_sub(reach)..=(y + reach).min(h - 1))
         .flat_map(|ny| raw[ny * w + columns.start()..=ny * w + columns.end()].iter())
-        .fold(0.0f32, |m, &r| m.max(r))
+        .filter(|&&r| r >= SPLAT_SPREAD_WEIGHT)
+        .fold(raw[i], |m, &r| m.max(r))
 }
 
 /// One pixel's two estimates (their channels' mean, the splat's from one
