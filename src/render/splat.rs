@@ -128,6 +128,12 @@ pub fn combine(
             .map(|i| raw_weight(&terms, (w, h), i))
             .collect::<Vec<f32>>()
     });
+    let reaches: Vec<usize> = stats
+        .iter()
+        .zip(splats)
+        .map(|(s, p)| reach(s.radius, p.footprint))
+        .collect();
+    let weights = raw.each_ref().map(|r| spread(r, (w, h), &reaches));
     (0..w * h)
         .map(|i| {
             let gather = super::sppm::photon_estimate(&stats[i], passes);
@@ -135,8 +141,7 @@ pub fn combine(
             if !eligible(&stats[i], p, passes) {
                 return gather;
             }
-            let reach = reach(stats[i].radius, p.footprint);
-            let weight = raw.each_ref().map(|r| largest_within(r, (w, h), i, reach));
+            let weight = [weights[0][i], weights[1][i]];
             let value = [p.value, p.other_value].map(|v| v.map(|c| 2.0 * c / passes as f32));
             [0, 1, 2].map(|c| {
                 gather[c]
@@ -191,17 +196,44 @@ fn raw_weight(terms: &[Option<Terms>], (w, h): (usize, usize), i: usize) -> f32 
     }
 }
 
-/// Pixel i's own weight, or the largest of those of at least
-/// SPLAT_SPREAD_WEIGHT within `reach` pixels (a square): only a bias that
+/// Each pixel's own weight, or the largest of those of at least
+/// SPLAT_SPREAD_WEIGHT within its reach (a square): only a bias that
 /// outweighs the splat's noise spreads (weights of noise alone, spread,
-/// cost pool-floor 3.38 % against 3.20 at 16 passes).
-fn largest_within(raw: &[f32], (w, h): (usize, usize), i: usize, reach: usize) -> f32 {
-    let (x, y) = (i % w, i / w);
-    let columns = x.saturating_sub(reach)..=(x + reach).min(w - 1);
-    (y.saturating_sub(reach)..=(y + reach).min(h - 1))
-        .flat_map(|ny| raw[ny * w + columns.start()..=ny * w + columns.end()].iter())
-        .filter(|&&r| r >= SPLAT_SPREAD_WEIGHT)
-        .fold(raw[i], |m, &r| m.max(r))
+/// cost pool-floor 3.38 % against 3.20 at 16 passes). The rows' maxima for
+/// each reach first, each from the last one's, then each pixel's column of
+/// its own reach's: a few operations a pixel, not (2 reach + 1)².
+fn spread(raw: &[f32], (w, h): (usize, usize), reaches: &[usize]) -> Vec<f32> {
+    let spreading: Vec<f32> = raw
+        .iter()
+        .map(|&r| if r >= SPLAT_SPREAD_WEIGHT { r } else { 0.0 })
+        .collect();
+    let most = reaches.iter().copied().max().unwrap_or(1);
+    let mut rows = vec![spreading.clone()];
+    for reach in 1..=most {
+        let before = &rows[reach - 1];
+        let row_max: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let x = i % w;
+                let mut m = before[i];
+                if x >= reach {
+                    m = m.max(spreading[i - reach]);
+                }
+                if x + reach < w {
+                    m = m.max(spreading[i + reach]);
+                }
+                m
+            })
+            .collect();
+        rows.push(row_max);
+    }
+    (0..w * h)
+        .map(|i| {
+            let (x, y, reach) = (i % w, i / w, reaches[i]);
+            (y.saturating_sub(reach)..=(y + reach).min(h - 1))
+                .map(|ny| rows[reach][ny * w + x])
+                .fold(raw[i], f32::max)
+        })
+        .collect()
 }
 
 /// One pixel's two estimates (their channels' mean, the splat's from one
@@ -294,6 +326,34 @@ mod tests {
         let p = vec![splat(10.0 * g, 400.0, 4); 9];
         let out = combine((3, 3), 4, &s, &p)[4][0];
         assert!(out > 9.5 * g && out <= 10.0 * g, "{out} {g}");
+    }
+
+    #[test]
+    fn weights_spread_as_the_largest_within_each_reach() {
+        let (w, h) = (23, 17);
+        let mut state = 7u32;
+        let mut next = || {
+            state = crate::sampling::pcg_hash(state);
+            state as f32 / u32::MAX as f32
+        };
+        let raw: Vec<f32> = (0..w * h).map(|_| next()).collect();
+        let reaches: Vec<usize> = (0..w * h)
+            .map(|_| 1 + (next() * 8.0) as usize % 8)
+            .collect();
+        let spread = spread(&raw, (w, h), &reaches);
+        for i in 0..w * h {
+            let (x, y, r) = ((i % w) as i64, (i / w) as i64, reaches[i] as i64);
+            let mut want = raw[i];
+            for ny in (y - r).max(0)..=(y + r).min(h as i64 - 1) {
+                for nx in (x - r).max(0)..=(x + r).min(w as i64 - 1) {
+                    let v = raw[(ny * w as i64 + nx) as usize];
+                    if v >= SPLAT_SPREAD_WEIGHT {
+                        want = want.max(v);
+                    }
+                }
+            }
+            assert_eq!(spread[i], want, "pixel {i}");
+        }
     }
 
     #[test]
