@@ -137,6 +137,8 @@ fn the_readme_flag_table_shows_the_real_defaults() {
         ("--kernel", d.kernel.name()),
         ("--aov", d.output.name()),
         ("--pass2", d.pass2.name()),
+        ("--estimator", d.estimator.name()),
+        ("--splat", d.splat.name()),
     ];
     for (flag, default) in expected {
         let row = readme
