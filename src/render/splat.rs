@@ -9,7 +9,7 @@
 //! noise): `combine`.
 //!
 //! The host's twin of glsl/splat.comp's binning (`bin`) and the combination
-//! (`combine`, which glsl/display.comp repeats for the viewer).
+//! (`combine`, which glsl/splat_combine.glsl repeats for the viewer).
 
 use crate::abi::{
     GpuCamera, Photon, PixelStatistics, SplatSum, SplatTarget, CAMERA_ORTHOGRAPHIC, LINEAR_GROUP,
