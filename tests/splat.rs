@@ -17,27 +17,6 @@ fn reference(name: &str) -> ReferenceImage {
     ReferenceImage::load(&exr).unwrap()
 }
 
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
-}
-
-fn channel_means(radiance: &[[f32; 4]]) -> Vec<f64> {
-    radiance
-        .iter()
-        .map(|p| (p[0] as f64 + p[1] as f64 + p[2] as f64) / 3.0)
-        .collect()
-}
-
-/// Per-pixel relative L1 against the reference.
-fn relative_l1(values: &[f64], reference: &[f64]) -> f64 {
-    let error: f64 = values
-        .iter()
-        .zip(reference)
-        .map(|(v, r)| (v - r).abs())
-        .sum();
-    error / reference.iter().sum::<f64>()
-}
-
 #[test]
 fn the_splat_is_the_default_with_sppm_and_off_otherwise() {
     assert_eq!(Settings::default().splat, Splat::Direct);
@@ -93,7 +72,6 @@ fn the_splat_alone_keeps_the_exact_energy() {
     // included, is the exact one to within its noise (~0.1 % here).
     for name in ["pool-floor", "pool-sharp"] {
         let scene = exact_scene(name);
-        let exact = mean(&reference(name).values);
         let settings = irradiance_settings(512, 1024);
         let splats: Vec<SplatSum> = validated(|ctx| {
             let mut renderer = Renderer::new(ctx, &scene, &settings).unwrap();
@@ -102,17 +80,15 @@ fn the_splat_alone_keeps_the_exact_energy() {
             renderer.add_pass().unwrap();
             renderer.frame_and_film(&scene).unwrap().1.splat_sums
         });
-        let values: Vec<f64> = splats
+        let image: Vec<[f32; 4]> = splats
             .iter()
             .map(|s| {
                 assert_eq!(s.direct_passes, 2);
-                (0..3)
-                    .map(|c| (s.value[c] + s.other_value[c]) as f64 / 2.0)
-                    .sum::<f64>()
-                    / 3.0
+                let c = |c: usize| (s.value[c] + s.other_value[c]) / 2.0;
+                [c(0), c(1), c(2), 1.0]
             })
             .collect();
-        let ratio = mean(&values) / exact;
+        let ratio = reference(name).error_of(&image).mean_ratio;
         assert!((ratio - 1.0).abs() < 0.003, "{name}: mean / exact {ratio}");
     }
 }
@@ -160,7 +136,7 @@ fn the_combination_sharpens_caustic_lines_and_keeps_the_energy() {
     // gentle light it keeps the gather (within 3 %). Both keep the mean.
     for (name, at_most) in [("pool-sharp", 0.7), ("pool-floor", 1.03)] {
         let scene = exact_scene(name);
-        let exact = reference(name).values;
+        let reference = reference(name);
         let l1 = |splat: Splat| {
             let settings = Settings {
                 splat,
@@ -172,8 +148,8 @@ fn the_combination_sharpens_caustic_lines_and_keeps_the_energy() {
                     .render_passes(caustics::Budget::passes(4), |_| true)
                     .unwrap()
             });
-            let values = channel_means(&frame.radiance);
-            (relative_l1(&values, &exact), mean(&values) / mean(&exact))
+            let error = reference.error_of(&frame.radiance);
+            (error.relative_l1, error.mean_ratio)
         };
         let (combined, ratio) = l1(Splat::Direct);
         let (gather, _) = l1(Splat::Off);

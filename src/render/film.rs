@@ -350,18 +350,14 @@ impl Merger {
         self.equal_passes &= h.passes == h0.passes;
         // sppm: the part's photon estimate (combined with its light
         // tracing's, as `Renderer::frame` does), times its passes.
-        let photons = (h0.estimator == Estimator::Sppm).then(|| match h.splat {
-            Splat::Direct => super::splat::combine(
+        let photons = (h0.estimator == Estimator::Sppm).then(|| {
+            super::splat::photon_shares(
+                h.splat,
                 (h.width, h.height),
                 h.passes,
                 &film.pixel_stats,
                 &film.splat_sums,
-            ),
-            Splat::Off => film
-                .pixel_stats
-                .iter()
-                .map(|s| super::sppm::photon_estimate(s, h.passes))
-                .collect(),
+            )
         });
         for (i, (s, v)) in self.sums.iter_mut().zip(&film.radiance_sum).enumerate() {
             for c in 0..4 {

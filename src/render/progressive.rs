@@ -345,16 +345,10 @@ impl Renderer {
                 .frame
                 .pixel_stats_readback
                 .read_vec::<PixelStatistics>()?;
-            let photons = if self.splat.is_some() {
-                let splats = self.frame.splat_sums_readback.read_vec::<SplatSum>()?;
-                let size = (self.settings.size.width, self.settings.size.height);
-                super::splat::combine(size, passes, &pixels, &splats)
-            } else {
-                pixels
-                    .iter()
-                    .map(|s| super::sppm::photon_estimate(s, passes))
-                    .collect()
-            };
+            let splats = self.frame.splat_sums_readback.read_vec::<SplatSum>()?;
+            let size = (self.settings.size.width, self.settings.size.height);
+            let photons =
+                super::splat::photon_shares(self.settings.splat, size, passes, &pixels, &splats);
             for (value, p) in radiance.iter_mut().zip(photons) {
                 for (c, p) in value.iter_mut().zip(p) {
                     *c += p;

@@ -16,6 +16,7 @@ use crate::abi::{
     PHOTON_STORED, SPLAT_BIAS_KAPPA, SPLAT_MAX_REACH, SPLAT_PLANE_TOLERANCE, SPLAT_REACH_RADII,
     SPLAT_SPREAD_WEIGHT, SURFACE_EPSILON,
 };
+use crate::modes::Splat;
 use glam::Vec3;
 
 /// Fixed-point quanta a watt: the mean photon's power is 2^20 quanta, so a
@@ -95,6 +96,26 @@ pub fn bin(
     sums
 }
 
+/// SPPM's photon share of each pixel after `passes` passes, as `splat`
+/// has it: `combine`d with light tracing's, or the gather's alone
+/// (`sppm::photon_estimate`). `Renderer::frame` and the merge of parts both
+/// resolve a frame so.
+pub fn photon_shares(
+    splat: Splat,
+    size: (u32, u32),
+    passes: u32,
+    stats: &[PixelStatistics],
+    splats: &[SplatSum],
+) -> Vec<[f32; 3]> {
+    match splat {
+        Splat::Direct => combine(size, passes, stats, splats),
+        Splat::Off => stats
+            .iter()
+            .map(|s| super::sppm::photon_estimate(s, passes))
+            .collect(),
+    }
+}
+
 /// The photons' share of each pixel after `passes` passes: SPPM's estimate
 /// G (`sppm::photon_estimate`) where the pixel has no light-tracing
 /// estimate S in every pass, else G + w (S − G). The weight is the one that
@@ -103,9 +124,8 @@ pub fn bin(
 /// (SPLAT_BIAS_KAPPA), and where it is large (SPLAT_SPREAD_WEIGHT) taken
 /// by every pixel within 1.5 gather radii (SPLAT_REACH_RADII): the photons a blurred line lends its
 /// neighbours come back where the line's own pixel takes S, so the weight
-/// must not fall off across them (pool-sharp's mean at 4 passes: +0.9 %
-/// with a mean of the weights, +0.3 % with the largest within one radius,
-/// +0.1 % within 1.5).
+/// must not fall off across them, or the mean rises
+/// (docs/convergence/README.md has the rules tried).
 ///
 /// Each half of the map's bins (`Photon::half`, each unbiased on its own,
 /// at twice the variance) takes the weight the other half sets: a weight
@@ -118,11 +138,13 @@ pub fn combine(
     splats: &[SplatSum],
 ) -> Vec<[f32; 3]> {
     let (w, h) = (width as usize, height as usize);
+    let gathers: Vec<[f32; 3]> = stats
+        .iter()
+        .map(|s| super::sppm::photon_estimate(s, passes))
+        .collect();
     let raw = [0, 1].map(|half| {
-        let terms: Vec<Option<Terms>> = stats
-            .iter()
-            .zip(splats)
-            .map(|(s, p)| Terms::of(s, p, half, passes))
+        let terms: Vec<Option<Terms>> = (0..w * h)
+            .map(|i| Terms::of(&stats[i], &splats[i], gathers[i], half, passes))
             .collect();
         (0..w * h)
             .map(|i| raw_weight(&terms, (w, h), i))
@@ -136,7 +158,7 @@ pub fn combine(
     let weights = raw.each_ref().map(|r| spread(r, (w, h), &reaches));
     (0..w * h)
         .map(|i| {
-            let gather = super::sppm::photon_estimate(&stats[i], passes);
+            let gather = gathers[i];
             let p = &splats[i];
             if !eligible(&stats[i], p, passes) {
                 return gather;
@@ -198,8 +220,8 @@ fn raw_weight(terms: &[Option<Terms>], (w, h): (usize, usize), i: usize) -> f32 
 
 /// Each pixel's own weight, or the largest of those of at least
 /// SPLAT_SPREAD_WEIGHT within its reach (a square): only a bias that
-/// outweighs the splat's noise spreads (weights of noise alone, spread,
-/// cost pool-floor 3.38 % against 3.20 at 16 passes). The rows' maxima for
+/// outweighs the splat's noise spreads (spread, the weights of noise
+/// alone add the splat's noise to gentle light). The rows' maxima for
 /// each reach first, each from the last one's, then each pixel's column of
 /// its own reach's: a few operations a pixel, not (2 reach + 1)².
 fn spread(raw: &[f32], (w, h): (usize, usize), reaches: &[usize]) -> Vec<f32> {
@@ -249,12 +271,19 @@ struct Terms {
 }
 
 impl Terms {
-    fn of(s: &PixelStatistics, p: &SplatSum, half: usize, passes: u32) -> Option<Self> {
+    /// `gather`: the pixel's `sppm::photon_estimate`.
+    fn of(
+        s: &PixelStatistics,
+        p: &SplatSum,
+        gather: [f32; 3],
+        half: usize,
+        passes: u32,
+    ) -> Option<Self> {
         if !eligible(s, p, passes) {
             return None;
         }
         let mean = |v: [f32; 3]| (v[0] + v[1] + v[2]) / 3.0;
-        let gather = mean(super::sppm::photon_estimate(s, passes));
+        let gather = mean(gather);
         let (value, photons) = [(p.value, p.photons), (p.other_value, p.other_photons)][half];
         let splat = 2.0 * mean(value) / passes as f32;
         let larger = gather.max(splat);
