@@ -160,25 +160,50 @@ struct FirstGather {
     uint found;
 };
 
-// Counts photon i in each of first_scan's balls it lies in: RADIUS_HALF's
-// photons by number, GATHER_HALF's by number and power.
-void first_visit(uint i, vec3 p, vec3 n, float eps2, inout uint within[SPPM_RADIUS_STEPS],
-                 inout uint found[SPPM_RADIUS_STEPS], inout vec3 power[SPPM_RADIUS_STEPS]) {
+// How many of first_scan's balls (squared radii eps2 2^-j, j <
+// SPPM_RADIUS_STEPS) hold a point at squared distance d2 < eps2, exactly,
+// from the exponents and mantissas (m in [0.5, 1)): d2 < eps2 2^-j when
+// j < e(eps2) - e(d2) + (m(d2) < m(eps2) ? 1 : 0). One count, not a
+// compare a ball.
+int balls_holding(float d2, float eps2) {
+    int steps = int(SPPM_RADIUS_STEPS);
+    // Within the smallest ball (also d2 = 0, whose exponent says nothing).
+    if (d2 < ldexp(eps2, -steps)) {
+        return steps;
+    }
+    int e_d;
+    int e_eps;
+    float m_d = frexp(d2, e_d);
+    float m_eps = frexp(eps2, e_eps);
+    return min(e_eps - e_d + (m_d < m_eps ? 1 : 0), steps);
+}
+
+// first_scan counts in chunks of at most FIRST_CHUNK photons, each ring's
+// count an 8-bit field (four a word, three words: SPPM_RADIUS_STEPS <= 12,
+// held in src/render/sppm.rs), so that the counters take three registers
+// a half, not ten: on lavapipe's SIMD that is most of the scan's cost.
+#define FIRST_CHUNK (15u * SCAN_CHUNK)
+
+// Files photon i under the innermost of first_scan's balls it lies in (its
+// ring, counted in 8-bit fields): RADIUS_HALF's by number, GATHER_HALF's by
+// number and, in every ball that holds it, by power.
+void first_visit(uint i, vec3 p, vec3 n, float eps2, inout uvec3 radius_bins,
+                 inout uvec3 gather_bins, inout vec3 power[SPPM_RADIUS_STEPS]) {
     Photon ph = photon(i);
     vec3 d = ph.position - p;
     float d2 = dot(d, d);
     if (ph.flags == PHOTON_STORED && d2 < eps2 && arrives_against(ph.direction, n)) {
-        bool picks = photon_half(ph) == RADIUS_HALF;
-        float bound = eps2;
-        [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
-            uint inside = d2 < bound ? 1u : 0u;
-            if (picks) {
-                within[j] += inside;
-            } else {
-                found[j] += inside;
-                power[j] += inside != 0u ? ph.power : vec3(0.0);
+        int bin = balls_holding(d2, eps2) - 1;
+        uint one = 1u << (8u * (uint(bin) & 3u));
+        uint word = uint(bin) >> 2;
+        uvec3 add = uvec3(word == 0u ? one : 0u, word == 1u ? one : 0u, word == 2u ? one : 0u);
+        if (photon_half(ph) == RADIUS_HALF) {
+            radius_bins += add;
+        } else {
+            gather_bins += add;
+            [[unroll]] for (int j = 0; j < int(SPPM_RADIUS_STEPS); ++j) {
+                power[j] += bin >= j ? ph.power : vec3(0.0);
             }
-            bound *= 0.5;
         }
     }
     visited += 1u;
@@ -209,16 +234,30 @@ FirstGather first_scan(vec3 p, vec3 n) {
         power[j] = vec3(0.0);
     }
     uvec2 range = photon_range(p, eps);
-    uint i = range.x;
-    if (GATHER_MODE != GATHER_GRID) {
-        for (; i + SCAN_CHUNK <= range.y; i += SCAN_CHUNK) {
-            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
-                first_visit(i + k, p, n, eps2, within, found, power);
+    for (uint start = range.x; start < range.y; start += FIRST_CHUNK) {
+        uvec3 radius_bins = uvec3(0u);
+        uvec3 gather_bins = uvec3(0u);
+        uint end = min(range.y, start + FIRST_CHUNK);
+        uint i = start;
+        if (GATHER_MODE != GATHER_GRID) {
+            for (; i + SCAN_CHUNK <= end; i += SCAN_CHUNK) {
+                [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
+                    first_visit(i + k, p, n, eps2, radius_bins, gather_bins, power);
+                }
             }
         }
+        for (; i < end; ++i) {
+            first_visit(i, p, n, eps2, radius_bins, gather_bins, power);
+        }
+        [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
+            within[j] += (radius_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+            found[j] += (gather_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+        }
     }
-    for (; i < range.y; ++i) {
-        first_visit(i, p, n, eps2, within, found, power);
+    // From rings to balls: ball j holds rings j, j + 1, ...
+    [[unroll]] for (int j = int(SPPM_RADIUS_STEPS) - 2; j >= 0; --j) {
+        within[j] += within[j + 1];
+        found[j] += found[j + 1];
     }
     uint stop = 0u;
     [[unroll]] for (uint j = SPPM_RADIUS_STEPS - 1u; j > 0u; --j) {
@@ -228,7 +267,8 @@ FirstGather first_scan(vec3 p, vec3 n) {
             stop = j;
         }
     }
-    FirstGather first = FirstGather(sqrt(eps2 * exp2(-float(stop))), vec3(0.0), 0u);
+    float ball2 = eps2 * exp2(-float(stop));
+    FirstGather first = FirstGather(sqrt(ball2), vec3(0.0), 0u);
     [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
         if (j == stop) {
             first.power = 2.0 * power[j];

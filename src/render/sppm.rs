@@ -12,6 +12,10 @@
 use crate::abi::{PixelStatistics, SPPM_RADIUS_KAPPA, SPPM_RADIUS_STEPS};
 use std::f32::consts::PI;
 
+// glsl/photon_gather.glsl's first_scan counts each ring in an 8-bit field
+// of three words.
+const _: () = assert!(SPPM_RADIUS_STEPS <= 12);
+
 /// `sppm_update`: the statistics after a pass that gathered `flux` within
 /// `radius` and found `found` photons at the visible point.
 pub fn update(
