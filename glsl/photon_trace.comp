@@ -39,14 +39,18 @@ vec3 aimed_direction(Light light, vec2 u, inout uint rng) {
 }
 
 // The two numbers in [0, 1)^2 that pick the direction of photon `index`
-// from light `j` (and, with `stream` 1, a rect light's point of emission):
-// the light's photons are the first points of an Owen-scrambled Sobol
-// sequence keyed by the pass's seed, the light and the stream, so each light
-// is stratified over its own photons whatever their count, and passes are
-// independent. `emission_pair` in src/reference/mod.rs.
+// from light `j` (stream 0) or a rect or sky light's point of emission
+// (stream 1), keyed by the pass's seed, the light and the stream, so each
+// light is stratified over its own photons whatever their count, and passes
+// are independent. Directions come in the order of their first number
+// (ordered_sobol_2d), so neighbouring invocations trace neighbouring rays;
+// points come from the index-shuffled sequence, so that a photon's point
+// and direction are not tied. `emission_pair` in src/reference/photon.rs.
 vec2 emission_pair(Light light, uint j, uint index, uint stream) {
     uint seed = rng_init(params.seed ^ EMISSION_SALT, 2u * j + stream);
-    return sobol_2d(index - light.photon_begin, seed);
+    uint slot = index - light.photon_begin;
+    return stream == 0u ? ordered_sobol_2d(slot, light.photon_end - light.photon_begin, seed)
+                        : sobol_2d(slot, seed);
 }
 
 void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {

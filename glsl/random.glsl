@@ -69,4 +69,21 @@ vec2 sobol_2d(uint index, uint seed) {
     return vec2(float(x >> 8u), float(y >> 8u)) * (1.0 / 16777216.0);
 }
 
+// Point `slot` of `count` in [0, 1)^2, the points in the order of x: x is
+// stratified, (slot + jitter) / count, and y is the Owen-scrambled Sobol
+// second coordinate of the index whose first (van der Corput) coordinate
+// is slot's stratum, the reverse of slot's m bits (2^m >= count). For
+// count = 2^m the points are a (0, m, 2)-net, y scrambled by `seed`.
+// Consecutive slots are neighbours in x, so that a SIMD device's lanes trace
+// nearby rays and store nearby photons. `ordered_sobol_2d` in src/sampling.rs.
+vec2 ordered_sobol_2d(uint slot, uint count, uint seed) {
+    uint m = count > 1u ? uint(findMSB(count - 1u)) + 1u : 0u;
+    uint index = m > 0u ? bitfieldReverse(slot) >> (32u - m) : 0u;
+    uint y = nested_uniform_scramble(sobol_second(index), pcg_hash(seed ^ 0x68e31da4u));
+    float jitter = float(pcg_hash(slot ^ pcg_hash(seed ^ 0x5bd1e995u)) >> 8u) * (1.0 / 16777216.0);
+    // The largest float below 1: rounding must not reach it.
+    float x = min((float(slot) + jitter) / float(count), 0.99999994);
+    return vec2(x, float(y >> 8u) * (1.0 / 16777216.0));
+}
+
 #endif

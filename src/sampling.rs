@@ -72,6 +72,33 @@ pub fn sobol_2d(index: u32, seed: u32) -> [f32; 2] {
     [unit(x), unit(y)]
 }
 
+/// Point `slot` of `count` in [0, 1)², the points in the order of x: x is
+/// stratified, (slot + jitter) / count, and y is the Owen-scrambled Sobol
+/// second coordinate of the index whose first (van der Corput) coordinate
+/// is slot's stratum, the reverse of slot's m bits (2^m ≥ count). For
+/// count = 2^m the points are a (0, m, 2)-net, y scrambled by `seed`.
+/// Consecutive slots are neighbours in x, so that a SIMD device's lanes
+/// trace nearby rays and store nearby photons (a point set in the order of
+/// Sobol's index leaves every lane in another part of the light's cone).
+pub fn ordered_sobol_2d(slot: u32, count: u32, seed: u32) -> [f32; 2] {
+    let m = if count > 1 {
+        32 - (count - 1).leading_zeros()
+    } else {
+        0
+    };
+    let index = if m > 0 {
+        slot.reverse_bits() >> (32 - m)
+    } else {
+        0
+    };
+    let y = nested_uniform_scramble(sobol_second(index), pcg_hash(seed ^ 0x68e3_1da4));
+    let unit = |v: u32| (v >> 8) as f32 * (1.0 / 16_777_216.0);
+    let jitter = unit(pcg_hash(slot ^ pcg_hash(seed ^ 0x5bd1_e995)));
+    let below_one = 1.0 - f32::EPSILON / 2.0;
+    let x = ((slot as f32 + jitter) / count as f32).min(below_one);
+    [x, unit(y)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,6 +122,56 @@ mod tests {
                         seen[cell] = true;
                     }
                 }
+            }
+        }
+    }
+
+    /// One point in each elementary box of area 1/n among n = 2^m points.
+    fn assert_net(points: &[[f32; 2]], m: u32, what: &str) {
+        let n = 1u32 << m;
+        for a in 0..=m {
+            let (cx, cy) = (1u32 << a, 1u32 << (m - a));
+            let mut seen = vec![false; n as usize];
+            for p in points {
+                let cell = ((p[1] * cy as f32) as u32 * cx + (p[0] * cx as f32) as u32) as usize;
+                assert!(!seen[cell], "{what}, 2^{m} points, boxes {cx}x{cy}");
+                seen[cell] = true;
+            }
+        }
+    }
+
+    /// The ordered points: nets for 2^m of them, whatever the seed; any
+    /// count has one point in each x stratum, in slot order (within f32
+    /// rounding), and its y in
+    /// [0, 1) spread as the net's (each half of [0, 1) within one point).
+    #[test]
+    fn ordered_points_are_nets_in_the_order_of_x() {
+        for seed in [0u32, 1, 7, 0xdead_beef] {
+            for m in 0..=10u32 {
+                let points: Vec<_> = (0..1u32 << m)
+                    .map(|s| ordered_sobol_2d(s, 1 << m, seed))
+                    .collect();
+                assert_net(&points, m, &format!("seed {seed}"));
+            }
+            for count in [3u32, 5, 100, 384, 1000, 147_456] {
+                let points: Vec<_> = (0..count)
+                    .map(|s| ordered_sobol_2d(s, count, seed))
+                    .collect();
+                for (s, p) in points.iter().enumerate() {
+                    assert!((0.0..1.0).contains(&p[0]) && (0.0..1.0).contains(&p[1]));
+                    // Within f32 rounding of its own stratum.
+                    let t = p[0] as f64 * count as f64 - s as f64;
+                    let tol = 2.0 * f32::EPSILON as f64 * s.max(1) as f64 + 1e-3;
+                    assert!(
+                        (-tol..1.0 + tol).contains(&t),
+                        "count {count}: slot {s} at {t}"
+                    );
+                }
+                let low = points.iter().filter(|p| p[1] < 0.5).count() as i64;
+                assert!(
+                    (2 * low - count as i64).abs() <= 1,
+                    "count {count}: {low} below 1/2"
+                );
             }
         }
     }

@@ -15,7 +15,7 @@ const MARCH_STEPS: usize = crate::abi::MARCH_STEPS as usize;
 const REFINE_STEPS: usize = crate::abi::REFINE_STEPS as usize;
 
 pub use crate::sampling::Rng;
-use crate::sampling::{rng_init, sobol_2d};
+use crate::sampling::{ordered_sobol_2d, rng_init, sobol_2d};
 
 mod gather;
 mod mesh;

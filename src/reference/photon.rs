@@ -44,12 +44,16 @@ pub(super) fn aimed_direction(
 use crate::abi::EMISSION_SALT;
 
 /// `emission_pair` in glsl/photon_trace.comp: the two numbers that pick
-/// photon `index`'s direction from light `j` (stream 0) or a rect light's
-/// point of emission (stream 1), from the light's Owen-scrambled Sobol
-/// sequence.
+/// photon `index`'s direction from light `j` (stream 0: in the order of the
+/// first) or a rect or sky light's point of emission (stream 1: the
+/// index-shuffled Sobol sequence, not tied to the direction).
 pub(super) fn emission_pair(light: &GpuLight, j: u32, index: u32, seed: u32, stream: u32) -> Vec2 {
     let seed = rng_init(seed ^ EMISSION_SALT, 2 * j + stream);
-    Vec2::from(sobol_2d(index - light.photon_begin, seed))
+    let slot = index - light.photon_begin;
+    Vec2::from(match stream {
+        0 => ordered_sobol_2d(slot, light.photon_end - light.photon_begin, seed),
+        _ => sobol_2d(slot, seed),
+    })
 }
 
 /// Photon `index` of pass 1, as the GPU traces it; `emit_cells` is the
