@@ -202,7 +202,7 @@ pub fn run_converge(
     let mut last_measured = 0;
     loop {
         let elapsed_s = start.elapsed().as_secs_f64() - excluded_s;
-        if !budget.allows_another(renderer.passes(), elapsed_s, renderer.mean_pass_seconds()) {
+        if !budget.allows_another(renderer.passes(), elapsed_s, renderer.next_pass_seconds()) {
             break;
         }
         renderer.add_pass()?;

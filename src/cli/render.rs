@@ -313,7 +313,7 @@ fn render_passes(
     while budget.allows_another(
         renderer.passes() - first,
         start.elapsed().as_secs_f64(),
-        renderer.mean_pass_seconds(),
+        renderer.next_pass_seconds(),
     ) {
         let report = renderer.add_pass()?;
         bar.update(&report, start.elapsed().as_secs_f64());

@@ -73,8 +73,8 @@ impl Budget {
         }
     }
 
-    /// Whether a pass after `done` passes in `elapsed_s` seconds (a pass
-    /// taking `pass_s` on average) still fits.
+    /// Whether a pass after `done` passes in `elapsed_s` seconds (the next
+    /// expected to take `pass_s`) still fits.
     pub fn allows_another(&self, done: u32, elapsed_s: f64, pass_s: f64) -> bool {
         if done == 0 {
             return true;
@@ -100,6 +100,22 @@ pub(super) struct PassTotals {
     /// Passes `timings` add up (this process's: a resumed film's earlier
     /// passes were timed elsewhere).
     pub timed_passes: u32,
+    /// The first of them's wall time, ms.
+    pub first_pass_ms: f64,
+}
+
+impl PassTotals {
+    /// What the next pass is expected to take, ms (0 before any): the mean
+    /// of this process's passes after its first, which is no guide to
+    /// them (SPPM's first scan picks every pixel's radius, and the first
+    /// pass touches every buffer first); the first's while it is alone.
+    pub fn next_pass_ms(&self) -> f64 {
+        match self.timed_passes {
+            0 => 0.0,
+            1 => self.first_pass_ms,
+            n => (self.timings.total - self.first_pass_ms) / (n - 1) as f64,
+        }
+    }
 }
 
 impl Renderer {
@@ -120,7 +136,7 @@ impl Renderer {
         self.reset();
         loop {
             let elapsed_s = start.elapsed().as_secs_f64();
-            if !budget.allows_another(self.passes, elapsed_s, self.mean_pass_seconds()) {
+            if !budget.allows_another(self.passes, elapsed_s, self.next_pass_seconds()) {
                 break;
             }
             let report = self.add_pass()?;
@@ -255,9 +271,10 @@ impl Renderer {
         self.passes
     }
 
-    /// The mean wall time of the passes since `reset`, s (0 before any).
-    pub fn mean_pass_seconds(&self) -> f64 {
-        self.totals.timings.total / 1e3 / self.totals.timed_passes.max(1) as f64
+    /// What the next pass is expected to take, s (0 before any; see
+    /// `PassTotals::next_pass_ms`).
+    pub fn next_pass_seconds(&self) -> f64 {
+        self.totals.next_pass_ms() / 1e3
     }
 
     /// Runs the next pass (a fresh photon map, a fresh camera sample in
@@ -310,6 +327,9 @@ impl Renderer {
             *total += n as u64;
         }
         t.timings = t.timings.plus(&timings);
+        if t.timed_passes == 0 {
+            t.first_pass_ms = timings.total;
+        }
         t.timed_passes += 1;
         t.download_bytes += traced.download_bytes;
         t.upload_bytes += gathered.upload_bytes;
@@ -477,5 +497,31 @@ impl Renderer {
             Ok(())
         })?;
         Ok(timeline.read()?.ms(super::stages::stage::READBACK))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn after(passes_ms: &[f64]) -> PassTotals {
+        let mut t = PassTotals::default();
+        for &ms in passes_ms {
+            if t.timed_passes == 0 {
+                t.first_pass_ms = ms;
+            }
+            t.timings.total += ms;
+            t.timed_passes += 1;
+        }
+        t
+    }
+
+    /// The first pass (dearer) predicts only the second.
+    #[test]
+    fn the_next_pass_is_the_mean_of_those_after_the_first() {
+        assert_eq!(after(&[]).next_pass_ms(), 0.0);
+        assert_eq!(after(&[900.0]).next_pass_ms(), 900.0);
+        assert_eq!(after(&[900.0, 300.0]).next_pass_ms(), 300.0);
+        assert_eq!(after(&[900.0, 300.0, 200.0]).next_pass_ms(), 250.0);
     }
 }
