@@ -39,7 +39,9 @@ fn stored_photons_lie_on_diffuse_surfaces_and_the_rest_are_sentinels() {
             if photon.is_stored() {
                 let on_floor =
                     z.abs() < tolerance && x.abs() <= s + tolerance && y.abs() <= s + tolerance;
-                let on_wall = (x.abs() - s).abs() < tolerance || (y.abs() - s).abs() < tolerance;
+                let on_x_wall = (x.abs() - s).abs() < tolerance;
+                let on_y_wall = (y.abs() - s).abs() < tolerance;
+                let on_wall = on_x_wall || on_y_wall;
                 let below_top = (-tolerance..=wall_height + tolerance).contains(&z);
                 assert!(
                     on_floor || (on_wall && below_top),
@@ -47,12 +49,15 @@ fn stored_photons_lie_on_diffuse_surfaces_and_the_rest_are_sentinels() {
                 );
                 // No mirrors: every photon keeps its light's Φ / N.
                 assert_eq!(photon.power, photon_power);
-                // Travelling into the surface it landed on.
+                // Travelling into the surface it landed on: down into the
+                // floor, out along a wall's normal (either, in a corner).
                 let d = photon.direction();
+                let outward =
+                    |on: bool, c: f32, dc: f32| if on { dc * c.signum() } else { f32::MIN };
                 let into = if on_floor {
                     d.z
                 } else {
-                    d.x * x.signum() + d.y * y.signum()
+                    outward(on_x_wall, x, d.x).max(outward(on_y_wall, y, d.y))
                 };
                 assert!(
                     on_floor && into < 0.0 || !on_floor && into > 0.0,
