@@ -119,9 +119,15 @@ impl ComputePipeline {
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(pipeline.layout)];
+        let compiling = std::time::Instant::now();
         let created =
             // SAFETY: we own these handles, and every submission that used them has been waited for, so the device is done with them.
             unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        tracing::debug!(
+            pipeline = name,
+            ms = compiling.elapsed().as_secs_f64() * 1e3,
+            "compute pipeline made"
+        );
         unsafe { device.destroy_shader_module(module, None) };
         pipeline.raw =
             created.map_err(|(_, r)| GpuError::vulkan("vkCreateComputePipelines", r))?[0];
