@@ -57,6 +57,10 @@ pub enum GpuError {
     Allocation(#[from] gpu_allocator::AllocationError),
     #[error("invalid SPIR-V for shader {0}")]
     InvalidSpirv(String),
+    /// A pipeline made on a thread of its own failed before (that error
+    /// went to the first caller).
+    #[error("the {0} pipeline could not be made")]
+    Unmade(&'static str),
     /// The host's bindings and the shader's disagree (found when the
     /// pipeline is made, from the shader's SPIR-V).
     #[error("shader {shader}: binding `{binding}`: {problem}")]

@@ -40,12 +40,14 @@ use super::stages::stage;
 use super::{Pass2, WORKGROUP_SIDE};
 use crate::error::{Error, Result};
 use crate::gpu::{
-    Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, MemoryKind, Recorder,
-    StageMillis, StorageImage, TexelFormat, Timeline,
+    Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, GpuError, MemoryKind,
+    Recorder, StageMillis, StorageImage, TexelFormat, Timeline,
 };
 use crate::shaders;
 use std::mem::size_of;
 use std::sync::Arc;
+use std::sync::{Mutex, OnceLock};
+use std::thread::JoinHandle;
 
 /// The most bytes one of the queue's buffers takes: bands are as tall as fits.
 const QUEUE_BUDGET_BYTES: u64 = 64 << 20;
@@ -87,8 +89,82 @@ pub struct GatherPass {
 }
 
 enum Kernels {
-    Fused(ComputePipeline),
+    Fused(Compiling),
     Staged(Box<Stages>),
+}
+
+/// The fused kernel's pipeline, made on a thread of its own: lavapipe
+/// takes a few hundred ms to compile it, time the first photon pass and
+/// sort can use. `GatherPass::ready` waits for it; so does the drop, so
+/// that the pipeline is gone before its device.
+struct Compiling {
+    name: &'static str,
+    /// None where it could not be made (the error went to the first ask).
+    made: OnceLock<Option<ComputePipeline>>,
+    thread: Mutex<Option<JoinHandle<std::result::Result<ComputePipeline, GpuError>>>>,
+}
+
+impl Compiling {
+    fn start(
+        ctx: &Arc<Context>,
+        name: &'static str,
+        spirv: &'static [u8],
+        words: &[u32],
+    ) -> std::result::Result<Self, GpuError> {
+        let (owned_ctx, owned_words) = (ctx.clone(), words.to_vec());
+        let thread = std::thread::Builder::new()
+            .name(format!("{name} pipeline"))
+            .spawn(move || ComputePipeline::new(&owned_ctx, name, spirv, &owned_words));
+        let made = OnceLock::new();
+        let thread = match thread {
+            Ok(thread) => Some(thread),
+            // No thread to be had: made here.
+            Err(_) => {
+                let _ = made.set(Some(ComputePipeline::new(ctx, name, spirv, words)?));
+                None
+            }
+        };
+        Ok(Self {
+            name,
+            made,
+            thread: Mutex::new(thread),
+        })
+    }
+
+    /// The pipeline, once made (the first ask waits for it).
+    fn ready(&self) -> std::result::Result<&ComputePipeline, GpuError> {
+        let unmade = || GpuError::Unmade(self.name);
+        if let Some(made) = self.made.get() {
+            return made.as_ref().ok_or_else(unmade);
+        }
+        let thread = self.thread.lock().map_err(|_| unmade())?.take();
+        let made = match thread.map(JoinHandle::join) {
+            Some(Ok(made)) => made,
+            Some(Err(panic)) => std::panic::resume_unwind(panic),
+            None => return Err(unmade()),
+        };
+        match made {
+            Ok(pipeline) => self
+                .made
+                .get_or_init(|| Some(pipeline))
+                .as_ref()
+                .ok_or_else(unmade),
+            Err(e) => {
+                let _ = self.made.set(None);
+                Err(e)
+            }
+        }
+    }
+}
+
+impl Drop for Compiling {
+    fn drop(&mut self) {
+        if let Ok(thread) = self.thread.get_mut() {
+            if let Some(thread) = thread.take() {
+                let _ = thread.join();
+            }
+        }
+    }
 }
 
 struct Stages {
@@ -121,7 +197,12 @@ impl GatherPass {
             Ok(ComputePipeline::new(ctx, name, spirv, words)?)
         };
         let kernels = match form {
-            Pass2::Fused => Kernels::Fused(pipeline("gather_fused", shaders::GATHER_FUSED)?),
+            Pass2::Fused => Kernels::Fused(Compiling::start(
+                ctx,
+                "gather_fused",
+                shaders::GATHER_FUSED,
+                words,
+            )?),
             Pass2::Staged => Kernels::Staged(Box::new(Stages::new(
                 ctx,
                 &pipeline,
@@ -135,6 +216,14 @@ impl GatherPass {
             width,
             height,
         })
+    }
+
+    /// Waits until every pipeline is made; an error if one could not be.
+    pub fn ready(&self) -> Result<()> {
+        match &self.kernels {
+            Kernels::Fused(kernel) => kernel.ready().map(|_| ()).map_err(Error::Gpu),
+            Kernels::Staged(_) => Ok(()),
+        }
     }
 
     /// Bands of rows the staged pass takes the image in (the fused: one).
@@ -165,6 +254,7 @@ impl GatherPass {
     ) {
         match &self.kernels {
             Kernels::Fused(kernel) => {
+                let kernel = kernel.ready().expect("GatherPass::ready before record");
                 rec.bind(
                     kernel,
                     &[
