@@ -114,10 +114,12 @@ impl Grid {
         self.dims.x * self.dims.y * self.dims.z
     }
 
-    /// `grid_cell_coords` in glsl/grid.glsl, with the same arithmetic.
+    /// `grid_cell_coords` in glsl/grid.glsl, with the same arithmetic. Its
+    /// floor is a truncation here: the two differ only below 0, which the
+    /// clamp takes to cell 0 either way, and x86-64's baseline has no
+    /// instruction for floor (a libm call a coordinate, in the sort's loops).
     pub fn cell_coords(&self, p: Vec3) -> IVec3 {
         ((p - self.min) * self.inv_cell_size)
-            .floor()
             .as_ivec3()
             .clamp(IVec3::ZERO, self.dims.as_ivec3() - 1)
     }
@@ -143,12 +145,8 @@ impl Grid {
             Vec2::new(self.min.y, self.min.z),
             Vec2::new(self.inv_cell_size.y, self.inv_cell_size.z),
         );
-        let row = |q: Vec2| {
-            ((q - min) * inv)
-                .floor()
-                .as_ivec2()
-                .clamp(IVec2::ZERO, last)
-        };
+        // Truncated, not floored, as in `cell_coords`.
+        let row = |q: Vec2| ((q - min) * inv).as_ivec2().clamp(IVec2::ZERO, last);
         (row(yz - self.reach), row(yz + self.reach))
     }
 
