@@ -17,9 +17,10 @@ layout(std430, binding = 4) readonly buffer PixelStats { PixelStatistics pixel_s
 // The float's bits: radii are positive, so their bits order as they do.
 layout(std430, binding = 5) buffer LargestRadius { uint largest_radius_bits; };
 // Light tracing (params.splat): this pass's fixed-point sums, the targets
-// they were binned at, and the sums over passes.
-layout(std430, binding = 6) readonly buffer SplatPass { uint splat_words[]; };
-layout(std430, binding = 7) readonly buffer SplatTargets { SplatTarget splat_targets[]; };
+// they were binned at (both read as texels: whole vectors, not a loop over
+// the lanes a member), and the sums over passes.
+layout(binding = 6) uniform usamplerBuffer splat_pass_texels;
+layout(binding = 7) uniform usamplerBuffer splat_target_texels;
 layout(std430, binding = 8) buffer SplatSums { SplatSum splat_sums[]; };
 
 // first_pass: store instead of add (a one-pass sum is that pass, bit for bit).
@@ -27,24 +28,28 @@ layout(push_constant) uniform Push { AccumulateParams params; };
 
 shared uint group_largest;
 
-// This pass's light-tracing estimate at pixel i: its binned power (W, the
-// 64-bit sums' value) times its target's weight over the footprint it sees.
-vec3 pass_splat_value(SplatTarget t, uint base) {
-    vec3 power = vec3(0.0);
-    for (uint c = 0u; c < 3u; ++c) {
-        power[c] = (float(splat_words[base + 4u + c]) * 4294967296.0 + float(splat_words[base + c]))
-                   * params.watts_per_quantum;
-    }
-    return t.direct != 0u ? power * t.weight / t.footprint : vec3(0.0);
+// This pass's light-tracing estimate of one half of the map at a pixel:
+// its binned power (W, the 64-bit sums' value: low words, then high) times
+// the target's weight over the footprint it sees.
+vec3 pass_splat_value(uvec4 low, uvec4 high, bool direct, vec3 weight, float footprint) {
+    vec3 power = (vec3(high.xyz) * 4294967296.0 + vec3(low.xyz)) * params.watts_per_quantum;
+    return direct ? power * weight / footprint : vec3(0.0);
 }
 
 SplatSum pass_splat(uint i) {
-    SplatTarget t = splat_targets[i];
-    uint base = i * SPLAT_WORDS;
-    uint other = base + SPLAT_HALF_WORDS;
-    return SplatSum(pass_splat_value(t, base), float(splat_words[base + 3u]),
-                    pass_splat_value(t, other), float(splat_words[other + 3u]), t.direct,
-                    t.footprint, 0u, 0u);
+    uvec4 position_direct = texelFetch(splat_target_texels, int(SPLAT_TARGET_TEXELS * i));
+    uvec4 normal_footprint = texelFetch(splat_target_texels, int(SPLAT_TARGET_TEXELS * i + 1u));
+    vec3 weight = uintBitsToFloat(texelFetch(splat_target_texels, int(SPLAT_TARGET_TEXELS * i + 2u)).xyz);
+    bool direct = position_direct.w != 0u;
+    float footprint = uintBitsToFloat(normal_footprint.w);
+    uint base = i * (SPLAT_WORDS / 4u);
+    uvec4 low = texelFetch(splat_pass_texels, int(base));
+    uvec4 high = texelFetch(splat_pass_texels, int(base + 1u));
+    uvec4 other_low = texelFetch(splat_pass_texels, int(base + SPLAT_HALF_WORDS / 4u));
+    uvec4 other_high = texelFetch(splat_pass_texels, int(base + SPLAT_HALF_WORDS / 4u + 1u));
+    return SplatSum(pass_splat_value(low, high, direct, weight, footprint), float(low.w),
+                    pass_splat_value(other_low, other_high, direct, weight, footprint),
+                    float(other_low.w), position_direct.w, footprint, 0u, 0u);
 }
 
 void main() {

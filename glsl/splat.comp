@@ -70,8 +70,8 @@ void main() {
     uint index = uint(pixel.y) * params.width + uint(pixel.x);
     // The target's position, direct flag, normal and footprint (its
     // weight applies to the whole pixel: glsl/accumulate.comp).
-    uvec4 a = texelFetch(target_texels, int(3u * index));
-    uvec4 b = texelFetch(target_texels, int(3u * index + 1u));
+    uvec4 a = texelFetch(target_texels, int(SPLAT_TARGET_TEXELS * index));
+    uvec4 b = texelFetch(target_texels, int(SPLAT_TARGET_TEXELS * index + 1u));
     vec3 normal = uintBitsToFloat(b.xyz);
     if (a.w == 0u || !arrives_against(ph.direction, normal)) {
         return;

@@ -976,6 +976,7 @@ pub fn glsl_scene_texels() -> String {
         ("PRIMITIVE_TEXELS", texel(size_of::<GpuPrimitive>())),
         ("BVH_NODE_TEXELS", texel(size_of::<GpuBvhNode>())),
         ("TRIANGLE_TEXELS", texel(size_of::<GpuTriangle>())),
+        ("SPLAT_TARGET_TEXELS", texel(size_of::<SplatTarget>())),
         (
             "TRIANGLE_NORMALS_TEXELS",
             texel(size_of::<GpuTriangleNormals>()),

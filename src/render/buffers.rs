@@ -136,7 +136,8 @@ impl ImageBuffers {
             count_sum: device(ctx, "gather count sum", count_bytes, STORAGE | SRC | DST)?,
             largest_radius: device(ctx, "largest radius", 4, STORAGE | SRC | DST)?,
             largest_radius_readback: readback(ctx, "largest radius readback", 4)?,
-            // A texel view: glsl/splat.comp reads the targets as texels.
+            // A texel view: glsl/splat.comp and accumulate.comp read the
+            // targets as texels.
             // TRANSFER_SRC here and below: tests copy them out.
             splat_targets: Buffer::with_texel_view(
                 ctx,
@@ -145,11 +146,13 @@ impl ImageBuffers {
                 STORAGE | SRC,
                 TexelFormat::Rgba32Uint,
             )?,
-            splat_pass: device(
+            // A texel view: glsl/accumulate.comp reads the pass's sums as texels.
+            splat_pass: Buffer::with_texel_view(
                 ctx,
                 "splat pass sums",
                 splat_records * SPLAT_WORDS as u64 * 4,
                 STORAGE | SRC | DST,
+                TexelFormat::Rgba32Uint,
             )?,
             splat_sums: device(ctx, "splat sums", splat_sum_bytes, STORAGE | SRC | DST)?,
             splat_sums_readback: readback(ctx, "splat sums readback", splat_sum_bytes)?,

@@ -306,8 +306,11 @@ impl Renderer {
                 ("CountSum", Binding::Buffer(&self.frame.count_sum)),
                 ("PixelStats", Binding::Buffer(&self.frame.pixel_stats)),
                 ("LargestRadius", Binding::Buffer(&self.frame.largest_radius)),
-                ("SplatPass", Binding::Buffer(&self.frame.splat_pass)),
-                ("SplatTargets", Binding::Buffer(&self.frame.splat_targets)),
+                ("splat_pass_texels", Binding::Texels(&self.frame.splat_pass)),
+                (
+                    "splat_target_texels",
+                    Binding::Texels(&self.frame.splat_targets),
+                ),
                 ("SplatSums", Binding::Buffer(&self.frame.splat_sums)),
             ],
             bytemuck::bytes_of(&params),
