@@ -54,6 +54,13 @@ fn bad_input_is_rejected_with_exit_code_2() {
         &["render", "--out", out, "--size", "8", "--photons", "65535"],
         "photon map",
     );
+    // More pixels than light tracing's per-pixel sums fit in one storage
+    // buffer (2048² × 64 bytes: twice lavapipe's 128 MiB; the counts alone
+    // fit), refused before anything is allocated.
+    assert_rejected(
+        &["render", "--out", out, "--size", "2048", "--photons", "8"],
+        "--splat off",
+    );
     // Unwritable and unsupported outputs fail before rendering.
     assert_rejected(
         &["render", "--out", "/nonexistent-dir/x.png", "--size", "8"],

@@ -1,9 +1,10 @@
 //! The render settings' checks against a device's limits, and the sizes
 //! the renderer derives from them (`crate::settings` defines them).
 
+use crate::abi::{PixelStatistics, SplatTarget, SPLAT_WORDS};
 use crate::error::{Error, Result};
 use crate::gpu::Context;
-use crate::modes::{GatherMode, Pass2};
+use crate::modes::{Estimator, GatherMode, Pass2, Splat};
 use crate::photon::{Photon, MAX_ROWS_PER_PHOTON};
 use crate::scene::Scene;
 use crate::settings::Settings;
@@ -46,16 +47,50 @@ impl Settings {
                 info.name
             )));
         }
-        let count_bytes = self.size.pixels() * GATHER_COUNT_BYTES;
-        if count_bytes > limit {
-            let side = ((limit / GATHER_COUNT_BYTES) as f64).sqrt() as u64;
+        // The largest per-pixel record in one storage buffer, and with
+        // light tracing the texels a pixel its views read.
+        let sppm = self.estimator == Estimator::Sppm;
+        let splat = self.splat == Splat::Direct;
+        let record = [
+            (true, GATHER_COUNT_BYTES, "counts"),
+            (
+                sppm,
+                std::mem::size_of::<PixelStatistics>() as u64,
+                "statistics",
+            ),
+            (splat, SPLAT_WORDS as u64 * 4, "light-tracing sums"),
+        ];
+        let (_, bytes, what) = record
+            .into_iter()
+            .filter(|r| r.0)
+            .max_by_key(|r| r.1)
+            .expect("the counts");
+        let target_texels = std::mem::size_of::<SplatTarget>() as u64 / 16;
+        let texels = (SPLAT_WORDS as u64 / 4).max(target_texels);
+        let by_bytes = limit / bytes;
+        let by_texels = if splat {
+            info.max_texel_buffer_elements / texels
+        } else {
+            u64::MAX
+        };
+        let pixels = by_bytes.min(by_texels);
+        if self.size.pixels() > pixels {
+            let needs = if by_bytes <= by_texels {
+                format!("{bytes} bytes a pixel of {what} in one storage buffer ({limit} bytes)")
+            } else {
+                format!(
+                    "{texels} texels a pixel of light-tracing sums in one texel view ({} texels)",
+                    info.max_texel_buffer_elements
+                )
+            };
             return Err(Error::InvalidSettings(format!(
-                "image {}x{} needs {count_bytes} bytes of per-pixel counts, more than {} holds in \
-                 one storage buffer ({limit} bytes); use at most {} pixels, e.g. --size {side}",
+                "image {}x{} keeps {needs}, more than {} holds; use at most {pixels} pixels, \
+                 e.g. --size {}{}",
                 self.size.width,
                 self.size.height,
                 info.name,
-                limit / GATHER_COUNT_BYTES
+                (pixels as f64).sqrt() as u64,
+                if splat { ", or --splat off" } else { "" },
             )));
         }
         Ok(())
