@@ -46,7 +46,6 @@ use crate::gpu::{
 use crate::shaders;
 use std::mem::size_of;
 use std::sync::Arc;
-use std::sync::{Mutex, OnceLock};
 use std::thread::JoinHandle;
 
 /// The most bytes one of the queue's buffers takes: bands are as tall as fits.
@@ -99,9 +98,9 @@ enum Kernels {
 /// that the pipeline is gone before its device.
 struct Compiling {
     name: &'static str,
-    /// None where it could not be made (the error went to the first ask).
-    made: OnceLock<Option<ComputePipeline>>,
-    thread: Mutex<Option<JoinHandle<std::result::Result<ComputePipeline, GpuError>>>>,
+    /// The thread making it, until `ready` has waited for it.
+    thread: Option<JoinHandle<std::result::Result<ComputePipeline, GpuError>>>,
+    made: Option<ComputePipeline>,
 }
 
 impl Compiling {
@@ -115,54 +114,46 @@ impl Compiling {
         let thread = std::thread::Builder::new()
             .name(format!("{name} pipeline"))
             .spawn(move || ComputePipeline::new(&owned_ctx, name, spirv, &owned_words));
-        let made = OnceLock::new();
-        let thread = match thread {
-            Ok(thread) => Some(thread),
+        Ok(match thread {
+            Ok(thread) => Self {
+                name,
+                thread: Some(thread),
+                made: None,
+            },
             // No thread to be had: made here.
-            Err(_) => {
-                let _ = made.set(Some(ComputePipeline::new(ctx, name, spirv, words)?));
-                None
-            }
-        };
-        Ok(Self {
-            name,
-            made,
-            thread: Mutex::new(thread),
+            Err(_) => Self {
+                name,
+                thread: None,
+                made: Some(ComputePipeline::new(ctx, name, spirv, words)?),
+            },
         })
     }
 
-    /// The pipeline, once made (the first ask waits for it).
-    fn ready(&self) -> std::result::Result<&ComputePipeline, GpuError> {
-        let unmade = || GpuError::Unmade(self.name);
-        if let Some(made) = self.made.get() {
-            return made.as_ref().ok_or_else(unmade);
+    /// Waits for the pipeline (the first time); its error, once, if it
+    /// could not be made.
+    fn ready(&mut self) -> std::result::Result<(), GpuError> {
+        if let Some(thread) = self.thread.take() {
+            let made = thread
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            self.made = Some(made?);
         }
-        let thread = self.thread.lock().map_err(|_| unmade())?.take();
-        let made = match thread.map(JoinHandle::join) {
-            Some(Ok(made)) => made,
-            Some(Err(panic)) => std::panic::resume_unwind(panic),
-            None => return Err(unmade()),
-        };
-        match made {
-            Ok(pipeline) => self
-                .made
-                .get_or_init(|| Some(pipeline))
-                .as_ref()
-                .ok_or_else(unmade),
-            Err(e) => {
-                let _ = self.made.set(None);
-                Err(e)
-            }
-        }
+        self.made
+            .as_ref()
+            .map(|_| ())
+            .ok_or(GpuError::Unmade(self.name))
+    }
+
+    /// The pipeline `ready` waited for.
+    fn made(&self) -> &ComputePipeline {
+        self.made.as_ref().expect("GatherPass::ready before record")
     }
 }
 
 impl Drop for Compiling {
     fn drop(&mut self) {
-        if let Ok(thread) = self.thread.get_mut() {
-            if let Some(thread) = thread.take() {
-                let _ = thread.join();
-            }
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
         }
     }
 }
@@ -219,9 +210,9 @@ impl GatherPass {
     }
 
     /// Waits until every pipeline is made; an error if one could not be.
-    pub fn ready(&self) -> Result<()> {
-        match &self.kernels {
-            Kernels::Fused(kernel) => kernel.ready().map(|_| ()).map_err(Error::Gpu),
+    pub fn ready(&mut self) -> Result<()> {
+        match &mut self.kernels {
+            Kernels::Fused(kernel) => kernel.ready().map_err(Error::Gpu),
             Kernels::Staged(_) => Ok(()),
         }
     }
@@ -254,7 +245,7 @@ impl GatherPass {
     ) {
         match &self.kernels {
             Kernels::Fused(kernel) => {
-                let kernel = kernel.ready().expect("GatherPass::ready before record");
+                let kernel = kernel.made();
                 rec.bind(
                     kernel,
                     &[

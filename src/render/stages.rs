@@ -512,7 +512,7 @@ impl Renderer {
 
     /// Upload of the CPU-sorted map (if any), pass 2, and the readback of the
     /// image and the per-pixel gather counts. One submission.
-    pub(super) fn gather(&self, sorted: Option<&Sorted>) -> Result<Gathered> {
+    pub(super) fn gather(&mut self, sorted: Option<&Sorted>) -> Result<Gathered> {
         // Pass 2's pipeline may still be compiling (on its own thread).
         self.gather_pass.ready()?;
         let (map, photon_count) = match sorted {
@@ -573,7 +573,7 @@ impl Renderer {
     /// The GPU-resident frame: photon pass → radix sort (→ cell table) →
     /// gather → readback of the image, in one submission; only the counters
     /// and the image come back.
-    pub(super) fn frame_on_device(&self) -> Result<(Traced, Sorted, Gathered)> {
+    pub(super) fn frame_on_device(&mut self) -> Result<(Traced, Sorted, Gathered)> {
         self.gather_pass.ready()?;
         let sort = self.gpu_sort.as_ref().expect("GPU sort pipelines");
         let count = self.settings.photon_count() as u32;
