@@ -60,13 +60,17 @@ uint sobol_second(uint index) {
     return x;
 }
 
+// The Sobol second coordinate of `index`, Owen-scrambled by `seed`.
+uint scrambled_second(uint index, uint seed) {
+    return nested_uniform_scramble(sobol_second(index), pcg_hash(seed ^ 0x68e31da4u));
+}
+
 // Point `index` of the 2-D Sobol sequence, index-shuffled and Owen-scrambled
 // by `seed`, in [0, 1)^2.
 vec2 sobol_2d(uint index, uint seed) {
     uint i = nested_uniform_scramble(index, pcg_hash(seed));
     uint x = bitfieldReverse(laine_karras_permutation(i, pcg_hash(seed ^ 0x5bd1e995u)));
-    uint y = nested_uniform_scramble(sobol_second(i), pcg_hash(seed ^ 0x68e31da4u));
-    return vec2(float(x >> 8u), float(y >> 8u)) * (1.0 / 16777216.0);
+    return vec2(float(x >> 8u), float(scrambled_second(i, seed) >> 8u)) * (1.0 / 16777216.0);
 }
 
 // Point `slot` of `count` in [0, 1)^2, the points in the order of x: x is
@@ -79,11 +83,10 @@ vec2 sobol_2d(uint index, uint seed) {
 vec2 ordered_sobol_2d(uint slot, uint count, uint seed) {
     uint m = count > 1u ? uint(findMSB(count - 1u)) + 1u : 0u;
     uint index = m > 0u ? bitfieldReverse(slot) >> (32u - m) : 0u;
-    uint y = nested_uniform_scramble(sobol_second(index), pcg_hash(seed ^ 0x68e31da4u));
     float jitter = float(pcg_hash(slot ^ pcg_hash(seed ^ 0x5bd1e995u)) >> 8u) * (1.0 / 16777216.0);
     // The largest float below 1: rounding must not reach it.
     float x = min((float(slot) + jitter) / float(count), 0.99999994);
-    return vec2(x, float(y >> 8u) * (1.0 / 16777216.0));
+    return vec2(x, float(scrambled_second(index, seed) >> 8u) * (1.0 / 16777216.0));
 }
 
 #endif

@@ -67,9 +67,18 @@ fn sobol_second(index: u32) -> u32 {
 pub fn sobol_2d(index: u32, seed: u32) -> [f32; 2] {
     let i = nested_uniform_scramble(index, pcg_hash(seed));
     let x = laine_karras_permutation(i, pcg_hash(seed ^ 0x5bd1_e995)).reverse_bits();
-    let y = nested_uniform_scramble(sobol_second(i), pcg_hash(seed ^ 0x68e3_1da4));
-    let unit = |v: u32| (v >> 8) as f32 * (1.0 / 16_777_216.0);
-    [unit(x), unit(y)]
+    [unit(x), unit(scrambled_second(i, seed))]
+}
+
+/// The Sobol second coordinate of `index`, Owen-scrambled by `seed`
+/// (`scrambled_second` in glsl/random.glsl).
+fn scrambled_second(index: u32, seed: u32) -> u32 {
+    nested_uniform_scramble(sobol_second(index), pcg_hash(seed ^ 0x68e3_1da4))
+}
+
+/// A 32-bit fraction's top 24 bits in [0, 1).
+fn unit(v: u32) -> f32 {
+    (v >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
 /// Point `slot` of `count` in [0, 1)², the points in the order of x: x is
@@ -91,12 +100,10 @@ pub fn ordered_sobol_2d(slot: u32, count: u32, seed: u32) -> [f32; 2] {
     } else {
         0
     };
-    let y = nested_uniform_scramble(sobol_second(index), pcg_hash(seed ^ 0x68e3_1da4));
-    let unit = |v: u32| (v >> 8) as f32 * (1.0 / 16_777_216.0);
     let jitter = unit(pcg_hash(slot ^ pcg_hash(seed ^ 0x5bd1_e995)));
     let below_one = 1.0 - f32::EPSILON / 2.0;
     let x = ((slot as f32 + jitter) / count as f32).min(below_one);
-    [x, unit(y)]
+    [x, unit(scrambled_second(index, seed))]
 }
 
 #[cfg(test)]
@@ -109,19 +116,8 @@ mod tests {
     fn sobol_prefixes_are_nets() {
         for seed in [0u32, 1, 7, 0xdead_beef] {
             for m in 0..=10u32 {
-                let n = 1u32 << m;
-                let points: Vec<[f32; 2]> = (0..n).map(|i| sobol_2d(i, seed)).collect();
-                for a in 0..=m {
-                    let (cx, cy) = (1u32 << a, 1u32 << (m - a));
-                    let mut seen = vec![false; n as usize];
-                    for p in &points {
-                        let bx = (p[0] * cx as f32) as u32;
-                        let by = (p[1] * cy as f32) as u32;
-                        let cell = (by * cx + bx) as usize;
-                        assert!(!seen[cell], "seed {seed}, 2^{m} points, boxes {cx}x{cy}");
-                        seen[cell] = true;
-                    }
-                }
+                let points: Vec<[f32; 2]> = (0..1u32 << m).map(|i| sobol_2d(i, seed)).collect();
+                assert_net(&points, m, &format!("seed {seed}"));
             }
         }
     }
