@@ -91,24 +91,15 @@ void visit(uint i, vec3 p, vec3 n, float r, uint take, inout vec3 sum) {
     visited += 1u;
 }
 
-// The slots of the map that hold every photon within r of p (r at most
-// the grid's reach): the whole map (naive), the sorted range of the
-// r-slab, or the cells of p's row of the grid that the ball spans in x.
-// Each photon is filed in every row of cells (y, z) within reach of it
-// (grid_rows_of), so the photons within r of p are all in p's own row;
-// cells are in linear order, x fastest, so those of the row that the ball
-// spans are one contiguous range of the map. One range a query: on a SIMD
-// device each range costs the vector its busiest lane's photons, so their
-// number is what the gather costs.
-uvec2 photon_range(vec3 p, float r) {
-    if (GATHER_MODE == GATHER_GRID) {
-        ivec3 c = grid_cell_coords(p, params.grid_min, params.inv_cell_size, params.grid_dims);
-        int last_x = int(params.grid_dims.x) - 1;
-        int x0 = clamp(int(floor((p.x - r - params.grid_min.x) * params.inv_cell_size.x)), 0, last_x);
-        int x1 = clamp(int(floor((p.x + r - params.grid_min.x) * params.inv_cell_size.x)), 0, last_x);
-        uint row = grid_cell_index(ivec3(0, c.yz), params.grid_dims);
-        return uvec2(cell_start(row + uint(x0)), cell_start(row + uint(x1) + 1u));
-    }
+// The grid gather's reach for a radius (photon::gather_reach in Rust).
+float gather_reach(float r) {
+    return r * GATHER_REACH_SCALE + GATHER_REACH_MARGIN;
+}
+
+// The slots of the map that hold every photon within r of p, for the
+// naive gather (the whole map) and the sorted one (the sorted range of the
+// r-slab).
+uvec2 slab_range(vec3 p, float r) {
     if (GATHER_MODE == GATHER_SORTED) {
         float key = p[params.sort_axis];
         return uvec2(lower_bound(key - r, params.photon_count),
@@ -117,22 +108,78 @@ uvec2 photon_range(vec3 p, float r) {
     return uvec2(0u, params.photon_count);
 }
 
+// The grid gather's rows of cells (y, z) within reach of a query, walked
+// one at a time (`next_row_range`): in each, the cells that the ball's
+// chord there spans in x (photon::Grid::row_ranges in Rust, the same
+// arithmetic). Cells are in linear order, x fastest, so a row's are one
+// contiguous range of the map.
+struct GridRows {
+    ivec2 lo;
+    ivec2 hi;
+    // The next row (y, z).
+    ivec2 at;
+    float reach;
+};
+
+GridRows grid_rows(vec3 p, float r) {
+    GridRows rows;
+    rows.reach = gather_reach(r);
+    grid_rows_near(p, params.grid_min, params.inv_cell_size, params.grid_dims, rows.reach,
+                   rows.lo, rows.hi);
+    rows.at = rows.lo;
+    return rows;
+}
+
+// The next row's range of slots (empty if the ball misses the row); false
+// once every row has been walked.
+bool next_row_range(inout GridRows rows, vec3 p, out uvec2 range) {
+    range = uvec2(0u);
+    if (rows.at.y > rows.hi.y) {
+        return false;
+    }
+    ivec2 row = rows.at;
+    rows.at.x += 1;
+    if (rows.at.x > rows.hi.x) {
+        rows.at = ivec2(rows.lo.x, rows.at.y + 1);
+    }
+    ivec3 last = ivec3(params.grid_dims) - 1;
+    float gy = grid_row_gap(p.y, row.x, last.y, params.grid_min.y, params.cell_size.y);
+    float gz = grid_row_gap(p.z, row.y, last.z, params.grid_min.z, params.cell_size.z);
+    float h2 = rows.reach * rows.reach - gy * gy - gz * gz;
+    if (h2 >= 0.0) {
+        float h = sqrt(h2);
+        int x0 = clamp(int(floor((p.x - h - params.grid_min.x) * params.inv_cell_size.x)), 0, last.x);
+        int x1 = clamp(int(floor((p.x + h - params.grid_min.x) * params.inv_cell_size.x)), 0, last.x);
+        uint first = grid_cell_index(ivec3(0, row), params.grid_dims);
+        range = uvec2(cell_start(first + uint(x0)), cell_start(first + uint(x1) + 1u));
+    }
+    return true;
+}
+
 // The kernel-weighted power of the photons within r of p (the box kernel's
 // plain sum, or Jensen's cone K = 1 - d / r), unnormalised, over the map or
 // one half of it (`take`, whose photons then count twice).
 vec3 photon_power_within(vec3 p, vec3 n, float r, uint take) {
-    uvec2 range = photon_range(p, r);
     vec3 sum = vec3(0.0);
-    uint i = range.x;
-    if (GATHER_MODE != GATHER_GRID) {
+    if (GATHER_MODE == GATHER_GRID) {
+        GridRows rows = grid_rows(p, r);
+        uvec2 range;
+        while (next_row_range(rows, p, range)) {
+            for (uint i = range.x; i < range.y; ++i) {
+                visit(i, p, n, r, take, sum);
+            }
+        }
+    } else {
+        uvec2 range = slab_range(p, r);
+        uint i = range.x;
         for (; i + SCAN_CHUNK <= range.y; i += SCAN_CHUNK) {
             [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
                 visit(i + k, p, n, r, take, sum);
             }
         }
-    }
-    for (; i < range.y; ++i) {
-        visit(i, p, n, r, take, sum);
+        for (; i < range.y; ++i) {
+            visit(i, p, n, r, take, sum);
+        }
     }
     return take == ALL_PHOTONS ? sum : 2.0 * sum;
 }
@@ -233,25 +280,54 @@ FirstGather first_scan(vec3 p, vec3 n) {
         found[j] = 0u;
         power[j] = vec3(0.0);
     }
-    uvec2 range = photon_range(p, eps);
-    for (uint start = range.x; start < range.y; start += FIRST_CHUNK) {
-        uvec3 radius_bins = uvec3(0u);
-        uvec3 gather_bins = uvec3(0u);
-        uint end = min(range.y, start + FIRST_CHUNK);
-        uint i = start;
-        if (GATHER_MODE != GATHER_GRID) {
+    uvec3 radius_bins = uvec3(0u);
+    uvec3 gather_bins = uvec3(0u);
+    uint pending = 0u;
+    if (GATHER_MODE == GATHER_GRID) {
+        // The counts are flushed once FIRST_CHUNK photons have been filed
+        // since the last flush, across rows, and at the end.
+        GridRows rows = grid_rows(p, eps);
+        uvec2 range;
+        bool more = next_row_range(rows, p, range);
+        while (more) {
+            uint end = min(range.y, range.x + (FIRST_CHUNK - pending));
+            for (uint i = range.x; i < end; ++i) {
+                first_visit(i, p, n, eps2, radius_bins, gather_bins, power);
+            }
+            pending += end - range.x;
+            range.x = end;
+            if (range.x == range.y) {
+                more = next_row_range(rows, p, range);
+            }
+            if (pending == FIRST_CHUNK || !more) {
+                [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
+                    within[j] += (radius_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+                    found[j] += (gather_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+                }
+                radius_bins = uvec3(0u);
+                gather_bins = uvec3(0u);
+                pending = 0u;
+            }
+        }
+    } else {
+        uvec2 range = slab_range(p, eps);
+        for (uint start = range.x; start < range.y; start += FIRST_CHUNK) {
+            uint end = min(range.y, start + FIRST_CHUNK);
+            uint i = start;
             for (; i + SCAN_CHUNK <= end; i += SCAN_CHUNK) {
                 [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
                     first_visit(i + k, p, n, eps2, radius_bins, gather_bins, power);
                 }
             }
-        }
-        for (; i < end; ++i) {
-            first_visit(i, p, n, eps2, radius_bins, gather_bins, power);
-        }
-        [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
-            within[j] += (radius_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
-            found[j] += (gather_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+            for (; i < end; ++i) {
+                first_visit(i, p, n, eps2, radius_bins, gather_bins, power);
+            }
+            [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
+                within[j] += (radius_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+                found[j] += (gather_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+            }
+            radius_bins = uvec3(0u);
+            gather_bins = uvec3(0u);
         }
     }
     // From rings to balls: ball j holds rings j, j + 1, ...

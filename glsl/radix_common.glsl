@@ -53,24 +53,10 @@ uint digit_of(uint key) {
     return (key >> params.shift) & (RADIX_BUCKETS - 1u);
 }
 
-// The rows of cells a stored photon is filed in (grid_rows_of).
-void photon_rows(Photon ph, out ivec2 lo, out ivec2 hi) {
-    grid_rows_of(ph.position, params.grid_min, params.inv_cell_size, params.grid_dims,
-                 params.grid_reach, lo, hi);
-}
-
-// How many entries a photon slot files: none for a sentinel.
+// How many entries a photon slot files: none for a sentinel, else one
+// (the grid files it in its own cell).
 uint entry_count(Photon ph) {
-    if (ph.flags != PHOTON_STORED) {
-        return 0u;
-    }
-    if (params.key_kind != SORT_KEY_CELL) {
-        return 1u;
-    }
-    ivec2 lo, hi;
-    photon_rows(ph, lo, hi);
-    ivec2 rows = hi - lo + 1;
-    return uint(rows.x * rows.y);
+    return ph.flags == PHOTON_STORED ? 1u : 0u;
 }
 
 #endif

@@ -2,9 +2,8 @@
 // The sort's entries, compacted: each block of photon slots writes its
 // stored photons' entries in slot order from its offset (radix_count, then
 // the scan). A key is the sort coordinate as an order-preserving uint
-// (sorted gather) or the linear index of a cell the photon is filed in
-// (grid gather: its own x cell in each row within reach); the value is the
-// photon's slot. Sentinels file nothing.
+// (sorted gather) or the linear index of the photon's cell (grid gather);
+// the value is the photon's slot. Sentinels file nothing.
 
 #include "radix_common.glsl"
 
@@ -28,19 +27,12 @@ void main() {
         }
         if (params.key_kind != SORT_KEY_CELL) {
             keys[slot] = ordered_bits(ph.position[params.sort_axis]);
-            values[slot] = i;
-            slot += 1u;
-            continue;
+        } else {
+            ivec3 c = grid_cell_coords(ph.position, params.grid_min, params.inv_cell_size,
+                                       params.grid_dims);
+            keys[slot] = grid_cell_index(c, params.grid_dims);
         }
-        ivec3 c = grid_cell_coords(ph.position, params.grid_min, params.inv_cell_size, params.grid_dims);
-        ivec2 lo, hi;
-        photon_rows(ph, lo, hi);
-        for (int z = lo.y; z <= hi.y; ++z) {
-            for (int y = lo.x; y <= hi.x; ++y) {
-                keys[slot] = grid_cell_index(ivec3(c.x, y, z), params.grid_dims);
-                values[slot] = i;
-                slot += 1u;
-            }
-        }
+        values[slot] = i;
+        slot += 1u;
     }
 }

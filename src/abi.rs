@@ -239,6 +239,13 @@ shared_constants! {
     /// (`render::sppm::first_radius`).
     SPPM_RADIUS_KAPPA: f32 = 3.0;
     SPPM_RADIUS_STEPS: u32 = 10;
+
+    /// The grid gather's reach for a radius r: r GATHER_REACH_SCALE +
+    /// GATHER_REACH_MARGIN (m), a little over r, so that rounding in the
+    /// rows' arithmetic cannot lose a photon at the edge (photons are within
+    /// r by the gather's own test).
+    GATHER_REACH_SCALE: f32 = 1.0001;
+    GATHER_REACH_MARGIN: f32 = 1.0e-6;
 }
 
 /// How a field of a shared struct is declared in GLSL.
@@ -559,9 +566,8 @@ shared_structs! {
         pub band_rows: u32,
         /// Grid gather: the cell grid (see `photon::Grid`).
         pub grid_min: [f32; 3],
-        /// The margin photons are filed in rows with (`Grid::reach`).
-        pub grid_reach: f32,
-        /// per axis: boxes, long across the rows (see photon/grid.rs)
+        pub _pad0: u32,
+        /// per axis: boxes, long along the rows (see photon/grid.rs)
         pub cell_size: [f32; 3],
         /// Progressive rendering: the pass, from 0 (which samples pixel
         /// centres and the rect lights' cell centres).
@@ -810,8 +816,7 @@ shared_structs! {
         pub shift: u32,
         /// cell gather: the table holds cells 0 ..= cell_count
         pub cell_count: u32,
-        /// The margin a photon is filed in rows with (`Grid::reach`).
-        pub grid_reach: f32,
+        pub _pad0: u32,
         /// The scan pass: the words it scans (0: a radix pass's histogram, as
         /// long as the entries' `SortCount` says).
         pub scan_length: u32,

@@ -23,12 +23,10 @@ pub enum Error {
     SceneTooLarge(crate::scene::layout::TooMany),
     #[error(
         "a photon map of {side}×{side} photons needs {bytes} bytes, more than {device} can hold in one \
-         storage buffer ({limit} bytes); use --photons {max_side} or less{hint}"
+         storage buffer ({limit} bytes); use --photons {max_side} or less"
     )]
     PhotonMapTooLarge {
         side: u32,
-        /// What else would do (empty, or from "; ").
-        hint: &'static str,
         bytes: u64,
         device: String,
         limit: u64,

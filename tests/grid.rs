@@ -99,7 +99,10 @@ fn grid_visits_close_to_the_geometric_limit_at_default_settings() {
         ratio(&grid),
         ratio(&sorted)
     );
-    assert!(ratio(&grid) <= 3.0, "grid: {}", ratio(&grid));
+    // Rows of ε with each row's range cut to the ball's chord: about 1.8
+    // on this scene's floor and walls (2.9 when photons were filed in
+    // every row within ε, for one range a query).
+    assert!(ratio(&grid) <= 2.2, "grid: {}", ratio(&grid));
     assert!(ratio(&sorted) > 30.0, "sorted: {}", ratio(&sorted));
     assert_eq!(grid.radiance, sorted.radiance);
 }

@@ -85,28 +85,23 @@ fn renderer_photon_power(scene: &Scene, settings: &Settings) -> [f32; 3] {
 }
 
 #[test]
-fn the_grid_gathers_map_holds_a_quarter_as_many_photons() {
-    // It files each photon in up to four rows of cells, so its sorted map
-    // needs four slots a photon: the largest map it takes is half as wide.
+fn every_gather_takes_the_largest_map_the_device_holds() {
+    // The grid gather files each photon once, in its own cell, so its
+    // sorted map is as large as the map.
     validated(|ctx| {
         let side = caustics::render::max_photon_map_side(ctx);
-        let settings = |gather, photon_map_side| Settings {
-            gather,
-            photon_map_side,
-            ..small_settings()
-        };
-        assert!(settings(GatherMode::Sorted, side).validate_for(ctx).is_ok());
-        assert!(settings(GatherMode::Grid, side / 2)
-            .validate_for(ctx)
-            .is_ok());
-        let err = settings(GatherMode::Grid, side)
-            .validate_for(ctx)
-            .unwrap_err();
-        assert!(
-            matches!(err, caustics::Error::PhotonMapTooLarge { .. }),
-            "{err}"
-        );
-        let message = err.to_string();
-        assert!(message.contains("--gather sorted"), "{message}");
+        for gather in [GatherMode::Naive, GatherMode::Sorted, GatherMode::Grid] {
+            let settings = |photon_map_side| Settings {
+                gather,
+                photon_map_side,
+                ..small_settings()
+            };
+            assert!(settings(side).validate_for(ctx).is_ok(), "{gather:?}");
+            let err = settings(side + 1).validate_for(ctx).unwrap_err();
+            assert!(
+                matches!(err, caustics::Error::PhotonMapTooLarge { .. }),
+                "{gather:?}: {err}"
+            );
+        }
     });
 }

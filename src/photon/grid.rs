@@ -1,55 +1,47 @@
 //! The cell grid of the grid gather: a uniform grid of boxes over the box
 //! photons can be stored in (`Scene::photon_bounds`), in linear order (x
-//! fastest), whose rows of cells (y, z) are
-//! long along x and more than twice the pass's gather reach across (each
-//! pass makes its own, for its radius). Each stored photon
-//! is filed in every row whose span comes within reach of it (one to four),
-//! so that the photons within ε of a query are all in the query's own row,
-//! and the cells of that row its ball spans are one contiguous range of the
-//! sorted entries. Entries are sorted by cell and a cell → [start, end)
-//! table is built after the sort.
+//! fastest): rows of cells (y, z), short along x. Each stored photon is
+//! filed once, in its own cell; entries are sorted by cell and a cell →
+//! [start, end) table is built after the sort. A query reads, in each row
+//! that comes within its reach, the cells its ball spans there: one
+//! contiguous range of the sorted entries a row (`rows_near`,
+//! `row_ranges`). Each pass makes its own grid, for its radius.
 
 use super::{Photon, PhotonFate};
+use crate::abi::{GATHER_REACH_MARGIN, GATHER_REACH_SCALE};
 use glam::{IVec2, IVec3, UVec3, Vec2, Vec3};
 
 /// At most this many cells (a 16 MiB table): beyond it the cells grow.
 pub const MAX_CELLS: u64 = 1 << 22;
 
-/// The most rows a photon is filed in: two a side, since rows are more than
-/// twice the reach across.
-pub const MAX_ROWS_PER_PHOTON: u32 = 4;
-
 /// Cell side along the rows (x) over the gather radius: short, so that the
-/// range of a row the ball spans overshoots it by little (at ε/5 the pool
-/// visited 3.1 photons per photon within ε, over the bound of 3 the tests
-/// hold it to; at ε/10, 3.0, at the same speed).
+/// range of a row the ball spans overshoots it by little.
 pub const ALONG_PER_RADIUS: f32 = 0.1;
 
-/// Cell side across the rows (y, z) over the reach: just over 2, so that a
-/// photon is filed in at most two rows a side. A query reads one range of
-/// the map, its own row's; on a SIMD device each range costs the vector its
-/// busiest lane's photons, so one range a query is the fewest there can be
-/// (rows of 2ε without filing took 1–4, and the grid's ε-gather 1.5× as
-/// long). A row's span is its width plus the reach on each side, 4ε: a
-/// floor query visits 4ε × 2.1ε for the πε² within ε (2.7×), a query on a
-/// wall across the rows 4ε × 4ε.
-pub const ACROSS_PER_REACH: f32 = 2.002;
+/// Cell side across the rows (y, z) over the gather radius. A query
+/// visits, in each row within its reach, the chord its ball spans there;
+/// narrower rows hug the ball closer (a floor query visits about
+/// πr² + 2r·(row width) for the πr² within r) but cost a range each (2r
+/// over the row width, plus one, a side), and on a SIMD device each range
+/// costs the vector its busiest lane's photons.
+pub const ACROSS_PER_RADIUS: f32 = 1.0;
 
-/// The margin the grid files photons with, for a gather radius: a little
-/// over the radius, so that rounding in the query's arithmetic cannot lose a
-/// photon at the edge (photons are within ε by the gather's own test).
+/// The reach the grid gather looks with for a radius: a little over it,
+/// so that rounding in the rows' arithmetic cannot lose a photon at the
+/// edge (photons are within the radius by the gather's own test).
+/// `gather_reach` in glsl/photon_gather.glsl.
 pub fn gather_reach(radius: f32) -> f32 {
-    radius * 1.0001 + 1.0e-6
+    radius * GATHER_REACH_SCALE + GATHER_REACH_MARGIN
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
     pub min: Vec3,
-    /// Per axis (see `ALONG_PER_RADIUS`, `ACROSS_PER_REACH`).
+    /// Per axis (see `ALONG_PER_RADIUS`, `ACROSS_PER_RADIUS`).
     pub cell_size: Vec3,
     pub inv_cell_size: Vec3,
     pub dims: UVec3,
-    /// A photon is filed in every row whose span comes within this of it.
+    /// The reach of the largest query the cells were made for.
     pub reach: f32,
 }
 
@@ -61,30 +53,24 @@ impl Grid {
 
     /// The grid for a gather radius, of at most `max_cells` cells.
     pub fn for_radius_within(lo: Vec3, hi: Vec3, radius: f32, max_cells: u64) -> Self {
-        let reach = gather_reach(radius);
-        let across = reach * ACROSS_PER_REACH;
+        let across = radius * ACROSS_PER_RADIUS;
         Self::within(
             lo,
             hi,
             Vec3::new(radius * ALONG_PER_RADIUS, across, across),
-            reach,
+            gather_reach(radius),
             max_cells,
         )
     }
 
     /// Cells of `cell_size` over `[lo, hi]`, scaled up if that would exceed
-    /// [`MAX_CELLS`], filing photons within `reach` of a row in it. Rows
-    /// must be more than `2 reach` across.
+    /// [`MAX_CELLS`], for queries of at most `reach`.
     pub fn new(lo: Vec3, hi: Vec3, cell_size: Vec3, reach: f32) -> Self {
         Self::within(lo, hi, cell_size, reach, MAX_CELLS)
     }
 
     /// `new` with at most `max_cells` cells.
     fn within(lo: Vec3, hi: Vec3, cell_size: Vec3, reach: f32, max_cells: u64) -> Self {
-        assert!(
-            cell_size.y > 2.0 * reach && cell_size.z > 2.0 * reach,
-            "rows of {cell_size} are not wider than twice the reach {reach}"
-        );
         let extent = (hi - lo).max(cell_size * 1e-3);
         let mut cell = cell_size;
         loop {
@@ -136,31 +122,71 @@ impl Grid {
         self.cell_index(self.cell_coords(p))
     }
 
-    /// The rows (y, z) a photon at `p` is filed in, `lo ..= hi` per axis:
-    /// `grid_rows_of` in glsl/grid.glsl, with the same arithmetic.
-    pub fn rows_of(&self, p: Vec3) -> (IVec2, IVec2) {
+    /// The cell a photon is filed in, its sort key: none for a sentinel.
+    pub fn cell_of_photon(&self, photon: &Photon) -> Option<u32> {
+        photon
+            .is_stored()
+            .then(|| self.cell_of(Vec3::from(photon.position)))
+    }
+
+    /// The rows (y, z) within `reach` of `p`, `lo ..= hi` per axis:
+    /// `grid_rows_near` in glsl/grid.glsl. Floored with `floor` (not
+    /// truncated): the query's side may be below the grid.
+    pub fn rows_near(&self, p: Vec3, reach: f32) -> (IVec2, IVec2) {
         let last = IVec2::new(self.dims.y as i32, self.dims.z as i32) - 1;
         let (yz, min, inv) = (
             Vec2::new(p.y, p.z),
             Vec2::new(self.min.y, self.min.z),
             Vec2::new(self.inv_cell_size.y, self.inv_cell_size.z),
         );
-        // Truncated, not floored, as in `cell_coords`.
-        let row = |q: Vec2| ((q - min) * inv).as_ivec2().clamp(IVec2::ZERO, last);
-        (row(yz - self.reach), row(yz + self.reach))
+        let row = |q: Vec2| {
+            ((q - min) * inv)
+                .floor()
+                .as_ivec2()
+                .clamp(IVec2::ZERO, last)
+        };
+        (row(yz - reach), row(yz + reach))
     }
 
-    /// The cells a photon is filed in, in the order the GPU writes them (its
-    /// own x cell in each row within reach, z outer): its sort keys; none
-    /// for a sentinel.
-    pub fn cells_of(&self, photon: &Photon) -> impl Iterator<Item = u32> + '_ {
-        let p = Vec3::from(photon.position);
-        let x = self.cell_coords(p).x;
-        let rows = photon.is_stored().then(|| self.rows_of(p));
-        rows.into_iter().flat_map(move |(lo, hi)| {
-            (lo.y..=hi.y)
-                .flat_map(move |z| (lo.x..=hi.x).map(move |y| self.cell_index(IVec3::new(x, y, z))))
-        })
+    /// The cells a query of `reach` at `p` reads, as `[first, end)` cell
+    /// ranges, one a row that comes within reach (`next_range` in
+    /// glsl/photon_gather.glsl, the same arithmetic): in each, the cells
+    /// the ball's chord spans in x, the chord's half-width from the row's
+    /// gaps to `p` in y and z.
+    pub fn row_ranges(&self, p: Vec3, reach: f32) -> Vec<(u32, u32)> {
+        let (lo, hi) = self.rows_near(p, reach);
+        let last = self.dims.as_ivec3() - 1;
+        let gap = |q: f32, k: i32, last: i32, min: f32, size: f32| {
+            let below = if k == 0 {
+                0.0
+            } else {
+                min + k as f32 * size - q
+            };
+            let above = if k == last {
+                0.0
+            } else {
+                q - (min + (k + 1) as f32 * size)
+            };
+            below.max(above).max(0.0)
+        };
+        let mut ranges = Vec::new();
+        for z in lo.y..=hi.y {
+            let gz = gap(p.z, z, last.z, self.min.z, self.cell_size.z);
+            for y in lo.x..=hi.x {
+                let gy = gap(p.y, y, last.y, self.min.y, self.cell_size.y);
+                let h2 = reach * reach - gy * gy - gz * gz;
+                if h2 < 0.0 {
+                    continue;
+                }
+                let h = h2.sqrt();
+                let x = |q: f32| {
+                    (((q - self.min.x) * self.inv_cell_size.x).floor() as i32).clamp(0, last.x)
+                };
+                let row = self.cell_index(IVec3::new(0, y, z));
+                ranges.push((row + x(p.x - h) as u32, row + x(p.x + h) as u32 + 1));
+            }
+        }
+        ranges
     }
 
     /// The CPU path's sort: a counting sort of the stored photons' entries
@@ -189,14 +215,12 @@ impl Grid {
         let threads = threads.clamp(1, map.len().div_ceil(1 << 14).max(1));
         let shares: Vec<&[Photon]> = map.chunks(map.len().div_ceil(threads).max(1)).collect();
         // Per share, its entries in each cell, then where its first goes.
-        // The rows are worked out twice, counting and filing, as on the
+        // The cells are worked out twice, counting and filing, as on the
         // GPU: cheaper than collecting the entries.
         let count = |share: &[Photon]| {
             let mut counts = vec![0u32; cells];
-            for photon in share {
-                for k in self.cells_of(photon) {
-                    counts[k as usize] += 1;
-                }
+            for k in share.iter().filter_map(|p| self.cell_of_photon(p)) {
+                counts[k as usize] += 1;
             }
             counts
         };
@@ -224,7 +248,7 @@ impl Grid {
         let out = SharedSlots(sorted.as_mut_ptr());
         let file = |share: &[Photon], next: &mut [u32]| {
             for photon in share {
-                for k in self.cells_of(photon) {
+                if let Some(k) = self.cell_of_photon(photon) {
                     let slot = next[k as usize] as usize;
                     next[k as usize] += 1;
                     // SAFETY: the offsets give every entry of every share
@@ -320,33 +344,35 @@ mod tests {
     }
 
     #[test]
-    fn a_query_finds_every_photon_within_reach_in_its_own_row() {
+    fn a_query_reads_every_photon_within_its_radius_and_few_others() {
         let radius = 0.05;
         let grid = Grid::for_radius(Vec3::splat(-1.0), Vec3::splat(1.0), radius);
         let mut rng = crate::sampling::Rng::new(9, 1);
         let mut unit = move || Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
-        let mut filed = [0usize; MAX_ROWS_PER_PHOTON as usize + 1];
+        let (mut ranges_read, mut queries) = (0usize, 0usize);
         for _ in 0..20_000 {
             let p = unit() * 2.4 - 1.2; // some outside the grid
-            let (lo, hi) = grid.rows_of(p);
-            let rows = ((hi - lo + 1).x * (hi - lo + 1).y) as usize;
-            filed[rows] += 1;
-            // Queries near the photon, some within the radius of it.
+            let cell = grid.cell_of(p);
+            // Queries near the photon, of radii up to the grid's, some
+            // within the radius of it.
             for k in 0..8 {
-                let offset = unit() - 0.5;
-                let q = p + offset * (radius * 2.2 * (k as f32 + 1.0) / 8.0);
-                if (q - p).length() < radius {
-                    let row = grid.cell_coords(q);
+                let r = radius * (k as f32 + 1.0) / 8.0;
+                let q = p + (unit() - 0.5) * (r * 2.2);
+                let ranges = grid.row_ranges(q, gather_reach(r));
+                ranges_read += ranges.len();
+                queries += 1;
+                if (q - p).length() < r {
                     assert!(
-                        (lo.x..=hi.x).contains(&row.y) && (lo.y..=hi.y).contains(&row.z),
-                        "photon {p} in rows {lo}..={hi}, query {q} in row {row}"
+                        ranges.iter().any(|&(a, b)| (a..b).contains(&cell)),
+                        "photon {p} in cell {cell}, query {q} of radius {r} reads {ranges:?}"
                     );
                 }
             }
         }
-        assert_eq!(filed[0], 0);
-        assert_eq!(filed[3], 0, "three rows is not a rectangle of rows");
-        assert!(filed[1] > 0 && filed[2] > 0 && filed[4] > 0, "{filed:?}");
+        // A row a side within reach of the largest ball, and the one it is
+        // in: at most 2 ACROSS_PER_RADIUS⁻¹ + 1 rows an axis.
+        let mean = ranges_read as f64 / queries as f64;
+        assert!(mean > 1.0 && mean < 25.0, "{mean} ranges a query");
     }
 
     #[test]

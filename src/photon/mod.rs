@@ -6,7 +6,7 @@ mod grid;
 pub mod radix;
 mod sort;
 
-pub use grid::{gather_reach, ordered_bits, Grid, MAX_CELLS, MAX_ROWS_PER_PHOTON};
+pub use grid::{gather_reach, ordered_bits, Grid, MAX_CELLS};
 pub use sort::{qsort_photon_map, sort_photon_map, sorted_range};
 
 pub use crate::abi::Photon;

@@ -16,7 +16,7 @@
 //! consecutive elements in order (`glsl/radix_common.glsl`); nothing depends
 //! on the subgroup size or on shared-memory capacity beyond the scans' 1 KiB.
 
-use super::{Grid, MAX_ROWS_PER_PHOTON};
+use super::Grid;
 use crate::abi::{SORT_KEY_CELL, SORT_KEY_COORD};
 use crate::gpu::{
     Access, Barrier, Binding, Buffer, BufferUsage, ComputePipeline, Context, GpuError, MemoryKind,
@@ -38,18 +38,8 @@ pub use crate::abi::SortCount;
 pub enum SortKey {
     /// `position[axis]` (the sorted gather).
     Coordinate { axis: u32 },
-    /// The grid cells a photon is filed in (the grid gather).
+    /// The grid cell a photon is filed in (the grid gather).
     Cell(Grid),
-}
-
-impl SortKey {
-    /// The most entries a photon files under this key.
-    pub fn max_entries_per_photon(&self) -> u32 {
-        match self {
-            SortKey::Coordinate { .. } => 1,
-            SortKey::Cell(_) => MAX_ROWS_PER_PHOTON,
-        }
-    }
 }
 
 pub struct GpuSort {
@@ -174,7 +164,6 @@ impl GpuSort {
                 p.inv_cell_size = grid.inv_cell_size.into();
                 p.grid_dims = grid.dims.into();
                 p.cell_count = grid.cell_count();
-                p.grid_reach = grid.reach;
             }
         }
         p
@@ -294,7 +283,7 @@ impl GpuSort {
     ) {
         let params = Self::params(photon_count, key);
         assert!(
-            photon_count * key.max_entries_per_photon() <= self.capacity,
+            photon_count <= self.capacity,
             "sort of {photon_count} photons' entries > capacity {}",
             self.capacity
         );

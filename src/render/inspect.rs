@@ -116,7 +116,7 @@ impl Renderer {
             band_first_row: 0,
             band_rows: s.size.height,
             grid_min: self.grid.min.into(),
-            grid_reach: self.grid.reach,
+            _pad0: 0,
             cell_size: self.grid.cell_size.into(),
             inv_cell_size: self.grid.inv_cell_size.into(),
             grid_dims: self.grid.dims.into(),

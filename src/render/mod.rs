@@ -180,7 +180,6 @@ impl Renderer {
         };
         let settings = &resolved;
         let map_bytes = settings.photon_count() * PHOTON_BYTES;
-        let entries_per_photon = settings.sorted_slots_per_photon();
         let (gpu_scene, emit_cells) = device_scene(scene, settings)?;
         let gather_radius = settings.gather_radius_fraction * scene.size();
         let (lo, hi) = scene.photon_bounds();
@@ -189,11 +188,11 @@ impl Renderer {
         let map = MapBuffers::new(
             ctx,
             map_bytes,
-            map_bytes * entries_per_photon as u64,
+            map_bytes,
             cell_table_bytes(settings, max_grid_cells),
         )?;
         let gpu_sort = (settings.sort == SortMode::Gpu)
-            .then(|| GpuSort::new(ctx, settings.photon_count() as u32 * entries_per_photon))
+            .then(|| GpuSort::new(ctx, settings.photon_count() as u32))
             .transpose()?;
         let gather_constants = gather_constants(settings, &gpu_scene);
         let gather_pass = GatherPass::new(

@@ -4,8 +4,8 @@
 use crate::abi::{PixelStatistics, SplatTarget, SPLAT_WORDS};
 use crate::error::{Error, Result};
 use crate::gpu::Context;
-use crate::modes::{Estimator, GatherMode, Pass2, Splat};
-use crate::photon::{Photon, MAX_ROWS_PER_PHOTON};
+use crate::modes::{Estimator, Pass2, Splat};
+use crate::photon::Photon;
 use crate::scene::Scene;
 use crate::settings::Settings;
 
@@ -21,20 +21,12 @@ impl Settings {
         self.validate()?;
         let info = ctx.info();
         let limit = storage_limit(ctx);
-        let entries = self.sorted_slots_per_photon();
-        let hint = if entries > 1 {
-            "; the grid gather files each photon in up to 4 rows of cells, so --gather sorted \
-             holds 4× as many"
-        } else {
-            ""
-        };
-        let max_side = max_photon_map_side_for(ctx, entries);
+        let max_side = max_photon_map_side(ctx);
         let side = self.photon_map_side;
         if side > max_side {
             return Err(Error::PhotonMapTooLarge {
                 side,
-                hint,
-                bytes: side as u64 * side as u64 * PHOTON_BYTES * entries as u64,
+                bytes: side as u64 * side as u64 * PHOTON_BYTES,
                 device: info.name.clone(),
                 limit,
                 max_side,
@@ -96,16 +88,6 @@ impl Settings {
         Ok(())
     }
 
-    /// Slots the sorted map has for each photon: one, or for the grid
-    /// gather, which files a photon in every row of cells within reach of
-    /// it, up to `MAX_ROWS_PER_PHOTON`.
-    pub fn sorted_slots_per_photon(&self) -> u32 {
-        match self.gather {
-            GatherMode::Grid => MAX_ROWS_PER_PHOTON,
-            _ => 1,
-        }
-    }
-
     pub fn photon_count(&self) -> u64 {
         self.photon_map_side as u64 * self.photon_map_side as u64
     }
@@ -122,16 +104,9 @@ pub(super) fn storage_limit(ctx: &Context) -> u64 {
 /// storage buffer and in one texel view, two texels a photon, and N / 8
 /// workgroups per axis).
 pub fn max_photon_map_side(ctx: &Context) -> u32 {
-    max_photon_map_side_for(ctx, 1)
-}
-
-/// The largest side N whose map, `entries` slots a photon, this device can
-/// hold.
-fn max_photon_map_side_for(ctx: &Context, entries: u32) -> u32 {
     let info = ctx.info();
     let groups_limit = info.max_workgroup_count[0].min(info.max_workgroup_count[1]) as u64;
-    let slots = (storage_limit(ctx) / PHOTON_BYTES).min(info.max_texel_buffer_elements / 2);
-    let photons = slots / entries as u64;
+    let photons = (storage_limit(ctx) / PHOTON_BYTES).min(info.max_texel_buffer_elements / 2);
     let max_side = (photons as f64).sqrt().floor() as u64;
     max_side
         .min(groups_limit * WORKGROUP_SIDE as u64)
