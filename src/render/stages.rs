@@ -144,13 +144,16 @@ impl Renderer {
         rec.barrier(&[Barrier::memory(Access::TransferWrite, Access::HostRead)]);
     }
 
-    /// Pass 2 over `map`, and its image and gather counts added into the
-    /// sums over passes, each stage stamped by `timeline`.
+    /// Pass 2 over `map`, the splat over the first `splat_count` slots of
+    /// `splat_map` (every stored photon once), and the image and gather
+    /// counts added into the sums over passes, each stage stamped by
+    /// `timeline`.
     pub(super) fn record_gather(
         &self,
         rec: &mut Recorder<'_>,
         map: &Buffer,
         photon_count: u32,
+        (splat_map, splat_count): (&Buffer, u32),
         timeline: &mut Timeline<'_>,
     ) {
         // The last pass's copy of the largest radius came before.
@@ -221,7 +224,7 @@ impl Renderer {
         };
         self.gather_pass
             .record(rec, &targets, &self.gather_params(photon_count), timeline);
-        self.record_splat(rec, timeline);
+        self.record_splat(rec, splat_map, splat_count, timeline);
         rec.barrier(&[
             Barrier::image(
                 &self.frame.image,
@@ -336,10 +339,18 @@ impl Renderer {
 
     /// Light tracing: the pass's stored photons binned into the pixels
     /// whose targets pass 2 just wrote (`Splat::Direct`; nothing otherwise).
-    fn record_splat(&self, rec: &mut Recorder<'_>, timeline: &mut Timeline<'_>) {
+    fn record_splat(
+        &self,
+        rec: &mut Recorder<'_>,
+        map: &Buffer,
+        count: u32,
+        timeline: &mut Timeline<'_>,
+    ) {
         let Some(splat) = &self.splat else {
             return;
         };
+        // The photon pass wrote the map (the sorted map's upload came
+        // before pass 2, behind a barrier of its own).
         rec.barrier(&[
             Barrier::buffer(
                 &self.map.photons,
@@ -357,7 +368,6 @@ impl Renderer {
                 Access::ComputeShaderWrite,
             ),
         ]);
-        let count = self.settings.photon_count() as u32;
         let (groups_x, groups_y) = splat::dispatch_groups(count);
         let params = SplatParams {
             camera: self.gpu_scene.camera,
@@ -371,7 +381,7 @@ impl Renderer {
         rec.bind(
             splat,
             &[
-                ("photon_texels", Binding::Texels(&self.map.photons)),
+                ("photon_texels", Binding::Texels(map)),
                 ("target_texels", Binding::Texels(&self.frame.splat_targets)),
                 ("SplatPass", Binding::Buffer(&self.frame.splat_pass)),
             ],
@@ -555,7 +565,10 @@ impl Renderer {
                 )]);
             }
             timeline.end(rec, stage::UPLOAD);
-            self.record_gather(rec, map, photon_count, &mut timeline);
+            // The sorted map holds each stored photon once, in cell or
+            // coordinate order: fewer slots than the map, and neighbouring
+            // photons' pixels next to each other.
+            self.record_gather(rec, map, photon_count, (map, photon_count), &mut timeline);
             Ok(())
         })?;
         let times = timeline.read()?;
@@ -602,7 +615,15 @@ impl Renderer {
             )]);
             timeline.end(rec, stage::GPU_SORT);
             // Every slot: sentinels sort last and are never within ε.
-            self.record_gather(rec, &self.map.sorted_photons, count, &mut timeline);
+            // The splat reads the unsorted map: the GPU sort's count of
+            // entries stays on the device.
+            self.record_gather(
+                rec,
+                &self.map.sorted_photons,
+                count,
+                (&self.map.photons, count),
+                &mut timeline,
+            );
             self.record_download(rec, false);
             Ok(())
         })?;
