@@ -18,10 +18,28 @@ layout(std430, binding = 4) readonly buffer PixelStats { PixelStatistics pixel_s
 layout(std430, binding = 5) buffer LargestRadius { uint largest_radius_bits; };
 // Light tracing (params.splat): this pass's fixed-point sums, the targets
 // they were binned at (both read as texels: whole vectors, not a loop over
-// the lanes a member), and the sums over passes.
+// the lanes a member), and the sums over passes, read and written as
+// SPLAT_SUM_TEXELS whole vectors a pixel (SplatSum's fields in order) for
+// the same reason.
 layout(binding = 6) uniform usamplerBuffer splat_pass_texels;
 layout(binding = 7) uniform usamplerBuffer splat_target_texels;
-layout(std430, binding = 8) buffer SplatSums { SplatSum splat_sums[]; };
+layout(std430, binding = 8) buffer SplatSums { uvec4 splat_sum_words[]; };
+
+SplatSum load_splat_sum(uint i) {
+    uvec4 a = splat_sum_words[SPLAT_SUM_TEXELS * i];
+    uvec4 b = splat_sum_words[SPLAT_SUM_TEXELS * i + 1u];
+    uvec4 c = splat_sum_words[SPLAT_SUM_TEXELS * i + 2u];
+    return SplatSum(uintBitsToFloat(a.xyz), uintBitsToFloat(a.w), uintBitsToFloat(b.xyz),
+                    uintBitsToFloat(b.w), c.x, uintBitsToFloat(c.y), c.z, c.w);
+}
+
+void store_splat_sum(uint i, SplatSum s) {
+    splat_sum_words[SPLAT_SUM_TEXELS * i] = uvec4(floatBitsToUint(s.value), floatBitsToUint(s.photons));
+    splat_sum_words[SPLAT_SUM_TEXELS * i + 1u] =
+        uvec4(floatBitsToUint(s.other_value), floatBitsToUint(s.other_photons));
+    splat_sum_words[SPLAT_SUM_TEXELS * i + 2u] =
+        uvec4(s.direct_passes, floatBitsToUint(s.footprint), s._pad1, s._pad2);
+}
 
 // first_pass: store instead of add (a one-pass sum is that pass, bit for bit).
 layout(push_constant) uniform Push { AccumulateParams params; };
@@ -72,14 +90,14 @@ void main() {
         if (params.splat != 0u) {
             SplatSum pass = pass_splat(i);
             if (params.first_pass == 0u) {
-                SplatSum sum = splat_sums[i];
+                SplatSum sum = load_splat_sum(i);
                 pass.value += sum.value;
                 pass.photons += sum.photons;
                 pass.other_value += sum.other_value;
                 pass.other_photons += sum.other_photons;
                 pass.direct_passes += sum.direct_passes;
             }
-            splat_sums[i] = pass;
+            store_splat_sum(i, pass);
         }
         if (params.track_radius != 0u) {
             atomicMax(group_largest, floatBitsToUint(pixel_stats[i].radius));

@@ -982,6 +982,7 @@ pub fn glsl_scene_texels() -> String {
         ("BVH_NODE_TEXELS", texel(size_of::<GpuBvhNode>())),
         ("TRIANGLE_TEXELS", texel(size_of::<GpuTriangle>())),
         ("SPLAT_TARGET_TEXELS", texel(size_of::<SplatTarget>())),
+        ("SPLAT_SUM_TEXELS", texel(size_of::<SplatSum>())),
         (
             "TRIANGLE_NORMALS_TEXELS",
             texel(size_of::<GpuTriangleNormals>()),
