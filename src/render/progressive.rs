@@ -104,15 +104,22 @@ pub(super) struct PassTotals {
     pub first_pass_ms: f64,
 }
 
+/// How many later passes the first is taken to cost while it is the only
+/// one timed. It waits for pass 2's pipeline, SPPM's first scan picks every
+/// pixel's radius, and it touches every buffer first: on the reference
+/// scenes it takes three to four later passes' time, so half of it errs
+/// long. Taking all of it stopped 3 s renders whose first pass ran past
+/// 1.5 s after that one pass.
+const FIRST_PASS_COST: f64 = 2.0;
+
 impl PassTotals {
     /// What the next pass is expected to take, ms (0 before any): the mean
     /// of this process's passes after its first, which is no guide to
-    /// them (SPPM's first scan picks every pixel's radius, and the first
-    /// pass touches every buffer first); the first's while it is alone.
+    /// them; while the first is alone, its share `1 / FIRST_PASS_COST`.
     pub fn next_pass_ms(&self) -> f64 {
         match self.timed_passes {
             0 => 0.0,
-            1 => self.first_pass_ms,
+            1 => self.first_pass_ms / FIRST_PASS_COST,
             n => (self.timings.total - self.first_pass_ms) / (n - 1) as f64,
         }
     }
@@ -520,7 +527,7 @@ mod tests {
     #[test]
     fn the_next_pass_is_the_mean_of_those_after_the_first() {
         assert_eq!(after(&[]).next_pass_ms(), 0.0);
-        assert_eq!(after(&[900.0]).next_pass_ms(), 900.0);
+        assert_eq!(after(&[900.0]).next_pass_ms(), 450.0);
         assert_eq!(after(&[900.0, 300.0]).next_pass_ms(), 300.0);
         assert_eq!(after(&[900.0, 300.0, 200.0]).next_pass_ms(), 250.0);
     }
