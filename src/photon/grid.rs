@@ -14,6 +14,21 @@ use glam::{IVec2, IVec3, UVec3, Vec2, Vec3};
 /// At most this many cells (a 16 MiB table): beyond it the cells grow.
 pub const MAX_CELLS: u64 = 1 << 22;
 
+/// Cells a photon slot of the map may have, and the fewest a map gets
+/// (`max_cells_for`).
+const CELLS_PER_SLOT: u64 = 4;
+const MIN_CELLS: u64 = 1 << 16;
+
+/// The most cells a map of `slots` photon slots is given: the host's
+/// counting sort and the table's upload go with the cells, and a query
+/// reads a range in every row within its reach, so fine cells over a
+/// sparse map cost more than the photons they separate (the paper's 256²
+/// uniform map over the built-in pool stores ~9 k photons, against 4 M
+/// cells of side ε/10 × ε × ε).
+pub fn max_cells_for(slots: u64) -> u64 {
+    (slots * CELLS_PER_SLOT).clamp(MIN_CELLS, MAX_CELLS)
+}
+
 /// Cell side along the rows (x) over the gather radius: short, so that the
 /// range of a row the ball spans overshoots it by little.
 pub const ALONG_PER_RADIUS: f32 = 0.1;

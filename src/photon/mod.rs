@@ -6,7 +6,7 @@ mod grid;
 pub mod radix;
 mod sort;
 
-pub use grid::{gather_reach, ordered_bits, Grid, MAX_CELLS};
+pub use grid::{gather_reach, max_cells_for, ordered_bits, Grid, MAX_CELLS};
 pub use sort::{qsort_photon_map, sort_photon_map, sorted_range};
 
 pub use crate::abi::Photon;

@@ -523,7 +523,7 @@ fn max_grid_cells(ctx: &Context, settings: &Settings, first: &Grid) -> Result<u6
             ctx.info().name
         )));
     }
-    Ok(crate::photon::MAX_CELLS.min(limit - 1))
+    Ok(crate::photon::max_cells_for(settings.photon_count()).min(limit - 1))
 }
 
 /// The cell table's bytes: one start a cell and the end (a placeholder
