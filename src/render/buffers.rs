@@ -34,14 +34,10 @@ pub(super) struct MapBuffers {
 }
 
 impl MapBuffers {
-    /// `map_bytes` of photons, `sorted_bytes` of sorted slots (a photon may
-    /// take more than one) and a cell table of `table_bytes`.
-    pub fn new(
-        ctx: &Arc<Context>,
-        map_bytes: u64,
-        sorted_bytes: u64,
-        table_bytes: u64,
-    ) -> Result<Self> {
+    /// `map_bytes` of photons, as many of sorted ones (a stored photon is
+    /// one entry in every gather) and a cell table of `table_bytes`.
+    pub fn new(ctx: &Arc<Context>, map_bytes: u64, table_bytes: u64) -> Result<Self> {
+        let sorted_bytes = map_bytes;
         let rgba32 = TexelFormat::Rgba32Uint;
         // Texel views: pass 2 reads the maps and the cell table as texels
         // (glsl/photon_gather.glsl).

@@ -185,12 +185,7 @@ impl Renderer {
         let (lo, hi) = scene.photon_bounds();
         let grid = Grid::for_radius(lo, hi, gather_radius);
         let max_grid_cells = max_grid_cells(ctx, settings, &grid)?;
-        let map = MapBuffers::new(
-            ctx,
-            map_bytes,
-            map_bytes,
-            cell_table_bytes(settings, max_grid_cells),
-        )?;
+        let map = MapBuffers::new(ctx, map_bytes, cell_table_bytes(settings, max_grid_cells))?;
         let gpu_sort = (settings.sort == SortMode::Gpu)
             .then(|| GpuSort::new(ctx, settings.photon_count() as u32))
             .transpose()?;
