@@ -1,5 +1,5 @@
 //! The GPU-resident sort: photon pass → the stored photons' entries (one a
-//! photon, or for the grid gather one a row of cells it is filed in),
+//! photon, keyed by its coordinate or, for the grid gather, its cell),
 //! compacted → stable LSD radix sort of (key, slot) pairs, 4 bits a pass →
 //! entries permuted into key order (and, for the grid gather, the cell
 //! table: each non-empty cell's first slot, then a suffix minimum), all on
