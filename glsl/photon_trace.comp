@@ -8,10 +8,7 @@
 
 layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
-// Two whole vectors a photon (the Photon layout: position, flags; power,
-// direction): on lavapipe a struct's store at a per-lane address loops
-// over the lanes once per member.
-layout(std430, binding = BINDING_OWN + 0) writeonly buffer PhotonMap { uvec4 photon_words[]; };
+layout(std430, binding = BINDING_OWN + 0) writeonly buffer PhotonMap { Photon photons[]; };
 // [stored, escaped, direct, exhausted, invocations cut short by the loop
 // limit]
 layout(std430, binding = BINDING_OWN + 1) buffer PhotonCounters { uint counters[5]; };
@@ -58,10 +55,12 @@ vec2 emission_pair(Light light, uint j, uint index, uint stream) {
 
 void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {
     bool stored = flags == PHOTON_STORED;
-    vec3 at = stored ? position : vec3(SENTINEL_COORD);
-    vec3 carried = stored ? power : vec3(0.0);
-    photon_words[2u * index] = uvec4(floatBitsToUint(at), flags);
-    photon_words[2u * index + 1u] = uvec4(floatBitsToUint(carried), encode_direction(direction));
+    Photon p;
+    p.position = stored ? position : vec3(SENTINEL_COORD);
+    p.flags = flags;
+    p.power = stored ? power : vec3(0.0);
+    p.direction = encode_direction(direction);
+    photons[index] = p;
     atomicAdd(counters[flags], 1u);
     if (loop_limit_reached(params.loop_probe) != 0u) {
         atomicAdd(counters[4], 1u);
