@@ -256,6 +256,17 @@ void first_visit(uint i, vec3 p, vec3 n, float eps2, inout uvec3 radius_bins,
     visited += 1u;
 }
 
+// Adds the rings' 8-bit counts into `within` and `found` and clears them.
+void flush_rings(inout uvec3 radius_bins, inout uvec3 gather_bins,
+                 inout uint within[SPPM_RADIUS_STEPS], inout uint found[SPPM_RADIUS_STEPS]) {
+    [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
+        within[j] += (radius_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+        found[j] += (gather_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
+    }
+    radius_bins = uvec3(0u);
+    gather_bins = uvec3(0u);
+}
+
 // SPPM's first radius at a visible point, grown while the light around
 // it looks flat (src/render/sppm.rs `first_radius`, its twin), and what the
 // pass gathers within it: one scan of the ball of radius eps =
@@ -300,12 +311,7 @@ FirstGather first_scan(vec3 p, vec3 n) {
                 more = next_row_range(rows, p, range);
             }
             if (pending == FIRST_CHUNK || !more) {
-                [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
-                    within[j] += (radius_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
-                    found[j] += (gather_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
-                }
-                radius_bins = uvec3(0u);
-                gather_bins = uvec3(0u);
+                flush_rings(radius_bins, gather_bins, within, found);
                 pending = 0u;
             }
         }
@@ -322,12 +328,7 @@ FirstGather first_scan(vec3 p, vec3 n) {
             for (; i < end; ++i) {
                 first_visit(i, p, n, eps2, radius_bins, gather_bins, power);
             }
-            [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
-                within[j] += (radius_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
-                found[j] += (gather_bins[j >> 2] >> (8u * (j & 3u))) & 0xffu;
-            }
-            radius_bins = uvec3(0u);
-            gather_bins = uvec3(0u);
+            flush_rings(radius_bins, gather_bins, within, found);
         }
     }
     // From rings to balls: ball j holds rings j, j + 1, ...
