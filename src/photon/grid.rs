@@ -164,7 +164,7 @@ impl Grid {
     }
 
     /// The cells a query of `reach` at `p` reads, as `[first, end)` cell
-    /// ranges, one a row that comes within reach (`next_range` in
+    /// ranges, one a row that comes within reach (`next_row_range` in
     /// glsl/photon_gather.glsl, the same arithmetic): in each, the cells
     /// the ball's chord spans in x, the chord's half-width from the row's
     /// gaps to `p` in y and z.
@@ -184,6 +184,8 @@ impl Grid {
             };
             below.max(above).max(0.0)
         };
+        let x =
+            |q: f32| (((q - self.min.x) * self.inv_cell_size.x).floor() as i32).clamp(0, last.x);
         let mut ranges = Vec::new();
         for z in lo.y..=hi.y {
             let gz = gap(p.z, z, last.z, self.min.z, self.cell_size.z);
@@ -194,9 +196,6 @@ impl Grid {
                     continue;
                 }
                 let h = h2.sqrt();
-                let x = |q: f32| {
-                    (((q - self.min.x) * self.inv_cell_size.x).floor() as i32).clamp(0, last.x)
-                };
                 let row = self.cell_index(IVec3::new(0, y, z));
                 ranges.push((row + x(p.x - h) as u32, row + x(p.x + h) as u32 + 1));
             }
