@@ -47,4 +47,18 @@ uint photon_half(Photon ph) {
     return (b.x ^ b.y ^ b.z ^ ph.direction) & 1u;
 }
 
+// A photon as the map's texels: PHOTON_TEXELS (two) whole vectors in the
+// Photon layout, position and flags, then power and direction (tests/layout.rs
+// holds Photon's offsets to it). The photon pass stores them and the gathers
+// fetch them so: on lavapipe a struct's store or load at a per-lane address
+// loops over the lanes once per member.
+uvec4 photon_texel(Photon ph, uint k) {
+    return k == 0u ? uvec4(floatBitsToUint(ph.position), ph.flags)
+                   : uvec4(floatBitsToUint(ph.power), ph.direction);
+}
+
+Photon photon_from_texels(uvec4 first, uvec4 second) {
+    return Photon(uintBitsToFloat(first.xyz), first.w, uintBitsToFloat(second.xyz), second.w);
+}
+
 #endif

@@ -9,8 +9,7 @@
 
 #extension GL_EXT_control_flow_attributes : require
 
-// The map as texels, two uvec4 a photon (the Photon layout: position,
-// flags; power, direction), and the cell table as one uint a cell, read
+// The map as texels (PHOTON_TEXELS uvec4 a photon, photon_texel), and the cell table as one uint a cell, read
 // through texel views of their buffers: on lavapipe a texel fetch is a
 // vector gather, where a storage-buffer load at a divergent address loops
 // over the SIMD lanes once per member.
@@ -24,13 +23,12 @@ uint cell_start(uint c) {
 
 // The sort coordinate of the photon in slot i.
 float sort_coordinate(uint i) {
-    return uintBitsToFloat(texelFetch(photon_texels, int(2u * i))[params.sort_axis]);
+    return uintBitsToFloat(texelFetch(photon_texels, int(PHOTON_TEXELS * i))[params.sort_axis]);
 }
 
 Photon photon(uint i) {
-    uvec4 first = texelFetch(photon_texels, int(2u * i));
-    uvec4 second = texelFetch(photon_texels, int(2u * i + 1u));
-    return Photon(uintBitsToFloat(first.xyz), first.w, uintBitsToFloat(second.xyz), second.w);
+    return photon_from_texels(texelFetch(photon_texels, int(PHOTON_TEXELS * i)),
+                              texelFetch(photon_texels, int(PHOTON_TEXELS * i + 1u)));
 }
 
 // A full scan takes its photons SCAN_CHUNK at a time (an unrolled chunk is

@@ -8,7 +8,8 @@
 
 layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
-layout(std430, binding = BINDING_OWN + 0) writeonly buffer PhotonMap { Photon photons[]; };
+// PHOTON_TEXELS a photon (photon_texel).
+layout(std430, binding = BINDING_OWN + 0) writeonly buffer PhotonMap { uvec4 photon_words[]; };
 // [stored, escaped, direct, exhausted, invocations cut short by the loop
 // limit]
 layout(std430, binding = BINDING_OWN + 1) buffer PhotonCounters { uint counters[5]; };
@@ -60,7 +61,8 @@ void finish(uint index, uint flags, vec3 position, vec3 direction, vec3 power) {
     p.flags = flags;
     p.power = stored ? power : vec3(0.0);
     p.direction = encode_direction(direction);
-    photons[index] = p;
+    photon_words[PHOTON_TEXELS * index] = photon_texel(p, 0u);
+    photon_words[PHOTON_TEXELS * index + 1u] = photon_texel(p, 1u);
     atomicAdd(counters[flags], 1u);
     if (loop_limit_reached(params.loop_probe) != 0u) {
         atomicAdd(counters[4], 1u);

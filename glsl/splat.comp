@@ -57,12 +57,11 @@ void main() {
     if (slot >= params.photon_count) {
         return;
     }
-    uvec4 first = texelFetch(photon_texels, int(2u * slot));
+    uvec4 first = texelFetch(photon_texels, int(PHOTON_TEXELS * slot));
     if (first.w != PHOTON_STORED) {
         return;
     }
-    uvec4 second = texelFetch(photon_texels, int(2u * slot + 1u));
-    Photon ph = Photon(uintBitsToFloat(first.xyz), first.w, uintBitsToFloat(second.xyz), second.w);
+    Photon ph = photon_from_texels(first, texelFetch(photon_texels, int(PHOTON_TEXELS * slot + 1u)));
     ivec2 pixel = pixel_of(ph.position);
     if (pixel.x < 0) {
         return;

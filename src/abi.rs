@@ -981,6 +981,7 @@ pub fn glsl_scene_texels() -> String {
         ("PRIMITIVE_TEXELS", texel(size_of::<GpuPrimitive>())),
         ("BVH_NODE_TEXELS", texel(size_of::<GpuBvhNode>())),
         ("TRIANGLE_TEXELS", texel(size_of::<GpuTriangle>())),
+        ("PHOTON_TEXELS", texel(size_of::<Photon>())),
         ("SPLAT_TARGET_TEXELS", texel(size_of::<SplatTarget>())),
         ("SPLAT_SUM_TEXELS", texel(size_of::<SplatSum>())),
         (

@@ -59,17 +59,23 @@ fn every_shared_struct_matches_every_shader_that_declares_it() {
     }
 }
 
+/// The photon pass stores a photon as whole texels (glsl/photon_encoding.glsl's
+/// `photon_texel`: position and flags, then power and direction), which the
+/// gathers and the host's sort read as `Photon`: its members must lie where
+/// those texels put them, and the pass's array must stride by a texel.
 #[test]
-fn the_photon_array_strides_by_the_photon() {
+fn the_photon_pass_writes_photons_as_their_texels() {
+    assert_eq!(offset_of!(Photon, position), 0);
+    assert_eq!(offset_of!(Photon, flags), 12);
+    assert_eq!(offset_of!(Photon, power), 16);
+    assert_eq!(offset_of!(Photon, direction), 28);
+    assert_eq!(size_of::<Photon>(), 2 * 16);
+    assert!(abi::glsl_scene_texels().contains("#define PHOTON_TEXELS 2u\n"));
     let module = module(shaders::PHOTON_TRACE);
-    let id = module.struct_id("Photon");
-    let stride = module
-        .types
-        .iter()
-        .find(|(_, t)| t[0] == OP_TYPE_RUNTIME_ARRAY && t[1] == id)
-        .map(|(array, _)| module.array_strides[array])
-        .expect("runtime array of Photon");
-    assert_eq!(stride as usize, size_of::<Photon>());
+    let map = module.struct_id("PhotonMap");
+    let array = module.types[&map][1];
+    assert_eq!(module.types[&array][0], OP_TYPE_RUNTIME_ARRAY);
+    assert_eq!(module.array_strides[&array], 16);
 }
 
 #[test]
