@@ -5,46 +5,51 @@
 // radius the pass left, which the next pass's grid is made for; with light
 // tracing, the pass's binned photons into their sums.
 
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_basic : require
+
 #include "abi.glsl"
 
 layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
+// Per-pixel records are read and written as texels (uniform and storage
+// texel buffers): one vector access a record, where a storage-buffer access
+// loops over the SIMD lanes a member at a time on lavapipe. The radiance
+// sum is a vec4's bits.
 layout(binding = 0, rgba32f) uniform readonly image2D pass_image;
-layout(std430, binding = 1) readonly buffer PassCounts { uvec4 pass_counts[]; };
-layout(std430, binding = 2) buffer RadianceSum { vec4 radiance_sum[]; };
-layout(std430, binding = 3) buffer CountSum { uvec4 count_sum[]; };
+layout(binding = 1) uniform usamplerBuffer pass_count_texels;
+layout(binding = 2, rgba32ui) uniform uimageBuffer radiance_sum_texels;
+layout(binding = 3, rgba32ui) uniform uimageBuffer count_sum_texels;
 layout(std430, binding = 4) readonly buffer PixelStats { PixelStatistics pixel_stats[]; };
 // The float's bits: radii are positive, so their bits order as they do.
 layout(std430, binding = 5) buffer LargestRadius { uint largest_radius_bits; };
 // Light tracing (params.splat): this pass's fixed-point sums, the targets
-// they were binned at (both read as texels: whole vectors, not a loop over
-// the lanes a member), and the sums over passes, read and written as
-// SPLAT_SUM_TEXELS whole vectors a pixel (SplatSum's fields in order) for
-// the same reason.
+// they were binned at, and the sums over passes, SPLAT_SUM_TEXELS texels a
+// pixel (SplatSum's fields in order).
 layout(binding = 6) uniform usamplerBuffer splat_pass_texels;
 layout(binding = 7) uniform usamplerBuffer splat_target_texels;
-layout(std430, binding = 8) buffer SplatSums { uvec4 splat_sum_words[]; };
+layout(binding = 8, rgba32ui) uniform uimageBuffer splat_sum_texels;
 
 SplatSum load_splat_sum(uint i) {
-    uvec4 a = splat_sum_words[SPLAT_SUM_TEXELS * i];
-    uvec4 b = splat_sum_words[SPLAT_SUM_TEXELS * i + 1u];
-    uvec4 c = splat_sum_words[SPLAT_SUM_TEXELS * i + 2u];
+    int t = int(SPLAT_SUM_TEXELS * i);
+    uvec4 a = imageLoad(splat_sum_texels, t);
+    uvec4 b = imageLoad(splat_sum_texels, t + 1);
+    uvec4 c = imageLoad(splat_sum_texels, t + 2);
     return SplatSum(uintBitsToFloat(a.xyz), uintBitsToFloat(a.w), uintBitsToFloat(b.xyz),
                     uintBitsToFloat(b.w), c.x, uintBitsToFloat(c.y), c.z, c.w);
 }
 
 void store_splat_sum(uint i, SplatSum s) {
-    splat_sum_words[SPLAT_SUM_TEXELS * i] = uvec4(floatBitsToUint(s.value), floatBitsToUint(s.photons));
-    splat_sum_words[SPLAT_SUM_TEXELS * i + 1u] =
-        uvec4(floatBitsToUint(s.other_value), floatBitsToUint(s.other_photons));
-    splat_sum_words[SPLAT_SUM_TEXELS * i + 2u] =
-        uvec4(s.direct_passes, floatBitsToUint(s.footprint), s._pad1, s._pad2);
+    int t = int(SPLAT_SUM_TEXELS * i);
+    imageStore(splat_sum_texels, t, uvec4(floatBitsToUint(s.value), floatBitsToUint(s.photons)));
+    imageStore(splat_sum_texels, t + 1,
+               uvec4(floatBitsToUint(s.other_value), floatBitsToUint(s.other_photons)));
+    imageStore(splat_sum_texels, t + 2,
+               uvec4(s.direct_passes, floatBitsToUint(s.footprint), s._pad1, s._pad2));
 }
 
 // first_pass: store instead of add (a one-pass sum is that pass, bit for bit).
 layout(push_constant) uniform Push { AccumulateParams params; };
-
-shared uint group_largest;
 
 // This pass's light-tracing estimate of one half of the map at a pixel:
 // its binned power (W, the 64-bit sums' value: low words, then high) times
@@ -71,21 +76,19 @@ SplatSum pass_splat(uint i) {
 }
 
 void main() {
-    if (gl_LocalInvocationIndex == 0u) {
-        group_largest = 0u;
-    }
-    barrier();
     uvec2 pixel = gl_GlobalInvocationID.xy;
+    uint radius_bits = 0u;
     if (pixel.x < params.width && pixel.y < params.height) {
         uint i = pixel.y * params.width + pixel.x;
         vec4 value = imageLoad(pass_image, ivec2(pixel));
-        uvec4 counts = pass_counts[i];
+        uvec4 counts = texelFetch(pass_count_texels, int(i));
         if (params.first_pass != 0u) {
-            radiance_sum[i] = value;
-            count_sum[i] = counts;
+            imageStore(radiance_sum_texels, int(i), floatBitsToUint(value));
+            imageStore(count_sum_texels, int(i), counts);
         } else {
-            radiance_sum[i] += value;
-            count_sum[i] += counts;
+            vec4 sum = uintBitsToFloat(imageLoad(radiance_sum_texels, int(i)));
+            imageStore(radiance_sum_texels, int(i), floatBitsToUint(sum + value));
+            imageStore(count_sum_texels, int(i), imageLoad(count_sum_texels, int(i)) + counts);
         }
         if (params.splat != 0u) {
             SplatSum pass = pass_splat(i);
@@ -100,12 +103,13 @@ void main() {
             store_splat_sum(i, pass);
         }
         if (params.track_radius != 0u) {
-            atomicMax(group_largest, floatBitsToUint(pixel_stats[i].radius));
+            radius_bits = floatBitsToUint(pixel_stats[i].radius);
         }
     }
-    // One atomic a workgroup on the buffer, not one a pixel.
-    barrier();
-    if (gl_LocalInvocationIndex == 0u && group_largest != 0u) {
-        atomicMax(largest_radius_bits, group_largest);
+    // One atomic a subgroup on the buffer, not one a pixel, with no shared
+    // memory or workgroup barrier.
+    uint largest = subgroupMax(radius_bits);
+    if (subgroupElect() && largest != 0u) {
+        atomicMax(largest_radius_bits, largest);
     }
 }

@@ -34,6 +34,8 @@ impl BufferUsage {
     /// Read by shaders as a `(u)samplerBuffer` through its texel view (see
     /// `Buffer::with_texel_view`).
     pub const UNIFORM_TEXEL: Self = Self(vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER);
+    /// Read and written by shaders as a `uimageBuffer` through its texel view.
+    pub const STORAGE_TEXEL: Self = Self(vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER);
 }
 
 impl std::ops::BitOr for BufferUsage {
@@ -145,11 +147,13 @@ impl Buffer {
         Ok(buffer)
     }
 
-    /// A device-local buffer that shaders can also read as texels of
-    /// `format` (a uniform texel buffer: on lavapipe a texel fetch is one
-    /// vector gather, where a storage-buffer load at a divergent address
-    /// loops over the SIMD lanes). `size` must be whole texels, at most the
-    /// device's `maxTexelBufferElements` of them.
+    /// A device-local buffer that shaders can also read, or read and
+    /// write, as texels of `format` (a uniform or storage texel buffer: on
+    /// lavapipe a texel access is one vector gather or scatter, where a
+    /// storage-buffer access loops over the SIMD lanes, a member at a
+    /// time). Both formats are mandatory for both kinds of view. `size`
+    /// must be whole texels, at most the device's `maxTexelBufferElements`
+    /// of them.
     pub fn with_texel_view(
         ctx: &Arc<Context>,
         name: &str,
@@ -165,7 +169,7 @@ impl Buffer {
             ctx,
             name,
             size,
-            usage | BufferUsage::UNIFORM_TEXEL,
+            usage | BufferUsage::UNIFORM_TEXEL | BufferUsage::STORAGE_TEXEL,
             MemoryKind::DeviceLocal,
         )?;
         let info = vk::BufferViewCreateInfo::default()

@@ -430,8 +430,10 @@ fn resolve_bindings<'a>(
                 (
                     Binding::Buffer(_),
                     BindingKind::UniformBuffer | BindingKind::StorageBuffer
-                ) | (Binding::Texels(_), BindingKind::UniformTexelBuffer)
-                    | (Binding::Image(_), BindingKind::StorageImage)
+                ) | (
+                    Binding::Texels(_),
+                    BindingKind::UniformTexelBuffer | BindingKind::StorageTexelBuffer
+                ) | (Binding::Image(_), BindingKind::StorageImage)
             );
             assert!(
                 fits,

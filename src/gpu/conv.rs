@@ -13,6 +13,8 @@ pub enum BindingKind {
     StorageImage,
     /// A buffer's texel view, read as a `(u)samplerBuffer`.
     UniformTexelBuffer,
+    /// A buffer's texel view, read and written as a `(u)imageBuffer`.
+    StorageTexelBuffer,
 }
 
 pub(crate) fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
@@ -21,5 +23,6 @@ pub(crate) fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
         BindingKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
         BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
         BindingKind::UniformTexelBuffer => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+        BindingKind::StorageTexelBuffer => vk::DescriptorType::STORAGE_TEXEL_BUFFER,
     }
 }

@@ -282,6 +282,7 @@ impl Module {
                     let kind = match image.map(|t| (t[2], t[6], pointee_type[0])) {
                         // A (u)samplerBuffer: glslang emits the image itself.
                         Some((DIM_BUFFER, 1, _)) => BindingKind::UniformTexelBuffer,
+                        Some((DIM_BUFFER, 2, OP_TYPE_IMAGE)) => BindingKind::StorageTexelBuffer,
                         Some((dim, 2, OP_TYPE_IMAGE)) if dim != DIM_BUFFER => {
                             BindingKind::StorageImage
                         }

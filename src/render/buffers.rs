@@ -126,10 +126,31 @@ impl ImageBuffers {
             pixel_stats_readback: readback(ctx, "pixel statistics readback", stats_bytes)?,
             image_readback: readback(ctx, "radiance readback", image_bytes)?,
             image,
-            gather_counts: device(ctx, "gather counts", count_bytes, STORAGE | SRC | DST)?,
+            // Texel views here and below: glsl/accumulate.comp reads the
+            // pass's counts and reads and writes the sums over passes as
+            // texels.
+            gather_counts: Buffer::with_texel_view(
+                ctx,
+                "gather counts",
+                count_bytes,
+                STORAGE | SRC | DST,
+                TexelFormat::Rgba32Uint,
+            )?,
             gather_counts_readback: readback(ctx, "gather counts readback", count_bytes)?,
-            radiance_sum: device(ctx, "radiance sum", image_bytes, STORAGE | SRC | DST)?,
-            count_sum: device(ctx, "gather count sum", count_bytes, STORAGE | SRC | DST)?,
+            radiance_sum: Buffer::with_texel_view(
+                ctx,
+                "radiance sum",
+                image_bytes,
+                STORAGE | SRC | DST,
+                TexelFormat::Rgba32Uint,
+            )?,
+            count_sum: Buffer::with_texel_view(
+                ctx,
+                "gather count sum",
+                count_bytes,
+                STORAGE | SRC | DST,
+                TexelFormat::Rgba32Uint,
+            )?,
             largest_radius: device(ctx, "largest radius", 4, STORAGE | SRC | DST)?,
             largest_radius_readback: readback(ctx, "largest radius readback", 4)?,
             // A texel view: glsl/splat.comp and accumulate.comp read the
@@ -150,7 +171,13 @@ impl ImageBuffers {
                 STORAGE | SRC | DST,
                 TexelFormat::Rgba32Uint,
             )?,
-            splat_sums: device(ctx, "splat sums", splat_sum_bytes, STORAGE | SRC | DST)?,
+            splat_sums: Buffer::with_texel_view(
+                ctx,
+                "splat sums",
+                splat_sum_bytes,
+                STORAGE | SRC | DST,
+                TexelFormat::Rgba32Uint,
+            )?,
             splat_sums_readback: readback(ctx, "splat sums readback", splat_sum_bytes)?,
             splat_weights: device(ctx, "splat weights", splat_records * 8, STORAGE)?,
         })

@@ -39,8 +39,9 @@ impl Settings {
                 info.name
             )));
         }
-        // The largest per-pixel record in one storage buffer, and with
-        // light tracing the texels a pixel its views read.
+        // The largest per-pixel record in one storage buffer, and the
+        // texels a pixel its views hold: a texel of counts or of radiance
+        // (accumulate's sums), with light tracing its sums' texels.
         let sppm = self.estimator == Estimator::Sppm;
         let splat = self.splat == Splat::Direct;
         let record = [
@@ -58,20 +59,21 @@ impl Settings {
             .max_by_key(|r| r.1)
             .expect("the counts");
         let target_texels = std::mem::size_of::<SplatTarget>() as u64 / 16;
-        let texels = (SPLAT_WORDS as u64 / 4).max(target_texels);
-        let by_bytes = limit / bytes;
-        let by_texels = if splat {
-            info.max_texel_buffer_elements / texels
+        let texels = if splat {
+            (SPLAT_WORDS as u64 / 4).max(target_texels)
         } else {
-            u64::MAX
+            1
         };
+        let by_bytes = limit / bytes;
+        let by_texels = info.max_texel_buffer_elements / texels;
         let pixels = by_bytes.min(by_texels);
         if self.size.pixels() > pixels {
             let needs = if by_bytes <= by_texels {
                 format!("{bytes} bytes a pixel of {what} in one storage buffer ({limit} bytes)")
             } else {
                 format!(
-                    "{texels} texels a pixel of light-tracing sums in one texel view ({} texels)",
+                    "{texels} texel(s) a pixel of {} in one texel view ({} texels)",
+                    if splat { "light-tracing sums" } else { "sums" },
                     info.max_texel_buffer_elements
                 )
             };

@@ -304,9 +304,15 @@ impl Renderer {
             &self.accumulate,
             &[
                 ("pass_image", Binding::Image(&self.frame.image)),
-                ("PassCounts", Binding::Buffer(&self.frame.gather_counts)),
-                ("RadianceSum", Binding::Buffer(&self.frame.radiance_sum)),
-                ("CountSum", Binding::Buffer(&self.frame.count_sum)),
+                (
+                    "pass_count_texels",
+                    Binding::Texels(&self.frame.gather_counts),
+                ),
+                (
+                    "radiance_sum_texels",
+                    Binding::Texels(&self.frame.radiance_sum),
+                ),
+                ("count_sum_texels", Binding::Texels(&self.frame.count_sum)),
                 ("PixelStats", Binding::Buffer(&self.frame.pixel_stats)),
                 ("LargestRadius", Binding::Buffer(&self.frame.largest_radius)),
                 ("splat_pass_texels", Binding::Texels(&self.frame.splat_pass)),
@@ -314,7 +320,7 @@ impl Renderer {
                     "splat_target_texels",
                     Binding::Texels(&self.frame.splat_targets),
                 ),
-                ("SplatSums", Binding::Buffer(&self.frame.splat_sums)),
+                ("splat_sum_texels", Binding::Texels(&self.frame.splat_sums)),
             ],
             bytemuck::bytes_of(&params),
         );
