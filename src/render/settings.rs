@@ -3,7 +3,7 @@
 
 use crate::abi::{PixelStatistics, SplatTarget, SPLAT_WORDS};
 use crate::error::{Error, Result};
-use crate::gpu::Context;
+use crate::gpu::{Context, DeviceInfo};
 use crate::modes::{Estimator, Pass2, Splat};
 use crate::photon::Photon;
 use crate::scene::Scene;
@@ -39,9 +39,14 @@ impl Settings {
                 info.name
             )));
         }
-        // The largest per-pixel record in one storage buffer, and the
-        // texels a pixel its views hold: a texel of counts or of radiance
-        // (accumulate's sums), with light tracing its sums' texels.
+        self.check_image_fits(info, limit)
+    }
+
+    /// The image against the device's limits: the largest per-pixel
+    /// record in one storage buffer of `limit` bytes, and the texels a
+    /// pixel its views hold: a texel of counts or of radiance (accumulate's
+    /// sums), with light tracing its sums' texels.
+    fn check_image_fits(&self, info: &DeviceInfo, limit: u64) -> Result<()> {
         let sppm = self.estimator == Estimator::Sppm;
         let splat = self.splat == Splat::Direct;
         let record = [
@@ -133,4 +138,77 @@ pub(super) fn check_scene_ranges(scene: &Scene) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::ImageSize;
+
+    fn device(storage_bytes: u64, texels: u64) -> DeviceInfo {
+        DeviceInfo {
+            name: "test device".into(),
+            device_type: "cpu".into(),
+            cpu_device: true,
+            driver: String::new(),
+            api_version: String::new(),
+            max_storage_buffer_range: storage_bytes,
+            max_texel_buffer_elements: texels,
+            max_memory_allocation_size: storage_bytes,
+            max_workgroup_invocations: 256,
+            max_workgroup_count: [65535; 3],
+            max_push_constants_size: 128,
+            subgroup_size: 8,
+            subgroup_arithmetic: true,
+            timestamp_period_ns: 1.0,
+            non_coherent_atom_size: 64,
+            memory_types: Vec::new(),
+            unsupported: None,
+        }
+    }
+
+    fn settings(side: u32, estimator: Estimator, splat: Splat) -> Settings {
+        Settings {
+            size: ImageSize::square(side),
+            estimator,
+            splat,
+            ..Settings::default()
+        }
+    }
+
+    #[test]
+    fn the_image_must_fit_each_texel_view_too() {
+        // Bytes to spare: only the texel views limit the image.
+        let info = device(1 << 40, 64 * 64);
+        let fits = |s: &Settings| s.check_image_fits(&info, 1 << 40);
+        // Without light tracing a pixel is one texel of sums...
+        assert!(fits(&settings(64, Estimator::Pppm, Splat::Off)).is_ok());
+        let err = fits(&settings(65, Estimator::Pppm, Splat::Off))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("1 texel(s) a pixel of sums"), "{err}");
+        // ...with it, the largest of its records' texels (4).
+        assert!(fits(&settings(32, Estimator::Sppm, Splat::Direct)).is_ok());
+        let err = fits(&settings(33, Estimator::Sppm, Splat::Direct))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("4 texel(s) a pixel of light-tracing sums"),
+            "{err}"
+        );
+        assert!(err.contains("or --splat off"), "{err}");
+    }
+
+    #[test]
+    fn the_image_must_fit_one_storage_buffer() {
+        let info = device(16 * 100, 1 << 30);
+        let err = settings(11, Estimator::Pppm, Splat::Off)
+            .check_image_fits(&info, 16 * 100)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("16 bytes a pixel of counts"), "{err}");
+        assert!(settings(10, Estimator::Pppm, Splat::Off)
+            .check_image_fits(&info, 16 * 100)
+            .is_ok());
+    }
 }
