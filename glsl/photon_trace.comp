@@ -79,14 +79,16 @@ uint light_of(uint index) {
     return j;
 }
 
-void main() {
-    load_scene_arrays();
-    uvec2 id = gl_GlobalInvocationID.xy;
-    uint side = params.map_side;
-    if (id.x >= side || id.y >= side) {
-        return;
-    }
-    uint index = id.y * side + id.x;
+// How a photon's path ended: its fate and what the map keeps of it.
+struct PhotonEnd {
+    uint flags;
+    vec3 position;
+    vec3 direction;
+    vec3 power;
+};
+
+// Photon `index` from its light to its end.
+PhotonEnd trace_photon(uint index) {
     uint rng = rng_init(params.seed, index);
 
     uint j = light_of(index);
@@ -103,8 +105,7 @@ void main() {
             dir = aimed_direction(light, u, rng);
             float cos_theta = dot(dir, light.normal);
             if (cos_theta <= 0.0) {
-                finish(index, PHOTON_ESCAPED, origin, dir, power);  // behind a one-sided light
-                return;
+                return PhotonEnd(PHOTON_ESCAPED, origin, dir, power);  // behind a one-sided light
             }
             power *= cos_theta;
         } else {
@@ -123,8 +124,7 @@ void main() {
             SkySample s = sky_map_sample(light.map_texel, u);
             toward = s.direction;
             if (s.pdf <= 0.0) {
-                finish(index, PHOTON_ESCAPED, light.position, -toward, vec3(0.0));  // a pole
-                return;
+                return PhotonEnd(PHOTON_ESCAPED, light.position, -toward, vec3(0.0));  // a pole
             }
             power *= s.radiance / s.pdf;
         } else {
@@ -159,8 +159,7 @@ void main() {
     for (uint bounce = 0u; bounce < params.max_bounces; ++bounce) {
         Hit hit = intersect_scene(origin, dir, INF);
         if (hit.material == HIT_NONE) {
-            finish(index, PHOTON_ESCAPED, origin, dir, power);
-            return;
+            return PhotonEnd(PHOTON_ESCAPED, origin, dir, power);
         }
         uint kind = material_kind(hit.material);
         if (is_material(MATERIAL_DIELECTRIC, kind)) {
@@ -191,8 +190,20 @@ void main() {
         // Diffuse: a caustic photon is stored; direct light is pass 2's job
         // unless the map is asked to hold it too.
         bool store = specular || params.store_direct != 0u;
-        finish(index, store ? PHOTON_STORED : PHOTON_DIRECT, hit.position, dir, power);
+        return PhotonEnd(store ? PHOTON_STORED : PHOTON_DIRECT, hit.position, dir, power);
+    }
+    return PhotonEnd(PHOTON_EXHAUSTED, origin, dir, power);
+}
+
+void main() {
+    load_scene_arrays();
+    uvec2 id = gl_GlobalInvocationID.xy;
+    uint side = params.map_side;
+    if (id.x >= side || id.y >= side) {
         return;
     }
-    finish(index, PHOTON_EXHAUSTED, origin, dir, power);
+    uint index = id.y * side + id.x;
+    // One call site of finish: on a SIMD device each is its own copy.
+    PhotonEnd end = trace_photon(index);
+    finish(index, end.flags, end.position, end.direction, end.power);
 }
