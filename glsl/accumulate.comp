@@ -12,10 +12,11 @@
 
 layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
 
-// Per-pixel records are read and written as texels (uniform and storage
-// texel buffers): one vector access a record, where a storage-buffer access
-// loops over the SIMD lanes a member at a time on lavapipe. The radiance
-// sum is a vec4's bits.
+// The pass's counts and the sums over passes are read and written as
+// texels (uniform and storage texel buffers): one vector access a record,
+// where a storage-buffer access loops over the SIMD lanes a member at a
+// time on lavapipe. The radiance sum is a vec4's bits; of the statistics
+// only the radius is read, one member.
 layout(binding = 0, rgba32f) uniform readonly image2D pass_image;
 layout(binding = 1) uniform usamplerBuffer pass_count_texels;
 layout(binding = 2, rgba32ui) uniform uimageBuffer radiance_sum_texels;

@@ -9,8 +9,9 @@
 
 #extension GL_EXT_control_flow_attributes : require
 
-// The map as texels (PHOTON_TEXELS uvec4 a photon, photon_texel), and the cell table as one uint a cell, read
-// through texel views of their buffers: on lavapipe a texel fetch is a
+// The map as texels (PHOTON_TEXELS uvec4 a photon, photon_texel), and the
+// cell table as one uint a cell, read through texel views of their
+// buffers: on lavapipe a texel fetch is a
 // vector gather, where a storage-buffer load at a divergent address loops
 // over the SIMD lanes once per member.
 layout(binding = BINDING_PHOTON_TEXELS) uniform usamplerBuffer photon_texels;

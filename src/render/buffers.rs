@@ -129,55 +129,29 @@ impl ImageBuffers {
             // Texel views here and below: glsl/accumulate.comp reads the
             // pass's counts and reads and writes the sums over passes as
             // texels.
-            gather_counts: Buffer::with_texel_view(
-                ctx,
-                "gather counts",
-                count_bytes,
-                STORAGE | SRC | DST,
-                TexelFormat::Rgba32Uint,
-            )?,
+            gather_counts: device_texels(ctx, "gather counts", count_bytes, STORAGE | SRC | DST)?,
             gather_counts_readback: readback(ctx, "gather counts readback", count_bytes)?,
-            radiance_sum: Buffer::with_texel_view(
-                ctx,
-                "radiance sum",
-                image_bytes,
-                STORAGE | SRC | DST,
-                TexelFormat::Rgba32Uint,
-            )?,
-            count_sum: Buffer::with_texel_view(
-                ctx,
-                "gather count sum",
-                count_bytes,
-                STORAGE | SRC | DST,
-                TexelFormat::Rgba32Uint,
-            )?,
+            radiance_sum: device_texels(ctx, "radiance sum", image_bytes, STORAGE | SRC | DST)?,
+            count_sum: device_texels(ctx, "gather count sum", count_bytes, STORAGE | SRC | DST)?,
             largest_radius: device(ctx, "largest radius", 4, STORAGE | SRC | DST)?,
             largest_radius_readback: readback(ctx, "largest radius readback", 4)?,
             // A texel view: glsl/splat.comp and accumulate.comp read the
             // targets as texels.
             // TRANSFER_SRC here and below: tests copy them out.
-            splat_targets: Buffer::with_texel_view(
+            splat_targets: device_texels(
                 ctx,
                 "splat targets",
                 splat_records * std::mem::size_of::<SplatTarget>() as u64,
                 STORAGE | SRC,
-                TexelFormat::Rgba32Uint,
             )?,
             // A texel view: glsl/accumulate.comp reads the pass's sums as texels.
-            splat_pass: Buffer::with_texel_view(
+            splat_pass: device_texels(
                 ctx,
                 "splat pass sums",
                 splat_records * SPLAT_WORDS as u64 * 4,
                 STORAGE | SRC | DST,
-                TexelFormat::Rgba32Uint,
             )?,
-            splat_sums: Buffer::with_texel_view(
-                ctx,
-                "splat sums",
-                splat_sum_bytes,
-                STORAGE | SRC | DST,
-                TexelFormat::Rgba32Uint,
-            )?,
+            splat_sums: device_texels(ctx, "splat sums", splat_sum_bytes, STORAGE | SRC | DST)?,
             splat_sums_readback: readback(ctx, "splat sums readback", splat_sum_bytes)?,
             splat_weights: device(ctx, "splat weights", splat_records * 8, STORAGE)?,
         })
@@ -191,6 +165,18 @@ fn device(ctx: &Arc<Context>, name: &str, bytes: u64, usage: BufferUsage) -> Res
         bytes,
         usage,
         MemoryKind::DeviceLocal,
+    )?)
+}
+
+/// A device-local buffer of per-pixel records with a texel view of whole
+/// vectors (`Buffer::with_texel_view`).
+fn device_texels(ctx: &Arc<Context>, name: &str, bytes: u64, usage: BufferUsage) -> Result<Buffer> {
+    Ok(Buffer::with_texel_view(
+        ctx,
+        name,
+        bytes,
+        usage,
+        TexelFormat::Rgba32Uint,
     )?)
 }
 
