@@ -26,14 +26,19 @@ vec3 uniform_sphere(float u, float v) {
 }
 
 
-// Aimed emission: a direction uniform over the light's marked cells, the
-// cell picked by u.x and placed in it by a random z and by u.y.
-vec3 aimed_direction(Light light, vec2 u, inout uint rng) {
-    uint k = min(uint(u.x * float(light.emit_cell_count)), light.emit_cell_count - 1u);
+// Aimed emission: a direction uniform over the light's marked cells. u.x
+// picks the cell and its fraction within the cell's share places the
+// direction in z, u.y in phi: the cell's photons keep the 2-D net's
+// stratification (a random z would leave only phi stratified, and a
+// gather disc's count as noisy as independent photons').
+vec3 aimed_direction(Light light, vec2 u) {
+    float t = u.x * float(light.emit_cell_count);
+    uint k = min(uint(t), light.emit_cell_count - 1u);
+    float within = min(t - float(k), 0.99999994);
     uint cell = emit_cells[light.emit_cell_offset + k];
     uint iz = cell / EMIT_PHI_CELLS;
     uint iphi = cell % EMIT_PHI_CELLS;
-    float z = 1.0 - 2.0 * (float(iz) + rng_next(rng)) / float(EMIT_Z_CELLS);
+    float z = 1.0 - 2.0 * (float(iz) + within) / float(EMIT_Z_CELLS);
     float phi = 2.0 * PI * (float(iphi) + u.y) / float(EMIT_PHI_CELLS);
     float r = sqrt(max(0.0, 1.0 - z * z));
     return vec3(r * cos(phi), r * sin(phi), z);
@@ -102,7 +107,7 @@ PhotonEnd trace_photon(uint index) {
         origin = light.position + (at.x - 0.5) * light.edge_u + (at.y - 0.5) * light.edge_v;
         vec2 u = emission_pair(light, j, index, 0u);
         if (aimed) {
-            dir = aimed_direction(light, u, rng);
+            dir = aimed_direction(light, u);
             float cos_theta = dot(dir, light.normal);
             if (cos_theta <= 0.0) {
                 return PhotonEnd(PHOTON_ESCAPED, origin, dir, power);  // behind a one-sided light
@@ -151,7 +156,7 @@ PhotonEnd trace_photon(uint index) {
     } else {
         origin = light.position;
         vec2 u = emission_pair(light, j, index, 0u);
-        dir = aimed ? aimed_direction(light, u, rng) : uniform_sphere(u.x, u.y);
+        dir = aimed ? aimed_direction(light, u) : uniform_sphere(u.x, u.y);
     }
 
     bool specular = false;

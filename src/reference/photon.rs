@@ -24,18 +24,15 @@ pub(super) fn uniform_sphere(u: f32, v: f32) -> Vec3 {
 }
 
 /// `aimed_direction` in glsl/photon_trace.comp.
-pub(super) fn aimed_direction(
-    light: &GpuLight,
-    emit_cells: &[u32],
-    u: Vec2,
-    rng: &mut Rng,
-) -> Vec3 {
+pub(super) fn aimed_direction(light: &GpuLight, emit_cells: &[u32], u: Vec2) -> Vec3 {
     use crate::scene::emission::{PHI_CELLS, Z_CELLS};
     let count = light.emit_cell_count;
-    let k = ((u.x * count as f32) as u32).min(count - 1);
+    let t = u.x * count as f32;
+    let k = (t as u32).min(count - 1);
+    let within = (t - k as f32).min(0.999_999_94);
     let cell = emit_cells[(light.emit_cell_offset + k) as usize];
     let (iz, iphi) = (cell / PHI_CELLS, cell % PHI_CELLS);
-    let z = 1.0 - 2.0 * (iz as f32 + rng.next_f32()) / Z_CELLS as f32;
+    let z = 1.0 - 2.0 * (iz as f32 + within) / Z_CELLS as f32;
     let phi = 2.0 * PI * (iphi as f32 + u.y) / PHI_CELLS as f32;
     let r = (1.0 - z * z).max(0.0).sqrt();
     Vec3::new(r * phi.cos(), r * phi.sin(), z)
@@ -90,7 +87,7 @@ pub fn trace_photon_through(
             v3(light.position) + (at.x - 0.5) * v3(light.edge_u) + (at.y - 0.5) * v3(light.edge_v);
         let u = emission_pair(light, j as u32, index, params.seed, 0);
         if aimed {
-            let dir = aimed_direction(light, emit_cells, u, &mut rng);
+            let dir = aimed_direction(light, emit_cells, u);
             let cos_theta = dir.dot(v3(light.normal));
             if cos_theta <= 0.0 {
                 return Photon {
@@ -146,7 +143,7 @@ pub fn trace_photon_through(
     } else {
         let u = emission_pair(light, j as u32, index, params.seed, 0);
         let dir = if aimed {
-            aimed_direction(light, emit_cells, u, &mut rng)
+            aimed_direction(light, emit_cells, u)
         } else {
             uniform_sphere(u.x, u.y)
         };
@@ -226,4 +223,43 @@ pub fn trace_photon_map_through(
     (0..count)
         .map(|i| trace_photon_through(tracer, scene, params, emit_cells, i))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::emission::{PHI_CELLS, Z_CELLS};
+    use crate::scene::{LightChoice, Scene};
+
+    /// Aimed emission keeps the net's stratification inside each cell: the
+    /// photons of a cell fall evenly into its four quarters (halves in z
+    /// and in φ), far more evenly than independent photons would
+    /// (variance / mean 3/4 for a quarter's count).
+    #[test]
+    fn aimed_directions_are_stratified_within_their_cells() {
+        let scene = Scene::pool(LightChoice::Point);
+        let photons = 1u32 << 18;
+        let mut gpu = GpuScene::new(&scene, 0.0, 1.0, photons).unwrap();
+        let table = gpu.aim_emission(&scene);
+        let light = gpu.lights()[0];
+        assert!(light.emit_cell_count > 0 && light.photon_end == photons);
+        let mut quarters = std::collections::HashMap::<(u32, u32), [u32; 4]>::new();
+        for index in 0..photons {
+            let u = emission_pair(&light, 0, index, 7, 0);
+            let d = aimed_direction(&light, &table, u);
+            let z = (1.0 - d.z) * 0.5 * Z_CELLS as f32;
+            let phi = d.y.atan2(d.x).rem_euclid(2.0 * PI) / (2.0 * PI) * PHI_CELLS as f32;
+            let quarter = (z.fract() >= 0.5) as usize + 2 * (phi.fract() >= 0.5) as usize;
+            quarters.entry((z as u32, phi as u32)).or_default()[quarter] += 1;
+        }
+        let counts: Vec<f64> = quarters.values().flatten().map(|&c| c as f64).collect();
+        let mean = counts.iter().sum::<f64>() / counts.len() as f64;
+        let variance = counts.iter().map(|c| (c - mean).powi(2)).sum::<f64>() / counts.len() as f64;
+        assert!(mean > 8.0, "{mean} photons a quarter");
+        assert!(
+            variance / mean < 0.25,
+            "variance / mean {}",
+            variance / mean
+        );
+    }
 }
