@@ -56,7 +56,8 @@ GatherResult gather_result_at(usamplerBuffer texels, uint i) {
     uvec4 a = texelFetch(texels, int(3u * i));
     uvec4 b = texelFetch(texels, int(3u * i + 1u));
     uvec4 c = texelFetch(texels, int(3u * i + 2u));
-    return GatherResult(texel_xyz(a), a.w, b.x, b.y, uintBitsToFloat(b.z), b.w, texel_xyz(c), c.w);
+    return GatherResult(texel_xyz(a), a.w, b.x, b.y, uintBitsToFloat(b.z), uintBitsToFloat(b.w),
+                        texel_xyz(c), c.w);
 }
 
 // lavapipe (llvmpipe) ends every loop of an invocation once its loops have

@@ -34,7 +34,7 @@ vec3 shade_sppm(uint index, vec3 value) {
     // gathers the primary hit (box kernel; the cone's weights need the
     // radius first, so it scans again); its other hits gather within it.
     bool fresh = r == 0.0 && diffuse_count > 0u;
-    FirstGather first = FirstGather(0.0, vec3(0.0), 0u);
+    FirstGather first = FirstGather(0.0, vec3(0.0), 0u, 0.0);
     if (fresh) {
         DiffuseHit d = diffuse_hit(primary);
         first = first_scan(d.position, d.normal);
@@ -42,23 +42,25 @@ vec3 shade_sppm(uint index, vec3 value) {
     }
     uint take = fresh ? GATHER_HALF : ALL_PHOTONS;
     vec3 flux = vec3(0.0);
-    uint found = 0u;
+    float found = 0.0;
     for (uint i = 0u; i < diffuse_count; ++i) {
         DiffuseHit d = diffuse_hit(i);
         vec3 power;
-        uint count;
+        // The photons the statistics count for this hit (first_scan's for
+        // the first visible point).
+        float photons;
         if (fresh && i == primary && KERNEL == KERNEL_BOX) {
             power = first.power;
-            count = first.found;
-            contributing += count;
+            contributing += first.found;
+            photons = first.photons;
         } else {
             uint before = contributing;
             power = photon_power_within(d.position, d.normal, r, take);
-            count = contributing - before;
+            photons = float(contributing - before);
         }
         flux += photon_weight(d.weight) * power;
         if (i == primary) {
-            found = count;
+            found = photons;
         }
         vec3 direct = vec3(0.0);
         if (DIRECT_FROM_PHOTONS == 0u) {
@@ -66,7 +68,7 @@ vec3 shade_sppm(uint index, vec3 value) {
         }
         value += hit_radiance(d.weight, direct);
     }
-    pixel_stats[index] = sppm_update(s, r, flux * kernel_norm(), float(found));
+    pixel_stats[index] = sppm_update(s, r, flux * kernel_norm(), found);
     return value;
 }
 

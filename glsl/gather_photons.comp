@@ -43,6 +43,7 @@ void main() {
         float r = sppm_before(pixel_stats[hit.pixel]).radius;
         uint take = ALL_PHOTONS;
         vec3 power = vec3(0.0);
+        float photons = 0.0;
         bool gathered = false;
         if (r == 0.0) {
             take = GATHER_HALF;
@@ -56,16 +57,19 @@ void main() {
             } else if (KERNEL == KERNEL_BOX) {
                 power = first.power;
                 contributing += first.found;
+                photons = first.photons;
                 gathered = true;
             }
         }
         if (!gathered) {
+            uint before = contributing;
             power = photon_power_within(hit.position, hit.normal, r, take);
+            photons = float(contributing - before);
         }
         vec3 flux = photon_weight(hit.weight) * power;
         cut_short |= loop_limit_reached(params.loop_probe);
         gather_results[i] = GatherResult(hit_radiance(hit.weight, direct), visited, contributing,
-                                         cut_short, r, 0u, flux, 0u);
+                                         cut_short, r, photons, flux, 0u);
         return;
     }
     vec3 irradiance = gather_photons(hit.position, hit.normal);
@@ -74,5 +78,5 @@ void main() {
         irradiance = direct + irradiance;
     }
     gather_results[i] = GatherResult(hit_radiance(hit.weight, irradiance), visited, contributing,
-                                     cut_short, 0.0, 0u, vec3(0.0), 0u);
+                                     cut_short, 0.0, 0.0, vec3(0.0), 0u);
 }

@@ -45,7 +45,7 @@ void main() {
         if (path.hit_count > 0u) {
             GatherResult primary = gather_result_at(gather_results, path.first_hit + path.primary_hit);
             r = primary.radius;
-            found = float(primary.contributing);
+            found = primary.photons;
         }
         pixel_stats[index] = sppm_update(s, r, flux * kernel_norm(), found);
     }

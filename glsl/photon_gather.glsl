@@ -197,13 +197,21 @@ vec3 gather_photons(vec3 p, vec3 n) {
 #define RADIUS_HALF 0u
 #define GATHER_HALF 1u
 
-// What SPPM's first scan at a visible point finds: the first radius (from
-// RADIUS_HALF) and, within it, GATHER_HALF's box-kernel power (counted
-// twice, for the half it stands for) and its photons.
+// What SPPM's first scan at a visible point finds (src/render/sppm.rs
+// `first_gather`, its twin): the pixel's first radius, picked from
+// RADIUS_HALF; the pass's box-kernel power, each half's gathered within
+// the radius the other half picked (GATHER_HALF's within the pixel's,
+// RADIUS_HALF's within GATHER_HALF's own pick, scaled to the pixel's disc);
+// the photons within those radii (the gather counts); and the photons the
+// statistics count for it, the two halves' mean (RADIUS_HALF's scaled to
+// the pixel's disc too): one half's worth, so that the radii shrink after
+// the first pass as when it gathered one half (counting both slows the
+// shrink, and views the gather alone carries lose by it).
 struct FirstGather {
     float radius;
     vec3 power;
     uint found;
+    float photons;
 };
 
 // How many of first_scan's balls (squared radii eps2 2^-j, j <
@@ -230,11 +238,10 @@ int balls_holding(float d2, float eps2) {
 // a half, not ten: on lavapipe's SIMD that is most of the scan's cost.
 #define FIRST_CHUNK (15u * SCAN_CHUNK)
 
-// Files photon i under the innermost of first_scan's balls it lies in (its
-// ring, counted in 8-bit fields): RADIUS_HALF's by number, GATHER_HALF's by
-// number and, in every ball that holds it, by power.
+// first_scan's first walk: files photon i under the innermost of its balls
+// it lies in (its ring), each half's by number, in 8-bit fields.
 void first_visit(uint i, vec3 p, vec3 n, float eps2, inout uvec3 radius_bins,
-                 inout uvec3 gather_bins, inout vec3 power[SPPM_RADIUS_STEPS]) {
+                 inout uvec3 gather_bins) {
     Photon ph = photon(i);
     vec3 d = ph.position - p;
     float d2 = dot(d, d);
@@ -247,8 +254,29 @@ void first_visit(uint i, vec3 p, vec3 n, float eps2, inout uvec3 radius_bins,
             radius_bins += add;
         } else {
             gather_bins += add;
-            [[unroll]] for (int j = 0; j < int(SPPM_RADIUS_STEPS); ++j) {
-                power[j] += bin >= j ? ph.power : vec3(0.0);
+        }
+    }
+    visited += 1u;
+}
+
+// first_scan's second walk: photon i's power and number, if it lies in the
+// ball its half is gathered within (squared radii: RADIUS_HALF's within
+// `radius_ball2`, GATHER_HALF's within `gather_ball2`).
+void cross_visit(uint i, vec3 p, vec3 n, float radius_ball2, float gather_ball2,
+                 inout vec3 radius_power, inout uint radius_count, inout vec3 gather_power,
+                 inout uint gather_count) {
+    Photon ph = photon(i);
+    vec3 d = ph.position - p;
+    float d2 = dot(d, d);
+    if (ph.flags == PHOTON_STORED && arrives_against(ph.direction, n)) {
+        bool radius_half = photon_half(ph) == RADIUS_HALF;
+        if (d2 < (radius_half ? radius_ball2 : gather_ball2)) {
+            if (radius_half) {
+                radius_power += ph.power;
+                radius_count += 1u;
+            } else {
+                gather_power += ph.power;
+                gather_count += 1u;
             }
         }
     }
@@ -276,19 +304,20 @@ void flush_rings(inout uvec3 radius_bins, inout uvec3 gather_bins,
 // density is flat; the first ring whose count differs from its ball's by
 // more than SPPM_RADIUS_KAPPA standard deviations stops the growth, and that
 // ball is the radius (eps if none does). A caustic line or cusp stops it;
-// flat light lets it grow. GATHER_HALF's photons in the chosen ball are the
-// pass's gather, independent of the choice (the caller counts them as
-// contributing).
+// flat light lets it grow. The other half's photons in the chosen ball are
+// a gather independent of the choice; the same rule over GATHER_HALF's
+// counts picks a ball for RADIUS_HALF's photons, so that the pass gathers
+// the whole map and every photon by a radius its own half did not pick
+// (a radius picked by the photons it counts leans toward them). The
+// caller counts `found` as contributing.
 FirstGather first_scan(vec3 p, vec3 n) {
     float eps = params.gather_radius;
     float eps2 = eps * eps;
     uint within[SPPM_RADIUS_STEPS];
     uint found[SPPM_RADIUS_STEPS];
-    vec3 power[SPPM_RADIUS_STEPS];
     [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
         within[j] = 0u;
         found[j] = 0u;
-        power[j] = vec3(0.0);
     }
     uvec3 radius_bins = uvec3(0u);
     uvec3 gather_bins = uvec3(0u);
@@ -302,7 +331,7 @@ FirstGather first_scan(vec3 p, vec3 n) {
         while (more) {
             uint end = min(range.y, range.x + (FIRST_CHUNK - pending));
             for (uint i = range.x; i < end; ++i) {
-                first_visit(i, p, n, eps2, radius_bins, gather_bins, power);
+                first_visit(i, p, n, eps2, radius_bins, gather_bins);
             }
             pending += end - range.x;
             range.x = end;
@@ -321,11 +350,11 @@ FirstGather first_scan(vec3 p, vec3 n) {
             uint i = start;
             for (; i + SCAN_CHUNK <= end; i += SCAN_CHUNK) {
                 [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
-                    first_visit(i + k, p, n, eps2, radius_bins, gather_bins, power);
+                    first_visit(i + k, p, n, eps2, radius_bins, gather_bins);
                 }
             }
             for (; i < end; ++i) {
-                first_visit(i, p, n, eps2, radius_bins, gather_bins, power);
+                first_visit(i, p, n, eps2, radius_bins, gather_bins);
             }
             flush_rings(radius_bins, gather_bins, within, found);
         }
@@ -335,23 +364,61 @@ FirstGather first_scan(vec3 p, vec3 n) {
         within[j] += within[j + 1];
         found[j] += found[j + 1];
     }
+    // The ball each half's counts pick: `stop` from RADIUS_HALF's (the
+    // pixel's radius), `other` from GATHER_HALF's.
     uint stop = 0u;
+    uint other = 0u;
     [[unroll]] for (uint j = SPPM_RADIUS_STEPS - 1u; j > 0u; --j) {
         float ball = float(within[j]);
         float ring = float(within[j - 1u]) - ball;
         if (stop == 0u && abs(ring - ball) > SPPM_RADIUS_KAPPA * sqrt(ring + ball + 1.0)) {
             stop = j;
         }
-    }
-    float ball2 = eps2 * exp2(-float(stop));
-    FirstGather first = FirstGather(sqrt(ball2), vec3(0.0), 0u);
-    [[unroll]] for (uint j = 0u; j < SPPM_RADIUS_STEPS; ++j) {
-        if (j == stop) {
-            first.power = 2.0 * power[j];
-            first.found = found[j];
+        float other_ball = float(found[j]);
+        float other_ring = float(found[j - 1u]) - other_ball;
+        if (other == 0u
+            && abs(other_ring - other_ball)
+                   > SPPM_RADIUS_KAPPA * sqrt(other_ring + other_ball + 1.0)) {
+            other = j;
         }
     }
-    return first;
+    // The second walk, over the larger of the two balls: GATHER_HALF's
+    // photons within the pixel's ball, RADIUS_HALF's within the other.
+    float gather_ball2 = eps2 * exp2(-float(stop));
+    float radius_ball2 = eps2 * exp2(-float(other));
+    float reach = sqrt(max(gather_ball2, radius_ball2));
+    vec3 radius_power = vec3(0.0);
+    vec3 gather_power = vec3(0.0);
+    uint radius_count = 0u;
+    uint gather_count = 0u;
+    if (GATHER_MODE == GATHER_GRID) {
+        GridRows rows = grid_rows(p, reach);
+        uvec2 range;
+        while (next_row_range(rows, p, range)) {
+            for (uint i = range.x; i < range.y; ++i) {
+                cross_visit(i, p, n, radius_ball2, gather_ball2, radius_power, radius_count,
+                            gather_power, gather_count);
+            }
+        }
+    } else {
+        uvec2 range = slab_range(p, reach);
+        uint i = range.x;
+        for (; i + SCAN_CHUNK <= range.y; i += SCAN_CHUNK) {
+            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
+                cross_visit(i + k, p, n, radius_ball2, gather_ball2, radius_power, radius_count,
+                            gather_power, gather_count);
+            }
+        }
+        for (; i < range.y; ++i) {
+            cross_visit(i, p, n, radius_ball2, gather_ball2, radius_power, radius_count,
+                        gather_power, gather_count);
+        }
+    }
+    // The pixel's disc over the other ball's (ball j's area is eps2 2^-j).
+    float scale = exp2(float(other) - float(stop));
+    return FirstGather(sqrt(gather_ball2), gather_power + scale * radius_power,
+                       gather_count + radius_count,
+                       0.5 * (float(gather_count) + scale * float(radius_count)));
 }
 
 #endif

@@ -712,7 +712,9 @@ shared_structs! {
         pub loop_limit: u32,
         /// SPPM: the radius it gathered with (its pixel's)
         pub radius: f32,
-        pub _pad0: u32,
+        /// SPPM: the photons the pixel's statistics count for it (its
+        /// visible point's; see `render::sppm::first_gather` for the first pass)
+        pub photons: f32,
         /// SPPM: the photons' share, kernel-weighted power times the path's
         /// weight, apart from `radiance` (which is then the rest)
         pub photon_flux: [f32; 3],

@@ -29,7 +29,8 @@ fn sppm_is_the_default_and_the_papers_settings_keep_one_radius() {
 fn the_first_pass_matches_its_cpu_twin() {
     // pool-floor seen from above the floor: each pixel centre's floor point
     // (pass 0 samples the centres), its first radius from one half of the
-    // pass's photons, the flux and count from the other, then the update.
+    // pass's photons, each half gathered within the radius the other picks
+    // (`sppm::first_gather`), then the update.
     let scene = exact_scene("pool-floor");
     let settings = irradiance_settings(48, 128);
     validated(|ctx| {
@@ -69,18 +70,17 @@ fn the_first_pass_matches_its_cpu_twin() {
                     p.half() == half && d.dot(d) < r * r && p.arrives_against(n)
                 })
             };
-            let distances: Vec<f32> = near(0, eps)
-                .map(|p| (Vec3::from(p.position) - hit.position).length_squared())
-                .collect();
-            let r = sppm::first_radius(&distances, eps);
-            let mut flux = [0.0f32; 3];
-            let mut found = 0.0;
-            for p in near(1, r) {
-                for (f, power) in flux.iter_mut().zip(p.power) {
-                    *f += 2.0 * power;
-                }
-                found += 1.0;
-            }
+            let half = |h: u32| -> Vec<(f32, [f32; 3])> {
+                near(h, eps)
+                    .map(|p| {
+                        (
+                            (Vec3::from(p.position) - hit.position).length_squared(),
+                            p.power,
+                        )
+                    })
+                    .collect()
+            };
+            let (r, flux, found) = sppm::first_gather(&half(0), &half(1), eps);
             let want = sppm::update(PixelStatistics::default(), r, flux, found, settings.alpha);
             let got = device[i as usize];
             compared += 1;

@@ -1,7 +1,7 @@
 //! Stochastic progressive photon mapping (Hachisuka & Jensen 2009) on the
 //! host: the twin of glsl/sppm.glsl's update and of glsl/photon_gather.glsl's
-//! first radius (tests hold the device to them), and each pixel's photon
-//! share of the image, τ / (passes π R²).
+//! first radius and first gather (tests hold the device to them), and each
+//! pixel's photon share of the image, τ / (passes π R²).
 //!
 //! Each pixel keeps N (photons, fractional), R (radius) and τ (flux found
 //! within R, rescaled to it) across passes. A pass finds M photons within R
@@ -51,20 +51,71 @@ pub fn update(
 /// ball would blur it, and a dim pixel beside a bright line would count the
 /// line); flat light lets it grow to eps, with least noise.
 pub fn first_radius(distances_squared: &[f32], eps: f32) -> f32 {
-    let eps2 = eps * eps;
+    ball_radius(first_ball(distances_squared, eps), eps)
+}
+
+/// The index j of `first_radius`'s ball, r_j = eps·2^(-j/2).
+fn first_ball(distances_squared: &[f32], eps: f32) -> u32 {
     let within = |j: u32| {
-        let ball2 = eps2 * (-(j as f32)).exp2();
+        let ball2 = eps * eps * (-(j as f32)).exp2();
         distances_squared.iter().filter(|&&d2| d2 < ball2).count() as f32
     };
-    let stop = (1..SPPM_RADIUS_STEPS)
+    (1..SPPM_RADIUS_STEPS)
         .rev()
         .find(|&j| {
             let ball = within(j);
             let ring = within(j - 1) - ball;
             (ring - ball).abs() > SPPM_RADIUS_KAPPA * (ring + ball + 1.0).sqrt()
         })
-        .unwrap_or(0);
-    (eps2 * (-(stop as f32)).exp2()).sqrt()
+        .unwrap_or(0)
+}
+
+fn ball_radius(j: u32, eps: f32) -> f32 {
+    (eps * eps * (-(j as f32)).exp2()).sqrt()
+}
+
+/// What SPPM's first pass gathers at a visible point (`first_scan`): the
+/// pixel's radius is `first_radius` over one half of the map's photons
+/// (`radius_half`); the other half's (`gather_half`) power within it, and
+/// the first half's within the ball the other half's photons pick, scaled
+/// to the pixel's disc (by the ratio of the two balls' areas). Every photon
+/// is gathered by a radius its own half did not pick, which would lean
+/// toward it, and the pass uses the whole map. Each slice holds one half's
+/// photons within eps as (squared distance, power). Returns the radius, the
+/// flux and the photons the statistics count (`update`'s `found`): the two
+/// halves' mean, one half's worth, so that the radii shrink after the first
+/// pass as when it gathered one half (counting both slowed the shrink, and
+/// the view through the water, which the gather alone carries, lost at
+/// every later pass).
+pub fn first_gather(
+    radius_half: &[(f32, [f32; 3])],
+    gather_half: &[(f32, [f32; 3])],
+    eps: f32,
+) -> (f32, [f32; 3], f32) {
+    let distances = |half: &[(f32, [f32; 3])]| half.iter().map(|p| p.0).collect::<Vec<_>>();
+    let stop = first_ball(&distances(radius_half), eps);
+    let other = first_ball(&distances(gather_half), eps);
+    // Ball j's area is π eps² 2^-j.
+    let scale = (other as f32 - stop as f32).exp2();
+    let within = |half: &[(f32, [f32; 3])], j: u32| {
+        let ball2 = eps * eps * (-(j as f32)).exp2();
+        let mut sum = ([0.0f32; 3], 0.0f32);
+        for (d2, power) in half {
+            if *d2 < ball2 {
+                (0..3).for_each(|c| sum.0[c] += power[c]);
+                sum.1 += 1.0;
+            }
+        }
+        sum
+    };
+    let (gathered, found) = within(gather_half, stop);
+    let (crossed, crossed_found) = within(radius_half, other);
+    let flux = [0, 1, 2].map(|c| gathered[c] + scale * crossed[c]);
+    (
+        ball_radius(stop, eps),
+        flux,
+        0.5 * (found + scale * crossed_found),
+    )
 }
 
 /// The photons' share of a pixel's value after `passes` passes (0 while it
