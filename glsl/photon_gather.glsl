@@ -155,31 +155,42 @@ bool next_row_range(inout GridRows rows, vec3 p, out uvec2 range) {
     return true;
 }
 
+// Runs VISIT(slot) for every slot of the map that can hold a photon
+// within r of p: in each row of cells the ball spans, the chord's range
+// (grid gather), or the sorted range of its slab (the whole map for the
+// naive gather) SCAN_CHUNK slots an unrolled iteration. GLSL has no
+// closures, so the walk is a macro: photon_power_within and first_scan's
+// second walk share it.
+#define FOR_EACH_SLOT_WITHIN(p, r, VISIT)                                          \
+    if (GATHER_MODE == GATHER_GRID) {                                              \
+        GridRows walk_rows = grid_rows(p, r);                                      \
+        uvec2 walk_range;                                                          \
+        while (next_row_range(walk_rows, p, walk_range)) {                         \
+            for (uint walk_slot = walk_range.x; walk_slot < walk_range.y; ++walk_slot) { \
+                VISIT(walk_slot);                                                  \
+            }                                                                      \
+        }                                                                          \
+    } else {                                                                       \
+        uvec2 walk_range = slab_range(p, r);                                       \
+        uint walk_slot = walk_range.x;                                             \
+        for (; walk_slot + SCAN_CHUNK <= walk_range.y; walk_slot += SCAN_CHUNK) {  \
+            [[unroll]] for (uint walk_k = 0u; walk_k < SCAN_CHUNK; ++walk_k) {     \
+                VISIT(walk_slot + walk_k);                                         \
+            }                                                                      \
+        }                                                                          \
+        for (; walk_slot < walk_range.y; ++walk_slot) {                            \
+            VISIT(walk_slot);                                                      \
+        }                                                                          \
+    }
+
 // The kernel-weighted power of the photons within r of p (the box kernel's
 // plain sum, or Jensen's cone K = 1 - d / r), unnormalised, over the map or
 // one half of it (`take`, whose photons then count twice).
 vec3 photon_power_within(vec3 p, vec3 n, float r, uint take) {
     vec3 sum = vec3(0.0);
-    if (GATHER_MODE == GATHER_GRID) {
-        GridRows rows = grid_rows(p, r);
-        uvec2 range;
-        while (next_row_range(rows, p, range)) {
-            for (uint i = range.x; i < range.y; ++i) {
-                visit(i, p, n, r, take, sum);
-            }
-        }
-    } else {
-        uvec2 range = slab_range(p, r);
-        uint i = range.x;
-        for (; i + SCAN_CHUNK <= range.y; i += SCAN_CHUNK) {
-            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
-                visit(i + k, p, n, r, take, sum);
-            }
-        }
-        for (; i < range.y; ++i) {
-            visit(i, p, n, r, take, sum);
-        }
-    }
+#define POWER_VISIT(slot) visit(slot, p, n, r, take, sum)
+    FOR_EACH_SLOT_WITHIN(p, r, POWER_VISIT)
+#undef POWER_VISIT
     return take == ALL_PHOTONS ? sum : 2.0 * sum;
 }
 
@@ -391,29 +402,11 @@ FirstGather first_scan(vec3 p, vec3 n) {
     vec3 gather_power = vec3(0.0);
     uint radius_count = 0u;
     uint gather_count = 0u;
-    if (GATHER_MODE == GATHER_GRID) {
-        GridRows rows = grid_rows(p, reach);
-        uvec2 range;
-        while (next_row_range(rows, p, range)) {
-            for (uint i = range.x; i < range.y; ++i) {
-                cross_visit(i, p, n, radius_ball2, gather_ball2, radius_power, radius_count,
-                            gather_power, gather_count);
-            }
-        }
-    } else {
-        uvec2 range = slab_range(p, reach);
-        uint i = range.x;
-        for (; i + SCAN_CHUNK <= range.y; i += SCAN_CHUNK) {
-            [[unroll]] for (uint k = 0u; k < SCAN_CHUNK; ++k) {
-                cross_visit(i + k, p, n, radius_ball2, gather_ball2, radius_power, radius_count,
-                            gather_power, gather_count);
-            }
-        }
-        for (; i < range.y; ++i) {
-            cross_visit(i, p, n, radius_ball2, gather_ball2, radius_power, radius_count,
-                        gather_power, gather_count);
-        }
-    }
+#define CROSS_VISIT(slot)                                                              \
+    cross_visit(slot, p, n, radius_ball2, gather_ball2, radius_power, radius_count, gather_power, \
+                gather_count)
+    FOR_EACH_SLOT_WITHIN(p, reach, CROSS_VISIT)
+#undef CROSS_VISIT
     // The pixel's disc over the other ball's (ball j's area is eps2 2^-j).
     float scale = exp2(float(other) - float(stop));
     return FirstGather(sqrt(gather_ball2), gather_power + scale * radius_power,

@@ -57,7 +57,7 @@ pub fn first_radius(distances_squared: &[f32], eps: f32) -> f32 {
 /// The index j of `first_radius`'s ball, r_j = eps·2^(-j/2).
 fn first_ball(distances_squared: &[f32], eps: f32) -> u32 {
     let within = |j: u32| {
-        let ball2 = eps * eps * (-(j as f32)).exp2();
+        let ball2 = ball_radius2(j, eps);
         distances_squared.iter().filter(|&&d2| d2 < ball2).count() as f32
     };
     (1..SPPM_RADIUS_STEPS)
@@ -70,8 +70,13 @@ fn first_ball(distances_squared: &[f32], eps: f32) -> u32 {
         .unwrap_or(0)
 }
 
+/// Ball j's squared radius, eps²·2^-j (exact: a power of two's scaling).
+fn ball_radius2(j: u32, eps: f32) -> f32 {
+    eps * eps * (-(j as f32)).exp2()
+}
+
 fn ball_radius(j: u32, eps: f32) -> f32 {
-    (eps * eps * (-(j as f32)).exp2()).sqrt()
+    ball_radius2(j, eps).sqrt()
 }
 
 /// What SPPM's first pass gathers at a visible point (`first_scan`): the
@@ -98,7 +103,7 @@ pub fn first_gather(
     // Ball j's area is π eps² 2^-j.
     let scale = (other as f32 - stop as f32).exp2();
     let within = |half: &[(f32, [f32; 3])], j: u32| {
-        let ball2 = eps * eps * (-(j as f32)).exp2();
+        let ball2 = ball_radius2(j, eps);
         let mut sum = ([0.0f32; 3], 0.0f32);
         for (d2, power) in half {
             if *d2 < ball2 {
