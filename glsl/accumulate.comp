@@ -5,9 +5,6 @@
 // radius the pass left, which the next pass's grid is made for; with light
 // tracing, the pass's binned photons into their sums.
 
-#extension GL_KHR_shader_subgroup_arithmetic : require
-#extension GL_KHR_shader_subgroup_basic : require
-
 #include "abi.glsl"
 
 layout(local_size_x = WORKGROUP_SIDE, local_size_y = WORKGROUP_SIDE) in;
@@ -52,6 +49,8 @@ void store_splat_sum(uint i, SplatSum s) {
 // first_pass: store instead of add (a one-pass sum is that pass, bit for bit).
 layout(push_constant) uniform Push { AccumulateParams params; };
 
+shared uint group_largest;
+
 // This pass's light-tracing estimate of one half of the map at a pixel:
 // its binned power (W, the 64-bit sums' value: low words, then high) times
 // the target's weight over the footprint it sees.
@@ -77,8 +76,11 @@ SplatSum pass_splat(uint i) {
 }
 
 void main() {
+    if (gl_LocalInvocationIndex == 0u) {
+        group_largest = 0u;
+    }
+    barrier();
     uvec2 pixel = gl_GlobalInvocationID.xy;
-    uint radius_bits = 0u;
     if (pixel.x < params.width && pixel.y < params.height) {
         uint i = pixel.y * params.width + pixel.x;
         vec4 value = imageLoad(pass_image, ivec2(pixel));
@@ -104,13 +106,14 @@ void main() {
             store_splat_sum(i, pass);
         }
         if (params.track_radius != 0u) {
-            radius_bits = floatBitsToUint(pixel_stats[i].radius);
+            atomicMax(group_largest, floatBitsToUint(pixel_stats[i].radius));
         }
     }
-    // One atomic a subgroup on the buffer, not one a pixel, with no shared
-    // memory or workgroup barrier.
-    uint largest = subgroupMax(radius_bits);
-    if (subgroupElect() && largest != 0u) {
-        atomicMax(largest_radius_bits, largest);
+    // One atomic a workgroup on the buffer, not one a pixel (shared memory,
+    // not subgroupMax: subgroup arithmetic is optional in Vulkan, and every
+    // render runs this kernel).
+    barrier();
+    if (gl_LocalInvocationIndex == 0u && group_largest != 0u) {
+        atomicMax(largest_radius_bits, group_largest);
     }
 }
